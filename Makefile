@@ -1,0 +1,41 @@
+# uvtool: `make demo` runs the pipeline on data/spot.obj into out/, `make test` runs the tests.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+NODE_TOOLS := tests/js/node_modules/gltf-validator/package.json
+
+.PHONY: demo test install node-tools bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+# The Khronos glTF-Validator (npm). Skipped, with a note, where npm is missing:
+# the validator tests then skip locally and fail under CI=true.
+node-tools:
+	@if [ -f $(NODE_TOOLS) ]; then :; \
+	elif command -v npm >/dev/null 2>&1; then cd tests/js && npm ci --no-audit --no-fund --silent; \
+	else echo "note: npm not found; glTF validation tests will be skipped" >&2; fi
+
+# The demo runs the whole pipeline that exists, with the commands a user would type.
+demo: $(STAMP)
+	@mkdir -p out
+	$(BIN)/uvtool info data/spot.obj --json > out/spot.info.json
+	$(BIN)/uvtool convert data/spot.obj out/spot.glb --texture data/spot_texture.png
+	@echo "demo: results in out/ (spot.info.json, spot.glb)"
+
+test: $(STAMP) node-tools
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf out .pytest_cache

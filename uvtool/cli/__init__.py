@@ -1,0 +1,1 @@
+"""The ``uvtool`` command line: a thin layer over the library stages."""

@@ -1,0 +1,37 @@
+"""``uvtool convert``: rewrite a mesh in another format, keeping every corner's UV."""
+
+from __future__ import annotations
+
+import click
+
+from ..io import read_mesh, write_mesh
+from .options import apply_sampler_options, input_format, output_format, sampler_options
+
+
+@click.command("convert")
+@click.argument("source", type=click.Path(allow_dash=True))
+@click.argument("target", type=click.Path(allow_dash=True))
+@input_format
+@output_format
+@sampler_options
+def command(source, target, in_format, out_format, wrap, min_filter, mag_filter, texture):
+    """Convert SOURCE to TARGET (format from the extension: .glb, .gltf, .obj).
+
+    Every corner's UV is kept. glTF output splits vertices along UV seams
+    (one vertex per distinct position/UV/normal corner) and flips v to glTF's
+    top-left origin; a .gltf gets its .bin and images beside it, an .obj its
+    .mtl and textures. Files are written atomically and never over an input.
+
+    \b
+    Examples:
+      uvtool convert spot.obj spot.glb --texture spot_texture.png
+      uvtool convert Duck.glb duck.obj
+      uvtool convert fuze.obj fuze.gltf --wrap clamp --min-filter linear
+      cat bunny.ply | uvtool convert - - --format ply --to glb > bunny.glb
+    """
+    mesh = read_mesh(source, format=in_format)
+    mesh = apply_sampler_options(mesh, wrap, min_filter, mag_filter, texture)
+    written = write_mesh(mesh, target, format=out_format)
+    if target != "-":
+        for path in written:
+            click.echo(f"wrote {path}", err=True)

@@ -1,0 +1,85 @@
+"""The ``uvtool`` click group: error handling, warnings, ``--debug``, ``--version``."""
+
+from __future__ import annotations
+
+import traceback
+import warnings
+
+import click
+
+from .._version import __version__
+from ..errors import EXIT_ERROR, UVToolError
+
+EPILOG = """\b
+Exit codes: 0 ok, 1 error (bad input, failed operation), 2 bad usage,
+3 a --fail-if quality gate was violated.
+Run `uvtool COMMAND --help` for a command's options and examples."""
+
+
+class UVToolGroup(click.Group):
+    """Turns library errors into ``Error: ...`` on stderr and an exit code, and
+    shows warnings as ``Warning: ...`` lines; ``--debug`` shows tracebacks."""
+
+    def invoke(self, ctx: click.Context):
+        debug = bool(ctx.params.get("debug"))
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning
+            try:
+                return super().invoke(ctx)
+            except UVToolError as exc:
+                if debug:
+                    traceback.print_exc()
+                click.echo(f"Error: {exc}", err=True)
+                ctx.exit(exc.exit_code)
+            except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
+                raise
+            except KeyboardInterrupt:
+                click.echo("Error: interrupted", err=True)
+                ctx.exit(130)
+            except Exception as exc:  # a bug: say so, without a traceback unless --debug
+                if debug:
+                    traceback.print_exc()
+                click.echo(
+                    f"Error: unexpected {type(exc).__name__}: {exc} (a bug in uvtool; --debug shows the traceback)",
+                    err=True,
+                )
+                ctx.exit(EXIT_ERROR)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    click.echo(f"Warning: {message}", err=True)
+
+
+@click.group(cls=UVToolGroup, epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="uvtool")
+@click.option("--debug", is_flag=True, help="Show tracebacks for errors.")
+@click.pass_context
+def cli(ctx: click.Context, debug: bool):
+    """uvtool: texture coordinates from the command line.
+
+    Read meshes (OBJ, PLY, STL, OFF, glTF, GLB), compute UVs, split seams,
+    measure distortion and write glTF/GLB/OBJ.
+
+    \b
+    Examples:
+      uvtool info spot.obj
+      uvtool info Duck.glb --json | jq .uv_sets
+      uvtool convert spot.obj spot.glb --texture spot_texture.png
+    """
+    ctx.ensure_object(dict)["debug"] = debug
+
+
+def _register():
+    from . import convert, info
+
+    for module in (info, convert):
+        cli.add_command(module.command)
+
+
+_register()
+
+
+def main():
+    """Console-script entry point."""
+    cli(prog_name="uvtool")

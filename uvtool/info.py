@@ -1,0 +1,84 @@
+"""A description of a mesh and its UV sets, as a JSON-ready dict (``uvtool info``).
+
+The fields are documented in README.md ("uvtool info") and in the shipped
+JSON Schema ``uvtool/schemas/info.schema.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+
+import numpy as np
+
+from .mesh import Image, Mesh
+from .seams import uv_charts
+from .topology import topology
+
+__all__ = ["INFO_SCHEMA_VERSION", "mesh_info"]
+
+INFO_SCHEMA_VERSION = "1.0"
+
+
+def mesh_info(mesh: Mesh, input_name: str | None = None) -> dict:
+    """Describe ``mesh``: counts, topology, defects, bounding box, materials, UV sets.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    input_name : str, optional
+        What to report as ``input`` (default: the mesh's source path).
+
+    Returns
+    -------
+    dict
+        Strict-JSON-serialisable (no NaN), with ``schema_version``.
+    """
+    topo = dataclasses.asdict(topology(mesh.V, mesh.F))
+    lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
+    out = {
+        "schema_version": INFO_SCHEMA_VERSION,
+        "input": input_name or mesh.source or mesh.name,
+        "mesh": {
+            "stored_vertices": int(len(mesh.V)),
+            **topo,
+            "bounding_box": {"min": lo.tolist(), "max": hi.tolist(), "size": (hi - lo).tolist()},
+        },
+        "normals": mesh.N is not None,
+        "materials": [
+            {
+                "name": m.name,
+                "faces": int(np.count_nonzero(mesh.face_materials == i)),
+                "base_color": [float(c) for c in m.base_color],
+                "texture": _image_info(m.texture),
+                "texcoord": int(m.texcoord),
+            }
+            for i, m in enumerate(mesh.materials)
+        ],
+        "uv_sets": [],
+    }
+    for k, uvs in enumerate(mesh.uv_sets):
+        charts = uv_charts(mesh.V, mesh.F, uvs.UV, uvs.FUV)
+        used = uvs.UV[np.unique(uvs.FUV)]
+        ulo, uhi = used.min(axis=0), used.max(axis=0)
+        out["uv_sets"].append(
+            {
+                "index": k,
+                "coordinates": int(len(uvs.UV)),
+                "charts": charts.count,
+                "seam_edges": int(len(charts.seam_edges)),
+                "bounding_box": {"min": ulo.tolist(), "max": uhi.tolist()},
+                "inside_unit_square": bool((ulo >= 0).all() and (uhi <= 1).all()),
+            }
+        )
+    return out
+
+
+def _image_info(image: Image | None) -> dict | None:
+    if image is None:
+        return None
+    from PIL import Image as PILImage
+
+    with PILImage.open(io.BytesIO(image.data)) as im:
+        w, h = im.size
+    return {"name": image.name, "mime_type": image.mime_type, "width": w, "height": h, "source": image.source}

@@ -1,0 +1,307 @@
+"""Reading and writing meshes; the format comes from the extension.
+
+Read: OBJ (+MTL), PLY, STL, OFF, glTF, GLB. Write: GLB, glTF (+ .bin + images),
+OBJ (+ MTL + images). Every output file is written to a temporary file beside
+the target and renamed into place, and no output may overwrite an input.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import logging
+import os
+import re
+import sys
+import tempfile
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
+from ..mesh import Mesh, UVSet
+from ..transforms import apply_matrix, khr_matrix_uv
+from .gltf_read import GLB_MAGIC, parse_gltf
+from .gltf_write import build_gltf, pack_glb
+from .obj import format_obj, parse_obj
+
+__all__ = ["READ_FORMATS", "WRITE_FORMATS", "read_mesh", "write_mesh", "format_of", "atomic_write"]
+
+READ_FORMATS = ("obj", "ply", "stl", "off", "gltf", "glb")
+WRITE_FORMATS = ("glb", "gltf", "obj")
+
+
+def format_of(path: str, allowed: tuple[str, ...]) -> str:
+    """Format name from a file's extension; MeshReadError naming the file if it is not in ``allowed``."""
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    if ext not in allowed:
+        raise MeshReadError(
+            f"{path}: unsupported extension '.{ext}' (supported: {', '.join('.' + a for a in allowed)})"
+            if ext
+            else f"{path}: no extension; name the format with --format ({', '.join(allowed)})"
+        )
+    return ext
+
+
+def _sniff(data: bytes) -> str | None:
+    """Format recognisable from the first bytes, if any."""
+    head = data[:64].lstrip()
+    if data[:4] == GLB_MAGIC:
+        return "glb"
+    if head[:3] == b"ply":
+        return "ply"
+    if re.match(rb"^(ST)?(C)?(N)?(4)?OFF\b", head):
+        return "off"
+    if head[:1] == b"{":
+        return "gltf"
+    return None
+
+
+def read_mesh(path: str, format: str | None = None, data: bytes | None = None) -> Mesh:
+    """Read a mesh file.
+
+    Parameters
+    ----------
+    path : str
+        File path, or ``-`` for standard input (then ``format`` is required).
+    format : str, optional
+        One of :data:`READ_FORMATS`; default from the extension.
+    data : bytes, optional
+        The file's contents, if already in memory (``path`` names it in messages).
+
+    Returns
+    -------
+    Mesh
+        Corner UVs exactly as stored (``UV`` + ``FUV``, no merging).
+
+    Raises
+    ------
+    MeshReadError
+        With the file name and the problem: missing file, wrong extension,
+        truncated or garbage data, NaN/inf coordinates, indices out of range,
+        no faces.
+    """
+    stdin = path == "-"
+    if stdin and format is None:
+        raise MeshReadError("reading standard input needs --format (one of: " + ", ".join(READ_FORMATS) + ")")
+    fmt = format.lower() if format else format_of(path, READ_FORMATS)
+    if fmt not in READ_FORMATS:
+        raise MeshReadError(f"unknown format '{format}' (one of: {', '.join(READ_FORMATS)})")
+    name = "<stdin>" if stdin else path
+    if data is None:
+        try:
+            if stdin:
+                data = sys.stdin.buffer.read()
+            else:
+                with open(path, "rb") as fh:
+                    data = fh.read()
+        except IsADirectoryError:
+            raise MeshReadError(f"{path}: is a directory, not a mesh file") from None
+        except OSError as exc:
+            raise MeshReadError(f"{path}: cannot read ({exc.strerror})") from None
+    if not data.strip():
+        raise MeshReadError(f"{name}: empty file")
+    sniffed = _sniff(data)
+    if sniffed and sniffed != fmt and {sniffed, fmt} != {"gltf", "glb"}:
+        raise MeshReadError(f"{name}: contents look like {sniffed.upper()}, not {fmt.upper()} (wrong extension?)")
+    if sniffed in ("gltf", "glb"):
+        fmt = sniffed
+    base_dir = None if stdin else os.path.dirname(os.path.abspath(path))
+    try:
+        if fmt == "obj":
+            mesh = parse_obj(data, name, base_dir)
+        elif fmt in ("gltf", "glb"):
+            mesh = parse_gltf(data, name, base_dir)
+        else:
+            mesh = _read_with_trimesh(data, fmt, name)
+    except MeshDataError as exc:
+        raise MeshReadError(f"{name}: {exc}") from None
+    if len(mesh.F) == 0:
+        raise MeshReadError(f"{name}: the mesh has no faces")
+    return mesh.replace(source=None if stdin else os.path.abspath(path), name=mesh.name or "mesh")
+
+
+def _read_with_trimesh(data: bytes, fmt: str, name: str) -> Mesh:
+    """PLY, STL and OFF through trimesh with ``process=False`` (nothing merged)."""
+    import trimesh
+
+    logging.getLogger("trimesh").setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(io.BytesIO(data), file_type=fmt, process=False, force="mesh")
+    except Exception as exc:  # trimesh raises anything from its parsers on bad data
+        raise MeshReadError(f"{name}: not a readable {fmt.upper()} file ({type(exc).__name__}: {exc})") from None
+    faces = getattr(loaded, "faces", None)
+    if faces is None or len(faces) == 0:
+        raise MeshReadError(f"{name}: no faces found in this {fmt.upper()} file")
+    V = np.asarray(loaded.vertices, dtype=np.float64)
+    F = np.asarray(faces, dtype=np.int64)
+    if not np.isfinite(V).all():
+        bad = int(np.count_nonzero(~np.isfinite(V).all(axis=1)))
+        raise MeshReadError(f"{name}: {bad} vertex position(s) are NaN or infinite")
+    uv_sets = ()
+    uv = getattr(getattr(loaded, "visual", None), "uv", None)
+    if uv is not None and len(uv) == len(V):
+        uv_sets = (UVSet(np.asarray(uv, dtype=np.float64)[:, :2], F),)
+    return Mesh(V, F, uv_sets, name=os.path.splitext(os.path.basename(name))[0])
+
+
+# -- writing --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Output:
+    path: str
+    data: bytes
+
+
+def atomic_write(path: str, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, then rename it into place."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _protected(mesh: Mesh, extra) -> set[str]:
+    paths = {mesh.source} if mesh.source else set()
+    paths |= {m.texture.source for m in mesh.materials if m.texture is not None and m.texture.source}
+    paths |= {os.path.abspath(p) for p in extra}
+    return {os.path.realpath(p) for p in paths}
+
+
+def _companion(stem: str, label: str, ext: str, taken: set[str]) -> str:
+    label = re.sub(r"\.(png|jpe?g)$", "", label, flags=re.IGNORECASE)
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_") or "texture"
+    name = f"{stem}_{safe}{ext}"
+    k = 1
+    while name in taken:
+        k += 1
+        name = f"{stem}_{safe}_{k}{ext}"
+    taken.add(name)
+    return name
+
+
+def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> list[str]:
+    """Write ``mesh``; companion files (.bin, .mtl, textures) go beside ``path``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    path : str
+        Target file, or ``-`` for standard output (GLB or OBJ; ``format`` required).
+    format : str, optional
+        One of :data:`WRITE_FORMATS`; default from the extension.
+    protect : iterable of str
+        Further paths that must not be overwritten. The mesh's own source file
+        and texture files are always protected.
+
+    Returns
+    -------
+    list of str
+        The files written (``-`` for standard output).
+
+    Raises
+    ------
+    MeshWriteError
+        If a target is an input, its folder does not exist, or writing fails.
+    """
+    stdout = path == "-"
+    if stdout and format is None:
+        raise MeshWriteError("writing to standard output needs --format (glb or obj)")
+    if format:
+        fmt = format.lower()
+        if fmt not in WRITE_FORMATS:
+            raise MeshWriteError(f"cannot write format '{format}' (one of: {', '.join(WRITE_FORMATS)})")
+    else:
+        ext = os.path.splitext(path)[1].lower().lstrip(".")
+        if ext not in WRITE_FORMATS:
+            raise MeshWriteError(
+                f"{path}: cannot write '.{ext}' files (supported: {', '.join('.' + f for f in WRITE_FORMATS)})"
+            )
+        fmt = ext
+    if stdout and fmt == "gltf":
+        raise MeshWriteError("a .gltf has companion files; write GLB to standard output instead")
+    folder = os.path.dirname(os.path.abspath(path)) if not stdout else "."
+    if not os.path.isdir(folder):
+        raise MeshWriteError(f"{path}: folder {folder} does not exist")
+    stem = os.path.splitext(os.path.basename(path))[0] if not stdout else "mesh"
+    outputs = _encode(mesh, fmt, stem, folder, stdout)
+    if stdout:
+        sys.stdout.buffer.write(outputs[-1].data)
+        sys.stdout.buffer.flush()
+        return ["-"]
+    guard = _protected(mesh, protect)
+    for out in outputs:
+        if os.path.realpath(out.path) in guard:
+            raise MeshWriteError(f"refusing to overwrite input file {out.path}")
+    try:
+        for out in outputs:  # the main file last, so it never points at missing companions
+            atomic_write(out.path, out.data)
+    except OSError as exc:
+        raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
+    return [o.path for o in outputs]
+
+
+def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[_Output]:
+    join = lambda name: os.path.join(folder, name)  # noqa: E731
+    if fmt == "glb":
+        doc, binary, _ = build_gltf(mesh)
+        return [_Output(join(stem + ".glb"), pack_glb(doc, binary))]
+    if fmt == "gltf":
+        taken: set[str] = set()
+        doc, binary, images = build_gltf(mesh, image_uri=lambda i, im: _companion(stem, im.name, im.extension, taken))
+        outs = [_Output(join(uri), im.data) for uri, im in images]
+        doc["buffers"][0]["uri"] = stem + ".bin"
+        outs.append(_Output(join(stem + ".bin"), binary))
+        outs.append(_Output(join(stem + ".gltf"), json.dumps(doc, indent=1).encode()))
+        return outs
+    return _encode_obj(mesh, stem, join, stdout)
+
+
+def _encode_obj(mesh: Mesh, stem: str, join, stdout: bool) -> list[_Output]:
+    if len(mesh.uv_sets) > 1:
+        warnings.warn(f"OBJ holds one UV set; {len(mesh.uv_sets) - 1} more not written", UVToolWarning, stacklevel=3)
+    mesh = _bake_texture_transform(mesh)
+    if stdout or not mesh.materials:
+        if stdout and mesh.materials:
+            warnings.warn("materials and textures are not written to standard output", UVToolWarning, stacklevel=3)
+        obj, _ = format_obj(mesh, None, {})
+        return [_Output(join(stem + ".obj"), obj)]
+    taken: set[str] = set()
+    names, outs, seen = {}, [], {}
+    for i, mat in enumerate(mesh.materials):
+        if mat.texture is None:
+            continue
+        key = id(mat.texture)
+        if key not in seen:
+            seen[key] = _companion(stem, mat.texture.name, mat.texture.extension, taken)
+            outs.append(_Output(join(seen[key]), mat.texture.data))
+        names[i] = seen[key]
+    obj, mtl = format_obj(mesh, stem + ".mtl", names)
+    outs.append(_Output(join(stem + ".mtl"), mtl))
+    outs.append(_Output(join(stem + ".obj"), obj))
+    return outs
+
+
+def _bake_texture_transform(mesh: Mesh) -> Mesh:
+    """OBJ has no texture transform: apply the first material's to UV set 0."""
+    transforms = {m.transform for m in mesh.materials if m.transform is not None}
+    if not transforms or not mesh.uv_sets:
+        return mesh
+    if len(transforms) > 1:
+        warnings.warn("materials have different texture transforms; OBJ gets the first one", UVToolWarning, stacklevel=4)
+    t = next(m.transform for m in mesh.materials if m.transform is not None)
+    uv0 = mesh.uv_sets[0]
+    baked = UVSet(apply_matrix(uv0.UV, khr_matrix_uv(t)), uv0.FUV)
+    mats = tuple(dataclasses.replace(m, transform=None) for m in mesh.materials)
+    return mesh.replace(uv_sets=(baked,) + mesh.uv_sets[1:], materials=mats)

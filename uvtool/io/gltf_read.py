@@ -1,0 +1,341 @@
+"""glTF 2.0 reader (``.gltf`` with external or data-URI buffers, and ``.glb``).
+
+Every triangle primitive of every mesh instanced by the default scene is read,
+with its node's world transform applied (normals by the inverse transpose,
+winding flipped where the transform mirrors). The primitives become one
+:class:`~uvtool.mesh.Mesh` whose ``FM`` says which material each face has.
+``TEXCOORD_0..n`` become UV sets with ``v = 1 - v_gltf`` (uvtool's UV origin is
+bottom-left).
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import struct
+import urllib.parse
+import warnings
+
+import numpy as np
+
+from ..errors import MeshReadError, UVToolWarning
+from ..mesh import Material, Mesh, Sampler, TextureTransform, UVSet
+from .images import image_from_bytes
+
+__all__ = ["parse_gltf", "GLB_MAGIC"]
+
+GLB_MAGIC = b"glTF"
+_CHUNK_JSON, _CHUNK_BIN = 0x4E4F534A, 0x004E4942
+_COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+
+
+def parse_gltf(data: bytes, name: str, base_dir: str | None) -> Mesh:
+    """Parse glTF or GLB bytes into a Mesh.
+
+    Parameters
+    ----------
+    data : bytes
+    name : str
+        File name for messages.
+    base_dir : str or None
+        Folder for relative buffer and image URIs; None (stdin) allows only
+        GLB-embedded and data-URI resources.
+    """
+    try:
+        doc, glb_bin = _split_container(data, name)
+        return _Reader(doc, glb_bin, name, base_dir).mesh()
+    except MeshReadError:
+        raise
+    except (KeyError, IndexError, TypeError, ValueError, struct.error) as exc:
+        raise MeshReadError(f"{name}: malformed glTF ({type(exc).__name__}: {exc})") from None
+
+
+def _split_container(data: bytes, name: str) -> tuple[dict, bytes | None]:
+    if data[:4] == GLB_MAGIC:
+        if len(data) < 20:
+            raise MeshReadError(f"{name}: truncated GLB header")
+        version, length = struct.unpack_from("<II", data, 4)
+        if version != 2:
+            raise MeshReadError(f"{name}: GLB version {version}; only glTF 2.0 is supported")
+        if length > len(data):
+            raise MeshReadError(f"{name}: truncated GLB ({len(data)} of {length} bytes)")
+        pos, doc, binary = 12, None, None
+        while pos + 8 <= length:
+            clen, ctype = struct.unpack_from("<II", data, pos)
+            chunk = data[pos + 8 : pos + 8 + clen]
+            if len(chunk) < clen:
+                raise MeshReadError(f"{name}: truncated GLB chunk")
+            if ctype == _CHUNK_JSON and doc is None:
+                doc = _json(chunk, name)
+            elif ctype == _CHUNK_BIN and binary is None:
+                binary = chunk
+            pos += 8 + clen
+        if doc is None:
+            raise MeshReadError(f"{name}: GLB has no JSON chunk")
+        return doc, binary
+    return _json(data, name), None
+
+
+def _json(raw: bytes, name: str) -> dict:
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise MeshReadError(f"{name}: not glTF JSON ({exc})") from None
+    if not isinstance(doc, dict) or "asset" not in doc:
+        raise MeshReadError(f"{name}: not a glTF document (no 'asset')")
+    version = str(doc["asset"].get("version", ""))
+    if not version.startswith("2."):
+        raise MeshReadError(f"{name}: glTF version {version or '?'}; only glTF 2.0 is supported")
+    return doc
+
+
+class _Reader:
+    def __init__(self, doc: dict, glb_bin: bytes | None, name: str, base_dir: str | None):
+        self.doc, self.glb_bin, self.name, self.base_dir = doc, glb_bin, name, base_dir
+        self._buffers: dict[int, bytes] = {}
+        self._materials: dict[int | None, int] = {}
+        self.materials: list[Material] = []
+
+    # -- resources ---------------------------------------------------------------
+    def _uri_bytes(self, uri: str, what: str) -> bytes:
+        if uri.startswith("data:"):
+            head, _, payload = uri.partition(",")
+            return base64.b64decode(payload) if head.endswith(";base64") else urllib.parse.unquote_to_bytes(payload)
+        if self.base_dir is None:
+            raise MeshReadError(f"{self.name}: {what} '{uri}' is an external file, which stdin input cannot resolve")
+        path = os.path.join(self.base_dir, urllib.parse.unquote(uri))
+        try:
+            with open(path, "rb") as fh:
+                return fh.read()
+        except OSError as exc:
+            raise MeshReadError(f"{self.name}: cannot read {what} {path} ({exc.strerror})") from None
+
+    def buffer(self, i: int) -> bytes:
+        if i not in self._buffers:
+            b = self.doc["buffers"][i]
+            if "uri" in b:
+                data = self._uri_bytes(b["uri"], "buffer")
+            elif i == 0 and self.glb_bin is not None:
+                data = self.glb_bin
+            else:
+                raise MeshReadError(f"{self.name}: buffer {i} has no data")
+            if len(data) < b["byteLength"]:
+                raise MeshReadError(f"{self.name}: buffer {i} is truncated ({len(data)} of {b['byteLength']} bytes)")
+            self._buffers[i] = data
+        return self._buffers[i]
+
+    def view_bytes(self, i: int) -> tuple[bytes, int, int | None]:
+        bv = self.doc["bufferViews"][i]
+        off = bv.get("byteOffset", 0)
+        data = self.buffer(bv["buffer"])
+        if off + bv["byteLength"] > len(data):
+            raise MeshReadError(f"{self.name}: bufferView {i} runs past the end of its buffer")
+        return data, off, bv.get("byteStride")
+
+    def accessor(self, i: int) -> np.ndarray:
+        """(count, width) float64 (or int64 for integer SCALAR) values of accessor ``i``."""
+        acc = self.doc["accessors"][i]
+        dtype = np.dtype(_COMPONENT[acc["componentType"]]).newbyteorder("<")
+        width, count = _WIDTH[acc["type"]], acc["count"]
+        if "bufferView" in acc:
+            data, off, stride = self.view_bytes(acc["bufferView"])
+            off += acc.get("byteOffset", 0)
+            item = dtype.itemsize * width
+            stride = stride or item
+            need = off + stride * (count - 1) + item if count else off
+            if need > len(data):
+                raise MeshReadError(f"{self.name}: accessor {i} runs past the end of its buffer")
+            raw = np.ndarray((count, width), dtype=dtype, buffer=data, offset=off, strides=(stride, dtype.itemsize))
+            out = np.array(raw)
+        else:
+            out = np.zeros((count, width), dtype=dtype)
+        if "sparse" in acc:
+            sp_ = acc["sparse"]
+            n = sp_["count"]
+            idt = np.dtype(_COMPONENT[sp_["indices"]["componentType"]]).newbyteorder("<")
+            d, o, _ = self.view_bytes(sp_["indices"]["bufferView"])
+            idx = np.frombuffer(d, idt, n, o + sp_["indices"].get("byteOffset", 0)).astype(np.int64)
+            d, o, _ = self.view_bytes(sp_["values"]["bufferView"])
+            vals = np.frombuffer(d, dtype, n * width, o + sp_["values"].get("byteOffset", 0)).reshape(n, width)
+            out[idx] = vals
+        if acc.get("normalized") and dtype.kind in "iu":
+            scale = float(np.iinfo(dtype).max)
+            return np.maximum(out.astype(np.float64) / scale, -1.0)
+        if dtype.kind in "iu":
+            return out.astype(np.int64)
+        return out.astype(np.float64)
+
+    # -- materials ---------------------------------------------------------------
+    def material(self, index: int | None) -> int:
+        if index not in self._materials:
+            self._materials[index] = len(self.materials)
+            self.materials.append(self._material(index))
+        return self._materials[index]
+
+    def _material(self, index: int | None) -> Material:
+        if index is None:
+            return Material(name="default", metallic=1.0)
+        m = self.doc["materials"][index]
+        pbr = m.get("pbrMetallicRoughness", {})
+        base = tuple(float(x) for x in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0)))
+        texture, texcoord, sampler, transform = None, 0, Sampler(), None
+        info = pbr.get("baseColorTexture")
+        if info is not None:
+            tex = self.doc["textures"][info["index"]]
+            texcoord = info.get("texCoord", 0)
+            if "sampler" in tex:
+                s = self.doc["samplers"][tex["sampler"]]
+                sampler = Sampler(s.get("wrapS", 10497), s.get("wrapT", 10497), s.get("magFilter"), s.get("minFilter"))
+            else:
+                sampler = Sampler(mag_filter=None, min_filter=None)
+            if "source" in tex:
+                texture = self.image(tex["source"])
+            tt = info.get("extensions", {}).get("KHR_texture_transform")
+            if tt:
+                transform = TextureTransform(
+                    tuple(tt.get("offset", (0.0, 0.0))), float(tt.get("rotation", 0.0)), tuple(tt.get("scale", (1.0, 1.0)))
+                )
+                texcoord = tt.get("texCoord", texcoord)
+        return Material(
+            name=m.get("name") or f"material{index}",
+            base_color=base,
+            texture=texture,
+            texcoord=texcoord,
+            sampler=sampler,
+            transform=transform,
+            metallic=float(pbr.get("metallicFactor", 1.0)),
+            roughness=float(pbr.get("roughnessFactor", 1.0)),
+        )
+
+    def image(self, i: int):
+        im = self.doc["images"][i]
+        label = im.get("name") or os.path.basename(urllib.parse.unquote(im.get("uri", ""))) or f"image{i}"
+        if label.startswith("data:"):
+            label = f"image{i}"
+        if "bufferView" in im:
+            d, o, _ = self.view_bytes(im["bufferView"])
+            data = d[o : o + self.doc["bufferViews"][im["bufferView"]]["byteLength"]]
+            source = None
+        else:
+            data = self._uri_bytes(im["uri"], "image")
+            source = None
+            if not im["uri"].startswith("data:") and self.base_dir is not None:
+                source = os.path.abspath(os.path.join(self.base_dir, urllib.parse.unquote(im["uri"])))
+        return image_from_bytes(data, name=label, source=source)
+
+    # -- scene -------------------------------------------------------------------
+    def instances(self):
+        """(mesh index, 4x4 world matrix) of every mesh the default scene shows."""
+        doc = self.doc
+        nodes = doc.get("nodes", [])
+        if doc.get("scenes"):
+            roots = doc["scenes"][doc.get("scene", 0)].get("nodes", [])
+        else:
+            children = {c for n in nodes for c in n.get("children", [])}
+            roots = [i for i in range(len(nodes)) if i not in children]
+        stack = [(r, np.eye(4), 0) for r in roots]
+        while stack:
+            i, parent, depth = stack.pop()
+            if depth > len(nodes):
+                raise MeshReadError(f"{self.name}: node hierarchy has a cycle")
+            node = nodes[i]
+            world = parent @ _local_matrix(node)
+            if "mesh" in node:
+                yield node["mesh"], world
+            stack.extend((c, world, depth + 1) for c in reversed(node.get("children", [])))
+
+    def mesh(self) -> Mesh:
+        Vs, Fs, Ns, FMs, UVs = [], [], [], [], []
+        n_sets = 0
+        offset = skipped = 0
+        for mesh_index, world in self.instances():
+            for prim in self.doc["meshes"][mesh_index]["primitives"]:
+                mode = prim.get("mode", 4)
+                if mode not in (4, 5, 6):
+                    skipped += 1
+                    continue
+                attrs = prim["attributes"]
+                P = self.accessor(attrs["POSITION"])[:, :3]
+                tri = _triangles(self.accessor(prim["indices"])[:, 0] if "indices" in prim else np.arange(len(P)), mode)
+                if tri.size and (tri.min() < 0 or tri.max() >= len(P)):
+                    raise MeshReadError(f"{self.name}: primitive indices fall outside its {len(P)} vertices")
+                lin = world[:3, :3]
+                if np.linalg.det(lin) < 0:
+                    tri = tri[:, ::-1]
+                Vs.append(P @ lin.T + world[:3, 3])
+                Fs.append(tri + offset)
+                if "NORMAL" in attrs:
+                    nrm = self.accessor(attrs["NORMAL"])[:, :3] @ np.linalg.inv(lin)
+                    length = np.linalg.norm(nrm, axis=1, keepdims=True)
+                    Ns.append(np.divide(nrm, length, out=np.zeros_like(nrm), where=length > 0))
+                else:
+                    Ns.append(None)
+                sets = []
+                k = 0
+                while f"TEXCOORD_{k}" in attrs:
+                    uv = self.accessor(attrs[f"TEXCOORD_{k}"])[:, :2]
+                    sets.append(np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]))
+                    k += 1
+                n_sets = max(n_sets, k)
+                UVs.append(sets)
+                FMs.append(np.full(len(tri), self.material(prim.get("material")), dtype=np.int64))
+                offset += len(P)
+        if skipped:
+            warnings.warn(f"{self.name}: {skipped} point/line primitive(s) skipped", UVToolWarning, stacklevel=3)
+        if not Fs or sum(len(f) for f in Fs) == 0:
+            raise MeshReadError(f"{self.name}: the scene has no triangles")
+        V = np.vstack(Vs)
+        F = np.vstack(Fs)
+        uv_sets = []
+        for k in range(n_sets):
+            parts, lacking = [], 0
+            for P, sets, f in zip(Vs, UVs, Fs):
+                if k < len(sets):
+                    parts.append(sets[k])
+                else:
+                    parts.append(np.zeros((len(P), 2)))
+                    lacking += len(f)
+            if lacking:
+                warnings.warn(
+                    f"{self.name}: {lacking} face(s) have no TEXCOORD_{k}; they get UV (0, 0)", UVToolWarning, stacklevel=3
+                )
+            uv_sets.append(UVSet(np.vstack(parts), F))
+        N = FN = None
+        if all(n is not None for n in Ns):
+            N, FN = np.vstack(Ns), F
+        FM = np.concatenate(FMs) if len(self.materials) > 1 else None
+        return Mesh(V, F, tuple(uv_sets), N, FN, tuple(self.materials), FM, name=os.path.splitext(os.path.basename(self.name))[0])
+
+
+def _local_matrix(node: dict) -> np.ndarray:
+    if "matrix" in node:
+        return np.asarray(node["matrix"], dtype=np.float64).reshape(4, 4).T  # column-major
+    M = np.eye(4)
+    x, y, z, w = node.get("rotation", (0.0, 0.0, 0.0, 1.0))
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    M[:3, :3] = R * np.asarray(node.get("scale", (1.0, 1.0, 1.0)))[None, :]
+    M[:3, 3] = node.get("translation", (0.0, 0.0, 0.0))
+    return M
+
+
+def _triangles(idx: np.ndarray, mode: int) -> np.ndarray:
+    """(t, 3) triangles from an index list in glTF mode 4 (list), 5 (strip), 6 (fan)."""
+    idx = np.asarray(idx, dtype=np.int64)
+    if mode == 4:
+        return idx[: len(idx) // 3 * 3].reshape(-1, 3)
+    k = np.arange(max(len(idx) - 2, 0))
+    if mode == 5:
+        even = k % 2 == 0
+        a = idx[k]
+        b = np.where(even, idx[k + 1], idx[k + 2])
+        c = np.where(even, idx[k + 2], idx[k + 1])
+        return np.stack([a, b, c], axis=1)
+    return np.stack([np.full(len(k), idx[0] if len(idx) else 0), idx[k + 1], idx[k + 2]], axis=1)

@@ -1,0 +1,209 @@
+"""glTF 2.0 writer: builds the JSON document, the binary buffer and the images.
+
+Vertices are split per distinct corner ``(position, UV_0..k, normal)`` with
+:func:`uvtool.seams.split_vertices`, so each UV seam becomes duplicated
+vertices (``V2 = V[vmap]``). Faces are grouped into one primitive per
+material; all primitives share the vertex accessors. UVs are written with
+glTF's top-left origin (``v_gltf = 1 - v``).
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import numpy as np
+
+from .._version import __version__
+from ..mesh import Image, Material, Mesh
+from ..seams import split_vertices
+from .images import strip_colour_profile
+
+__all__ = ["build_gltf", "pack_glb"]
+
+_ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
+_FLOAT, _USHORT, _UINT = 5126, 5123, 5125
+
+
+class _Buffer:
+    """Accumulates 4-byte-aligned buffer views and their accessors."""
+
+    def __init__(self):
+        self.chunks: list[bytes] = []
+        self.length = 0
+        self.views: list[dict] = []
+        self.accessors: list[dict] = []
+
+    def view(self, data: bytes, target: int | None = None) -> int:
+        pad = (-self.length) % 4
+        if pad:
+            self.chunks.append(b"\x00" * pad)
+            self.length += pad
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(data)}
+        if target is not None:
+            view["target"] = target
+        self.chunks.append(data)
+        self.length += len(data)
+        self.views.append(view)
+        return len(self.views) - 1
+
+    def accessor(self, arr: np.ndarray, component: int, type_: str, target: int, minmax: bool = False) -> int:
+        view = self.view(arr.tobytes(), target)
+        acc = {"bufferView": view, "componentType": component, "count": int(arr.shape[0]), "type": type_}
+        if minmax:
+            acc["min"] = [float(x) for x in arr.min(axis=0)]
+            acc["max"] = [float(x) for x in arr.max(axis=0)]
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+    def data(self) -> bytes:
+        body = b"".join(self.chunks)
+        return body + b"\x00" * ((-len(body)) % 4)
+
+
+def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str, Image]]]:
+    """Build a glTF document for ``mesh``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    image_uri : callable or None
+        ``image_uri(index, Image) -> str`` gives the URI of each image written
+        beside a ``.gltf``; None embeds images in the binary buffer (GLB).
+
+    Returns
+    -------
+    doc : dict
+        The JSON document; ``buffers[0]`` has no ``uri`` (set it for ``.gltf``).
+    binary : bytes
+        The buffer, padded to 4 bytes.
+    images : list of (uri, Image)
+        External images to write (empty for GLB).
+    """
+    buf = _Buffer()
+    attr_faces = [s.FUV for s in mesh.uv_sets]
+    if mesh.N is not None:
+        attr_faces.append(mesh.FN)
+    split = split_vertices(mesh.F, *attr_faces)
+    V2 = mesh.V[split.vmap].astype(np.float32)
+    attributes = {"POSITION": buf.accessor(V2, _FLOAT, "VEC3", _ARRAY_BUFFER, minmax=True)}
+    if mesh.N is not None:
+        N2 = _unit_normals(mesh.N[split.amaps[-1]], mesh.V, mesh.F, split)
+        attributes["NORMAL"] = buf.accessor(N2, _FLOAT, "VEC3", _ARRAY_BUFFER)
+    for k, uvs in enumerate(mesh.uv_sets):
+        uv = uvs.UV[split.amaps[k]]
+        uv_gl = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]).astype(np.float32)
+        attributes[f"TEXCOORD_{k}"] = buf.accessor(uv_gl, _FLOAT, "VEC2", _ARRAY_BUFFER)
+
+    index_type = np.uint16 if len(V2) < 65535 else np.uint32
+    materials = list(mesh.materials) or [Material(name="default")]
+    fm = mesh.face_materials
+    used = np.unique(fm)
+    doc: dict = {"asset": {"version": "2.0", "generator": f"uvtool {__version__}"}}
+    gl_materials, textures, samplers, images, external = [], [], [], [], []
+    sampler_ids: dict = {}
+    image_ids: dict = {}
+    primitives = []
+    extensions: set[str] = set()
+    for mat_index in used:
+        mat = materials[mat_index]
+        faces = split.F2[fm == mat_index].astype(index_type)
+        idx = buf.accessor(faces.reshape(-1, 1), _USHORT if index_type is np.uint16 else _UINT, "SCALAR",
+                           _ELEMENT_ARRAY_BUFFER)
+        acc = buf.accessors[idx]
+        acc["min"], acc["max"] = [int(faces.min())], [int(faces.max())]
+        primitives.append({"attributes": dict(attributes), "indices": idx, "material": len(gl_materials), "mode": 4})
+        pbr: dict = {
+            "baseColorFactor": [float(c) for c in mat.base_color],
+            "metallicFactor": float(mat.metallic),
+            "roughnessFactor": float(mat.roughness),
+        }
+        if mat.texture is not None and mesh.uv_sets:
+            key = id(mat.texture)
+            if key not in image_ids:
+                image_ids[key] = len(images)
+                image = strip_colour_profile(mat.texture)
+                if image_uri is None:
+                    images.append({"bufferView": buf.view(image.data), "mimeType": image.mime_type})
+                else:
+                    uri = image_uri(len(images), image)
+                    images.append({"uri": uri, "mimeType": image.mime_type})
+                    external.append((uri, image))
+            s = mat.sampler
+            skey = (s.wrap_s, s.wrap_t, s.mag_filter, s.min_filter)
+            if skey not in sampler_ids:
+                sampler_ids[skey] = len(samplers)
+                sd = {"wrapS": s.wrap_s, "wrapT": s.wrap_t}
+                if s.mag_filter is not None:
+                    sd["magFilter"] = s.mag_filter
+                if s.min_filter is not None:
+                    sd["minFilter"] = s.min_filter
+                samplers.append(sd)
+            textures.append({"sampler": sampler_ids[skey], "source": image_ids[key]})
+            info: dict = {"index": len(textures) - 1}
+            texcoord = min(mat.texcoord, len(mesh.uv_sets) - 1)
+            if texcoord:
+                info["texCoord"] = texcoord
+            if mat.transform is not None:
+                t = mat.transform
+                info["extensions"] = {
+                    "KHR_texture_transform": {
+                        "offset": [float(t.offset[0]), float(t.offset[1])],
+                        "rotation": float(t.rotation),
+                        "scale": [float(t.scale[0]), float(t.scale[1])],
+                    }
+                }
+                extensions.add("KHR_texture_transform")
+            pbr["baseColorTexture"] = info
+        gm = {"name": mat.name, "pbrMetallicRoughness": pbr}
+        if mat.base_color[3] < 1.0:
+            gm["alphaMode"] = "BLEND"
+        gl_materials.append(gm)
+
+    doc["scene"] = 0
+    doc["scenes"] = [{"nodes": [0]}]
+    doc["nodes"] = [{"mesh": 0, "name": mesh.name or "mesh"}]
+    doc["meshes"] = [{"name": mesh.name or "mesh", "primitives": primitives}]
+    doc["materials"] = gl_materials
+    if textures:
+        doc["textures"], doc["samplers"], doc["images"] = textures, samplers, images
+    if extensions:
+        doc["extensionsUsed"] = sorted(extensions)
+    binary = buf.data()
+    doc["accessors"] = buf.accessors
+    doc["bufferViews"] = buf.views
+    doc["buffers"] = [{"byteLength": len(binary)}]
+    return doc, binary, external
+
+
+def pack_glb(doc: dict, binary: bytes) -> bytes:
+    """The GLB container: 12-byte header, JSON chunk (space padded), BIN chunk."""
+    js = json.dumps(doc, separators=(",", ":")).encode()
+    js += b" " * ((-len(js)) % 4)
+    total = 12 + 8 + len(js) + (8 + len(binary) if binary else 0)
+    out = [struct.pack("<4sII", b"glTF", 2, total), struct.pack("<II", len(js), 0x4E4F534A), js]
+    if binary:
+        out += [struct.pack("<II", len(binary), 0x004E4942), binary]
+    return b"".join(out)
+
+
+def _unit_normals(N2: np.ndarray, V: np.ndarray, F: np.ndarray, split) -> np.ndarray:
+    """Unit float32 normals; zero ones get the area-weighted normal of the vertex's
+    faces, or +Z if that is zero too (the validator rejects non-unit normals)."""
+    length = np.linalg.norm(N2, axis=1)
+    bad = ~(length > 1e-12)
+    if bad.any():
+        fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+        vn = np.zeros((len(N2), 3))
+        for j in range(3):
+            np.add.at(vn, split.F2[:, j], fn)
+        N2 = np.where(bad[:, None], vn, N2)
+        length = np.linalg.norm(N2, axis=1)
+        bad = ~(length > 1e-12)
+        N2 = np.where(bad[:, None], [0.0, 0.0, 1.0], N2)
+        length = np.where(bad, 1.0, length)
+    out = (N2 / length[:, None]).astype(np.float32)
+    # Renormalise after the cast so float32 rounding keeps |n| within the validator's tolerance.
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    return out
+

@@ -1,0 +1,248 @@
+"""The data passed between uvtool stages.
+
+Conventions (libigl's names and dtypes):
+
+* ``V`` : (n, 3) float64 positions; ``F`` : (m, 3) int64 triangles.
+* ``UV`` : (k, 2) float64 texture coordinates, origin bottom-left (OpenGL/OBJ).
+  The glTF top-left origin (``v' = 1 - v``) lives only in the glTF reader/writer.
+* ``FUV`` : (m, 3) int64, corner ``j`` of face ``i`` has coordinates
+  ``UV[FUV[i, j]]``. Per-vertex UVs are the case ``FUV == F``.
+* ``N`` : (p, 3) float64 normals with ``FN`` : (m, 3) int64, as for UVs.
+* ``FM`` : (m,) int64 material index of each face, into ``materials``.
+
+All arrays held by these dataclasses are read-only views: stages return new
+objects (``dataclasses.replace``) instead of mutating.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import MeshDataError
+
+__all__ = ["Image", "Sampler", "TextureTransform", "Material", "UVSet", "Mesh", "frozen_array"]
+
+
+def frozen_array(a, dtype, shape_tail: tuple[int, ...], what: str) -> np.ndarray:
+    """Return ``a`` as a C-contiguous read-only array of ``dtype``.
+
+    Parameters
+    ----------
+    a : array_like
+    dtype : numpy dtype
+    shape_tail : tuple of int
+        Required trailing shape, e.g. ``(3,)`` for an (n, 3) array.
+    what : str
+        Name used in the error message.
+
+    Raises
+    ------
+    MeshDataError
+        If the shape does not match.
+    """
+    arr = np.asarray(a)
+    if arr.size == 0:
+        arr = arr.reshape((0,) + shape_tail)
+    if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
+        want = "(n, " + ", ".join(map(str, shape_tail)) + ")" if shape_tail else "(n,)"
+        raise MeshDataError(f"{what} must have shape {want}, got {arr.shape}")
+    if arr.dtype.kind == "f" and np.dtype(dtype).kind == "i":
+        raise MeshDataError(f"{what} must hold integers, got {arr.dtype}")
+    view = np.ascontiguousarray(arr, dtype=dtype).view()
+    view.setflags(write=False)
+    return view
+
+
+@dataclass(frozen=True)
+class Image:
+    """An encoded image (PNG or JPEG bytes) as stored in a file.
+
+    Keeping the encoded bytes lets a round trip copy a texture without
+    re-encoding it. ``pixels()`` decodes it; row 0 is the top of the image.
+    """
+
+    data: bytes
+    mime_type: str = "image/png"
+    name: str = "texture"
+    source: str | None = None  # file it was read from, if any
+
+    def pixels(self) -> np.ndarray:
+        """Decode to an (h, w, c) uint8 array, row 0 at the top."""
+        from PIL import Image as PILImage
+
+        with PILImage.open(io.BytesIO(self.data)) as im:
+            return np.asarray(im.convert("RGBA" if "A" in im.getbands() else "RGB"))
+
+    @property
+    def extension(self) -> str:
+        """File extension matching the MIME type, with the dot."""
+        return ".jpg" if self.mime_type == "image/jpeg" else ".png"
+
+
+# glTF sampler enums (glTF 2.0 spec, 5.26 "sampler").
+REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
+NEAREST, LINEAR = 9728, 9729
+LINEAR_MIPMAP_LINEAR = 9987
+
+
+@dataclass(frozen=True)
+class Sampler:
+    """How a texture is sampled: wrap per axis and filters, as glTF enums.
+
+    ``min_filter``/``mag_filter`` may be None (viewer's choice).
+    """
+
+    wrap_s: int = REPEAT
+    wrap_t: int = REPEAT
+    mag_filter: int | None = LINEAR
+    min_filter: int | None = LINEAR_MIPMAP_LINEAR
+
+
+@dataclass(frozen=True)
+class TextureTransform:
+    """KHR_texture_transform: ``uv' = T(offset) R(rotation) S(scale) uv`` in glTF's
+    top-left UV space; ``rotation`` in radians, counter-clockwise in that space."""
+
+    offset: tuple[float, float] = (0.0, 0.0)
+    rotation: float = 0.0
+    scale: tuple[float, float] = (1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Material:
+    """A PBR base colour: a linear RGBA factor and an optional texture.
+
+    ``texcoord`` is the index of the UV set the texture is mapped with.
+    """
+
+    name: str = "material"
+    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    texture: Image | None = None
+    texcoord: int = 0
+    sampler: Sampler = Sampler()
+    transform: TextureTransform | None = None
+    metallic: float = 0.0
+    roughness: float = 1.0
+
+
+@dataclass(frozen=True)
+class UVSet:
+    """Corner texture coordinates.
+
+    Attributes
+    ----------
+    UV : (k, 2) float64
+        Coordinates, origin bottom-left.
+    FUV : (m, 3) int64
+        Corner ``j`` of face ``i`` has coordinates ``UV[FUV[i, j]]``.
+    """
+
+    UV: np.ndarray
+    FUV: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, "UV", frozen_array(self.UV, np.float64, (2,), "UV"))
+        object.__setattr__(self, "FUV", frozen_array(self.FUV, np.int64, (3,), "FUV"))
+        _check_indices(self.FUV, len(self.UV), "FUV", "UV")
+        _check_finite(self.UV, "UV")
+
+    def corners(self) -> np.ndarray:
+        """(m, 3, 2) float64: the UV of every face corner."""
+        return self.UV[self.FUV]
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A triangle mesh with any number of UV sets, normals and materials.
+
+    Attributes
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    uv_sets : tuple of UVSet, each with ``FUV.shape == F.shape``
+    N : (p, 3) float64 or None
+        Normals, indexed per corner by ``FN``.
+    FN : (m, 3) int64 or None
+    materials : tuple of Material
+    FM : (m,) int64 or None
+        Material of each face; None means material 0 (if any) everywhere.
+    name : str
+    source : str or None
+        The file the mesh was read from.
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    uv_sets: tuple[UVSet, ...] = ()
+    N: np.ndarray | None = None
+    FN: np.ndarray | None = None
+    materials: tuple[Material, ...] = ()
+    FM: np.ndarray | None = None
+    name: str = ""
+    source: str | None = None  # file it was read from, if any
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "V", frozen_array(self.V, np.float64, (3,), "V"))
+        set_(self, "F", frozen_array(self.F, np.int64, (3,), "F"))
+        _check_finite(self.V, "vertex positions")
+        _check_indices(self.F, len(self.V), "F", "V")
+        m = len(self.F)
+        set_(self, "uv_sets", tuple(self.uv_sets))
+        for i, uvs in enumerate(self.uv_sets):
+            if uvs.FUV.shape[0] != m:
+                raise MeshDataError(f"UV set {i} has {uvs.FUV.shape[0]} faces, mesh has {m}")
+        if (self.N is None) != (self.FN is None):
+            raise MeshDataError("N and FN must be given together")
+        if self.N is not None:
+            set_(self, "N", frozen_array(self.N, np.float64, (3,), "N"))
+            set_(self, "FN", frozen_array(self.FN, np.int64, (3,), "FN"))
+            if self.FN.shape[0] != m:
+                raise MeshDataError(f"FN has {self.FN.shape[0]} faces, mesh has {m}")
+            _check_indices(self.FN, len(self.N), "FN", "N")
+            _check_finite(self.N, "normals")
+        set_(self, "materials", tuple(self.materials))
+        if self.FM is not None:
+            set_(self, "FM", frozen_array(self.FM, np.int64, (), "FM"))
+            if self.FM.shape[0] != m:
+                raise MeshDataError(f"FM has {self.FM.shape[0]} faces, mesh has {m}")
+            _check_indices(self.FM, len(self.materials), "FM", "materials")
+
+    @property
+    def face_materials(self) -> np.ndarray:
+        """(m,) int64 material index of every face (zeros when FM is None)."""
+        if self.FM is not None:
+            return self.FM
+        return np.zeros(len(self.F), dtype=np.int64)
+
+    def uv(self, index: int = 0) -> UVSet:
+        """The UV set ``index``, with an error a user can act on if it is missing."""
+        if not self.uv_sets:
+            raise MeshDataError(
+                f"{self.name or 'mesh'} has no UVs: make some with `uvtool project` or `uvtool unwrap`"
+            )
+        if not 0 <= index < len(self.uv_sets):
+            raise MeshDataError(
+                f"{self.name or 'mesh'} has {len(self.uv_sets)} UV set(s); there is no UV set {index}"
+            )
+        return self.uv_sets[index]
+
+    def replace(self, **changes) -> "Mesh":
+        """A copy with some fields changed (the arrays are shared, not copied)."""
+        return dataclasses.replace(self, **changes)
+
+
+def _check_indices(idx: np.ndarray, n: int, what: str, into: str) -> None:
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        bad = int(np.count_nonzero((idx < 0) | (idx >= n)))
+        raise MeshDataError(f"{bad} index(es) in {what} fall outside the {n} entries of {into}")
+
+
+def _check_finite(a: np.ndarray, what: str) -> None:
+    if a.size and not np.isfinite(a).all():
+        bad = int(np.count_nonzero(~np.isfinite(a).all(axis=1)))
+        raise MeshDataError(f"{bad} {what} are NaN or infinite")

@@ -1,0 +1,142 @@
+"""Seams: edges whose two faces disagree on their UV corners, and the vertex
+split that makes a mesh ready for per-vertex attributes (glTF, GPUs).
+
+After :func:`split_vertices`, output vertex ``i`` copies source vertex
+``vmap[i]`` (``V2 = V[vmap]``) and every attribute index array maps through
+its own ``amap``: ``UV2 = UV[amaps[0]]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .topology import edge_topology, face_components, unique_rows, weld_exact
+
+__all__ = ["Split", "split_vertices", "Charts", "uv_charts"]
+
+
+@dataclass(frozen=True)
+class Split:
+    """Result of :func:`split_vertices`.
+
+    Attributes
+    ----------
+    vmap : (n2,) int64
+        Source vertex of every output vertex, ascending.
+    F2 : (m, 3) int64
+        Faces over the output vertices.
+    amaps : tuple of (n2,) int64
+        For each attribute index array passed in, the attribute row of every
+        output vertex.
+    """
+
+    vmap: np.ndarray
+    F2: np.ndarray
+    amaps: tuple[np.ndarray, ...]
+
+
+def split_vertices(F: np.ndarray, *attribute_faces: np.ndarray) -> Split:
+    """Give every distinct corner tuple ``(vertex, attr_1, ..., attr_k)`` its own vertex.
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+        Position indices.
+    *attribute_faces : (m, 3) int64
+        Index arrays of per-corner attributes (``FUV``, ``FN``, ...).
+
+    Returns
+    -------
+    Split
+        Output vertices are ordered by source vertex, then by first use, so a
+        mesh whose attributes are already per vertex (``FUV == F``) and whose
+        vertices are all used comes back unchanged (``vmap == arange(n)``).
+
+    Examples
+    --------
+    >>> F = np.array([[0, 1, 2], [2, 1, 3]])
+    >>> FUV = np.array([[0, 1, 2], [4, 1, 3]])  # vertex 2 has two UVs
+    >>> s = split_vertices(F, FUV)
+    >>> s.vmap.tolist(), s.amaps[0].tolist()
+    ([0, 1, 2, 2, 3], [0, 1, 2, 4, 3])
+    """
+    F = np.asarray(F, dtype=np.int64)
+    keys = np.stack([F.ravel()] + [np.asarray(a, dtype=np.int64).ravel() for a in attribute_faces], axis=1)
+    first, inverse = unique_rows(keys)
+    # unique_rows orders by (vertex, attributes); reorder ties by first use.
+    rank = np.lexsort((first, keys[first, 0]))
+    new_index = np.empty(len(first), dtype=np.int64)
+    new_index[rank] = np.arange(len(first))
+    reps = first[rank]
+    F2 = new_index[inverse].reshape(F.shape)
+    amaps = tuple(keys[reps, 1 + k] for k in range(len(attribute_faces)))
+    return Split(vmap=keys[reps, 0], F2=F2, amaps=amaps)
+
+
+@dataclass(frozen=True)
+class Charts:
+    """UV charts and seams of one UV set, on welded positions and welded UVs.
+
+    Attributes
+    ----------
+    count : int
+    labels : (m,) int64
+        Chart of every face. Two faces are in one chart when they are joined
+        through edges on which both carry the same UV values at both ends.
+    seam_edges : (s, 2) int64
+        Seams as pairs of welded vertices (indices into ``V[weld_first]``):
+        edges with two or more faces that disagree on the edge's UV corners.
+    weld_first : (w,) int64
+        One source vertex for every welded position.
+    weld : (n,) int64
+        Welded index of every source vertex.
+    """
+
+    count: int
+    labels: np.ndarray
+    seam_edges: np.ndarray
+    weld_first: np.ndarray
+    weld: np.ndarray
+
+
+def uv_charts(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray) -> Charts:
+    """Find the charts and seam edges of a UV set.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    UV : (k, 2) float64
+    FUV : (m, 3) int64
+
+    Returns
+    -------
+    Charts
+
+    Notes
+    -----
+    Positions and UVs are welded when exactly equal, so a file that stores a
+    separate vertex per corner (glTF, STL) gives the same charts as one that
+    shares vertices (OBJ).
+    """
+    weld_first, weld = weld_exact(V)
+    _, uv_weld = weld_exact(UV)
+    Fw = weld[F]
+    Tw = uv_weld[FUV]
+    et = edge_topology(Fw)
+    a, b = Fw.ravel(), np.roll(Fw, -1, axis=1).ravel()
+    p, q = Tw.ravel(), np.roll(Tw, -1, axis=1).ravel()
+    # UV pair in the edge's canonical vertex order (smaller vertex first).
+    swap = a > b
+    lo = np.where(swap, q, p)
+    hi = np.where(swap, p, q)
+    h0 = et.he_first
+    agree = (lo == lo[h0]) & (hi == hi[h0])
+    degenerate = a == b  # an edge (a, a) has no order: compare as a set
+    agree |= degenerate & (np.minimum(p, q) == np.minimum(p, q)[h0]) & (np.maximum(p, q) == np.maximum(p, q)[h0])
+    count, labels = face_components(len(F), et, joins=agree)
+    seam = np.zeros(len(et.edges), dtype=bool)
+    seam[et.he_edge[~agree]] = True
+    return Charts(count, labels, et.edges[seam], weld_first, weld)

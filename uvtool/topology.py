@@ -1,0 +1,327 @@
+"""Combinatorics of triangle meshes: edges, components, boundaries, defects.
+
+Everything here is vectorised over half-edges. Half-edge ``h = 3 * f + j`` of
+face ``f`` runs from ``F[f, j]`` to ``F[f, (j + 1) % 3]``.
+
+Topology is computed on *welded* positions (:func:`weld_exact`): files that
+store a separate vertex per UV corner (glTF, STL) then describe the same
+surface as files that share vertices (OBJ), and a UV seam is an edge whose two
+faces disagree on their UV corners rather than a boundary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+__all__ = [
+    "weld_exact",
+    "unique_rows",
+    "EdgeTopology",
+    "edge_topology",
+    "face_components",
+    "Topology",
+    "topology",
+    "double_areas",
+]
+
+
+def unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unique rows of a non-negative integer array, in order of the first column.
+
+    Parameters
+    ----------
+    keys : (r, c) int64, non-negative
+
+    Returns
+    -------
+    first : (u,) int64
+        Index of one representative row of each unique row, sorted so that the
+        unique rows are in lexicographic order.
+    inverse : (r,) int64
+        ``keys[first][inverse] == keys``.
+    """
+    keys = np.asarray(keys, dtype=np.int64)
+    if keys.ndim == 1:
+        keys = keys[:, None]
+    r = len(keys)
+    if r == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    span = keys.max(axis=0).astype(object) + 1
+    total = 1
+    for s in span:
+        total *= int(s)
+    if total < 2**62:
+        # Mixed-radix packing into one int64: a 1-D sort is much faster than a
+        # lexsort over columns.
+        packed = np.zeros(r, dtype=np.int64)
+        for col, s in zip(keys.T, span):
+            packed = packed * int(s) + col
+        order = np.argsort(packed, kind="stable")
+        sorted_keys = packed[order]
+        new = np.empty(r, dtype=bool)
+        new[0] = True
+        np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
+    else:
+        order = np.lexsort(keys.T[::-1])
+        sk = keys[order]
+        new = np.empty(r, dtype=bool)
+        new[0] = True
+        new[1:] = (sk[1:] != sk[:-1]).any(axis=1)
+    group = np.cumsum(new) - 1
+    inverse = np.empty(r, dtype=np.int64)
+    inverse[order] = group
+    return order[new], inverse
+
+
+def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge rows with exactly equal coordinates.
+
+    Parameters
+    ----------
+    X : (n, d) float64
+
+    Returns
+    -------
+    first : (u,) int64
+        Index of one representative of each distinct row.
+    inverse : (n,) int64
+        Welded index of every row: ``X[first][inverse] == X``.
+    """
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    if len(X) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    X = X + 0.0  # fold -0.0 into 0.0 so that they weld
+    rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    return first.astype(np.int64), inverse.astype(np.int64).ravel()
+
+
+def double_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Twice the area of every face.
+
+    Parameters
+    ----------
+    V : (n, 2) or (n, 3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    (m,) float64, signed for 2-D input (counter-clockwise positive).
+    """
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    e1, e2 = b - a, c - a
+    if V.shape[1] == 2:
+        return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return np.linalg.norm(np.cross(e1, e2), axis=1)
+
+
+@dataclass(frozen=True)
+class EdgeTopology:
+    """Undirected edges and how the half-edges of ``F`` use them.
+
+    Attributes
+    ----------
+    edges : (e, 2) int64
+        Vertex pairs, ``edges[:, 0] < edges[:, 1]``, sorted.
+    he_edge : (3m,) int64
+        Edge of every half-edge.
+    he_order : (3m,) int64
+        Half-edges sorted by edge (stable), so the half-edges of edge ``k`` are
+        ``he_order[start[k]:start[k] + count[k]]``.
+    start : (e,) int64
+    count : (e,) int64
+        Number of faces on each edge: 1 boundary, 2 manifold, >2 non-manifold.
+    """
+
+    edges: np.ndarray
+    he_edge: np.ndarray
+    he_order: np.ndarray
+    start: np.ndarray
+    count: np.ndarray
+
+    @property
+    def he_first(self) -> np.ndarray:
+        """(3m,) int64: the first half-edge (in ``he_order``) of each half-edge's edge."""
+        return self.he_order[self.start[self.he_edge]]
+
+
+def edge_topology(F: np.ndarray) -> EdgeTopology:
+    """Build :class:`EdgeTopology` for faces ``F`` (m, 3) int64.
+
+    Faces with a repeated vertex contribute their degenerate edges ``(a, a)``
+    as well; callers that want a clean surface drop such faces first.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    src = F.ravel()
+    dst = np.roll(F, -1, axis=1).ravel()
+    pairs = np.stack([np.minimum(src, dst), np.maximum(src, dst)], axis=1)
+    first, he_edge = unique_rows(pairs)
+    edges = pairs[first]
+    he_order = np.argsort(he_edge, kind="stable")
+    count = np.bincount(he_edge, minlength=len(edges)).astype(np.int64)
+    start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
+    return EdgeTopology(edges, he_edge, he_order, start, count)
+
+
+def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -> tuple[int, np.ndarray]:
+    """Connected components of faces joined across shared edges.
+
+    Parameters
+    ----------
+    m : int
+        Number of faces.
+    et : EdgeTopology
+    joins : (3m,) bool, optional
+        Whether half-edge ``h`` joins its face to the face of the first
+        half-edge of the same edge; default: all do.
+
+    Returns
+    -------
+    count : int
+    labels : (m,) int64
+    """
+    if m == 0:
+        return 0, np.zeros(0, np.int64)
+    he = np.arange(3 * m)
+    keep = he != et.he_first
+    if joins is not None:
+        keep &= joins
+    a = he[keep] // 3
+    b = et.he_first[keep] // 3
+    graph = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(m, m))
+    n, labels = connected_components(graph, directed=False)
+    return int(n), labels.astype(np.int64)
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Counts that describe a mesh's surface, computed on welded positions."""
+
+    vertices: int  # distinct positions used by faces
+    edges: int
+    faces: int
+    components: int  # edge-connected
+    euler_characteristic: int
+    genus: int | None  # only for manifold, consistently oriented meshes
+    boundary_loops: int
+    boundary_edges: int
+    non_manifold_edges: int
+    non_manifold_vertices: int
+    orientation_conflicts: int
+    degenerate_faces: int
+    duplicate_faces: int
+    unreferenced_vertices: int
+
+
+def topology(V: np.ndarray, F: np.ndarray, rel_area_tol: float = 1e-12) -> Topology:
+    """Compute :class:`Topology` of the mesh ``(V, F)``.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    rel_area_tol : float
+        A face is degenerate if it repeats a (welded) vertex or its area is at
+        most ``rel_area_tol * diag**2`` (``diag``: bounding-box diagonal).
+
+    Notes
+    -----
+    Faces that repeat a welded vertex are left out of the surface counts
+    (vertices, edges, components, Euler characteristic), as they have no area
+    and no proper edges. ``genus`` is ``(2 C - chi - b) / 2`` and is given only
+    when there are no non-manifold edges or vertices and no orientation
+    conflicts.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    first, weld = weld_exact(V)
+    Fw = weld[F] if len(F) else F.reshape(0, 3)
+    repeated = (Fw[:, 0] == Fw[:, 1]) | (Fw[:, 1] == Fw[:, 2]) | (Fw[:, 2] == Fw[:, 0])
+    diag = float(np.linalg.norm(V.max(0) - V.min(0))) if len(V) else 0.0
+    tiny = double_areas(V, F) <= 2 * rel_area_tol * diag**2 if len(F) else np.zeros(0, bool)
+    degenerate = int(np.count_nonzero(repeated | tiny))
+    used_all = np.unique(F) if len(F) else np.zeros(0, np.int64)
+    Fs = Fw[~repeated]
+    m = len(Fs)
+    dup_faces = m - len(unique_rows(np.sort(Fs, axis=1))[0]) if m else 0
+
+    et = edge_topology(Fs)
+    n_used = len(np.unique(Fs)) if m else 0
+    n_comp, _ = face_components(m, et)
+    chi = n_used - len(et.edges) + m
+
+    boundary = et.count == 1
+    nm_edges = int(np.count_nonzero(et.count > 2))
+    b_loops = _count_loops(et.edges[boundary])
+
+    # Orientation: an edge with exactly two faces must be traversed in opposite directions.
+    src = Fs.ravel()
+    he_first = et.he_first
+    same_dir = src == src[he_first]
+    two = et.count[et.he_edge] == 2
+    conflicts = int(np.count_nonzero(two & same_dir & (np.arange(3 * m) != he_first)))
+
+    nm_vertices = _non_manifold_vertices(Fs, et)
+    manifold = nm_edges == 0 and nm_vertices == 0 and conflicts == 0
+    genus = None
+    if manifold and m:
+        g2 = 2 * n_comp - chi - b_loops
+        genus = g2 // 2 if g2 % 2 == 0 and g2 >= 0 else None
+    return Topology(
+        vertices=n_used,
+        edges=len(et.edges),
+        faces=len(F),
+        components=n_comp,
+        euler_characteristic=int(chi),
+        genus=genus,
+        boundary_loops=b_loops,
+        boundary_edges=int(np.count_nonzero(boundary)),
+        non_manifold_edges=nm_edges,
+        non_manifold_vertices=nm_vertices,
+        orientation_conflicts=conflicts,
+        degenerate_faces=degenerate,
+        duplicate_faces=int(dup_faces),
+        unreferenced_vertices=int(len(V) - len(used_all)),
+    )
+
+
+def _count_loops(edges: np.ndarray) -> int:
+    """Connected components of the graph formed by ``edges`` (e, 2)."""
+    if len(edges) == 0:
+        return 0
+    verts, inv = np.unique(edges, return_inverse=True)
+    inv = inv.reshape(-1, 2)
+    g = sp.coo_matrix((np.ones(len(inv), np.int8), (inv[:, 0], inv[:, 1])), shape=(len(verts),) * 2)
+    return int(connected_components(g, directed=False)[0])
+
+
+def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
+    """Vertices whose incident faces form two or more fans.
+
+    A fan is a set of the vertex's corners connected through edges that two or
+    more faces share (every such face is joined to the edge's first face).
+    """
+    m = len(F)
+    if m == 0:
+        return 0
+    he = np.arange(3 * m)
+    h0 = et.he_first
+    keep = he != h0
+    he, h0 = he[keep], h0[keep]
+    start = he  # corner index of a half-edge's start vertex is the half-edge index
+    end = (he // 3) * 3 + (he % 3 + 1) % 3
+    start0 = h0
+    end0 = (h0 // 3) * 3 + (h0 % 3 + 1) % 3
+    corner_v = F.ravel()
+    same = corner_v[start] == corner_v[start0]
+    a = np.concatenate([start, end])
+    b = np.concatenate([np.where(same, start0, end0), np.where(same, end0, start0)])
+    g = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(3 * m, 3 * m))
+    _, fan = connected_components(g, directed=False)
+    fans = unique_rows(np.stack([corner_v, fan], axis=1))[0]
+    per_vertex = np.bincount(corner_v[fans])
+    return int(np.count_nonzero(per_vertex > 1))
