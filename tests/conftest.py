@@ -1,0 +1,103 @@
+"""Shared fixtures: the third-party corpus, hand-made meshes, the glTF validator."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uvtool import Mesh, UVSet
+
+ROOT = Path(__file__).resolve().parent.parent
+CORPUS = ROOT.parent / "shared" / "corpus"
+DATA = ROOT / "data"
+VALIDATOR = ROOT / "tests" / "js" / "validate_gltf.mjs"
+IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+
+def _need(condition: bool, reason: str):
+    """Skip locally, fail in CI: CI installs everything the tests need."""
+    if not condition:
+        if IN_CI:
+            pytest.fail(reason + " (CI must provide it: see .ci/run)")
+        pytest.skip(reason)
+
+
+@pytest.fixture(scope="session")
+def corpus() -> Path:
+    _need(CORPUS.is_dir(), f"corpus not found at {CORPUS}")
+    return CORPUS
+
+
+def corpus_manifest() -> dict[str, dict]:
+    path = CORPUS / "MANIFEST.tsv"
+    if not path.exists():
+        return {}
+    with open(path, newline="") as fh:
+        return {r["file"]: r for r in csv.DictReader(fh, delimiter="\t")}
+
+
+MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+
+def corpus_meshes() -> list[str]:
+    if not CORPUS.is_dir():
+        return []
+    return sorted(p.name for p in CORPUS.iterdir() if p.suffix.lower() in MESH_EXTENSIONS)
+
+
+@pytest.fixture(scope="session")
+def validate_gltf():
+    """``validate_gltf(*paths) -> list of reports`` using the Khronos glTF-Validator."""
+    node = shutil.which("node")
+    _need(node is not None, "node is not installed")
+    _need((ROOT / "tests/js/node_modules/gltf-validator").is_dir(), "gltf-validator not installed (make node-tools)")
+
+    def run(*paths):
+        out = subprocess.run([node, str(VALIDATOR), *map(str, paths)], capture_output=True, text=True, check=True)
+        return [json.loads(line) for line in out.stdout.splitlines()]
+
+    return run
+
+
+def assert_valid_gltf(reports):
+    for r in reports:
+        assert r["errors"] == 0 and r["warnings"] == 0, r
+
+
+@pytest.fixture
+def square() -> Mesh:
+    """Unit square in the z=0 plane, two triangles, identity UVs."""
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=float)
+    F = np.array([[0, 1, 2], [0, 2, 3]])
+    return Mesh(V, F, (UVSet(V[:, :2].copy(), F),), name="square")
+
+
+@pytest.fixture
+def cube() -> Mesh:
+    """Unit cube, 12 outward-facing triangles; side s fills cell (s % 3, s // 3) of a
+    3x2 atlas with a margin, so there are 6 charts and 24 distinct (position, UV) corners."""
+    V = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+    F = np.array([[q[0], q[1], q[2]] for q in quads] + [[q[0], q[2], q[3]] for q in quads])
+    corner = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    UV = np.vstack([(0.1 + 0.8 * corner + [s % 3, s // 3]) / [3, 2] for s in range(6)])
+    base = 4 * np.arange(6)[:, None]
+    FUV = np.vstack([base + [0, 1, 2], base + [0, 2, 3]])
+    return Mesh(V, F, (UVSet(UV, FUV),), name="cube")
+
+
+def random_mesh(seed: int, n: int = 60, m: int = 120) -> Mesh:
+    """Random triangles over random vertices, with random corner UVs (a soup of seams)."""
+    rng = np.random.default_rng(seed)
+    V = rng.normal(size=(n, 3))
+    F = np.array([rng.choice(n, 3, replace=False) for _ in range(m)])
+    UV = rng.random((n + 20, 2))
+    FUV = rng.integers(0, len(UV), size=(m, 3))
+    return Mesh(V, F, (UVSet(UV, FUV),), name=f"random{seed}")

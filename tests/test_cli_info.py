@@ -1,0 +1,92 @@
+"""`uvtool info`: table and JSON output, every corpus file, errors and exit codes."""
+
+import json
+
+import jsonschema
+import pytest
+from click.testing import CliRunner
+
+from uvtool.cli.main import cli
+from uvtool.schemas import load_schema
+
+from conftest import CORPUS, corpus_meshes
+
+
+def run(*args, input=None):
+    return CliRunner().invoke(cli, list(args), input=input)
+
+
+def test_version_and_help():
+    r = run("--version")
+    assert r.exit_code == 0 and "uvtool, version" in r.stdout
+    r = run("--help")
+    assert r.exit_code == 0 and "Exit codes" in r.stdout
+    r = run("info", "--help")
+    assert r.exit_code == 0 and "Examples" in r.stdout
+
+
+def test_info_json_of_the_cube(tmp_path, cube):
+    from uvtool.io import write_mesh
+
+    write_mesh(cube, str(tmp_path / "cube.obj"))
+    r = run("info", str(tmp_path / "cube.obj"), "--json")
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    jsonschema.validate(info, load_schema("info"))
+    assert info["schema_version"] == "1.0"
+    assert info["mesh"]["faces"] == 12 and info["mesh"]["genus"] == 0
+    assert info["uv_sets"][0]["charts"] == 6 and info["uv_sets"][0]["seam_edges"] == 12
+    assert info["uv_sets"][0]["inside_unit_square"] is True
+
+
+def test_info_table(tmp_path, square):
+    from uvtool.io import write_mesh
+
+    write_mesh(square, str(tmp_path / "sq.obj"))
+    r = run("info", str(tmp_path / "sq.obj"))
+    assert r.exit_code == 0
+    assert "boundary loops" in r.stdout and "UV set 0" in r.stdout and "1 charts" in r.stdout
+
+
+def test_stdin_needs_format_and_works_with_it(tmp_path, square):
+    from uvtool.io import write_mesh
+
+    write_mesh(square, str(tmp_path / "sq.obj"))
+    data = (tmp_path / "sq.obj").read_bytes()
+    r = run("info", "-", input=data)
+    assert r.exit_code == 1 and "needs --format" in r.stderr
+    r = run("info", "-", "--format", "obj", "--json", input=data)
+    assert r.exit_code == 0 and json.loads(r.stdout)["mesh"]["faces"] == 2
+
+
+def test_bad_input_exit_1_without_traceback(tmp_path):
+    (tmp_path / "bad.obj").write_text("v 1 2\nf 1 2 3\n")
+    r = run("info", str(tmp_path / "bad.obj"))
+    assert r.exit_code == 1
+    assert r.stderr.startswith("Error: ") and "bad.obj" in r.stderr
+    assert "Traceback" not in r.output
+
+
+def test_debug_shows_traceback(tmp_path):
+    (tmp_path / "bad.obj").write_text("garbage\n")
+    r = run("--debug", "info", str(tmp_path / "bad.obj"))
+    assert r.exit_code == 1 and "Traceback" in r.stderr
+
+
+def test_usage_error_exit_2():
+    r = run("info")
+    assert r.exit_code == 2 and "Missing argument" in r.stderr
+    r = run("info", "x.obj", "--no-such-option")
+    assert r.exit_code == 2
+
+
+@pytest.mark.parametrize("name", corpus_meshes())
+def test_every_corpus_file_loads_or_fails_cleanly(name, corpus):
+    r = run("info", str(CORPUS / name), "--json")
+    assert "Traceback" not in r.output
+    if r.exit_code == 0:
+        info = json.loads(r.stdout)
+        jsonschema.validate(info, load_schema("info"))
+        assert info["mesh"]["faces"] > 0
+    else:
+        assert r.exit_code == 1 and r.stderr.startswith("Error: ") and name in r.stderr

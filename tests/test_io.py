@@ -1,0 +1,107 @@
+"""The I/O front door: formats, sniffing, atomic writes, protected inputs, PLY/STL/OFF."""
+
+import os
+
+import numpy as np
+import pytest
+
+from uvtool import MeshReadError, MeshWriteError
+from uvtool.io import read_mesh, write_mesh
+
+
+def test_unsupported_and_missing(tmp_path):
+    with pytest.raises(MeshReadError, match=r"unsupported extension '\.xyz'"):
+        read_mesh(str(tmp_path / "a.xyz"))
+    with pytest.raises(MeshReadError, match="cannot read"):
+        read_mesh(str(tmp_path / "missing.obj"))
+    with pytest.raises(MeshReadError, match="is a directory"):
+        read_mesh(_dir_named(tmp_path, "d.obj"))
+
+
+def _dir_named(tmp_path, name):
+    d = tmp_path / name
+    d.mkdir()
+    return str(d)
+
+
+def test_wrong_extension_is_named(tmp_path, square):
+    write_mesh(square, str(tmp_path / "sq.glb"))
+    os.rename(tmp_path / "sq.glb", tmp_path / "sq.obj")
+    with pytest.raises(MeshReadError, match="look like GLB, not OBJ"):
+        read_mesh(str(tmp_path / "sq.obj"))
+    (tmp_path / "p.stl").write_text("ply\nformat ascii 1.0\n")
+    with pytest.raises(MeshReadError, match="look like PLY"):
+        read_mesh(str(tmp_path / "p.stl"))
+
+
+@pytest.mark.parametrize("ext", ["ply", "stl", "off"])
+def test_garbage_trimesh_formats(tmp_path, ext):
+    p = tmp_path / f"g.{ext}"
+    p.write_bytes(b"\x01\x02garbage" * 3)
+    with pytest.raises(MeshReadError, match="g." + ext):
+        read_mesh(str(p))
+
+
+def test_ply_stl_off_read_without_merging(tmp_path):
+    (tmp_path / "t.off").write_text("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n")
+    m = read_mesh(str(tmp_path / "t.off"))
+    assert m.F.tolist() == [[0, 1, 2], [0, 2, 3]]
+    (tmp_path / "t.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+        "property float s\nproperty float t\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        "0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n"
+    )
+    m = read_mesh(str(tmp_path / "t.ply"))
+    assert m.uv_sets and m.uv_sets[0].UV.tolist() == [[0, 0], [1, 0], [0, 1]]
+    (tmp_path / "t.stl").write_text("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                                     "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n")
+    assert len(read_mesh(str(tmp_path / "t.stl")).F) == 1
+
+
+def test_nan_in_ply_is_an_error(tmp_path):
+    (tmp_path / "n.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+        "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 nan\n1 0 0\n0 1 0\n3 0 1 2\n"
+    )
+    with pytest.raises(MeshReadError, match="NaN"):
+        read_mesh(str(tmp_path / "n.ply"))
+
+
+def test_writes_are_atomic_and_never_overwrite_inputs(tmp_path, square):
+    src = tmp_path / "sq.obj"
+    write_mesh(square, str(src))
+    m = read_mesh(str(src))
+    before = src.read_bytes()
+    with pytest.raises(MeshWriteError, match="refusing to overwrite input"):
+        write_mesh(m, str(src))
+    assert src.read_bytes() == before
+    write_mesh(m, str(tmp_path / "out.glb"))
+    assert sorted(os.listdir(tmp_path)) == ["out.glb", "sq.obj"]  # no temporary files left
+
+
+def test_failed_write_leaves_nothing(tmp_path, square, monkeypatch):
+    import uvtool.io as uio
+
+    def boom(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(uio.os, "replace", boom)
+    with pytest.raises(MeshWriteError, match="No space left"):
+        write_mesh(square, str(tmp_path / "x.glb"))
+    assert os.listdir(tmp_path) == []
+
+
+def test_bad_output_paths(tmp_path, square):
+    with pytest.raises(MeshWriteError, match="does not exist"):
+        write_mesh(square, str(tmp_path / "nope" / "x.glb"))
+    with pytest.raises(MeshWriteError, match="cannot write '.stl'"):
+        write_mesh(square, str(tmp_path / "x.stl"))
+
+
+def test_obj_bakes_texture_transform_into_uvs(tmp_path, square):
+    from uvtool import Material, TextureTransform
+
+    mesh = square.replace(materials=(Material(transform=TextureTransform(offset=(0.5, 0.0))),))
+    write_mesh(mesh, str(tmp_path / "t.obj"))
+    back = read_mesh(str(tmp_path / "t.obj"))
+    np.testing.assert_allclose(back.uv_sets[0].UV, square.uv_sets[0].UV + [0.5, 0.0])

@@ -1,0 +1,133 @@
+"""Topology on hand-made meshes with known answers, then on the corpus against its MANIFEST."""
+
+import re
+
+import numpy as np
+import pytest
+
+from uvtool.io import read_mesh
+from uvtool.topology import edge_topology, face_components, topology, unique_rows, weld_exact
+
+from conftest import CORPUS, corpus_manifest
+
+TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+TET_F = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+
+
+def torus(n=8, k=6):
+    i, j = np.meshgrid(np.arange(n), np.arange(k), indexing="ij")
+    a, b = 2 * np.pi * i / n, 2 * np.pi * j / k
+    V = np.stack([(2 + np.cos(b)) * np.cos(a), (2 + np.cos(b)) * np.sin(a), np.sin(b)], -1).reshape(-1, 3)
+    idx = lambda p, q: (p % n) * k + (q % k)  # noqa: E731
+    F = []
+    for p in range(n):
+        for q in range(k):
+            F += [[idx(p, q), idx(p + 1, q), idx(p + 1, q + 1)], [idx(p, q), idx(p + 1, q + 1), idx(p, q + 1)]]
+    return V, np.array(F)
+
+
+def test_single_triangle():
+    t = topology(TET_V[:3], np.array([[0, 1, 2]]))
+    assert (t.vertices, t.edges, t.faces, t.components) == (3, 3, 1, 1)
+    assert t.euler_characteristic == 1 and t.boundary_loops == 1 and t.genus == 0
+
+
+def test_tetrahedron_is_a_sphere():
+    t = topology(TET_V, TET_F)
+    assert (t.euler_characteristic, t.genus, t.boundary_loops) == (2, 0, 0)
+    assert t.non_manifold_edges == t.non_manifold_vertices == t.orientation_conflicts == 0
+
+
+def test_torus_has_genus_one():
+    V, F = torus()
+    t = topology(V, F)
+    assert t.euler_characteristic == 0 and t.genus == 1
+
+
+def test_flipped_face_is_an_orientation_conflict():
+    F = TET_F.copy()
+    F[0] = F[0, ::-1]
+    t = topology(TET_V, F)
+    assert t.orientation_conflicts == 3 and t.genus is None
+
+
+def test_three_faces_on_one_edge_is_non_manifold():
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], dtype=float)
+    F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    t = topology(V, F)
+    assert t.non_manifold_edges == 1 and t.genus is None
+
+
+def test_two_tetrahedra_sharing_a_vertex():
+    V = np.vstack([TET_V, TET_V[1:] * -1])
+    F2 = np.where(TET_F == 0, 0, TET_F + 3)[:, ::-1]
+    t = topology(V, np.vstack([TET_F, F2]))
+    assert t.non_manifold_vertices == 1 and t.components == 2
+
+
+def test_degenerate_and_duplicate_faces():
+    V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], dtype=float)
+    F = np.array([[0, 1, 2], [0, 1, 3], [3, 1, 0], [0, 0, 3]])
+    t = topology(V, F)
+    assert t.degenerate_faces == 2  # collinear (0,1,2) and repeated vertex (0,0,3)
+    assert t.duplicate_faces == 1  # (3,1,0) repeats (0,1,3)
+
+
+def test_welding_makes_split_vertices_one_surface():
+    # A tetrahedron stored glTF-style: three vertices per face.
+    V = TET_V[TET_F.ravel()]
+    F = np.arange(12).reshape(4, 3)
+    t = topology(V, F)
+    assert (t.vertices, t.genus, t.boundary_loops) == (4, 0, 0)
+
+
+def test_unique_rows_and_weld():
+    keys = np.array([[3, 1], [0, 2], [3, 1], [0, 1]])
+    first, inv = unique_rows(keys)
+    assert keys[first].tolist() == [[0, 1], [0, 2], [3, 1]]
+    assert (keys[first][inv] == keys).all()
+    big = np.array([[2**40, 2**40], [0, 0], [2**40, 2**40]])  # too wide to pack: lexsort path
+    first, inv = unique_rows(big)
+    assert len(first) == 2 and (big[first][inv] == big).all()
+    first, inv = weld_exact(np.array([[0.0, 1.0], [-0.0, 1.0], [1.0, 1.0]]))
+    assert len(first) == 2 and inv[0] == inv[1]
+
+
+def test_face_components_of_two_pieces():
+    F = np.vstack([TET_F, TET_F + 4])
+    n, labels = face_components(len(F), edge_topology(F))
+    assert n == 2 and len(set(labels[:4])) == 1 and labels[0] != labels[4]
+
+
+MANIFEST = corpus_manifest()
+WITH_STATS = [f for f, r in MANIFEST.items() if r["faces"] not in ("", "n/a")]
+
+
+@pytest.mark.parametrize("name", WITH_STATS)
+def test_corpus_topology_matches_manifest(name, corpus):
+    """The MANIFEST's figures were computed independently with trimesh 5.2.5."""
+    row = MANIFEST[name]
+    mesh = read_mesh(str(corpus / name))
+    t = topology(mesh.V, mesh.F)
+    assert t.faces == int(row["faces"])
+    assert t.vertices == int(row["vertices"])
+    assert t.components == int(row["components"])
+    assert t.boundary_loops == int(row["boundary_loops"])
+    genus = re.match(r"g=(\d+)", row["genus-or-euler"])
+    chi = int(re.search(r"chi=(-?\d+)", row["genus-or-euler"]).group(1))
+    assert t.euler_characteristic == chi
+    if genus:
+        assert t.genus == int(genus.group(1))
+    elif re.search("non-manifold|non-orientable|inconsistent", row["genus-or-euler"]):
+        assert t.genus is None
+    notes = row["notes"]
+    for label, field in [
+        ("non-manifold edges", "non_manifold_edges"),
+        ("non-manifold vertices", "non_manifold_vertices"),
+        ("duplicate faces", "duplicate_faces"),
+        ("orientation conflicts \\(2-face edges traversed in the same direction\\)", "orientation_conflicts"),
+        ("zero-area faces", "degenerate_faces"),
+    ]:
+        found = re.search(label + r": (\d+)", notes)
+        if found:
+            assert getattr(t, field) == int(found.group(1)), field
