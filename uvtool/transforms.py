@@ -25,6 +25,8 @@ __all__ = [
     "apply_matrix",
     "affine_matrix",
     "as_texture_transform",
+    "parse_transform",
+    "fit_matrix",
 ]
 
 # Maps uvtool UVs (bottom-left origin) to glTF UVs (top-left origin) and back: its own inverse.
@@ -106,3 +108,64 @@ def as_texture_transform(M: np.ndarray) -> TextureTransform:
     if not np.allclose(khr_matrix(t), G, atol=1e-9 * max(1.0, np.abs(G).max())):
         raise MeshDataError("KHR_texture_transform cannot hold a shear; apply the transform to the UVs instead")
     return t
+
+
+def parse_transform(text: str) -> np.ndarray:
+    """Parse ``--transform``: nine numbers (a 3x3 matrix, row by row, separated
+    by commas or spaces), or ``scale=SX[,SY] offset=OX,OY rotate=DEG`` in any
+    order and subset, composed as ``T(offset) R(rotate) S(scale)``.
+
+    Examples
+    --------
+    >>> parse_transform("scale=10 offset=-4.5,-4.5")[0].tolist()
+    [10.0, 0.0, -4.5]
+    """
+    text = text.strip()
+    if "=" not in text:
+        try:
+            values = [float(t) for t in text.replace(",", " ").split()]
+        except ValueError:
+            values = []
+        if len(values) != 9 or not all(map(math.isfinite, values)):
+            raise MeshDataError(f"--transform needs 9 numbers (a 3x3 matrix) or scale=/offset=/rotate=, got {text!r}")
+        M = np.array(values).reshape(3, 3)
+        if abs(np.linalg.det(M)) < 1e-300:
+            raise MeshDataError("the --transform matrix is singular")
+        return M
+    parts = {"scale": (1.0, 1.0), "offset": (0.0, 0.0), "rotate": (0.0,)}
+    for item in text.split():
+        key, _, value = item.partition("=")
+        if key not in parts:
+            raise MeshDataError(f"unknown --transform part {key!r} (use scale=, offset=, rotate=)")
+        try:
+            nums = tuple(float(x) for x in value.split(","))
+        except ValueError:
+            raise MeshDataError(f"--transform {key}= needs numbers, got {value!r}") from None
+        want = 1 if key == "rotate" else 2
+        if key == "scale" and len(nums) == 1:
+            nums = nums * 2
+        if len(nums) != want or not all(map(math.isfinite, nums)):
+            raise MeshDataError(f"--transform {key}= needs {want} number(s), got {value!r}")
+        parts[key] = nums
+    if 0.0 in parts["scale"]:
+        raise MeshDataError("--transform scale= must not be zero")
+    return affine_matrix(parts["scale"], parts["offset"], parts["rotate"][0])
+
+
+def fit_matrix(UV: np.ndarray) -> np.ndarray:
+    """The similarity that maps the bounding box of ``UV`` (k, 2) into [0,1]^2,
+    keeping the aspect ratio: the longer side spans [0, 1], the shorter one is
+    centred.
+
+    Raises
+    ------
+    MeshDataError
+        If all UVs coincide (nothing to fit).
+    """
+    lo, hi = UV.min(axis=0), UV.max(axis=0)
+    size = float((hi - lo).max())
+    if not size > 0:
+        raise MeshDataError("all UVs coincide: --fit has nothing to scale")
+    s = 1.0 / size
+    offset = -lo * s + (1.0 - (hi - lo) * s) / 2
+    return np.array([[s, 0.0, offset[0]], [0.0, s, offset[1]], [0.0, 0.0, 1.0]])

@@ -71,9 +71,9 @@ def cli(ctx: click.Context, debug: bool):
 
 
 def _register():
-    from . import convert, info
+    from . import convert, info, project, seams
 
-    for module in (info, convert):
+    for module in (info, convert, project, seams):
         cli.add_command(module.command)
 
 

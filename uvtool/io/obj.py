@@ -317,5 +317,5 @@ def format_obj(mesh: Mesh, mtl_name: str | None, texture_names: dict[int, str]) 
 def _rows(tag: str, X: np.ndarray) -> str:
     if not len(X):
         return ""
-    fmt = tag + " %.10g" * X.shape[1] + "\n"
+    fmt = tag + " %r" * X.shape[1] + "\n"  # repr: the shortest text that reads back exactly
     return "".join(fmt % tuple(r) for r in X.tolist())

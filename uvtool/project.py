@@ -1,0 +1,449 @@
+"""Texture coordinates computed from the geometry: planar, projective,
+spherical, cylindrical, cubemap and box projections.
+
+Every method returns a :class:`Projection` holding a corner-based
+:class:`~uvtool.mesh.UVSet`. Where a map is discontinuous (the wrap-around
+meridian of spherical and cylindrical maps, the edges between cube faces)
+the corners on either side get their own UV entries, so no triangle spans a
+cut: that is the vertex duplication along seams (``len(UV)`` exceeds the
+number of vertices by the duplicated ones). ``split=False`` gives the raw
+per-vertex map (``FUV == F``), whose wrap-around triangles fold.
+
+Frames: an axis ``a`` and a reference direction give a right-handed frame
+``(e1, e2, a)``. Defaults: ``y`` is up (glTF's convention); about ``a = y``
+the frame is ``(z, x, y)``, about ``z`` it is ``(x, y, z)``, about ``x`` it is
+``(y, z, x)``. Maps are orientation-preserving on outward-facing surfaces.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cubemap import face_coords, face_of, layout_uv
+from .errors import MeshDataError
+from .mesh import UVSet
+from .topology import double_areas, unique_rows
+
+__all__ = [
+    "METHODS",
+    "Projection",
+    "parse_axis",
+    "planar",
+    "projective",
+    "spherical",
+    "cylindrical",
+    "cubemap",
+    "box",
+    "principal_axes",
+    "default_up",
+]
+
+METHODS = ("planar", "projective", "spherical", "cylindrical", "cubemap", "box")
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class Projection:
+    """A projected UV set and what happened on the way.
+
+    Attributes
+    ----------
+    uv : UVSet
+    params : dict
+        The parameters actually used (axes resolved, centre filled in), JSON-ready.
+    behind_camera : int
+        Projective only: faces with a corner at or behind the camera plane.
+    outside_image : int
+        Projective only: faces with a corner outside the image ([0,1]^2).
+    pole_corners : int
+        Spherical/cylindrical: corners on the axis given their face's longitude.
+    overhang_faces : int
+        Cubemap: faces with a corner outside their face's cell (triangles that
+        cross a cube edge; padding absorbs small overhangs).
+    notes : tuple of str
+        Fallbacks taken, in words.
+    """
+
+    uv: UVSet
+    params: dict
+    behind_camera: int = 0
+    outside_image: int = 0
+    pole_corners: int = 0
+    overhang_faces: int = 0
+    notes: tuple[str, ...] = field(default=())
+
+
+# -- frames -----------------------------------------------------------------------
+
+
+def parse_axis(axis, what: str = "axis") -> np.ndarray:
+    """Unit vector from ``'x'``, ``'-y'``, a 3-sequence, or ``'X,Y,Z'`` text."""
+    if isinstance(axis, str):
+        key = axis.strip().lower()
+        sign = -1.0 if key.startswith("-") else 1.0
+        key = key.lstrip("+-")
+        if key in _AXES:
+            return sign * np.array(_AXES[key])
+        try:
+            axis = [float(t) for t in axis.split(",")]
+        except ValueError:
+            raise MeshDataError(f"{what} must be x, y, z (optionally signed) or X,Y,Z, got {axis!r}") from None
+    a = np.asarray(axis, dtype=np.float64).ravel()
+    if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) == 0:
+        raise MeshDataError(f"{what} must be a finite non-zero 3-vector, got {axis!r}")
+    return a / np.linalg.norm(a)
+
+
+def _frame(axis: np.ndarray, up: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(e1, e2) with (e1, e2, axis) right-handed; ``up`` (if given) becomes e2's direction."""
+    if up is None:
+        # e1 is the coordinate axis after the dominant one, cyclically (about y: z,
+        # about z: x, about x: y), made perpendicular to the axis.
+        ref = np.roll(np.eye(3), -1, axis=0)[int(np.argmax(np.abs(axis)))]
+        e1 = ref - axis * (ref @ axis)
+        e1 /= np.linalg.norm(e1)
+        return e1, np.cross(axis, e1)
+    e2 = up - axis * (up @ axis)
+    if np.linalg.norm(e2) < 1e-9 * max(np.linalg.norm(up), 1e-300):
+        raise MeshDataError("the up direction is parallel to the axis; give another --up")
+    e2 /= np.linalg.norm(e2)
+    return np.cross(e2, axis), e2
+
+
+def default_up(axis: np.ndarray) -> np.ndarray:
+    """+v of a planar view along ``axis``: +y, or -z (+z) looking along +y (-y), so u is +x."""
+    if abs(axis[1]) < 0.99:
+        return np.array([0.0, 1.0, 0.0])
+    return np.array([0.0, 0.0, -math.copysign(1.0, axis[1])])
+
+
+def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Area-weighted principal axes of a surface.
+
+    Returns
+    -------
+    centre : (3,) float64
+        Area-weighted centroid (vertex mean if the area is zero).
+    variances : (3,) float64
+        Ascending.
+    axes : (3, 3) float64
+        Columns are the unit axes matching ``variances``.
+    """
+    w = np.zeros(len(V))
+    area = double_areas(V, F)
+    for j in range(3):
+        np.add.at(w, F[:, j], area)
+    if w.sum() <= 0:
+        w = np.zeros(len(V))
+        w[np.unique(F)] = 1.0
+    w = w / w.sum()
+    c = w @ V
+    d = V - c
+    cov = (d * w[:, None]).T @ d
+    var, axes = np.linalg.eigh(cov)
+    return c, var, axes
+
+
+def _center(V, F, center) -> np.ndarray:
+    used = V[np.unique(F)]
+    if center is None:
+        return (used.min(axis=0) + used.max(axis=0)) / 2
+    c = np.asarray(center, dtype=np.float64).ravel()
+    if c.shape != (3,) or not np.isfinite(c).all():
+        raise MeshDataError(f"centre must be three finite numbers, got {center!r}")
+    return c
+
+
+def _scale(V: np.ndarray) -> float:
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) or 1.0
+
+
+# -- planar & box -----------------------------------------------------------------
+
+
+def planar(V: np.ndarray, F: np.ndarray, axis="z", up=None) -> Projection:
+    """Orthographic projection along ``axis`` onto the plane through the origin.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    axis : str or (3,) array_like
+        Viewing direction towards the viewer (``'z'``: seen from +z), or
+        ``'auto'``: the normal of the best-fit plane (least-variance principal
+        axis), signed so that most of the surface area faces the viewer.
+    up : (3,) array_like, optional
+        Direction that becomes +v; default :func:`default_up` (for ``auto``:
+        u runs along the plane's longest extent).
+
+    Returns
+    -------
+    Projection
+        ``UV = (p . e1, p . e2)`` in world units (a similarity of the plane:
+        a flat mesh keeps its shape and size); use ``fit_unit_square`` to
+        normalise.
+    """
+    notes = []
+    if isinstance(axis, str) and axis.lower() == "auto":
+        _, var, axes = principal_axes(V, F)
+        a = axes[:, 0]
+        n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]).sum(axis=0)
+        if n @ a < 0:
+            a = -a
+        if up is None:
+            up = axes[:, 2] if var[2] > var[1] * (1 + 1e-9) else None
+            if up is not None:
+                up = np.cross(a, up)  # v across the longest extent, u along it
+        axis_label = "auto"
+    else:
+        a = parse_axis(axis)
+        axis_label = axis if isinstance(axis, str) else a.tolist()
+    upv = default_up(a) if up is None else parse_axis(up, "up")
+    e1, e2 = _frame(a, upv)
+    UV = np.column_stack([V @ e1, V @ e2])
+    return Projection(UVSet(UV, F), {"axis": axis_label, "normal": a.tolist(), "u": e1.tolist(), "v": e2.tolist()},
+                      notes=tuple(notes))
+
+
+# Box sides in cube-face order +X, -X, +Y, -Y, +Z, -Z, and their planar frames.
+_BOX_AXIS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+_BOX_FRAMES = [_frame(a, default_up(a)) for a in _BOX_AXIS]
+
+
+def box(V: np.ndarray, F: np.ndarray, split: bool = True) -> Projection:
+    """Box (tri-planar) projection: each triangle is projected along the signed
+    dominant axis of its normal, in world units.
+
+    Each of the six directions uses the planar frame whose u x v faces outward
+    (+X, -X, +Z, -Z: v = +y; +Y: v = -z; -Y: v = +z), so no side is mirrored.
+    Zero-area faces (no normal) count as +X. With ``split``, a vertex gets
+    one UV per box side its triangles use; without, each vertex is projected
+    along the dominant axis of its area-weighted normal.
+    """
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    side = face_of(fn)
+    e1 = np.array([f[0] for f in _BOX_FRAMES])
+    e2 = np.array([f[1] for f in _BOX_FRAMES])
+    if not split:
+        vn = np.zeros_like(V)
+        for j in range(3):
+            np.add.at(vn, F[:, j], fn)
+        vside = face_of(vn)
+        UV = np.column_stack([np.einsum("ij,ij->i", V, e1[vside]), np.einsum("ij,ij->i", V, e2[vside])])
+        return Projection(UVSet(UV, F), {"split": False})
+    corner_side = np.repeat(side, 3)
+    P = V[F.ravel()]
+    uv = np.column_stack([np.einsum("ij,ij->i", P, e1[corner_side]), np.einsum("ij,ij->i", P, e2[corner_side])])
+    UV, FUV = _dedupe_corners(F, uv, corner_side)
+    return Projection(UVSet(UV, FUV), {"split": True})
+
+
+def _dedupe_corners(F: np.ndarray, corner_uv: np.ndarray, *tags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One UV entry per distinct corner key (vertex, *tags).
+
+    Corners that share a key must share their UV (the caller guarantees it).
+    Returns ``UV`` (k, 2) and ``FUV`` (m, 3).
+    """
+    keys = np.column_stack([F.ravel(), *tags])
+    first, inverse = unique_rows(keys)
+    return corner_uv[first], inverse.reshape(F.shape)
+
+
+# -- spherical & cylindrical -----------------------------------------------------
+
+
+def _longitude(d: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """u in [0, 1): (atan2(d.e2, d.e1) + pi) / 2pi; the cut is at direction -e1."""
+    u = (np.arctan2(d @ e2, d @ e1) + np.pi) / (2 * np.pi)
+    return np.where(u >= 1.0, 0.0, u)
+
+
+def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, split: bool):
+    """Corner UVs for a periodic u: shift the near side of cut-spanning faces by
+    one period, and give pole corners their face's mean longitude.
+
+    Returns UV (k, 2), FUV (m, 3), pole corner count, faces left spanning (raw map).
+    """
+    if not split:
+        return np.column_stack([u, v]), F, 0
+    m = len(F)
+    uc = u[F]
+    pc = pole[F]
+    big = np.where(pc, -np.inf, uc).max(axis=1)
+    small = np.where(pc, np.inf, uc).min(axis=1)
+    spans = (big - small) > 0.5
+    shift = spans[:, None] & (uc < 0.5) & ~pc
+    uc = uc + shift
+    # Pole corners: circular mean of the face's other corners (plain mean after the shift).
+    n_reg = (~pc).sum(axis=1)
+    mean_u = np.where(n_reg > 0, np.where(pc, 0.0, uc).sum(axis=1) / np.maximum(n_reg, 1), 0.5)
+    uc = np.where(pc, mean_u[:, None], uc)
+    face_tag = np.where(pc, np.arange(m)[:, None] + 1, 0)
+    corner_uv = np.column_stack([uc.ravel(), v[F].ravel()])
+    UV, FUV = _dedupe_corners(F, corner_uv, shift.ravel().astype(np.int64), face_tag.ravel())
+    return UV, FUV, int(pc.sum())
+
+
+def _radial(V, F, center, axis):
+    a = parse_axis(axis)
+    c = _center(V, F, center)
+    d = V - c
+    h = d @ a
+    r = np.linalg.norm(d - h[:, None] * a, axis=1)
+    return a, c, d, h, r
+
+
+def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool = True) -> Projection:
+    """Longitude/latitude (equirectangular) map about ``center`` and ``axis``.
+
+    ``u = (longitude + pi) / 2pi`` in [0, 1] (the cut is the half-plane through
+    ``-e1``), ``v = (latitude + pi/2) / pi`` with latitude
+    ``asin(d . axis / |d|)``: v = 0 at the south pole, 1 at the north pole.
+    Vertices on the axis are poles (longitude undefined): with ``split``,
+    each pole corner gets its own UV at its face's mean longitude.
+
+    Raises
+    ------
+    MeshDataError
+        If every vertex lies on the axis or at the centre.
+    """
+    a, c, d, h, r = _radial(V, F, center, axis)
+    scale = _scale(V)
+    dist = np.linalg.norm(d, axis=1)
+    if np.all(r[np.unique(F)] <= 1e-12 * scale):
+        raise MeshDataError("every vertex lies on the axis: a spherical map is undefined (move --center or --axis)")
+    e1, e2 = _frame(a)
+    u = _longitude(d, e1, e2)
+    lat = np.arcsin(np.clip(np.divide(h, dist, out=np.zeros_like(h), where=dist > 0), -1.0, 1.0))
+    v = lat / np.pi + 0.5
+    pole = r <= 1e-9 * scale
+    UV, FUV, poles = _wrap_split(F, u, v, pole, split)
+    notes = ()
+    if np.any(dist[np.unique(F)] <= 1e-12 * scale):
+        notes = ("a vertex lies at the centre: it is mapped to the equator (v = 0.5)",)
+    params = {"center": c.tolist(), "axis": a.tolist(), "u_zero_direction": (-e1).tolist(), "split": split}
+    return Projection(UVSet(UV, FUV), params, pole_corners=poles, notes=notes)
+
+
+def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: bool = True) -> Projection:
+    """Angle and height about an axis.
+
+    ``u = (angle + pi) / 2pi`` in [0, 1]; ``v = (height - min height) / (2 pi R)``
+    with ``R`` the median distance of the vertices from the axis, so a cylinder
+    of radius R maps conformally (a square stays square); scale with
+    ``--transform`` or ``--fit`` for another range.
+
+    ``axis='auto'``: the principal axis of largest variance (a cylinder's axis
+    when it is taller than about 2.4 radii); give the axis for squat shapes.
+    """
+    notes = []
+    if isinstance(axis, str) and axis.lower() == "auto":
+        _, var, axes = principal_axes(V, F)
+        axis = axes[:, 2]
+        if var[2] < var[1] * 1.01:
+            notes.append("the two largest principal variances are equal: the auto axis is ambiguous; give --axis")
+    a, c, d, h, r = _radial(V, F, center, axis)
+    scale = _scale(V)
+    used = np.unique(F)
+    R = float(np.median(r[used]))
+    if R <= 1e-12 * scale:
+        raise MeshDataError("the vertices lie on the axis: a cylindrical map is undefined (give another --axis)")
+    e1, e2 = _frame(a)
+    u = _longitude(d, e1, e2)
+    v = (h - h[used].min()) / (2 * np.pi * R)
+    pole = r <= 1e-9 * scale
+    UV, FUV, poles = _wrap_split(F, u, v, pole, split)
+    params = {"center": c.tolist(), "axis": a.tolist(), "radius": R, "u_zero_direction": (-e1).tolist(), "split": split}
+    return Projection(UVSet(UV, FUV), params, pole_corners=poles, notes=tuple(notes))
+
+
+# -- cubemap ----------------------------------------------------------------------
+
+
+def cubemap(
+    V: np.ndarray, F: np.ndarray, center=None, layout: str = "3x2", inset: float = 0.0, split: bool = True
+) -> Projection:
+    """Cube-map projection in the OpenGL face convention (:mod:`uvtool.cubemap`).
+
+    Each triangle takes the face of the major axis of the direction from the
+    centre to its centroid; its corners are projected on that face and the six
+    faces are placed in ``layout`` with ``inset`` (padding) inside every cell,
+    exactly as the OpenGL lookup places them (so a cube-map texture lines up);
+    corners of triangles that cross a cube edge overhang their cell, counted
+    in ``overhang_faces``.
+    With ``split``, a vertex gets one UV per cube face its triangles use;
+    without, each vertex uses its own direction's face (triangles across cube
+    faces then fold).
+    """
+    c = _center(V, F, center)
+    d = V - c
+    if not split:
+        dv = np.where((np.abs(d).max(axis=1) > 0)[:, None], d, [1.0, 0.0, 0.0])
+        fv = face_of(dv)
+        UV = layout_uv(fv, face_coords(dv, fv), layout, inset)
+        return Projection(UVSet(UV, F), {"center": c.tolist(), "layout": layout, "split": False})
+    centroid = d[F].mean(axis=1)
+    centroid = np.where((np.abs(centroid).max(axis=1) > 0)[:, None], centroid, [1.0, 0.0, 0.0])
+    face = face_of(centroid)
+    corner_face = np.repeat(face, 3)
+    st = face_coords(d[F.ravel()], corner_face)
+    corner_uv = layout_uv(corner_face, st, layout, inset)
+    UV, FUV = _dedupe_corners(F, corner_uv, corner_face)
+    overhang = int(np.count_nonzero(((st < 0) | (st > 1)).any(axis=1).reshape(-1, 3).any(axis=1)))
+    return Projection(UVSet(UV, FUV), {"center": c.tolist(), "layout": layout, "split": True}, overhang_faces=overhang)
+
+
+# -- projective -------------------------------------------------------------------
+
+
+def projective(
+    V: np.ndarray, F: np.ndarray, eye, target, up=(0.0, 1.0, 0.0), fov: float = 60.0, aspect: float = 1.0
+) -> Projection:
+    """Perspective projection from a camera: UV = image coordinates in [0,1]^2.
+
+    The camera at ``eye`` looks at ``target`` with ``up`` as the image's up and
+    a vertical field of view ``fov`` (degrees), image width/height ``aspect``.
+    A point at camera-space ``(x, y, z)`` (z: depth along the view direction)
+    maps to ``u = (x / (z tan(fov/2) aspect) + 1) / 2``,
+    ``v = (y / (z tan(fov/2)) + 1) / 2``.
+
+    Vertices at or behind the camera plane (depth <= 1e-9 of the scene size)
+    cannot be projected: they are projected at that minimum depth and clamped
+    to [0,1]^2, and their faces are counted in ``behind_camera``. UVs are always
+    finite.
+    """
+    eye = np.asarray(eye, dtype=np.float64).ravel()
+    target = np.asarray(target, dtype=np.float64).ravel()
+    if eye.shape != (3,) or target.shape != (3,) or not (np.isfinite(eye).all() and np.isfinite(target).all()):
+        raise MeshDataError("--eye and --target must be three finite numbers each")
+    if not 0.0 < fov < 180.0 or not math.isfinite(fov):
+        raise MeshDataError(f"--fov must be between 0 and 180 degrees, got {fov}")
+    if not aspect > 0 or not math.isfinite(aspect):
+        raise MeshDataError(f"--aspect must be positive, got {aspect}")
+    fwd = target - eye
+    if np.linalg.norm(fwd) == 0:
+        raise MeshDataError("--eye and --target are the same point")
+    fwd /= np.linalg.norm(fwd)
+    right, true_up = _frame(-fwd, parse_axis(up, "up"))
+    d = V - eye
+    x, y, z = d @ right, d @ true_up, d @ fwd
+    near = 1e-9 * max(_scale(V), float(np.linalg.norm(target - eye)))
+    behind_v = z <= near
+    zc = np.maximum(z, near)
+    tan = math.tan(math.radians(fov) / 2)
+    u = (x / (zc * tan * aspect) + 1) / 2
+    v = (y / (zc * tan) + 1) / 2
+    u = np.where(behind_v, np.clip(u, 0, 1), u)
+    v = np.where(behind_v, np.clip(v, 0, 1), v)
+    UV = np.column_stack([u, v])
+    behind = int(np.count_nonzero(behind_v[F].any(axis=1)))
+    outside_v = (u < 0) | (u > 1) | (v < 0) | (v > 1)
+    outside = int(np.count_nonzero(outside_v[F].any(axis=1)))
+    notes = ()
+    if behind:
+        notes = (f"{behind} face(s) have a corner at or behind the camera; their UVs are clamped to the image border",)
+    params = {"eye": eye.tolist(), "target": target.tolist(), "up": true_up.tolist(), "fov": fov, "aspect": aspect}
+    return Projection(UVSet(UV, F), params, behind_camera=behind, outside_image=outside, notes=notes)
