@@ -29,7 +29,11 @@ demo: $(STAMP)
 	@mkdir -p out
 	$(BIN)/uvtool info data/spot.obj --json > out/spot.info.json
 	$(BIN)/uvtool convert data/spot.obj out/spot.glb --texture data/spot_texture.png
-	@echo "demo: results in out/ (spot.info.json, spot.glb)"
+	$(BIN)/uvtool seams data/spot.obj --json > out/spot.seams.json
+	$(BIN)/uvtool project spherical data/spot.obj -o out/spot_spherical.glb --texture data/spot_texture.png \
+	    --report out/spot_spherical.project.json
+	$(BIN)/uvtool project cubemap data/spot.obj -o out/spot_cubemap.glb --layout cross --report out/spot_cubemap.project.json
+	@echo "demo: results in out/"; ls out
 
 test: $(STAMP) node-tools
 	$(BIN)/python -m pytest -q

@@ -63,8 +63,12 @@ LAYOUTS = {
 def face_of(directions: np.ndarray) -> np.ndarray:
     """(k,) int64 cube face (0..5 = +X, -X, +Y, -Y, +Z, -Z) of each direction (k, 3)."""
     d = np.asarray(directions, dtype=np.float64)
-    axis = np.argmax(np.abs(d), axis=1)
-    negative = d[np.arange(len(d)), axis] < 0
+    ax, ay, az = np.abs(d[:, 0]), np.abs(d[:, 1]), np.abs(d[:, 2])
+    # Column-wise comparisons: much faster than argmax over a length-3 axis.
+    x_major = (ax >= ay) & (ax >= az)
+    y_major = ~x_major & (ay >= az)
+    axis = np.where(x_major, 0, np.where(y_major, 1, 2))
+    negative = np.where(x_major, d[:, 0], np.where(y_major, d[:, 1], d[:, 2])) < 0
     return (2 * axis + negative).astype(np.int64)
 
 
@@ -74,17 +78,18 @@ def face_coords(directions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     On the face the direction selects (:func:`face_of`) this is the OpenGL
     lookup; on another face it extends that face's projection, which is finite
     while the direction is in front of the face (``ma`` has the face's sign).
-    Directions at or behind the face's plane get ``|ma|`` clamped to 1e-12 of
-    their length, so the result stays finite.
+    Directions at or behind the face's plane get ``ma`` clamped to 1e-12 of
+    their largest coordinate, so the result stays finite.
     """
-    d = np.asarray(directions, dtype=np.float64)
+    d = np.ascontiguousarray(directions, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
-    rows = np.arange(len(d))
-    sc = _SC_SIGN[f] * d[rows, _SC_AXIS[f]]
-    tc = _TC_SIGN[f] * d[rows, _TC_AXIS[f]]
-    sign = np.where(f % 2 == 0, 1.0, -1.0)
-    ma = sign * d[rows, _MA_AXIS[f]]
-    floor = 1e-12 * np.maximum(np.linalg.norm(d, axis=1), 1e-300)
+    flat = d.ravel()
+    base = 3 * np.arange(len(d))
+    sc = _SC_SIGN[f] * flat[base + _SC_AXIS[f]]
+    tc = _TC_SIGN[f] * flat[base + _TC_AXIS[f]]
+    ma = np.where(f % 2 == 0, 1.0, -1.0) * flat[base + _MA_AXIS[f]]
+    largest = np.maximum(np.maximum(np.abs(d[:, 0]), np.abs(d[:, 1])), np.abs(d[:, 2]))
+    floor = 1e-12 * np.maximum(largest, 1e-300)
     ma = np.maximum(ma, floor)
     return np.column_stack([(sc / ma + 1) / 2, (tc / ma + 1) / 2])
 
@@ -98,7 +103,7 @@ def cube_coords(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         For a zero direction, which selects no face.
     """
     d = np.asarray(directions, dtype=np.float64)
-    if len(d) and not (np.abs(d).max(axis=1) > 0).all():
+    if len(d) and not (d != 0).any(axis=1).all():
         raise MeshDataError("a zero direction has no cube-map face")
     face = face_of(d)
     return face, face_coords(d, face)

@@ -25,7 +25,7 @@ import numpy as np
 from .cubemap import face_coords, face_of, layout_uv
 from .errors import MeshDataError
 from .mesh import UVSet
-from .topology import double_areas, unique_rows
+from .topology import face_normals
 
 __all__ = [
     "METHODS",
@@ -132,13 +132,11 @@ def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray
     axes : (3, 3) float64
         Columns are the unit axes matching ``variances``.
     """
-    w = np.zeros(len(V))
-    area = double_areas(V, F)
-    for j in range(3):
-        np.add.at(w, F[:, j], area)
+    n = face_normals(V, F)
+    area = np.sqrt(np.einsum("ij,ij->i", n, n))
+    w = np.bincount(F.ravel(), weights=np.repeat(area, 3), minlength=len(V))
     if w.sum() <= 0:
-        w = np.zeros(len(V))
-        w[np.unique(F)] = 1.0
+        w = _used(F, len(V)).astype(np.float64)
     w = w / w.sum()
     c = w @ V
     d = V - c
@@ -147,8 +145,15 @@ def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return c, var, axes
 
 
+def _used(F: np.ndarray, n: int) -> np.ndarray:
+    """(n,) bool: vertices some face uses (O(n + m), no sort)."""
+    mask = np.zeros(n, dtype=bool)
+    mask[F.ravel()] = True
+    return mask
+
+
 def _center(V, F, center) -> np.ndarray:
-    used = V[np.unique(F)]
+    used = V[_used(F, len(V))]
     if center is None:
         return (used.min(axis=0) + used.max(axis=0)) / 2
     c = np.asarray(center, dtype=np.float64).ravel()
@@ -190,7 +195,7 @@ def planar(V: np.ndarray, F: np.ndarray, axis="z", up=None) -> Projection:
     if isinstance(axis, str) and axis.lower() == "auto":
         _, var, axes = principal_axes(V, F)
         a = axes[:, 0]
-        n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]).sum(axis=0)
+        n = face_normals(V, F).sum(axis=0)
         if n @ a < 0:
             a = -a
         if up is None:
@@ -223,33 +228,37 @@ def box(V: np.ndarray, F: np.ndarray, split: bool = True) -> Projection:
     one UV per box side its triangles use; without, each vertex is projected
     along the dominant axis of its area-weighted normal.
     """
-    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    fn = face_normals(V, F)
     side = face_of(fn)
     e1 = np.array([f[0] for f in _BOX_FRAMES])
     e2 = np.array([f[1] for f in _BOX_FRAMES])
     if not split:
-        vn = np.zeros_like(V)
-        for j in range(3):
-            np.add.at(vn, F[:, j], fn)
+        vn = np.column_stack([np.bincount(F.ravel(), weights=np.repeat(fn[:, k], 3), minlength=len(V)) for k in range(3)])
         vside = face_of(vn)
         UV = np.column_stack([np.einsum("ij,ij->i", V, e1[vside]), np.einsum("ij,ij->i", V, e2[vside])])
         return Projection(UVSet(UV, F), {"split": False})
     corner_side = np.repeat(side, 3)
     P = V[F.ravel()]
     uv = np.column_stack([np.einsum("ij,ij->i", P, e1[corner_side]), np.einsum("ij,ij->i", P, e2[corner_side])])
-    UV, FUV = _dedupe_corners(F, uv, corner_side)
+    UV, FUV = _dedupe_corners(F, uv, corner_side, 6)
     return Projection(UVSet(UV, FUV), {"split": True})
 
 
-def _dedupe_corners(F: np.ndarray, corner_uv: np.ndarray, *tags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One UV entry per distinct corner key (vertex, *tags).
+def _dedupe_corners(F: np.ndarray, corner_uv: np.ndarray, tag: np.ndarray, n_tags: int):
+    """One UV entry per distinct corner key ``(vertex, tag)``, with ``0 <= tag < n_tags``.
 
     Corners that share a key must share their UV (the caller guarantees it).
-    Returns ``UV`` (k, 2) and ``FUV`` (m, 3).
+    A dense table of ``n * n_tags`` slots marks the keys in use, so this is
+    O(n + m) with no sort. Returns ``UV`` (k, 2) and ``FUV`` (m, 3).
     """
-    keys = np.column_stack([F.ravel(), *tags])
-    first, inverse = unique_rows(keys)
-    return corner_uv[first], inverse.reshape(F.shape)
+    key = F.ravel() * n_tags + tag
+    mark = np.zeros(int(F.max()) * n_tags + n_tags if F.size else 0, dtype=bool)
+    mark[key] = True
+    index = np.cumsum(mark) - 1
+    FUV = index[key]
+    UV = np.empty((int(mark.sum()), 2))
+    UV[FUV] = corner_uv
+    return UV, FUV.reshape(F.shape)
 
 
 # -- spherical & cylindrical -----------------------------------------------------
@@ -269,7 +278,6 @@ def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, s
     """
     if not split:
         return np.column_stack([u, v]), F, 0
-    m = len(F)
     uc = u[F]
     pc = pole[F]
     big = np.where(pc, -np.inf, uc).max(axis=1)
@@ -281,9 +289,14 @@ def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, s
     n_reg = (~pc).sum(axis=1)
     mean_u = np.where(n_reg > 0, np.where(pc, 0.0, uc).sum(axis=1) / np.maximum(n_reg, 1), 0.5)
     uc = np.where(pc, mean_u[:, None], uc)
-    face_tag = np.where(pc, np.arange(m)[:, None] + 1, 0)
     corner_uv = np.column_stack([uc.ravel(), v[F].ravel()])
-    UV, FUV = _dedupe_corners(F, corner_uv, shift.ravel().astype(np.int64), face_tag.ravel())
+    # Keys: (vertex, shifted) for ordinary corners; each pole corner its own key past them.
+    n = int(F.max()) + 1
+    tag = shift.ravel().astype(np.int64)
+    pole_corner = pc.ravel()
+    flat = F.ravel().copy()
+    flat[pole_corner] = n + np.arange(int(pole_corner.sum()))
+    UV, FUV = _dedupe_corners(flat.reshape(F.shape), corner_uv, tag, 2)
     return UV, FUV, int(pc.sum())
 
 
@@ -313,7 +326,8 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
     a, c, d, h, r = _radial(V, F, center, axis)
     scale = _scale(V)
     dist = np.linalg.norm(d, axis=1)
-    if np.all(r[np.unique(F)] <= 1e-12 * scale):
+    used = _used(F, len(V))
+    if np.all(r[used] <= 1e-12 * scale):
         raise MeshDataError("every vertex lies on the axis: a spherical map is undefined (move --center or --axis)")
     e1, e2 = _frame(a)
     u = _longitude(d, e1, e2)
@@ -322,7 +336,7 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
     pole = r <= 1e-9 * scale
     UV, FUV, poles = _wrap_split(F, u, v, pole, split)
     notes = ()
-    if np.any(dist[np.unique(F)] <= 1e-12 * scale):
+    if np.any(dist[used] <= 1e-12 * scale):
         notes = ("a vertex lies at the centre: it is mapped to the equator (v = 0.5)",)
     params = {"center": c.tolist(), "axis": a.tolist(), "u_zero_direction": (-e1).tolist(), "split": split}
     return Projection(UVSet(UV, FUV), params, pole_corners=poles, notes=notes)
@@ -347,7 +361,7 @@ def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: b
             notes.append("the two largest principal variances are equal: the auto axis is ambiguous; give --axis")
     a, c, d, h, r = _radial(V, F, center, axis)
     scale = _scale(V)
-    used = np.unique(F)
+    used = _used(F, len(V))
     R = float(np.median(r[used]))
     if R <= 1e-12 * scale:
         raise MeshDataError("the vertices lie on the axis: a cylindrical map is undefined (give another --axis)")
@@ -381,17 +395,17 @@ def cubemap(
     c = _center(V, F, center)
     d = V - c
     if not split:
-        dv = np.where((np.abs(d).max(axis=1) > 0)[:, None], d, [1.0, 0.0, 0.0])
+        dv = np.where((d != 0).any(axis=1)[:, None], d, [1.0, 0.0, 0.0])
         fv = face_of(dv)
         UV = layout_uv(fv, face_coords(dv, fv), layout, inset)
         return Projection(UVSet(UV, F), {"center": c.tolist(), "layout": layout, "split": False})
-    centroid = d[F].mean(axis=1)
-    centroid = np.where((np.abs(centroid).max(axis=1) > 0)[:, None], centroid, [1.0, 0.0, 0.0])
+    centroid = d[F[:, 0]] + d[F[:, 1]] + d[F[:, 2]]  # 3x the centroid: only its direction matters
+    centroid[~(centroid != 0).any(axis=1)] = [1.0, 0.0, 0.0]
     face = face_of(centroid)
     corner_face = np.repeat(face, 3)
     st = face_coords(d[F.ravel()], corner_face)
     corner_uv = layout_uv(corner_face, st, layout, inset)
-    UV, FUV = _dedupe_corners(F, corner_uv, corner_face)
+    UV, FUV = _dedupe_corners(F, corner_uv, corner_face, 6)
     overhang = int(np.count_nonzero(((st < 0) | (st > 1)).any(axis=1).reshape(-1, 3).any(axis=1)))
     return Projection(UVSet(UV, FUV), {"center": c.tolist(), "layout": layout, "split": True}, overhang_faces=overhang)
 

@@ -50,9 +50,10 @@ def split_vertices(F: np.ndarray, *attribute_faces: np.ndarray) -> Split:
     Returns
     -------
     Split
-        Output vertices are ordered by source vertex, then by first use, so a
-        mesh whose attributes are already per vertex (``FUV == F``) and whose
-        vertices are all used comes back unchanged (``vmap == arange(n)``).
+        Output vertices are ordered by source vertex, then by attribute
+        indices, so a mesh whose attributes are already per vertex
+        (``FUV == F``) and whose vertices are all used comes back unchanged
+        (``vmap == arange(n)``).
 
     Examples
     --------
@@ -64,15 +65,9 @@ def split_vertices(F: np.ndarray, *attribute_faces: np.ndarray) -> Split:
     """
     F = np.asarray(F, dtype=np.int64)
     keys = np.stack([F.ravel()] + [np.asarray(a, dtype=np.int64).ravel() for a in attribute_faces], axis=1)
-    first, inverse = unique_rows(keys)
-    # unique_rows orders by (vertex, attributes); reorder ties by first use.
-    rank = np.lexsort((first, keys[first, 0]))
-    new_index = np.empty(len(first), dtype=np.int64)
-    new_index[rank] = np.arange(len(first))
-    reps = first[rank]
-    F2 = new_index[inverse].reshape(F.shape)
-    amaps = tuple(keys[reps, 1 + k] for k in range(len(attribute_faces)))
-    return Split(vmap=keys[reps, 0], F2=F2, amaps=amaps)
+    first, inverse = unique_rows(keys)  # rows come out ordered by (vertex, attributes)
+    amaps = tuple(keys[first, 1 + k] for k in range(len(attribute_faces)))
+    return Split(vmap=keys[first, 0], F2=inverse.reshape(F.shape), amaps=amaps)
 
 
 @dataclass(frozen=True)

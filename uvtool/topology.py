@@ -26,6 +26,7 @@ __all__ = [
     "Topology",
     "topology",
     "double_areas",
+    "face_normals",
 ]
 
 
@@ -39,8 +40,8 @@ def unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     first : (u,) int64
-        Index of one representative row of each unique row, sorted so that the
-        unique rows are in lexicographic order.
+        Index of one (arbitrary) representative of each unique row, sorted so
+        that the unique rows are in lexicographic order.
     inverse : (r,) int64
         ``keys[first][inverse] == keys``.
     """
@@ -60,7 +61,7 @@ def unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         packed = np.zeros(r, dtype=np.int64)
         for col, s in zip(keys.T, span):
             packed = packed * int(s) + col
-        order = np.argsort(packed, kind="stable")
+        order = np.argsort(packed)
         sorted_keys = packed[order]
         new = np.empty(r, dtype=bool)
         new[0] = True
@@ -100,6 +101,18 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first.astype(np.int64), inverse.astype(np.int64).ravel()
 
 
+def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(m, 3) float64 unnormalised face normals ``(b - a) x (c - a)``; length = twice the area."""
+    a = V[F[:, 0]]
+    e1 = V[F[:, 1]] - a
+    e2 = V[F[:, 2]] - a
+    out = np.empty_like(e1)
+    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
+
+
 def double_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Twice the area of every face.
 
@@ -112,11 +125,12 @@ def double_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     -------
     (m,) float64, signed for 2-D input (counter-clockwise positive).
     """
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    e1, e2 = b - a, c - a
     if V.shape[1] == 2:
+        a = V[F[:, 0]]
+        e1, e2 = V[F[:, 1]] - a, V[F[:, 2]] - a
         return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    return np.linalg.norm(np.cross(e1, e2), axis=1)
+    n = face_normals(V, F)
+    return np.sqrt(np.einsum("ij,ij->i", n, n))
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import numpy as np
 from .._version import __version__
 from ..mesh import Image, Material, Mesh
 from ..seams import split_vertices
+from ..topology import face_normals
 from .images import strip_colour_profile
 
 __all__ = ["build_gltf", "pack_glb"]
@@ -193,10 +194,8 @@ def _unit_normals(N2: np.ndarray, V: np.ndarray, F: np.ndarray, split) -> np.nda
     length = np.linalg.norm(N2, axis=1)
     bad = ~(length > 1e-12)
     if bad.any():
-        fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-        vn = np.zeros((len(N2), 3))
-        for j in range(3):
-            np.add.at(vn, split.F2[:, j], fn)
+        fn = np.repeat(face_normals(V, F), 3, axis=0)
+        vn = np.column_stack([np.bincount(split.F2.ravel(), weights=fn[:, k], minlength=len(N2)) for k in range(3)])
         N2 = np.where(bad[:, None], vn, N2)
         length = np.linalg.norm(N2, axis=1)
         bad = ~(length > 1e-12)
