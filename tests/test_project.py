@@ -52,7 +52,6 @@ def test_planar_map_of_a_plane_is_a_similarity():
     rng = np.random.default_rng(0)
     # A flat mesh in a tilted plane, random triangulation of random points.
     pts = rng.random((40, 2))
-    tri = trimesh.creation.triangulate_polygon  # noqa: F841 (not needed: use Delaunay)
     from scipy.spatial import Delaunay
 
     F = Delaunay(pts).simplices.astype(np.int64)

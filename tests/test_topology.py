@@ -8,7 +8,7 @@ import pytest
 from uvtool.io import read_mesh
 from uvtool.topology import edge_topology, face_components, topology, unique_rows, weld_exact
 
-from conftest import CORPUS, corpus_manifest
+from conftest import corpus_manifest
 
 TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
 TET_F = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])

@@ -9,10 +9,8 @@ cut: that is the vertex duplication along seams (``len(UV)`` exceeds the
 number of vertices by the duplicated ones). ``split=False`` gives the raw
 per-vertex map (``FUV == F``), whose wrap-around triangles fold.
 
-Frames: an axis ``a`` and a reference direction give a right-handed frame
-``(e1, e2, a)``. Defaults: ``y`` is up (glTF's convention); about ``a = y``
-the frame is ``(z, x, y)``, about ``z`` it is ``(x, y, z)``, about ``x`` it is
-``(y, z, x)``. Maps are orientation-preserving on outward-facing surfaces.
+Frames come from :mod:`uvtool.frames`; ``y`` is up by default (glTF's
+convention). Maps are orientation-preserving on outward-facing surfaces.
 """
 
 from __future__ import annotations
@@ -24,25 +22,22 @@ import numpy as np
 
 from .cubemap import face_coords, face_of, layout_uv
 from .errors import MeshDataError
+from .frames import center_of, default_up, frame, parse_axis, principal_axes, scale_of, used_vertices
 from .mesh import UVSet
 from .topology import face_normals
 
 __all__ = [
     "METHODS",
     "Projection",
-    "parse_axis",
     "planar",
     "projective",
     "spherical",
     "cylindrical",
     "cubemap",
     "box",
-    "principal_axes",
-    "default_up",
 ]
 
 METHODS = ("planar", "projective", "spherical", "cylindrical", "cubemap", "box")
-_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -74,96 +69,6 @@ class Projection:
     pole_corners: int = 0
     overhang_faces: int = 0
     notes: tuple[str, ...] = field(default=())
-
-
-# -- frames -----------------------------------------------------------------------
-
-
-def parse_axis(axis, what: str = "axis") -> np.ndarray:
-    """Unit vector from ``'x'``, ``'-y'``, a 3-sequence, or ``'X,Y,Z'`` text."""
-    if isinstance(axis, str):
-        key = axis.strip().lower()
-        sign = -1.0 if key.startswith("-") else 1.0
-        key = key.lstrip("+-")
-        if key in _AXES:
-            return sign * np.array(_AXES[key])
-        try:
-            axis = [float(t) for t in axis.split(",")]
-        except ValueError:
-            raise MeshDataError(f"{what} must be x, y, z (optionally signed) or X,Y,Z, got {axis!r}") from None
-    a = np.asarray(axis, dtype=np.float64).ravel()
-    if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) == 0:
-        raise MeshDataError(f"{what} must be a finite non-zero 3-vector, got {axis!r}")
-    return a / np.linalg.norm(a)
-
-
-def _frame(axis: np.ndarray, up: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(e1, e2) with (e1, e2, axis) right-handed; ``up`` (if given) becomes e2's direction."""
-    if up is None:
-        # e1 is the coordinate axis after the dominant one, cyclically (about y: z,
-        # about z: x, about x: y), made perpendicular to the axis.
-        ref = np.roll(np.eye(3), -1, axis=0)[int(np.argmax(np.abs(axis)))]
-        e1 = ref - axis * (ref @ axis)
-        e1 /= np.linalg.norm(e1)
-        return e1, np.cross(axis, e1)
-    e2 = up - axis * (up @ axis)
-    if np.linalg.norm(e2) < 1e-9 * max(np.linalg.norm(up), 1e-300):
-        raise MeshDataError("the up direction is parallel to the axis; give another --up")
-    e2 /= np.linalg.norm(e2)
-    return np.cross(e2, axis), e2
-
-
-def default_up(axis: np.ndarray) -> np.ndarray:
-    """+v of a planar view along ``axis``: +y, or -z (+z) looking along +y (-y), so u is +x."""
-    if abs(axis[1]) < 0.99:
-        return np.array([0.0, 1.0, 0.0])
-    return np.array([0.0, 0.0, -math.copysign(1.0, axis[1])])
-
-
-def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Area-weighted principal axes of a surface.
-
-    Returns
-    -------
-    centre : (3,) float64
-        Area-weighted centroid (vertex mean if the area is zero).
-    variances : (3,) float64
-        Ascending.
-    axes : (3, 3) float64
-        Columns are the unit axes matching ``variances``.
-    """
-    n = face_normals(V, F)
-    area = np.sqrt(np.einsum("ij,ij->i", n, n))
-    w = np.bincount(F.ravel(), weights=np.repeat(area, 3), minlength=len(V))
-    if w.sum() <= 0:
-        w = _used(F, len(V)).astype(np.float64)
-    w = w / w.sum()
-    c = w @ V
-    d = V - c
-    cov = (d * w[:, None]).T @ d
-    var, axes = np.linalg.eigh(cov)
-    return c, var, axes
-
-
-def _used(F: np.ndarray, n: int) -> np.ndarray:
-    """(n,) bool: vertices some face uses (O(n + m), no sort)."""
-    mask = np.zeros(n, dtype=bool)
-    mask[F.ravel()] = True
-    return mask
-
-
-def _center(V, F, center) -> np.ndarray:
-    used = V[_used(F, len(V))]
-    if center is None:
-        return (used.min(axis=0) + used.max(axis=0)) / 2
-    c = np.asarray(center, dtype=np.float64).ravel()
-    if c.shape != (3,) or not np.isfinite(c).all():
-        raise MeshDataError(f"centre must be three finite numbers, got {center!r}")
-    return c
-
-
-def _scale(V: np.ndarray) -> float:
-    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) or 1.0
 
 
 # -- planar & box -----------------------------------------------------------------
@@ -207,7 +112,7 @@ def planar(V: np.ndarray, F: np.ndarray, axis="z", up=None) -> Projection:
         a = parse_axis(axis)
         axis_label = axis if isinstance(axis, str) else a.tolist()
     upv = default_up(a) if up is None else parse_axis(up, "up")
-    e1, e2 = _frame(a, upv)
+    e1, e2 = frame(a, upv)
     UV = np.column_stack([V @ e1, V @ e2])
     return Projection(UVSet(UV, F), {"axis": axis_label, "normal": a.tolist(), "u": e1.tolist(), "v": e2.tolist()},
                       notes=tuple(notes))
@@ -215,7 +120,7 @@ def planar(V: np.ndarray, F: np.ndarray, axis="z", up=None) -> Projection:
 
 # Box sides in cube-face order +X, -X, +Y, -Y, +Z, -Z, and their planar frames.
 _BOX_AXIS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
-_BOX_FRAMES = [_frame(a, default_up(a)) for a in _BOX_AXIS]
+_BOX_FRAMES = [frame(a, default_up(a)) for a in _BOX_AXIS]
 
 
 def box(V: np.ndarray, F: np.ndarray, split: bool = True) -> Projection:
@@ -302,7 +207,7 @@ def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, s
 
 def _radial(V, F, center, axis):
     a = parse_axis(axis)
-    c = _center(V, F, center)
+    c = center_of(V, F, center)
     d = V - c
     h = d @ a
     r = np.linalg.norm(d - h[:, None] * a, axis=1)
@@ -324,12 +229,12 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
         If every vertex lies on the axis or at the centre.
     """
     a, c, d, h, r = _radial(V, F, center, axis)
-    scale = _scale(V)
+    scale = scale_of(V)
     dist = np.linalg.norm(d, axis=1)
-    used = _used(F, len(V))
+    used = used_vertices(F, len(V))
     if np.all(r[used] <= 1e-12 * scale):
         raise MeshDataError("every vertex lies on the axis: a spherical map is undefined (move --center or --axis)")
-    e1, e2 = _frame(a)
+    e1, e2 = frame(a)
     u = _longitude(d, e1, e2)
     lat = np.arcsin(np.clip(np.divide(h, dist, out=np.zeros_like(h), where=dist > 0), -1.0, 1.0))
     v = lat / np.pi + 0.5
@@ -360,12 +265,12 @@ def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: b
         if var[2] < var[1] * 1.01:
             notes.append("the two largest principal variances are equal: the auto axis is ambiguous; give --axis")
     a, c, d, h, r = _radial(V, F, center, axis)
-    scale = _scale(V)
-    used = _used(F, len(V))
+    scale = scale_of(V)
+    used = used_vertices(F, len(V))
     R = float(np.median(r[used]))
     if R <= 1e-12 * scale:
         raise MeshDataError("the vertices lie on the axis: a cylindrical map is undefined (give another --axis)")
-    e1, e2 = _frame(a)
+    e1, e2 = frame(a)
     u = _longitude(d, e1, e2)
     v = (h - h[used].min()) / (2 * np.pi * R)
     pole = r <= 1e-9 * scale
@@ -392,7 +297,7 @@ def cubemap(
     without, each vertex uses its own direction's face (triangles across cube
     faces then fold).
     """
-    c = _center(V, F, center)
+    c = center_of(V, F, center)
     d = V - c
     if not split:
         dv = np.where((d != 0).any(axis=1)[:, None], d, [1.0, 0.0, 0.0])
@@ -441,10 +346,10 @@ def projective(
     if np.linalg.norm(fwd) == 0:
         raise MeshDataError("--eye and --target are the same point")
     fwd /= np.linalg.norm(fwd)
-    right, true_up = _frame(-fwd, parse_axis(up, "up"))
+    right, true_up = frame(-fwd, parse_axis(up, "up"))
     d = V - eye
     x, y, z = d @ right, d @ true_up, d @ fwd
-    near = 1e-9 * max(_scale(V), float(np.linalg.norm(target - eye)))
+    near = 1e-9 * max(scale_of(V), float(np.linalg.norm(target - eye)))
     behind_v = z <= near
     zc = np.maximum(z, near)
     tan = math.tan(math.radians(fov) / 2)
