@@ -44,3 +44,9 @@ class GateFailed(UVToolError):
 
 class UVToolWarning(UserWarning):
     """Something was repaired or left out while reading or writing; the CLI shows it on stderr."""
+
+
+class BadExpression(UVToolError):
+    """A ``--fail-if`` expression does not parse or names no report key (bad usage)."""
+
+    exit_code = EXIT_USAGE

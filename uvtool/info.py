@@ -60,13 +60,15 @@ def mesh_info(mesh: Mesh, input_name: str | None = None) -> dict:
     for k, uvs in enumerate(mesh.uv_sets):
         charts = uv_charts(mesh.V, mesh.F, uvs.UV, uvs.FUV)
         used = uvs.UV[np.unique(uvs.FUV)]
-        ulo, uhi = used.min(axis=0), used.max(axis=0)
+        used = used[np.isfinite(used).all(axis=1)]
+        ulo, uhi = (used.min(axis=0), used.max(axis=0)) if len(used) else (np.zeros(2), np.zeros(2))
         out["uv_sets"].append(
             {
                 "index": k,
                 "coordinates": int(len(uvs.UV)),
                 "charts": charts.count,
                 "seam_edges": int(len(charts.seam_edges)),
+                "nonfinite_faces": int(np.count_nonzero(~uvs.finite_faces())),
                 "bounding_box": {"min": ulo.tolist(), "max": uhi.tolist()},
                 "inside_unit_square": bool((ulo >= 0).all() and (uhi <= 1).all()),
             }

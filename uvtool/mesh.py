@@ -136,7 +136,8 @@ class UVSet:
     Attributes
     ----------
     UV : (k, 2) float64
-        Coordinates, origin bottom-left.
+        Coordinates, origin bottom-left. May hold NaN or infinity as read from
+        a file: ``uvtool analyze`` counts such faces, writers refuse them.
     FUV : (m, 3) int64
         Corner ``j`` of face ``i`` has coordinates ``UV[FUV[i, j]]``.
     """
@@ -148,7 +149,10 @@ class UVSet:
         object.__setattr__(self, "UV", frozen_array(self.UV, np.float64, (2,), "UV"))
         object.__setattr__(self, "FUV", frozen_array(self.FUV, np.int64, (3,), "FUV"))
         _check_indices(self.FUV, len(self.UV), "FUV", "UV")
-        _check_finite(self.UV, "UV")
+
+    def finite_faces(self) -> np.ndarray:
+        """(m,) bool: faces whose three UVs are finite."""
+        return np.isfinite(self.UV).all(axis=1)[self.FUV].all(axis=1)
 
     def corners(self) -> np.ndarray:
         """(m, 3, 2) float64: the UV of every face corner."""

@@ -66,14 +66,16 @@ def cli(ctx: click.Context, debug: bool):
       uvtool info spot.obj
       uvtool info Duck.glb --json | jq .uv_sets
       uvtool convert spot.obj spot.glb --texture spot_texture.png
+      uvtool project spherical spot.obj -o spot.glb
+      uvtool analyze spot.glb --fail-if "injectivity.flipped_faces > 0"
     """
     ctx.ensure_object(dict)["debug"] = debug
 
 
 def _register():
-    from . import convert, info, project, seams
+    from . import analyze, convert, info, project, schema, seams
 
-    for module in (info, convert, project, seams):
+    for module in (info, convert, project, seams, analyze, schema):
         cli.add_command(module.command)
 
 

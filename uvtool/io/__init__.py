@@ -231,6 +231,11 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
         fmt = ext
     if stdout and fmt == "gltf":
         raise MeshWriteError("a .gltf has companion files; write GLB to standard output instead")
+    for k, uvs in enumerate(mesh.uv_sets):
+        bad = int(np.count_nonzero(~uvs.finite_faces()))
+        if bad:
+            raise MeshWriteError(f"UV set {k} has {bad} face(s) with NaN or infinite UVs; recompute them "
+                                 "(`uvtool project` or `uvtool unwrap`) before writing")
     folder = os.path.dirname(os.path.abspath(path)) if not stdout else "."
     if not os.path.isdir(folder):
         raise MeshWriteError(f"{path}: folder {folder} does not exist")

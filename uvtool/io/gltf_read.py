@@ -276,6 +276,9 @@ class _Reader:
                 k = 0
                 while f"TEXCOORD_{k}" in attrs:
                     uv = self.accessor(attrs[f"TEXCOORD_{k}"])[:, :2]
+                    if not np.isfinite(uv).all():
+                        warnings.warn(f"{self.name}: TEXCOORD_{k} holds NaN or infinite values", UVToolWarning,
+                                      stacklevel=3)
                     sets.append(np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]))
                     k += 1
                 n_sets = max(n_sets, k)

@@ -76,7 +76,10 @@ def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
         raise MeshReadError(f"{name}: no faces found (is this an OBJ file?)")
 
     V = _floats(v_lines, 3, "v", name)
-    VT = _floats(vt_lines, 2, "vt", name, fill=0.0) if vt_lines else np.zeros((0, 2))
+    VT = _floats(vt_lines, 2, "vt", name, fill=0.0, finite=False) if vt_lines else np.zeros((0, 2))
+    if not np.isfinite(VT).all():
+        bad = int(np.count_nonzero(~np.isfinite(VT).all(axis=1)))
+        warnings.warn(f"{name}: {bad} texture coordinate(s) are NaN or infinite", UVToolWarning, stacklevel=2)
     VN = _floats(vn_lines, 3, "vn", name) if vn_lines else np.zeros((0, 3))
 
     sizes_a = np.asarray(sizes, dtype=np.int64)
@@ -123,8 +126,10 @@ def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
     return Mesh(V, F, uv_sets, N, FN, materials, FM, name=os.path.splitext(os.path.basename(name))[0])
 
 
-def _floats(lines: list[str], width: int, what: str, name: str, fill: float | None = None) -> np.ndarray:
-    """Parse the first ``width`` numbers of each line into an (r, width) array."""
+def _floats(lines: list[str], width: int, what: str, name: str, fill: float | None = None,
+            finite: bool = True) -> np.ndarray:
+    """Parse the first ``width`` numbers of each line into an (r, width) array;
+    with ``finite``, NaN or infinity is an error."""
     rows = [ln.split()[:width] for ln in lines]
     if fill is not None:
         rows = [r + [str(fill)] * (width - len(r)) if len(r) < width else r for r in rows]
@@ -135,7 +140,7 @@ def _floats(lines: list[str], width: int, what: str, name: str, fill: float | No
     except ValueError:
         bad = next(i for i, r in enumerate(rows) if len(r) != width or not _all_float(r))
         raise MeshReadError(f"{name}: cannot read {what} line {bad + 1}: '{what} {lines[bad].strip()}'") from None
-    if not np.isfinite(arr).all():
+    if finite and not np.isfinite(arr).all():
         bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=1)))
         raise MeshReadError(f"{name}: {bad} {what} line(s) hold NaN or infinite values")
     return arr

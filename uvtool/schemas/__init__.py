@@ -7,7 +7,7 @@ from importlib import resources
 
 __all__ = ["SCHEMAS", "load_schema"]
 
-SCHEMAS = ("info",)
+SCHEMAS = ("info", "report")
 
 
 def load_schema(name: str) -> dict:

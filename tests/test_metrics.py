@@ -1,0 +1,229 @@
+"""Metrics with hand-computed answers, exact overlaps, texels, and agreement with a
+direct computation on the corpus meshes that carry UVs."""
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from uvtool import Mesh, UVSet
+from uvtool import project as proj
+from uvtool.io import read_mesh
+from uvtool.metrics import analyze, weighted_quantile
+from uvtool.metrics.overlap import find_overlaps, triangle_overlap_area
+
+from conftest import CORPUS
+
+
+def grid(n=6, w=1.0, h=1.0):
+    """Flat n x n grid in z=0 over [0,w] x [0,h]; identity UVs."""
+    xs, ys = np.linspace(0, w, n + 1), np.linspace(0, h, n + 1)
+    V = np.array([[x, y, 0.0] for y in ys for x in xs])
+    F = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            F += [[a, a + 1, a + n + 2], [a, a + n + 2, a + n + 1]]
+    return V, np.array(F)
+
+
+def mesh_with_uv(V, F, UV):
+    return Mesh(V, F, (UVSet(UV, F),))
+
+
+def test_identity_map_of_a_flat_mesh_is_ideal():
+    V, F = grid()
+    r = analyze(mesh_with_uv(V, F, V[:, :2] * 0.5 + 0.25), resolution=64).report  # scale does not matter
+    d = r["distortion"]
+    assert d["stretch_l2"] == pytest.approx(1, abs=1e-12) and d["stretch_linf"] == pytest.approx(1, abs=1e-12)
+    for k in ("mean", "max", "p50", "p90", "p99"):
+        assert d["conformal"][k] == pytest.approx(1, abs=1e-12)
+    assert d["area"]["log_mean_abs"] == pytest.approx(0, abs=1e-12)
+    assert d["symmetric_dirichlet"]["mean"] == pytest.approx(4, abs=1e-12)
+    assert d["isometric"]["max"] == pytest.approx(1, abs=1e-12)
+    inj = r["injectivity"]
+    assert (inj["flipped_faces"], inj["overlapping_face_pairs"], inj["zero_area_uv_faces"]) == (0, 0, 0)
+    assert inj["bijective"] is True and r["charts"]["count"] == 1
+
+
+def test_uv_scaled_by_two_one():
+    V, F = grid()
+    r = analyze(mesh_with_uv(V, F, V[:, :2] * [2.0, 1.0]), resolution=64).report["distortion"]
+    assert r["stretch_l2"] == pytest.approx(math.sqrt(5 / 4), rel=1e-12)
+    assert r["stretch_linf"] == pytest.approx(math.sqrt(2), rel=1e-12)
+    assert r["conformal"]["mean"] == pytest.approx(2, rel=1e-12)
+    assert r["conformal"]["p99"] == pytest.approx(2, rel=1e-12)
+    assert r["area"]["log_mean_abs"] == pytest.approx(0, abs=1e-12)
+    # s = (sqrt 2, 1/sqrt 2): symmetric Dirichlet 2 + 1/2 + 1/2 + 2 = 5, isometric max(sqrt 2, sqrt 2).
+    assert r["symmetric_dirichlet"]["mean"] == pytest.approx(5, rel=1e-12)
+    assert r["isometric"]["mean"] == pytest.approx(math.sqrt(2), rel=1e-12)
+
+
+def test_mirrored_chart_has_no_flips():
+    V, F = grid()
+    r = analyze(mesh_with_uv(V, F, V[:, :2] * [-1.0, 1.0] + [1, 0]), resolution=64).report
+    assert r["injectivity"]["flipped_faces"] == 0 and r["injectivity"]["bijective"] is True
+
+
+def test_fold_inside_a_chart_counts_its_minority_faces():
+    V, F = grid(n=10)
+    UV = V[:, :2].copy()
+    fold = 0.7  # a grid line: columns right of it (3 of 10 -> 60 faces) fold back over the left
+    right = UV[:, 0] > fold
+    UV[right, 0] = 2 * fold - UV[right, 0]
+    a = analyze(mesh_with_uv(V, F, UV), resolution=64)
+    r = a.report["injectivity"]
+    assert r["flipped_faces"] == 60
+    assert a.per_face["flipped"][F[:, :].mean(axis=1) >= 0].sum() == 60
+    assert r["overlap_area_fraction"] > 0 and r["overlapping_face_pairs"] > 0 and r["bijective"] is False
+
+
+def test_two_overlapping_charts_exact_pairs_and_area():
+    # Two 4x4 grids of unit size, the second shifted by exactly two cells: the
+    # right half of the first coincides face by face with the left half of the second.
+    V1, F1 = grid(4)
+    V = np.vstack([V1, V1 + [2.0, 0, 5.0]])  # apart in 3D, overlapping in UV
+    F = np.vstack([F1, F1 + len(V1)])
+    UV = np.vstack([V1[:, :2], V1[:, :2] + [0.5, 0.0]])
+    r = analyze(mesh_with_uv(V, F, UV), resolution=64).report
+    assert r["charts"]["count"] == 2
+    assert r["injectivity"]["overlapping_face_pairs"] == 16
+    # Overlap area 0.5 of total UV area 2.
+    assert r["injectivity"]["overlap_area_fraction"] == pytest.approx(0.25, rel=1e-12)
+
+
+def test_overlap_pairs_match_brute_force_on_random_triangles():
+    rng = np.random.default_rng(3)
+    T = rng.random((300, 3, 2)) * 0.2 + rng.random((300, 1, 2)) * 0.8
+    o = find_overlaps(T, np.ones(300, bool))
+    brute_pairs, brute_area = 0, 0.0
+    for i in range(300):
+        for j in range(i + 1, 300):
+            a = triangle_overlap_area(T[i], T[j])
+            if a > 1e-12:
+                brute_pairs += 1
+                brute_area += a
+    assert o.pairs == brute_pairs and o.area == pytest.approx(brute_area, rel=1e-12)
+
+
+def test_shared_edges_and_vertices_do_not_overlap():
+    T = np.array([[[0, 0], [1, 0], [0, 1]], [[1, 0], [1, 1], [0, 1]], [[1, 1], [2, 1], [1, 2]]], dtype=float)
+    assert find_overlaps(T, np.ones(3, bool)).pairs == 0
+    assert triangle_overlap_area(T[0], np.array([[0.2, 0.2], [0.6, 0.2], [0.2, 0.6]])) == pytest.approx(0.08)
+
+
+def test_spherical_map_matches_the_analytic_area_distortion():
+    s = trimesh.creation.icosphere(subdivisions=5)
+    V, F = np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64)
+    p = proj.spherical(V, F, center=(0, 0, 0), axis="z")
+    a = analyze(Mesh(V, F, (p.uv,)), resolution=64)
+    c = V[F].mean(axis=1)
+    lat = np.arcsin(c[:, 2] / np.linalg.norm(c, axis=1))
+    # (A_uv / sum A_uv) / (A_3d / sum A_3d) = 4 pi / (2 pi^2 cos(lat)) = 2 / (pi cos(lat)) = 1 / (s1 s2).
+    ratio = 1 / (a.per_face["s1"] * a.per_face["s2"])
+    keep = np.abs(lat) < np.radians(50)  # away from the poles, where faces are large in latitude
+    np.testing.assert_allclose((ratio * np.cos(lat))[keep], 2 / np.pi, rtol=3e-2)  # valence-5 spots: 2%
+    # ... and the shape of the law holds tighter than its constant (flat faces have less area than the sphere).
+    assert np.std((ratio * np.cos(lat))[keep]) / np.mean((ratio * np.cos(lat))[keep]) < 5e-3
+
+
+def test_texels_on_a_known_layout():
+    V, F = grid(2)
+    # One chart filling [0, 0.5]^2 of an 8x8 texture: 16 texel centres inside.
+    a = analyze(mesh_with_uv(V, F, V[:, :2] * 0.5), resolution=8)
+    t = a.report["texels"]
+    assert t["utilization"] == pytest.approx(16 / 64)
+    assert t["clashes_per_mip"] == [0, 0, 0, 0]
+    # 0.5 UV units per 1 unit of length at 8 texels: 4 texels per unit length.
+    assert t["density"]["p50"] == pytest.approx(4.0)
+
+
+def test_clashes_per_mip_between_neighbouring_charts():
+    V1, F1 = grid(1)
+    V = np.vstack([V1, V1 + [3.0, 0, 0]])
+    F = np.vstack([F1, F1 + 4])
+    # Chart A on [0, 0.25] x [0, 1], chart B on [0.375, 1] x [0, 1] at 8 texels:
+    # a gap of one texel column (3); level 1 pairs columns (2,3) and (4,5): B meets A's column 2? no:
+    # A covers columns 0-1, B covers 3-7 -> level 1 blocks (0,1), (2,3), (4,5), (6,7): no clash;
+    # level 2 blocks (0-3): A and B -> clash in every row of blocks.
+    UV = np.vstack([V1[:, :2] * [0.25, 1.0], V1[:, :2] * [0.625, 1.0] + [0.375, 0.0]])
+    t = analyze(mesh_with_uv(V, F, UV), resolution=8).report["texels"]
+    assert t["clashes_per_mip"] == [0, 0, 2, 1]
+
+
+def test_weighted_quantile_definition():
+    x = np.array([3.0, 1.0, 2.0])
+    w = np.array([1.0, 1.0, 2.0])
+    assert weighted_quantile(x, w, 0.25) == 1.0  # weight of values <= 1 is 1/4
+    assert weighted_quantile(x, w, 0.5) == 2.0
+    assert weighted_quantile(x, w, 0.76) == 3.0
+
+
+def test_nan_uvs_and_degenerate_faces_are_counted_never_nan():
+    import json
+
+    V, F = grid(2)
+    UV = V[:, :2].copy()
+    UV[4] = np.nan  # the centre vertex: 6 of the 8 faces use it (the diagonals run from a to a + n + 2)
+    r = analyze(mesh_with_uv(V, F, UV), resolution=8).report
+    assert r["injectivity"]["nonfinite_uv_faces"] == 6 and r["injectivity"]["bijective"] is False
+    json.dumps(r, allow_nan=False)
+    Vd = np.zeros((3, 3))
+    r = analyze(Mesh(Vd, [[0, 1, 2]], (UVSet(np.eye(3)[:, :2], [[0, 1, 2]]),)), resolution=8).report
+    assert r["injectivity"]["degenerate_faces"] == 1 and r["distortion"]["stretch_l2"] is None
+    json.dumps(r, allow_nan=False)
+
+
+def direct_report(mesh):
+    """A straightforward computation of the distortion figures: one SVD per face."""
+    V, F = mesh.V, mesh.F
+    uv = mesh.uv_sets[0]
+    T = uv.UV[uv.FUV]
+    P = V[F]
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    n = np.cross(e1, e2)
+    a3 = 0.5 * np.linalg.norm(n, axis=1)
+    U = np.stack([T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]], axis=2)
+    auv = 0.5 * np.linalg.det(U)
+    diag3 = np.linalg.norm(V.max(0) - V.min(0))
+    diag_uv = np.linalg.norm(T.reshape(-1, 2).max(0) - T.reshape(-1, 2).min(0))
+    ok = (a3 > 1e-12 * diag3**2) & (np.abs(auv) > 1e-12 * diag_uv**2)
+    x = e1[ok] / np.linalg.norm(e1[ok], axis=1, keepdims=True)
+    y = np.cross(n[ok] / np.linalg.norm(n[ok], axis=1, keepdims=True), x)
+    X = np.stack([np.stack([(e1[ok] * x).sum(1), (e1[ok] * y).sum(1)], 1),
+                  np.stack([(e2[ok] * x).sum(1), (e2[ok] * y).sum(1)], 1)], 2)
+    s = np.linalg.svd(X @ np.linalg.inv(U[ok]), compute_uv=False)
+    s = s * np.sqrt(np.abs(auv[ok]).sum() / a3[ok].sum())
+    w = a3[ok]
+    q = s[:, 0] / s[:, 1]
+
+    def wq(v, p):
+        o = np.argsort(v, kind="stable")
+        c = np.cumsum(w[o]) / w.sum()
+        return v[o][np.argmax(c >= p)]
+
+    return {
+        "stretch_l2": np.sqrt((w * (s**2).sum(1) / 2).sum() / w.sum()),
+        "stretch_linf": s[:, 0].max(),
+        "conformal_mean": (w * q).sum() / w.sum(),
+        "conformal_p90": wq(q, 0.9),
+        "area_mean": (w * np.abs(np.log(s[:, 0] * s[:, 1]))).sum() / w.sum(),
+        "sd_mean": (w * ((s**2).sum(1) + (s**-2.0).sum(1))).sum() / w.sum(),
+        "iso_max": np.maximum(s[:, 0], 1 / s[:, 1]).max(),
+    }
+
+
+@pytest.mark.parametrize("name", ["spot_triangulated.obj", "fuze.obj", "capsule.obj", "Duck.glb", "BoxTextured.glb",
+                                  "maze.obj", "pizza.obj", "punctured-torus.obj"])
+def test_corpus_figures_agree_with_a_direct_computation(corpus, name):
+    mesh = read_mesh(str(CORPUS / name))
+    r = analyze(mesh, resolution=64).report["distortion"]
+    d = direct_report(mesh)
+    got = {
+        "stretch_l2": r["stretch_l2"], "stretch_linf": r["stretch_linf"], "conformal_mean": r["conformal"]["mean"],
+        "conformal_p90": r["conformal"]["p90"], "area_mean": r["area"]["log_mean_abs"],
+        "sd_mean": r["symmetric_dirichlet"]["mean"], "iso_max": r["isometric"]["max"],
+    }
+    for k, v in d.items():
+        assert got[k] == pytest.approx(v, rel=1e-9), k

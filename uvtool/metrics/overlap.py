@@ -1,0 +1,221 @@
+"""Exact detection of UV faces that overlap with positive area.
+
+Two triangles *overlap* when their interiors intersect: a shared edge or
+vertex, or touching along a line, does not count. Candidates come from a
+uniform grid over the UV bounding box (cell size about twice the median face
+extent); a pair is examined only in the grid cell that holds the lower-left
+corner of the intersection of the two bounding boxes, so each pair is seen
+once. A candidate is confirmed by the separating-axis test on the six edge
+normals (a gap of at most ``eps`` separates), and its intersection area is
+computed exactly by clipping one triangle against the other.
+
+Time is O(m log m + c) for m faces and c candidate pairs (bounding boxes that
+overlap); memory O(m + cells). The loops are compiled with numba.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+__all__ = ["Overlaps", "find_overlaps", "triangle_overlap_area"]
+
+
+@dataclass(frozen=True)
+class Overlaps:
+    """Result of :func:`find_overlaps`.
+
+    Attributes
+    ----------
+    pairs : int
+        Face pairs whose interiors intersect.
+    area : float
+        Sum over those pairs of the area of the intersection.
+    per_face : (m,) int64
+        Number of faces each face overlaps.
+    """
+
+    pairs: int
+    area: float
+    per_face: np.ndarray
+
+
+@numba.njit(cache=True)
+def _separated(A, B, eps):
+    """True if an edge normal of A or B separates the triangles (gap >= -eps)."""
+    for tri in range(2):
+        P = A if tri == 0 else B
+        for e in range(3):
+            x0, y0 = P[e, 0], P[e, 1]
+            x1, y1 = P[(e + 1) % 3, 0], P[(e + 1) % 3, 1]
+            nx, ny = y1 - y0, x0 - x1
+            norm = np.sqrt(nx * nx + ny * ny)
+            if norm == 0.0:
+                continue
+            nx /= norm
+            ny /= norm
+            amin = 1e300
+            amax = -1e300
+            bmin = 1e300
+            bmax = -1e300
+            for k in range(3):
+                pa = A[k, 0] * nx + A[k, 1] * ny
+                pb = B[k, 0] * nx + B[k, 1] * ny
+                amin = min(amin, pa)
+                amax = max(amax, pa)
+                bmin = min(bmin, pb)
+                bmax = max(bmax, pb)
+            if amax <= bmin + eps or bmax <= amin + eps:
+                return True
+    return False
+
+
+@numba.njit(cache=True)
+def _clip_area(A, B):
+    """Area of the intersection of triangles A and B (Sutherland-Hodgman)."""
+    poly = np.empty((12, 2))
+    out = np.empty((12, 2))
+    n = 3
+    for k in range(3):
+        poly[k, 0] = A[k, 0]
+        poly[k, 1] = A[k, 1]
+    orient = (B[1, 0] - B[0, 0]) * (B[2, 1] - B[0, 1]) - (B[1, 1] - B[0, 1]) * (B[2, 0] - B[0, 0])
+    sign = 1.0 if orient > 0 else -1.0
+    for e in range(3):
+        ax, ay = B[e, 0], B[e, 1]
+        bx, by = B[(e + 1) % 3, 0], B[(e + 1) % 3, 1]
+        m = 0
+        for i in range(n):
+            px, py = poly[i, 0], poly[i, 1]
+            qx, qy = poly[(i + 1) % n, 0], poly[(i + 1) % n, 1]
+            dp = sign * ((bx - ax) * (py - ay) - (by - ay) * (px - ax))
+            dq = sign * ((bx - ax) * (qy - ay) - (by - ay) * (qx - ax))
+            if dp >= 0:
+                out[m, 0] = px
+                out[m, 1] = py
+                m += 1
+            if (dp >= 0) != (dq >= 0):
+                t = dp / (dp - dq)
+                out[m, 0] = px + t * (qx - px)
+                out[m, 1] = py + t * (qy - py)
+                m += 1
+        n = m
+        for i in range(n):
+            poly[i, 0] = out[i, 0]
+            poly[i, 1] = out[i, 1]
+        if n == 0:
+            return 0.0
+    area = 0.0
+    for i in range(n):
+        j = (i + 1) % n
+        area += poly[i, 0] * poly[j, 1] - poly[j, 0] * poly[i, 1]
+    return abs(area) / 2.0
+
+
+@numba.njit(cache=True)
+def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face):
+    pairs = 0
+    area = 0.0
+    A = np.empty((3, 2))
+    B = np.empty((3, 2))
+    ncells = len(cell_start) - 1
+    for cell in range(ncells):
+        s, e = cell_start[cell], cell_start[cell + 1]
+        cx, cy = cell % nx, cell // nx
+        for a in range(s, e):
+            i = cell_items[a]
+            for b in range(a + 1, e):
+                j = cell_items[b]
+                # Bounding boxes must overlap with positive extent.
+                if lo[i, 0] >= hi[j, 0] - eps or lo[j, 0] >= hi[i, 0] - eps:
+                    continue
+                if lo[i, 1] >= hi[j, 1] - eps or lo[j, 1] >= hi[i, 1] - eps:
+                    continue
+                # Examine the pair only in the cell of the lower-left corner of the box intersection.
+                ox = min(max(int((max(lo[i, 0], lo[j, 0]) - origin[0]) / h), max(c0[i, 0], c0[j, 0])),
+                         min(c1[i, 0], c1[j, 0]))
+                oy = min(max(int((max(lo[i, 1], lo[j, 1]) - origin[1]) / h), max(c0[i, 1], c0[j, 1])),
+                         min(c1[i, 1], c1[j, 1]))
+                if ox != cx or oy != cy:
+                    continue
+                for k in range(3):
+                    A[k, 0] = T[i, k, 0]
+                    A[k, 1] = T[i, k, 1]
+                    B[k, 0] = T[j, k, 0]
+                    B[k, 1] = T[j, k, 1]
+                if _separated(A, B, eps):
+                    continue
+                pairs += 1
+                area += _clip_area(A, B)
+                per_face[i] += 1
+                per_face[j] += 1
+    return pairs, area
+
+
+@numba.njit(cache=True)
+def _bin(c0, c1, nx, ncells):
+    """CSR lists of the faces whose bounding box covers each grid cell."""
+    counts = np.zeros(ncells + 1, dtype=np.int64)
+    for f in range(c0.shape[0]):
+        for y in range(c0[f, 1], c1[f, 1] + 1):
+            for x in range(c0[f, 0], c1[f, 0] + 1):
+                counts[y * nx + x + 1] += 1
+    starts = np.cumsum(counts)
+    items = np.empty(starts[-1], dtype=np.int64)
+    fill = starts[:-1].copy()
+    for f in range(c0.shape[0]):
+        for y in range(c0[f, 1], c1[f, 1] + 1):
+            for x in range(c0[f, 0], c1[f, 0] + 1):
+                cell = y * nx + x
+                items[fill[cell]] = f
+                fill[cell] += 1
+    return starts, items
+
+
+def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> Overlaps:
+    """Find face pairs whose UV interiors intersect.
+
+    Parameters
+    ----------
+    T : (m, 3, 2) float64
+        UV corners of every face.
+    valid : (m,) bool
+        Faces to consider (finite UVs and positive UV area).
+    eps_rel : float
+        Separation tolerance, relative to the UV bounding-box diagonal.
+
+    Returns
+    -------
+    Overlaps
+    """
+    m = len(T)
+    per_face = np.zeros(m, dtype=np.int64)
+    idx = np.flatnonzero(valid)
+    if len(idx) < 2:
+        return Overlaps(0, 0.0, per_face)
+    Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
+    lo, hi = Tv.min(axis=1), Tv.max(axis=1)
+    origin = lo.min(axis=0)
+    extent = hi.max(axis=0) - origin
+    diag = float(np.hypot(*extent)) or 1.0
+    size = (hi - lo).max(axis=1)
+    # Cells about twice the median face extent, and no more than ~4 cells per face.
+    h = max(2.0 * float(np.median(size)), float(extent.max()) / 4096, diag * 1e-9)
+    while (int(extent[0] / h) + 1) * (int(extent[1] / h) + 1) > 4 * len(idx) + 1024:
+        h *= 1.5
+    nx = int(extent[0] / h) + 1
+    ny = int(extent[1] / h) + 1
+    c0 = np.minimum(((lo - origin) / h).astype(np.int64), [nx - 1, ny - 1])
+    c1 = np.minimum(((hi - origin) / h).astype(np.int64), [nx - 1, ny - 1])
+    starts, items = _bin(c0, c1, nx, nx * ny)
+    local = np.zeros(len(idx), dtype=np.int64)
+    pairs, area = _scan(Tv, lo, hi, c0, c1, starts, items, origin, h, nx, eps_rel * diag, local)
+    per_face[idx] = local
+    return Overlaps(int(pairs), float(area), per_face)
+
+
+def triangle_overlap_area(A: np.ndarray, B: np.ndarray) -> float:
+    """Area of the intersection of two triangles (3, 2) (0 if they only touch)."""
+    return float(_clip_area(np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)))

@@ -1,0 +1,116 @@
+"""Texel use of a UV layout at a texture resolution.
+
+The layout is rasterised into an R x R chart map over [0,1]^2 (UVs outside it
+are not wrapped): a texel is *covered* by a face when its centre
+``((i + 0.5) / R, (j + 0.5) / R)`` lies in the face's closed triangle.
+
+* utilization: covered texels / R^2.
+* clashes per mip level L (texel blocks of 2^L x 2^L level-0 texels, as a
+  mip level averages them): blocks whose covered texels belong to two or more
+  charts, so filtering there mixes charts (TexMetro's texel clashes).
+* density: texels per unit of surface length of each face,
+  ``sqrt(|A_uv| R^2 / A_3d)``; area-weighted p10, p50, p90.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .distortion import weighted_quantile
+
+__all__ = ["chart_map", "clashes_per_mip", "texel_summary"]
+
+EMPTY, MIXED = -1, -2
+
+
+@numba.njit(cache=True)
+def _raster(T, chart, valid, R, out):
+    eps = 1e-12
+    for f in range(T.shape[0]):
+        if not valid[f]:
+            continue
+        x0, y0 = T[f, 0, 0] * R, T[f, 0, 1] * R
+        x1, y1 = T[f, 1, 0] * R, T[f, 1, 1] * R
+        x2, y2 = T[f, 2, 0] * R, T[f, 2, 1] * R
+        area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
+        if area == 0.0:
+            continue
+        s = 1.0 if area > 0 else -1.0
+        tol = eps * abs(area)
+        i0 = max(int(np.floor(min(x0, x1, x2) - 0.5)), 0)
+        i1 = min(int(np.ceil(max(x0, x1, x2) - 0.5)), R - 1)
+        j0 = max(int(np.floor(min(y0, y1, y2) - 0.5)), 0)
+        j1 = min(int(np.ceil(max(y0, y1, y2) - 0.5)), R - 1)
+        c = chart[f]
+        for j in range(j0, j1 + 1):
+            py = j + 0.5
+            for i in range(i0, i1 + 1):
+                px = i + 0.5
+                w0 = s * ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px))
+                w1 = s * ((x2 - px) * (y0 - py) - (y2 - py) * (x0 - px))
+                w2 = s * ((x0 - px) * (y1 - py) - (y0 - py) * (x1 - px))
+                if w0 >= -tol and w1 >= -tol and w2 >= -tol:
+                    cur = out[j, i]
+                    if cur == -1:
+                        out[j, i] = c
+                    elif cur != c:
+                        out[j, i] = -2
+
+
+def chart_map(T: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:
+    """Rasterise faces into an (R, R) int64 map: chart id, ``EMPTY`` (-1) or ``MIXED`` (-2).
+
+    Row ``j`` is ``v`` in ``[j / R, (j + 1) / R)`` (row 0 at the bottom, as UVs).
+
+    Parameters
+    ----------
+    T : (m, 3, 2) float64 UV corners
+    chart : (m,) int64 chart of each face
+    valid : (m,) bool faces to rasterise
+    resolution : int
+    """
+    out = np.full((resolution, resolution), EMPTY, dtype=np.int64)
+    _raster(np.ascontiguousarray(T, dtype=np.float64), np.asarray(chart, dtype=np.int64), np.asarray(valid), resolution, out)
+    return out
+
+
+def clashes_per_mip(cmap: np.ndarray) -> list[int]:
+    """Texel blocks holding two or more charts, at every mip level down to 1 x 1.
+
+    Level ``L`` halves the previous level (odd sizes padded with empty texels).
+    """
+    big = np.iinfo(np.int64).max
+    lo = np.where(cmap >= 0, cmap, big)
+    hi = np.where(cmap >= 0, cmap, -1)
+    mixed = cmap == MIXED
+    out = []
+    while True:
+        out.append(int(np.count_nonzero(mixed | ((hi >= 0) & (lo != hi)))))
+        if lo.shape[0] <= 1 and lo.shape[1] <= 1:
+            return out
+        lo, hi, mixed = (_reduce(a, op, pad) for a, op, pad in ((lo, np.minimum, big), (hi, np.maximum, -1),
+                                                                  (mixed, np.logical_or, False)))
+
+
+def _reduce(a: np.ndarray, op, pad):
+    h, w = a.shape
+    if h % 2 or w % 2:
+        a = np.pad(a, ((0, h % 2), (0, w % 2)), constant_values=pad)
+    return op(op(a[0::2, 0::2], a[1::2, 0::2]), op(a[0::2, 1::2], a[1::2, 1::2]))
+
+
+def texel_summary(cmap: np.ndarray, area_uv: np.ndarray, area_3d: np.ndarray, measured: np.ndarray) -> dict:
+    """The ``texels`` section of the report for a chart map at resolution R."""
+    R = cmap.shape[0]
+    density = {"p10": None, "p50": None, "p90": None}
+    if measured.any():
+        d = np.sqrt(np.abs(area_uv[measured]) * R * R / area_3d[measured])
+        w = area_3d[measured]
+        density = {f"p{q}": weighted_quantile(d, w, q / 100) for q in (10, 50, 90)}
+    return {
+        "resolution": int(R),
+        "utilization": float(np.count_nonzero(cmap != EMPTY)) / (R * R),
+        "clashes_per_mip": clashes_per_mip(cmap),
+        "density": density,
+    }
