@@ -131,3 +131,21 @@ def test_corpus_topology_matches_manifest(name, corpus):
         found = re.search(label + r": (\d+)", notes)
         if found:
             assert getattr(t, field) == int(found.group(1)), field
+
+
+def test_weld_exact_survives_hash_collisions(monkeypatch):
+    """Force every row to the same hash: the exact check must catch it and fall back."""
+    X = np.random.default_rng(0).random((50, 3))
+    X = np.vstack([X, X[:10]])
+    ref_first, ref_inv = weld_exact(X)
+    real_unique = np.unique
+
+    def colliding_unique(a, *args, **kwargs):
+        if a.dtype == np.uint64:
+            a = np.zeros_like(a)
+        return real_unique(a, *args, **kwargs)
+
+    monkeypatch.setattr(np, "unique", colliding_unique)
+    first, inv = weld_exact(X)
+    assert len(first) == len(ref_first) == 50
+    np.testing.assert_array_equal(X[first][inv], X)

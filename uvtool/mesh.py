@@ -152,7 +152,8 @@ class UVSet:
 
     def finite_faces(self) -> np.ndarray:
         """(m,) bool: faces whose three UVs are finite."""
-        return np.isfinite(self.UV).all(axis=1)[self.FUV].all(axis=1)
+        ok = np.isfinite(self.UV[:, 0]) & np.isfinite(self.UV[:, 1])
+        return ok[self.FUV[:, 0]] & ok[self.FUV[:, 1]] & ok[self.FUV[:, 2]]
 
     def corners(self) -> np.ndarray:
         """(m, 3, 2) float64: the UV of every face corner."""

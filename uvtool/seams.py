@@ -89,6 +89,8 @@ class Charts:
         Welded index of every source vertex.
     seam_halfedges : (3m,) bool
         Half-edges (``3 * face + corner``) that lie on a seam edge.
+    uv_weld : (k,) int64
+        Welded index of every UV row (exactly equal UVs are one).
     """
 
     count: int
@@ -97,6 +99,7 @@ class Charts:
     weld_first: np.ndarray
     weld: np.ndarray
     seam_halfedges: np.ndarray
+    uv_weld: np.ndarray
 
 
 def uv_charts(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray) -> Charts:
@@ -137,7 +140,7 @@ def uv_charts(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray) -> 
     count, labels = face_components(len(F), et, joins=agree)
     seam = np.zeros(len(et.edges), dtype=bool)
     seam[et.he_edge[~agree]] = True
-    return Charts(count, labels, et.edges[seam], weld_first, weld, seam[et.he_edge])
+    return Charts(count, labels, et.edges[seam], weld_first, weld, seam[et.he_edge], uv_weld)
 
 
 def seam_stats(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray, charts: Charts | None = None) -> dict:
@@ -160,15 +163,16 @@ def seam_stats(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray, ch
     f, j = he // 3, he % 3
     a, b = UV[FUV[f, j]], UV[FUV[f, (j + 1) % 3]]
     length_uv = float(np.linalg.norm(a - b, axis=1).sum())
-    Fw = c.weld[F]
-    split = split_vertices(Fw, weld_exact(UV)[1][FUV])
-    used = len(np.unique(Fw))
+    Fw = c.weld[F].ravel()
+    Tw = c.uv_weld[FUV].ravel()
+    corners = len(np.unique(Fw * (int(Tw.max()) + 1) + Tw)) if len(Fw) else 0  # distinct (position, UV)
+    used = int(np.count_nonzero(np.bincount(Fw))) if len(Fw) else 0
     return {
         "charts": c.count,
         "seam_edges": int(len(c.seam_edges)),
         "length_3d": length_3d,
         "length_uv": length_uv,
-        "duplicated_vertices": int(len(split.vmap) - used),
+        "duplicated_vertices": int(corners - used),
     }
 
 

@@ -30,7 +30,7 @@ __all__ = [
 ]
 
 
-def unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def unique_rows(keys: np.ndarray, return_order: bool = False):
     """Unique rows of a non-negative integer array, in order of the first column.
 
     Parameters
@@ -44,13 +44,17 @@ def unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         that the unique rows are in lexicographic order.
     inverse : (r,) int64
         ``keys[first][inverse] == keys``.
+    order : (r,) int64, if ``return_order``
+        A permutation that sorts the rows (equal rows adjacent, in no
+        particular order among themselves).
     """
     keys = np.asarray(keys, dtype=np.int64)
     if keys.ndim == 1:
         keys = keys[:, None]
     r = len(keys)
     if r == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        empty = np.zeros(0, np.int64)
+        return (empty, empty, empty) if return_order else (empty, empty)
     span = keys.max(axis=0).astype(object) + 1
     total = 1
     for s in span:
@@ -75,6 +79,8 @@ def unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     group = np.cumsum(new) - 1
     inverse = np.empty(r, dtype=np.int64)
     inverse[order] = group
+    if return_order:
+        return order[new], inverse, order
     return order[new], inverse
 
 
@@ -91,11 +97,26 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Index of one representative of each distinct row.
     inverse : (n,) int64
         Welded index of every row: ``X[first][inverse] == X``.
+
+    Notes
+    -----
+    Rows are hashed to one 64-bit integer and the hashes made unique (one 1-D
+    sort); the result is then checked exactly, and on a hash collision the rows
+    themselves are sorted instead. ``-0.0`` welds with ``0.0``.
     """
-    X = np.ascontiguousarray(X, dtype=np.float64)
+    X = np.ascontiguousarray(X, dtype=np.float64) + 0.0  # fold -0.0 into 0.0
     if len(X) == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    X = X + 0.0  # fold -0.0 into 0.0 so that they weld
+    bits = X.view(np.uint64)
+    h = np.zeros(len(X), dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        for k in range(X.shape[1]):  # FNV-style mixing of each coordinate's bit pattern
+            h = (h ^ bits[:, k]) * np.uint64(0x100000001B3)
+            h ^= h >> np.uint64(29)
+    _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
+    inverse = inverse.astype(np.int64).ravel()
+    if np.array_equal(bits[first][inverse], bits):
+        return first.astype(np.int64), inverse
     rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
     return first.astype(np.int64), inverse.astype(np.int64).ravel()
@@ -144,11 +165,14 @@ class EdgeTopology:
     he_edge : (3m,) int64
         Edge of every half-edge.
     he_order : (3m,) int64
-        Half-edges sorted by edge (stable), so the half-edges of edge ``k`` are
-        ``he_order[start[k]:start[k] + count[k]]``.
+        Half-edges sorted by edge, so the half-edges of edge ``k`` are
+        ``he_order[start[k]:start[k] + count[k]]`` (in no particular order).
     start : (e,) int64
     count : (e,) int64
         Number of faces on each edge: 1 boundary, 2 manifold, >2 non-manifold.
+    he_first : (3m,) int64
+        The first half-edge (in ``he_order``) of each half-edge's edge: one
+        representative every half-edge of the edge is compared with.
     """
 
     edges: np.ndarray
@@ -156,11 +180,7 @@ class EdgeTopology:
     he_order: np.ndarray
     start: np.ndarray
     count: np.ndarray
-
-    @property
-    def he_first(self) -> np.ndarray:
-        """(3m,) int64: the first half-edge (in ``he_order``) of each half-edge's edge."""
-        return self.he_order[self.start[self.he_edge]]
+    he_first: np.ndarray
 
 
 def edge_topology(F: np.ndarray) -> EdgeTopology:
@@ -173,12 +193,11 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     src = F.ravel()
     dst = np.roll(F, -1, axis=1).ravel()
     pairs = np.stack([np.minimum(src, dst), np.maximum(src, dst)], axis=1)
-    first, he_edge = unique_rows(pairs)
+    first, he_edge, he_order = unique_rows(pairs, return_order=True)
     edges = pairs[first]
-    he_order = np.argsort(he_edge, kind="stable")
     count = np.bincount(he_edge, minlength=len(edges)).astype(np.int64)
     start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
-    return EdgeTopology(edges, he_edge, he_order, start, count)
+    return EdgeTopology(edges, he_edge, he_order, start, count, he_order[start[he_edge]])
 
 
 def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -> tuple[int, np.ndarray]:

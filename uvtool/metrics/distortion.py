@@ -88,14 +88,17 @@ def face_distortion(
     """
     n = face_normals(V, F)
     area_3d = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
-    T = UV[FUV]  # (m, 3, 2)
-    finite = np.isfinite(T).all(axis=(1, 2))
-    Tf = np.where(finite[:, None, None], T, 0.0)
-    u1, u2 = Tf[:, 1] - Tf[:, 0], Tf[:, 2] - Tf[:, 0]
+    finite_uv = np.isfinite(UV[:, 0]) & np.isfinite(UV[:, 1])
+    finite = finite_uv[FUV[:, 0]] & finite_uv[FUV[:, 1]] & finite_uv[FUV[:, 2]]
+    UVf = np.where(finite_uv[:, None], UV, 0.0)
+    p0 = UVf[FUV[:, 0]]
+    u1, u2 = UVf[FUV[:, 1]] - p0, UVf[FUV[:, 2]] - p0
     det = u1[:, 0] * u2[:, 1] - u1[:, 1] * u2[:, 0]
     area_uv = 0.5 * det
     diag3 = float(np.linalg.norm(V.max(0) - V.min(0))) if len(V) else 0.0
-    fin_uv = T[finite].reshape(-1, 2)
+    used = np.zeros(len(UV), dtype=bool)
+    used[FUV[finite].ravel()] = True
+    fin_uv = UV[used]
     diag_uv = float(np.linalg.norm(fin_uv.max(0) - fin_uv.min(0))) if len(fin_uv) else 0.0
     measured = finite & (area_3d > rel_tol * diag3**2) & (np.abs(area_uv) > rel_tol * diag_uv**2)
 
@@ -125,25 +128,31 @@ def face_distortion(
     return FaceDistortion(area_3d, area_uv, s1, s2, measured)
 
 
-def weighted_quantile(x: np.ndarray, w: np.ndarray, q: float) -> float:
-    """Lower weighted quantile: the smallest ``x[i]`` such that the weight of
+def weighted_quantile(x: np.ndarray, w: np.ndarray, q):
+    """Lower weighted quantile(s): the smallest ``x[i]`` such that the weight of
     values ``<= x[i]`` is at least ``q`` of the total.
 
     Parameters
     ----------
     x, w : (k,) float64, ``w >= 0`` with a positive sum
-    q : float in [0, 1]
+    q : float in [0, 1], or a sequence of them (one sort serves all)
+
+    Returns
+    -------
+    float, or a list of floats for a sequence ``q``.
     """
-    order = np.argsort(x, kind="stable")
+    order = np.argsort(x)
     cw = np.cumsum(w[order])
-    k = int(np.searchsorted(cw, q * cw[-1], side="left"))
-    return float(x[order][min(k, len(x) - 1)])
+    qs = np.atleast_1d(np.asarray(q, dtype=np.float64))
+    k = np.minimum(np.searchsorted(cw, qs * cw[-1], side="left"), len(x) - 1)
+    values = [float(v) for v in x[order][k]]
+    return values if np.ndim(q) else values[0]
 
 
 def _stats(x: np.ndarray, w: np.ndarray, quantiles=(0.5, 0.9, 0.99)) -> dict:
     out = {"mean": float(np.sum(x * w) / np.sum(w)), "max": float(x.max())}
-    for q in quantiles:
-        out[f"p{int(round(q * 100))}"] = weighted_quantile(x, w, q)
+    for q, v in zip(quantiles, weighted_quantile(x, w, list(quantiles)), strict=True):
+        out[f"p{int(round(q * 100))}"] = v
     return out
 
 

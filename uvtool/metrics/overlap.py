@@ -196,11 +196,12 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> O
     if len(idx) < 2:
         return Overlaps(0, 0.0, per_face)
     Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
-    lo, hi = Tv.min(axis=1), Tv.max(axis=1)
+    lo = np.minimum(np.minimum(Tv[:, 0], Tv[:, 1]), Tv[:, 2])  # faster than reducing a length-3 axis
+    hi = np.maximum(np.maximum(Tv[:, 0], Tv[:, 1]), Tv[:, 2])
     origin = lo.min(axis=0)
     extent = hi.max(axis=0) - origin
     diag = float(np.hypot(*extent)) or 1.0
-    size = (hi - lo).max(axis=1)
+    size = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
     # Cells about twice the median face extent, and no more than ~4 cells per face.
     h = max(2.0 * float(np.median(size)), float(extent.max()) / 4096, diag * 1e-9)
     while (int(extent[0] / h) + 1) * (int(extent[1] / h) + 1) > 4 * len(idx) + 1024:

@@ -107,7 +107,7 @@ def texel_summary(cmap: np.ndarray, area_uv: np.ndarray, area_3d: np.ndarray, me
     if measured.any():
         d = np.sqrt(np.abs(area_uv[measured]) * R * R / area_3d[measured])
         w = area_3d[measured]
-        density = {f"p{q}": weighted_quantile(d, w, q / 100) for q in (10, 50, 90)}
+        density = dict(zip(("p10", "p50", "p90"), weighted_quantile(d, w, [0.1, 0.5, 0.9]), strict=True))
     return {
         "resolution": int(R),
         "utilization": float(np.count_nonzero(cmap != EMPTY)) / (R * R),
