@@ -1,0 +1,203 @@
+"""Chart segmentation: grow charts over the surface by normal deviation.
+
+A chart grows from a seed face across edges shared by exactly two faces,
+taking a neighbour while the angle between its normal and the chart's
+area-weighted mean normal stays within ``angle_limit``. Charts never cross
+non-manifold edges, edges of orientation conflicts, and (with
+``respect_seams``) existing UV seams and sharp edges (dihedral angle above
+``angle_limit``). Seeds are taken in order of decreasing face area.
+
+Because every face of a chart lies within ``angle_limit < 90`` degrees of the
+chart's normal, the orthographic projection of the chart onto the plane
+perpendicular to that normal reverses no face: a flip-free starting point
+(and fallback) for every parametrisation.
+
+The mesh is first welded (exactly equal positions are one vertex), so files
+that store split vertices segment like shared ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..seams import uv_charts
+from ..topology import edge_topology, face_normals, weld_exact
+
+__all__ = ["ChartSet", "segment", "chart_meshes", "face_adjacency"]
+
+
+@dataclass(frozen=True)
+class ChartSet:
+    """Faces grouped into charts.
+
+    Attributes
+    ----------
+    labels : (m,) int64
+        Chart of every face, 0..count-1.
+    count : int
+    normals : (count, 3) float64
+        Unit area-weighted mean normal of every chart.
+    """
+
+    labels: np.ndarray
+    count: int
+    normals: np.ndarray
+
+
+def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Faces joined across manifold, consistently oriented edges, as CSR.
+
+    Parameters
+    ----------
+    Fw : (m, 3) int64 faces over welded vertices
+    blocked_edges : (e,) bool over ``edge_topology(Fw).edges``, optional
+        Edges that must not be crossed.
+
+    Returns
+    -------
+    start : (m + 1,) int64
+    neighbours : (k,) int64
+        The faces next to face ``f`` are ``neighbours[start[f]:start[f + 1]]``.
+    """
+    m = len(Fw)
+    et = edge_topology(Fw)
+    he = np.arange(3 * m)
+    h0 = et.he_first
+    src = Fw.ravel()
+    ok = (et.count[et.he_edge] == 2) & (he != h0) & (src != src[h0])  # opposite directions: consistent
+    if blocked_edges is not None:
+        ok &= ~blocked_edges[et.he_edge]
+    a, b = he[ok] // 3, h0[ok] // 3
+    a, b = np.concatenate([a, b]), np.concatenate([b, a])
+    order = np.argsort(a, kind="stable")
+    start = np.concatenate([[0], np.cumsum(np.bincount(a, minlength=m))]).astype(np.int64)
+    return start, b[order].astype(np.int64)
+
+
+@numba.njit(cache=True)
+def _grow(start, nbr, normals, areas, seeds, cos_limit, labels, chart_normals):
+    count = 0
+    queue = np.empty(len(labels), dtype=np.int64)
+    for seed in seeds:
+        if labels[seed] >= 0:
+            continue
+        labels[seed] = count
+        nx, ny, nz = normals[seed, 0] * areas[seed], normals[seed, 1] * areas[seed], normals[seed, 2] * areas[seed]
+        head, tail = 0, 1
+        queue[0] = seed
+        while head < tail:
+            f = queue[head]
+            head += 1
+            norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if norm == 0.0:
+                norm = 1.0
+            for k in range(start[f], start[f + 1]):
+                g = nbr[k]
+                if labels[g] >= 0:
+                    continue
+                dot = (normals[g, 0] * nx + normals[g, 1] * ny + normals[g, 2] * nz) / norm
+                if dot >= cos_limit:
+                    labels[g] = count
+                    nx += normals[g, 0] * areas[g]
+                    ny += normals[g, 1] * areas[g]
+                    nz += normals[g, 2] * areas[g]
+                    queue[tail] = g
+                    tail += 1
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if norm == 0.0:
+            chart_normals[count, 0], chart_normals[count, 1], chart_normals[count, 2] = 0.0, 0.0, 1.0
+        else:
+            chart_normals[count, 0], chart_normals[count, 1], chart_normals[count, 2] = nx / norm, ny / norm, nz / norm
+        count += 1
+    return count
+
+
+def segment(
+    V: np.ndarray,
+    F: np.ndarray,
+    angle_limit: float = 66.0,
+    uv=None,
+    respect_seams: bool = False,
+) -> ChartSet:
+    """Grow charts by normal deviation (see the module docstring).
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    angle_limit : float
+        Degrees, in (0, 90).
+    uv : UVSet, optional
+        Existing UVs, whose seams charts keep when ``respect_seams``.
+    respect_seams : bool
+        Keep existing UV seams and sharp edges as chart borders.
+
+    Returns
+    -------
+    ChartSet
+    """
+    if not 0.0 < angle_limit < 90.0:
+        raise ValueError("angle_limit must be between 0 and 90 degrees")
+    _, weld = weld_exact(V)
+    Fw = weld[F]
+    n = face_normals(V, F)
+    areas = np.sqrt(np.einsum("ij,ij->i", n, n))
+    unit = np.divide(n, areas[:, None], out=np.zeros_like(n), where=areas[:, None] > 0)
+    blocked = None
+    if respect_seams:
+        et = edge_topology(Fw)
+        he = np.arange(3 * len(F))
+        h0 = et.he_first
+        sharp_he = (unit[he // 3] * unit[h0 // 3]).sum(axis=1) < np.cos(np.radians(angle_limit))
+        blocked = np.zeros(len(et.edges), dtype=bool)
+        blocked[et.he_edge[sharp_he & (he != h0)]] = True
+        if uv is not None:
+            # uv_charts welds the same way, so its seam edges are pairs of the same welded ids.
+            seams = uv_charts(V, F, uv.UV, uv.FUV).seam_edges
+            n_w = int(Fw.max()) + 1
+            blocked |= np.isin(et.edges[:, 0] * n_w + et.edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
+    start, nbr = face_adjacency(Fw, blocked)
+    labels = np.full(len(F), -1, dtype=np.int64)
+    chart_normals = np.zeros((len(F), 3))
+    seeds = np.argsort(-areas, kind="stable")
+    count = _grow(start, nbr, unit, areas, seeds, float(np.cos(np.radians(angle_limit))), labels, chart_normals)
+    return ChartSet(labels, int(count), chart_normals[:count])
+
+
+@dataclass(frozen=True)
+class ChartMesh:
+    """One chart as a small mesh: ``V`` (p, 3), ``F`` (q, 3) local, ``faces`` (q,) source face ids,
+    ``vertices`` (p,) source (welded) vertex ids."""
+
+    V: np.ndarray
+    F: np.ndarray
+    faces: np.ndarray
+    vertices: np.ndarray
+
+
+def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int) -> list[ChartMesh]:
+    """Split a labelled mesh into per-chart meshes (vectorised; one slice per chart).
+
+    Vertices are welded first, so charts are connected through equal positions.
+    """
+    first, weld = weld_exact(V)
+    Vw = V[first]
+    Fw = weld[F]
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(count + 1))
+    # Local vertex ids: unique (chart, vertex) corners, numbered per chart.
+    keys = labels[:, None] * len(Vw) + Fw  # (m, 3), unique per (chart, vertex)
+    uniq, inv = np.unique(keys.ravel(), return_inverse=True)
+    chart_of = uniq // len(Vw)
+    vert_of = uniq % len(Vw)
+    vstart = np.searchsorted(chart_of, np.arange(count + 1))
+    local = (inv - vstart[np.repeat(labels, 3)]).reshape(-1, 3)
+    out = []
+    for c in range(count):
+        faces = order[bounds[c] : bounds[c + 1]]
+        verts = vert_of[vstart[c] : vstart[c + 1]]
+        out.append(ChartMesh(Vw[verts], local[faces], faces, verts))
+    return out

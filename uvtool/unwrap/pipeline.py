@@ -1,0 +1,162 @@
+"""Unwrapping with our own charts: segment, parametrise each chart, check,
+split what fails, pack.
+
+Normalisation: positions are centred on their bounding box and divided by its
+diagonal before anything else, so a mesh scaled by 1e-6 or moved 1e6 away
+gets the same charts and UVs (up to floating-point rounding); the packer then
+sets one texel density for all charts, so UVs never depend on the mesh's units.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, shortest_path
+
+from ..errors import MeshDataError
+from ..mesh import UVSet
+from ..topology import face_normals
+from .charts import ChartMesh, chart_meshes, face_adjacency, segment
+from .pack import pack_charts
+from .param import ChartFailed, chart_ok, parametrize
+
+__all__ = ["UnwrapOptions", "UnwrapResult", "unwrap_charts", "normalise"]
+
+
+@dataclass(frozen=True)
+class UnwrapOptions:
+    """Options of the chart-based unwrap (see ``uvtool unwrap --help``)."""
+
+    angle_limit: float = 66.0
+    respect_seams: bool = False
+    resolution: int = 1024
+    padding: int = 2
+    rotate: bool = True
+    mip_safe: int | None = None
+
+
+@dataclass(frozen=True)
+class UnwrapResult:
+    """UVs in [0,1]^2 and what happened on the way (JSON-ready ``info``)."""
+
+    uv: UVSet
+    info: dict = field(default_factory=dict)
+
+
+def normalise(V: np.ndarray) -> np.ndarray:
+    """Positions centred on their bounding box and divided by its diagonal."""
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    diag = float(np.linalg.norm(hi - lo))
+    if not diag > 0:
+        raise MeshDataError("all vertices coincide: there is nothing to unwrap")
+    return (V - (lo + hi) / 2) / diag
+
+
+def _split(chart: ChartMesh) -> list[ChartMesh]:
+    """Two (or more, if disconnected) pieces: faces go to the nearer of two far-apart seeds."""
+    F = chart.F
+    q = len(F)
+    start, nbr = face_adjacency(F)
+    rows = np.repeat(np.arange(q), np.diff(start))
+    g = coo_matrix((np.ones(len(nbr)), (rows, nbr)), shape=(q, q)).tocsr()
+    c = chart.V[F].mean(axis=1)
+    a = int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))
+    b = int(np.argmax(np.linalg.norm(c - c[a], axis=1)))
+    d = shortest_path(g, unweighted=True, indices=[a, b], directed=False)
+    side = (d[1] < d[0]).astype(np.int64)
+    side[~np.isfinite(d).any(axis=0)] = 0
+    # Keep pieces edge-connected: every connected part of each side is its own chart.
+    keep = side[rows] == side[nbr]
+    n, labels = connected_components(coo_matrix((np.ones(keep.sum()), (rows[keep], nbr[keep])), shape=(q, q)),
+                                     directed=False)
+    if n < 2:  # the adjacency did not separate them (e.g. faces joined only at vertices)
+        labels = np.arange(q) % 2
+        n = 2
+    pieces = []
+    for k in range(n):
+        faces = np.flatnonzero(labels == k)
+        used = np.unique(F[faces])
+        local = np.full(len(chart.V), -1, dtype=np.int64)
+        local[used] = np.arange(len(used))
+        pieces.append(ChartMesh(chart.V[used], local[F[faces]], chart.faces[faces], chart.vertices[used]))
+    return pieces
+
+
+def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOptions, uv: UVSet | None = None,
+                  fallbacks=("planar",)) -> UnwrapResult:
+    """Unwrap by our chart segmentation and a per-chart ``method``.
+
+    Every chart is parametrised by ``method``, then by each of ``fallbacks``,
+    and split in two when none passes (:func:`uvtool.unwrap.param.chart_ok`:
+    no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
+    area) become one-face charts of their own.
+    """
+    Vn = normalise(V)
+    n = face_normals(Vn, F)
+    area = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
+    degenerate = area <= 1e-14
+    cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams)
+    labels = cs.labels.copy()
+    normals = list(cs.normals)
+    if degenerate.any():  # their own charts, so they never block a real chart
+        k = np.flatnonzero(degenerate)
+        labels[k] = cs.count + np.arange(len(k))
+        normals += [np.array([0.0, 0.0, 1.0])] * len(k)
+    uniq, labels = np.unique(labels, return_inverse=True)
+    normals = [normals[u] for u in uniq]
+    queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq)))]
+    done: list[tuple[ChartMesh, np.ndarray]] = []
+    used = Counter()
+    splits = 0
+    while queue:
+        chart, normal = queue.pop()
+        a3 = area[chart.faces]
+        result = None
+        for m in (method, *fallbacks):
+            try:
+                UV = parametrize(chart.V, chart.F, m, normal)
+            except ChartFailed:
+                continue
+            if (a3 <= 1e-14).all() or chart_ok(UV, chart.F, a3):
+                result = UV
+                used[m] += 1
+                break
+        if result is None:
+            if len(chart.F) == 1:  # a single face always passes planar; reaching here means it is degenerate
+                result = parametrize(chart.V, chart.F, "planar", normal)
+                used["planar"] += 1
+            else:
+                splits += 1
+                pieces = _split(chart)
+                queue.extend((p, _mean_normal(p)) for p in pieces)
+                continue
+        done.append((chart, result))
+    packed = pack_charts(
+        [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],
+        resolution=options.resolution,
+        padding=options.padding,
+        rotate=options.rotate,
+        mip_safe=options.mip_safe,
+    )
+    UVs, FUV = [], np.zeros_like(F)
+    offset = 0
+    for (chart, _), UV in zip(done, packed.uv, strict=True):
+        UVs.append(UV)
+        FUV[chart.faces] = chart.F + offset
+        offset += len(UV)
+    info = {
+        "charts": len(done),
+        "chart_methods": dict(used),
+        "splits": splits,
+        "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
+    }
+    return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+
+
+def _mean_normal(chart: ChartMesh) -> np.ndarray:
+    n = face_normals(chart.V, chart.F).sum(axis=0)
+    norm = np.linalg.norm(n)
+    return n / norm if norm > 0 else np.array([0.0, 0.0, 1.0])
