@@ -73,10 +73,11 @@ def cli(ctx: click.Context, debug: bool):
 
 
 def _register():
-    from . import analyze, convert, info, project, schema, seams
+    from . import analyze, convert, info, project, schema, seams, unwrap
 
-    for module in (info, convert, project, seams, analyze, schema):
+    for module in (info, convert, project, seams, unwrap, analyze, schema):
         cli.add_command(module.command)
+    cli.add_command(unwrap.pack_command)
 
 
 _register()
