@@ -1,7 +1,8 @@
 """Choosing and running an unwrap method, and repacking existing UVs.
 
 ``unwrap(mesh, method)`` runs one method; ``method='auto'`` tries our charts
-with LSCM first and falls back to xatlas, then to in-cone planar charts, until
+first (each chart: SLIM from an LSCM start, else LSCM, else its in-cone
+projection, else split), falls back to xatlas, then to planar charts, until
 a result is flip-free, overlap-free, has no collapsed faces and lies inside
 [0,1]^2; the returned info says what was chosen and why.
 """
@@ -24,6 +25,7 @@ from .xatlas_adapter import ChartOptions, PackOptions, UnwrapFailed, run_xatlas
 __all__ = ["METHODS", "unwrap", "repack", "valid_layout"]
 
 METHODS = ("lscm", "harmonic", "arap", "slim", "xatlas", "auto")
+AUTO_CHART_STRETCH = 1.05  # auto splits a chart rather than keep a fallback stretched more than this
 
 
 def valid_layout(report: dict) -> tuple[bool, str]:
@@ -47,7 +49,11 @@ def _run(mesh: Mesh, method: str, options: UnwrapOptions, chart: ChartOptions, p
                               "rotate_charts": options.rotate})
         r = run_xatlas(mesh.V, mesh.F, chart, pack, uv=uv, timeout=timeout)
         return r.uv, r.info
-    r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv)
+    if method == "auto-charts":  # auto's own chart chain: SLIM from LSCM, else LSCM, else planar; split otherwise
+        strict = UnwrapOptions(**{**options.__dict__, "max_chart_stretch": options.max_chart_stretch or AUTO_CHART_STRETCH})
+        r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"))
+    else:
+        r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv)
     return r.uv, r.info
 
 
@@ -78,7 +84,7 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
     if method not in METHODS:
         raise MeshDataError(f"unknown unwrap method {method!r} (one of: {', '.join(METHODS)})")
     uv = mesh.uv(uv_set) if uv_set is not None and mesh.uv_sets else None
-    plan = ["lscm", "xatlas", "planar"] if method == "auto" else [method]
+    plan = ["auto-charts", "xatlas", "planar"] if method == "auto" else [method]
     attempts = []
     for m in plan:
         t = time.perf_counter()
@@ -95,8 +101,8 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
         attempts.append({"method": m, "seconds": seconds, "outcome": "valid" if ok else why})
         if ok:
             reason = (
-                "our charts with LSCM: flip-free, overlap-free, inside [0,1]^2"
-                if m == "lscm"
+                "our charts (SLIM from LSCM per chart): flip-free, overlap-free, inside [0,1]^2"
+                if m == "auto-charts"
                 else f"{m}, after earlier methods failed: " + "; ".join(a["outcome"] for a in attempts[:-1])
             )
             return result, {"method": method, "chosen": m, "reason": reason, "attempts": attempts, **info}

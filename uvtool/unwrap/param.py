@@ -84,19 +84,22 @@ def _arap(V, F):
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 
-def _slim(V, F, normal, iterations=20):
-    # A flip-free start: harmonic (Tutte-like) where the chart is a disk, else the in-cone projection.
-    try:
-        UV0 = _orient(_harmonic(V, F), F)
-        if (double_areas(UV0, F) <= 0).any():
-            raise ChartFailed("harmonic start flips")
-    except ChartFailed:
-        UV0 = planar_chart(V, normal)
-        if (double_areas(UV0, F) <= 0).any():
-            raise ChartFailed("no flip-free start") from None
-    Vinit = np.asfortranarray(np.column_stack([UV0, np.zeros(len(UV0))]))
+def _slim(V, F, normal, iterations=5):
+    """SLIM on the symmetric Dirichlet energy from the first flip-free start among
+    LSCM, harmonic (disks) and the in-cone projection."""
+    UV0 = None
+    for start in (lambda: _lscm(V, F, normal), lambda: _harmonic(V, F), lambda: planar_chart(V, normal)):
+        try:
+            candidate = _orient(np.asarray(start(), dtype=np.float64), F)
+        except ChartFailed:
+            continue
+        if np.isfinite(candidate).all() and (double_areas(candidate, F) > 0).all():
+            UV0 = candidate
+            break
+    if UV0 is None:
+        raise ChartFailed("no flip-free start")
     data = igl.slim_precompute(
-        np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), Vinit[:, :2].copy(order="F"),
+        np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
         igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32), np.zeros((0, 2), order="F"), 0.0,
     )
     return np.asarray(igl.slim_solve(data, iterations))[:, :2]

@@ -18,6 +18,7 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 
 from ..errors import MeshDataError
 from ..mesh import UVSet
+from ..metrics.distortion import face_distortion
 from ..topology import face_normals
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
 from .pack import pack_charts
@@ -36,6 +37,7 @@ class UnwrapOptions:
     padding: int = 2
     rotate: bool = True
     mip_safe: int | None = None
+    max_chart_stretch: float | None = None  # fallback results above this L2 get split instead (if > 1 face)
 
 
 @dataclass(frozen=True)
@@ -121,6 +123,9 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
             except ChartFailed:
                 continue
             if (a3 <= 1e-14).all() or chart_ok(UV, chart.F, a3):
+                limit = options.max_chart_stretch
+                if m != method and limit is not None and len(chart.F) > 1 and _chart_l2(chart, UV) > limit:
+                    break  # a valid but stretched fallback: splitting does better
                 result = UV
                 used[m] += 1
                 break
@@ -154,6 +159,16 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
     return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+
+
+def _chart_l2(chart: ChartMesh, UV: np.ndarray) -> float:
+    """L2 stretch of one chart (normalised within the chart)."""
+    fd = face_distortion(chart.V, chart.F, UV, chart.F)
+    w = fd.area_3d[fd.measured]
+    if not w.sum() > 0:
+        return 1.0
+    s1, s2 = fd.s1[fd.measured], fd.s2[fd.measured]
+    return float(np.sqrt(np.sum(w * (s1**2 + s2**2) / 2) / w.sum()))
 
 
 def _mean_normal(chart: ChartMesh) -> np.ndarray:
