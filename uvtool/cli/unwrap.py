@@ -56,7 +56,7 @@ def packing_options(f):
 @click.argument("mesh", type=click.Path(allow_dash=True))
 @click.option("-o", "--output", required=True, type=click.Path(allow_dash=True), help="Output mesh (.glb, .gltf, .obj).")
 @click.option("--report", type=click.Path(allow_dash=True), help="Write the JSON report here (default: stdout).")
-@click.option("--angle-limit", type=click.FloatRange(1, 89), default=66.0, show_default=True,
+@click.option("--angle-limit", type=click.FloatRange(1, 89), default=45.0, show_default=True,
               help="Charts: largest angle between a face normal and its chart's normal (degrees).")
 @click.option("--respect-seams", is_flag=True, help="Keep existing UV seams and sharp edges as chart borders.")
 @packing_options

@@ -118,7 +118,7 @@ def _grow(start, nbr, normals, areas, seeds, cos_limit, labels, chart_normals):
 def segment(
     V: np.ndarray,
     F: np.ndarray,
-    angle_limit: float = 66.0,
+    angle_limit: float = 45.0,
     uv=None,
     respect_seams: bool = False,
 ) -> ChartSet:

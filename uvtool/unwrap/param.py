@@ -84,7 +84,7 @@ def _arap(V, F):
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 
-def _slim(V, F, normal, iterations=5):
+def _slim(V, F, normal, iterations=3):
     """SLIM on the symmetric Dirichlet energy from the first flip-free start among
     LSCM, harmonic (disks) and the in-cone projection."""
     UV0 = None

@@ -31,7 +31,7 @@ __all__ = ["UnwrapOptions", "UnwrapResult", "unwrap_charts", "normalise"]
 class UnwrapOptions:
     """Options of the chart-based unwrap (see ``uvtool unwrap --help``)."""
 
-    angle_limit: float = 66.0
+    angle_limit: float = 45.0
     respect_seams: bool = False
     resolution: int = 1024
     padding: int = 2
