@@ -13,6 +13,7 @@ import igl
 import numpy as np
 
 from ..frames import frame
+from ..metrics.distortion import face_distortion
 from ..metrics.overlap import find_overlaps
 from ..topology import double_areas, topology
 
@@ -84,25 +85,82 @@ def _arap(V, F):
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 
-def _slim(V, F, normal, iterations=3):
-    """SLIM on the symmetric Dirichlet energy from the first flip-free start among
-    LSCM, harmonic (disks) and the in-cone projection."""
-    UV0 = None
-    for start in (lambda: _lscm(V, F, normal), lambda: _harmonic(V, F), lambda: planar_chart(V, normal)):
-        try:
-            candidate = _orient(np.asarray(start(), dtype=np.float64), F)
-        except ChartFailed:
-            continue
-        if np.isfinite(candidate).all() and (double_areas(candidate, F) > 0).all():
-            UV0 = candidate
-            break
-    if UV0 is None:
-        raise ChartFailed("no flip-free start")
+def _slim(V, F, UV0, iterations=3):
+    """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0``."""
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
         igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32), np.zeros((0, 2), order="F"), 0.0,
     )
     return np.asarray(igl.slim_solve(data, iterations))[:, :2]
+
+
+SLIM_SKIP_STRETCH = 1.01
+
+
+def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
+    """L2 stretch of one chart (normalised within the chart; 1 for an isometry up to scale)."""
+    fd = face_distortion(V, F, UV, F)
+    w = fd.area_3d[fd.measured]
+    if not w.sum() > 0:
+        return 1.0
+    s1, s2 = fd.s1[fd.measured], fd.s2[fd.measured]
+    return float(np.sqrt(np.sum(w * (s1**2 + s2**2) / 2) / w.sum()))
+
+
+def _flip_free(UV, F) -> bool:
+    return bool(np.isfinite(UV).all() and (double_areas(UV, F) > 0).all())
+
+
+def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3d: np.ndarray):
+    """Yield ``(method, UV)`` for ``methods`` in order, each computed at most once.
+
+    ``slim`` starts from the first flip-free map among LSCM, harmonic and the
+    in-cone projection, and is skipped when that start already overlaps itself
+    (SLIM keeps no boundary apart, so it would only overlap more); its start is
+    reused when ``lscm`` or ``planar`` come later.
+    """
+    cache: dict[str, np.ndarray | None] = {}
+
+    def get(m):
+        if m not in cache:
+            try:
+                cache[m] = _finish(_BASIC[m](V, F, normal), F)
+            except ChartFailed:
+                cache[m] = None
+        return cache[m]
+
+    for m in methods:
+        if m == "slim":
+            starts = (get(name) for name in ("lscm", "harmonic", "planar"))  # lazily, in order
+            start = next((UV for UV in starts if UV is not None and _flip_free(UV, F)), None)
+            if start is None or find_overlaps(start[F], np.ones(len(F), dtype=bool)).pairs:
+                continue
+            if area_3d is not None and chart_stretch(V, F, start) <= SLIM_SKIP_STRETCH:
+                yield m, start  # already nearly isometric: SLIM would change next to nothing
+                continue
+            try:
+                UV = _finish(_slim(V, F, start), F)
+            except ChartFailed:
+                continue
+        else:
+            UV = get(m)
+        if UV is not None:
+            yield m, UV
+
+
+def _finish(UV, F):
+    UV = np.asarray(UV, dtype=np.float64)
+    if not np.isfinite(UV).all():
+        raise ChartFailed("solver produced non-finite UVs")
+    return _orient(UV, F)
+
+
+_BASIC = {
+    "planar": lambda V, F, normal: planar_chart(V, normal),
+    "lscm": _lscm,
+    "harmonic": lambda V, F, normal: _harmonic(V, F),
+    "arap": lambda V, F, normal: _arap(V, F),
+}
 
 
 def parametrize(V: np.ndarray, F: np.ndarray, method: str, normal: np.ndarray) -> np.ndarray:
@@ -113,22 +171,11 @@ def parametrize(V: np.ndarray, F: np.ndarray, method: str, normal: np.ndarray) -
     ChartFailed
         If the method cannot handle this chart.
     """
-    if method == "planar":
-        UV = planar_chart(V, normal)
-    elif method == "lscm":
-        UV = _lscm(V, F, normal)
-    elif method == "harmonic":
-        UV = _harmonic(V, F)
-    elif method == "arap":
-        UV = _arap(V, F)
-    elif method == "slim":
-        UV = _slim(V, F, normal)
-    else:
+    if method not in METHODS:
         raise ValueError(f"unknown chart method {method!r}")
-    UV = np.asarray(UV, dtype=np.float64)
-    if not np.isfinite(UV).all():
-        raise ChartFailed("solver produced non-finite UVs")
-    return _orient(UV, F)
+    for _, UV in candidates(V, F, [method], normal, None):
+        return UV
+    raise ChartFailed(f"{method} cannot parametrise this chart")
 
 
 def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray) -> bool:

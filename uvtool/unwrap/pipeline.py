@@ -18,11 +18,10 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 
 from ..errors import MeshDataError
 from ..mesh import UVSet
-from ..metrics.distortion import face_distortion
 from ..topology import face_normals
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
 from .pack import pack_charts
-from .param import ChartFailed, chart_ok, parametrize
+from .param import candidates, chart_ok, chart_stretch, parametrize
 
 __all__ = ["UnwrapOptions", "UnwrapResult", "unwrap_charts", "normalise"]
 
@@ -117,14 +116,10 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         chart, normal = queue.pop()
         a3 = area[chart.faces]
         result = None
-        for m in (method, *fallbacks):
-            try:
-                UV = parametrize(chart.V, chart.F, m, normal)
-            except ChartFailed:
-                continue
+        for m, UV in candidates(chart.V, chart.F, (method, *fallbacks), normal, a3):
             if (a3 <= 1e-14).all() or chart_ok(UV, chart.F, a3):
                 limit = options.max_chart_stretch
-                if m != method and limit is not None and len(chart.F) > 1 and _chart_l2(chart, UV) > limit:
+                if m != method and limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit:
                     break  # a valid but stretched fallback: splitting does better
                 result = UV
                 used[m] += 1
@@ -159,16 +154,6 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
     return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
-
-
-def _chart_l2(chart: ChartMesh, UV: np.ndarray) -> float:
-    """L2 stretch of one chart (normalised within the chart)."""
-    fd = face_distortion(chart.V, chart.F, UV, chart.F)
-    w = fd.area_3d[fd.measured]
-    if not w.sum() > 0:
-        return 1.0
-    s1, s2 = fd.s1[fd.measured], fd.s2[fd.measured]
-    return float(np.sqrt(np.sum(w * (s1**2 + s2**2) / 2) / w.sum()))
 
 
 def _mean_normal(chart: ChartMesh) -> np.ndarray:

@@ -205,13 +205,26 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     sizes = np.array([P.max(axis=0) for P, _ in shapes], dtype=np.float64)
     order = np.lexsort((-sizes.min(axis=1), -sizes.max(axis=1))).astype(np.int64)
     out = np.zeros((len(shapes), 4), dtype=np.int64)
-    lo, hi, best = 0.0, scale_hi, None
+
+    def fits(scale):
+        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, out)
+
+    # Most packings reach a utilization between 0.3 and 0.85: bracket the density there first.
+    lo, hi, best = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85), None
+    if fits(lo):
+        best = (lo, out.copy())
+        if fits(hi):
+            lo, hi, best = hi, scale_hi, (hi, out.copy())
+    else:
+        lo, hi = 0.0, lo
     for _ in range(iterations):
         mid = (lo + hi) / 2 if best is not None else hi / 2
-        if _pack(P_all, F_all, p_off, f_off, sizes, order, mid, p, width, height, out):
+        if fits(mid):
             lo, best = mid, (mid, out.copy())
         else:
             hi = mid
+        if best is not None and hi - lo < 2e-3 * hi:
+            break
     if best is None:
         if not _pack(P_all, F_all, p_off, f_off, sizes, order, 1e-9, p, width, height, out):
             return None

@@ -1,0 +1,153 @@
+"""Unwrapping: every method gives valid charts; packing keeps padding and mip safety;
+scale invariance; xatlas isolation; auto's fallback."""
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial import cKDTree
+
+from uvtool import Mesh
+from uvtool.io import read_mesh
+from uvtool.metrics import analyze
+from uvtool.unwrap import auto as auto_mod
+from uvtool.unwrap.auto import repack, unwrap, valid_layout
+from uvtool.unwrap.pipeline import UnwrapOptions
+from uvtool.unwrap.xatlas_adapter import PackOptions, UnwrapFailed, run_xatlas
+
+from conftest import CORPUS, DATA
+
+
+@pytest.fixture(scope="module")
+def spot():
+    return read_mesh(str(DATA / "spot.obj"))
+
+
+@pytest.fixture(scope="module")
+def bumpy():
+    s = trimesh.creation.icosphere(subdivisions=3)
+    V = np.asarray(s.vertices) * (1 + 0.3 * np.sin(4 * np.asarray(s.vertices)[:, :1]))
+    return Mesh(V, np.asarray(s.faces, dtype=np.int64), name="bumpy")
+
+
+def report_of(mesh, uv, resolution=1024):
+    return analyze(Mesh(mesh.V, mesh.F, (uv,)), resolution=resolution).report
+
+
+@pytest.mark.parametrize("method", ["lscm", "harmonic", "arap", "slim", "auto"])
+def test_methods_give_valid_layouts(spot, method):
+    uv, info = unwrap(spot, method, UnwrapOptions(resolution=512, padding=2))
+    r = report_of(spot, uv, 512)
+    ok, why = valid_layout(r)
+    assert ok, why
+    assert r["texels"]["clashes_per_mip"][0] == 0
+    assert info["chosen"] in ("lscm", "harmonic", "arap", "slim", "auto-charts")
+    if method == "auto":
+        assert r["distortion"]["stretch_l2"] < 1.03
+
+
+def test_xatlas_result_is_aspect_corrected_and_valid(bumpy):
+    uv, info = unwrap(bumpy, "xatlas", UnwrapOptions(resolution=512, padding=2))
+    r = report_of(bumpy, uv, 512)
+    assert valid_layout(r)[0]
+    # The longer atlas side spans [0, 1]; the other is scaled by height/width, not stretched.
+    hi = np.array(r["uv_bounds"]["max"])
+    assert hi.max() <= 1.0 and hi.max() > 0.9
+    assert info["atlas_width"] > 0 and info["atlas_height"] > 0
+
+
+def chart_boundary_points(mesh, uv, step):
+    """Dense samples of every chart's boundary edges in UV, with their chart ids."""
+    r = analyze(Mesh(mesh.V, mesh.F, (uv,)), resolution=16)
+    chart = r.per_face["chart"]
+    T = uv.UV[uv.FUV]
+    pts, ids = [], []
+    for j in range(3):
+        a, b = T[:, j], T[:, (j + 1) % 3]
+        n = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / step).astype(int), 1)
+        t = np.concatenate([np.linspace(0, 1, k + 1) for k in n])
+        f = np.repeat(np.arange(len(T)), n + 1)
+        pts.append(a[f] + (b[f] - a[f]) * t[:, None])
+        ids.append(chart[f])
+    return np.vstack(pts), np.concatenate(ids)
+
+
+@pytest.mark.parametrize("padding", [2, 5])
+def test_packing_keeps_padding_between_charts_and_from_the_border(bumpy, padding):
+    R = 256
+    uv, _ = unwrap(bumpy, "lscm", UnwrapOptions(resolution=R, padding=padding))
+    step = 0.05 / R
+    P, ids = chart_boundary_points(bumpy, uv, step)
+    gap = padding / R - 2 * step
+    pairs = cKDTree(P).query_pairs(gap, output_type="ndarray")
+    assert not (ids[pairs[:, 0]] != ids[pairs[:, 1]]).any()
+    assert P.min() >= gap and P.max() <= 1 - gap
+
+
+def test_mip_safe_level_has_no_clashes(bumpy):
+    uv, _ = unwrap(bumpy, "lscm", UnwrapOptions(resolution=256, padding=1, mip_safe=3))
+    clashes = report_of(bumpy, uv, 256)["texels"]["clashes_per_mip"]
+    assert clashes[:4] == [0, 0, 0, 0]
+
+
+@pytest.mark.parametrize("method", ["auto", "lscm", "xatlas"])
+def test_scale_and_translation_invariance(bumpy, method):
+    a, _ = unwrap(bumpy, method, UnwrapOptions(resolution=256))
+    small = Mesh(bumpy.V * 1e-6, bumpy.F)
+    far = Mesh(bumpy.V + [1e6, -2e6, 5e5], bumpy.F)
+    for other in (small, far):
+        b, _ = unwrap(other, method, UnwrapOptions(resolution=256))
+        np.testing.assert_allclose(b.UV[b.FUV], a.UV[a.FUV], atol=1e-6)
+
+
+def test_xatlas_crash_becomes_a_clear_error():
+    s = trimesh.creation.icosphere(subdivisions=6)  # xatlas 0.0.11 segfaults on this one
+    with pytest.raises(UnwrapFailed, match="crashed|did not finish"):
+        run_xatlas(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64), timeout=120)
+
+
+def test_xatlas_timeout(bumpy):
+    with pytest.raises(UnwrapFailed, match="did not finish within"):
+        run_xatlas(bumpy.V, bumpy.F, pack=PackOptions(bruteForce=True, resolution=4096), timeout=0.05)
+
+
+def test_auto_falls_back_and_says_why(bumpy, monkeypatch):
+    real = auto_mod.unwrap_charts
+
+    def broken(V, F, method, options, uv=None, fallbacks=()):
+        if method == "slim":
+            raise UnwrapFailed("simulated failure of our charts")
+        return real(V, F, method, options, uv=uv, fallbacks=fallbacks)
+
+    monkeypatch.setattr(auto_mod, "unwrap_charts", broken)
+    uv, info = unwrap(bumpy, "auto", UnwrapOptions(resolution=256))
+    assert info["chosen"] == "xatlas"
+    assert "simulated failure" in info["reason"]
+    assert valid_layout(report_of(bumpy, uv, 256))[0]
+
+
+def test_repack_keeps_chart_shapes(spot):
+    uv, info = repack(spot, 0, resolution=512, padding=2)
+    before = analyze(spot, resolution=64)
+    after = analyze(Mesh(spot.V, spot.F, (uv,)), resolution=512)
+    # Rotation and one uniform scale per chart keep every face's angle distortion.
+    np.testing.assert_allclose(after.per_face["conformal"], before.per_face["conformal"], rtol=1e-9)
+    assert after.report["uv_bounds"]["inside_unit_square"]
+    assert after.report["texels"]["clashes_per_mip"][0] == 0
+    assert info["charts"] == before.report["charts"]["count"]
+
+
+BROKEN = ["moebius.obj", "soup.stl", "double_sided.obj", "triple_vierbein.obj", "hourglass_ico.obj",
+          "zero_area_face.obj", "box.obj", "capsule.obj", "inverted_triangles.obj", "cycloidal.ply"]
+
+
+@pytest.mark.parametrize("name", BROKEN)
+def test_defective_corpus_meshes(corpus, name):
+    mesh = read_mesh(str(CORPUS / name))
+    try:
+        uv, info = unwrap(mesh, "auto", UnwrapOptions(resolution=1024))
+    except UnwrapFailed as exc:  # allowed: a clear error
+        assert str(exc)
+        return
+    r = report_of(mesh, uv)
+    assert r["injectivity"]["flipped_faces"] == 0 and r["injectivity"]["overlapping_face_pairs"] == 0
+    assert r["uv_bounds"]["inside_unit_square"] and r["injectivity"]["nonfinite_uv_faces"] == 0
