@@ -51,7 +51,7 @@ def _run(mesh: Mesh, method: str, options: UnwrapOptions, chart: ChartOptions, p
         return r.uv, r.info
     if method == "auto-charts":  # auto's own chart chain: SLIM from LSCM, else LSCM, else planar; split otherwise
         strict = UnwrapOptions(**{**options.__dict__, "max_chart_stretch": options.max_chart_stretch or AUTO_CHART_STRETCH})
-        r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"))
+        r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"), prefix=("flat",))
     else:
         r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv)
     return r.uv, r.info

@@ -114,6 +114,8 @@ def _flip_free(UV, F) -> bool:
 def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3d: np.ndarray):
     """Yield ``(method, UV)`` for ``methods`` in order, each computed at most once.
 
+    ``flat`` is the in-cone projection, offered only when it is already within
+    L2 1.01 of an isometry (small, nearly flat charts; single faces exactly).
     ``slim`` starts from the first flip-free map among LSCM, harmonic and the
     in-cone projection, and is skipped when that start already overlaps itself
     (SLIM keeps no boundary apart, so it would only overlap more); its start is
@@ -130,6 +132,11 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3
         return cache[m]
 
     for m in methods:
+        if m == "flat":  # the in-cone projection, only where it is already nearly isometric
+            UV = get("planar")
+            if UV is not None and _flip_free(UV, F) and chart_stretch(V, F, UV) <= SLIM_SKIP_STRETCH:
+                yield "planar", UV
+            continue
         if m == "slim":
             starts = (get(name) for name in ("lscm", "harmonic", "planar"))  # lazily, in order
             start = next((UV for UV in starts if UV is not None and _flip_free(UV, F)), None)

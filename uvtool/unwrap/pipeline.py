@@ -87,10 +87,11 @@ def _split(chart: ChartMesh) -> list[ChartMesh]:
 
 
 def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOptions, uv: UVSet | None = None,
-                  fallbacks=("planar",)) -> UnwrapResult:
+                  fallbacks=("planar",), prefix=()) -> UnwrapResult:
     """Unwrap by our chart segmentation and a per-chart ``method``.
 
-    Every chart is parametrised by ``method``, then by each of ``fallbacks``,
+    Every chart is parametrised by each of ``prefix`` (shortcuts such as
+    ``flat``), then ``method``, then each of ``fallbacks``,
     and split in two when none passes (:func:`uvtool.unwrap.param.chart_ok`:
     no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
     area) become one-face charts of their own.
@@ -116,10 +117,11 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         chart, normal = queue.pop()
         a3 = area[chart.faces]
         result = None
-        for m, UV in candidates(chart.V, chart.F, (method, *fallbacks), normal, a3):
+        for m, UV in candidates(chart.V, chart.F, (*prefix, method, *fallbacks), normal, a3):
             if (a3 <= 1e-14).all() or chart_ok(UV, chart.F, a3):
                 limit = options.max_chart_stretch
-                if m != method and limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit:
+                stretched = limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit
+                if m != method and stretched:
                     break  # a valid but stretched fallback: splitting does better
                 result = UV
                 used[m] += 1

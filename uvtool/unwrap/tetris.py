@@ -223,7 +223,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
             lo, best = mid, (mid, out.copy())
         else:
             hi = mid
-        if best is not None and hi - lo < 2e-3 * hi:
+        if best is not None and hi - lo < 5e-3 * hi:
             break
     if best is None:
         if not _pack(P_all, F_all, p_off, f_off, sizes, order, 1e-9, p, width, height, out):
