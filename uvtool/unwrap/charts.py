@@ -7,8 +7,10 @@ non-manifold edges, edges of orientation conflicts, and (with
 ``respect_seams``) existing UV seams and sharp edges (dihedral angle above
 ``angle_limit``). Seeds are taken in order of decreasing face area.
 
-Because every face of a chart lies within ``angle_limit < 90`` degrees of the
-chart's normal, the orthographic projection of the chart onto the plane
+Charts of fewer than 20 faces are then merged into the neighbour they share
+most edges with, if all their faces lie within ``angle_limit + 20`` degrees
+(at most 80) of its normal. Because every face of a chart lies within less
+than 90 degrees of the chart's normal, the orthographic projection of the chart onto the plane
 perpendicular to that normal reverses no face: a flip-free starting point
 (and fallback) for every parametrisation.
 
@@ -26,7 +28,7 @@ import numpy as np
 from ..seams import uv_charts
 from ..topology import edge_topology, face_normals, weld_exact
 
-__all__ = ["ChartSet", "segment", "chart_meshes", "face_adjacency"]
+__all__ = ["ChartSet", "segment", "chart_meshes", "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -164,7 +166,53 @@ def segment(
     chart_normals = np.zeros((len(F), 3))
     seeds = np.argsort(-areas, kind="stable")
     count = _grow(start, nbr, unit, areas, seeds, float(np.cos(np.radians(angle_limit))), labels, chart_normals)
-    return ChartSet(labels, int(count), chart_normals[:count])
+    labels, count = merge_fragments(labels, count, start, nbr, unit, areas, min(angle_limit + 20.0, 80.0))
+    return ChartSet(labels, count, _chart_normals(labels, count, unit, areas))
+
+
+def _chart_normals(labels, count, unit, areas):
+    n = np.column_stack([np.bincount(labels, weights=unit[:, k] * areas, minlength=count) for k in range(3)])
+    norm = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.divide(n, norm, out=np.tile([0.0, 0.0, 1.0], (count, 1)), where=norm > 0)
+
+
+def merge_fragments(labels, count, start, nbr, unit, areas, relaxed_limit, min_faces=20, passes=3):
+    """Merge charts of fewer than ``min_faces`` faces into the neighbour they share
+    the most edges with, when all their faces lie within ``relaxed_limit``
+    degrees of that neighbour's normal (so its in-cone projection stays
+    flip-free). Returns dense labels and the new count."""
+    cos_limit = np.cos(np.radians(relaxed_limit))
+    a = np.repeat(np.arange(len(labels)), np.diff(start))
+    b = nbr
+    for _ in range(passes):
+        size = np.bincount(labels, minlength=count)
+        normals = _chart_normals(labels, count, unit, areas)
+        la, lb = labels[a], labels[b]
+        cross = (la != lb) & (size[la] < min_faces) & (size[lb] >= min_faces)
+        if not cross.any():
+            break
+        # For each small chart, the large neighbour with the most shared edges.
+        keys, counts = np.unique(np.stack([la[cross], lb[cross]], axis=1), axis=0, return_counts=True)
+        order = np.lexsort((-counts, keys[:, 0]))
+        keys = keys[order]
+        first = np.concatenate([[True], keys[1:, 0] != keys[:-1, 0]])
+        small, target = keys[first, 0], keys[first, 1]
+        # Every face of the small chart must lie in the target's relaxed cone.
+        mapping = np.arange(count)
+        mapping[small] = target
+        face_target = mapping[labels]
+        dots = np.einsum("ij,ij->i", unit, normals[face_target])
+        worst = np.full(count, np.inf)
+        np.minimum.at(worst, labels, dots)
+        ok = worst[small] >= cos_limit
+        if not ok.any():
+            break
+        mapping = np.arange(count)
+        mapping[small[ok]] = target[ok]
+        labels = mapping[labels]
+        uniq, labels = np.unique(labels, return_inverse=True)
+        count = len(uniq)
+    return labels.astype(np.int64), int(count)
 
 
 @dataclass(frozen=True)
