@@ -113,10 +113,10 @@ def test_xatlas_timeout(bumpy):
 def test_auto_falls_back_and_says_why(bumpy, monkeypatch):
     real = auto_mod.unwrap_charts
 
-    def broken(V, F, method, options, uv=None, fallbacks=()):
+    def broken(V, F, method, options, **kwargs):
         if method == "slim":
             raise UnwrapFailed("simulated failure of our charts")
-        return real(V, F, method, options, uv=uv, fallbacks=fallbacks)
+        return real(V, F, method, options, **kwargs)
 
     monkeypatch.setattr(auto_mod, "unwrap_charts", broken)
     uv, info = unwrap(bumpy, "auto", UnwrapOptions(resolution=256))

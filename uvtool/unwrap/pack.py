@@ -119,7 +119,12 @@ def pack_charts(
         density = np.sqrt(area3d / uv_area) if uv_area > 0 and area3d > 0 else 1.0
         shapes.append(((P - P.min(axis=0)) * density, np.asarray(F, dtype=np.int64)))  # UV area = 3D area
         total += float(area3d)
-    packed = tetris_pack(shapes, grid, gap, scale_hi=grid / np.sqrt(max(total, 1e-300)))
+    # Upper bound on the density: utilization 1, and every chart within the texture.
+    largest = max(float(P.max()) for P, _ in shapes) if shapes else 0.0
+    bound = max(np.sqrt(total), largest)
+    if not bound > 0:  # only degenerate charts: each becomes a point
+        bound = 1.0
+    packed = tetris_pack(shapes, grid, gap, scale_hi=grid / bound)
     if packed is None:
         raise MeshDataError(
             f"{len(shapes)} charts do not fit in a {resolution}x{resolution} texture with padding {padding}; "

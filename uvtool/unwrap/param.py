@@ -81,7 +81,11 @@ def _arap(V, F):
     UV0 = _orient(_harmonic(V, F), F)
     data = igl.ARAPData()
     data.max_iter = 50
-    igl.arap_precomputation(V, F, 2, np.zeros(0, dtype=np.int32), data)
+    data.with_dynamics = True  # regularises the unconstrained system, as libigl's tutorial 503 does
+    try:
+        igl.arap_precomputation(V, F, 2, np.zeros(0, dtype=np.int32), data)
+    except RuntimeError:
+        raise ChartFailed("ARAP precomputation failed") from None
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 

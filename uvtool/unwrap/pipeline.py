@@ -1,9 +1,9 @@
 """Unwrapping with our own charts: segment, parametrise each chart, check,
 split what fails, pack.
 
-Normalisation: positions are centred on their bounding box and divided by its
-diagonal before anything else, so a mesh scaled by 1e-6 or moved 1e6 away
-gets the same charts and UVs (up to floating-point rounding); the packer then
+Normalisation: positions are centred on their bounding box, divided by its
+diagonal and rounded to 2^-24 of it before anything else, so a mesh scaled by
+1e-6 or moved 1e6 away gets the same charts and UVs; the packer then
 sets one texel density for all charts, so UVs never depend on the mesh's units.
 """
 
@@ -47,13 +47,23 @@ class UnwrapResult:
     info: dict = field(default_factory=dict)
 
 
+QUANTUM = 2.0**-24  # of the bounding-box diagonal
+
+
 def normalise(V: np.ndarray) -> np.ndarray:
-    """Positions centred on their bounding box and divided by its diagonal."""
+    """Positions centred on their bounding box, divided by its diagonal and
+    rounded to multiples of :data:`QUANTUM`.
+
+    A copy scaled by 1e-6 or moved 1e6 away differs from the original by float
+    rounding (up to ~1e-10 of the diagonal after the move); rounding to a grid
+    far coarser than that makes almost every coordinate, and so every decision
+    downstream, identical.
+    """
     lo, hi = V.min(axis=0), V.max(axis=0)
     diag = float(np.linalg.norm(hi - lo))
     if not diag > 0:
         raise MeshDataError("all vertices coincide: there is nothing to unwrap")
-    return (V - (lo + hi) / 2) / diag
+    return np.round((V - (lo + hi) / 2) / diag / QUANTUM) * QUANTUM
 
 
 def _split(chart: ChartMesh) -> list[ChartMesh]:
