@@ -33,7 +33,9 @@ demo: $(STAMP)
 	$(BIN)/uvtool project spherical data/spot.obj -o out/spot_spherical.glb --texture data/spot_texture.png \
 	    --report out/spot_spherical.project.json
 	$(BIN)/uvtool project cubemap data/spot.obj -o out/spot_cubemap.glb --layout cross --report out/spot_cubemap.project.json
+	$(BIN)/uvtool unwrap auto data/spot.obj -o out/spot_auto.glb --report out/spot_auto.unwrap.json
 	$(BIN)/uvtool analyze data/spot.obj -o out/spot.report.json
+	$(BIN)/uvtool analyze out/spot_auto.glb -o out/spot_auto.report.json
 	$(BIN)/uvtool analyze out/spot_spherical.glb -o out/spot_spherical.report.json
 	$(BIN)/uvtool analyze out/spot_cubemap.glb -o out/spot_cubemap.report.json
 	@echo "demo: results in out/"; ls out

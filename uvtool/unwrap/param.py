@@ -131,7 +131,7 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3
         if m not in cache:
             try:
                 cache[m] = _finish(_BASIC[m](V, F, normal), F)
-            except ChartFailed:
+            except (ChartFailed, RuntimeError):  # libigl raises RuntimeError when a solve breaks down
                 cache[m] = None
         return cache[m]
 
@@ -151,7 +151,7 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3
                 continue
             try:
                 UV = _finish(_slim(V, F, start), F)
-            except ChartFailed:
+            except (ChartFailed, RuntimeError):
                 continue
         else:
             UV = get(m)
@@ -189,13 +189,22 @@ def parametrize(V: np.ndarray, F: np.ndarray, method: str, normal: np.ndarray) -
     raise ChartFailed(f"{method} cannot parametrise this chart")
 
 
-def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray) -> bool:
-    """A chart passes when no face with 3D area is flipped or collapsed in UV and
-    no two of its faces overlap."""
-    a = double_areas(UV, F)
-    scale = float(np.ptp(UV, axis=0).max()) or 1.0
+MAX_COMPRESSION = 1e4
+
+
+def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray, min_area: float = 0.0) -> bool:
+    """A chart passes when no face with 3D area is flipped, or compressed more
+    than :data:`MAX_COMPRESSION` times below the chart's mean UV/3D area ratio,
+    or smaller than ``min_area`` once the chart is scaled to UV area = 3D area
+    (packing would collapse it), and no two of its faces overlap."""
+    a = double_areas(UV, F) / 2
     real = area_3d > 0
-    if (a[real] <= 1e-12 * scale**2).any():
+    if (a[real] <= 0).any():
+        return False
+    mean_ratio = a[real].sum() / area_3d[real].sum()
+    if (a[real] < area_3d[real] * mean_ratio / MAX_COMPRESSION).any():
+        return False
+    if (a[real] / mean_ratio < min_area).any():
         return False
     T = UV[F]
     return find_overlaps(T, np.ones(len(F), dtype=bool)).pairs == 0

@@ -109,7 +109,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     Vn = normalise(V)
     n = face_normals(Vn, F)
     area = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
-    degenerate = area <= 1e-14
+    degenerate = area <= 1e-12  # analyze's definition: 1e-12 of the squared diagonal (1 after normalising)
     cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams)
     labels = cs.labels.copy()
     normals = list(cs.normals)
@@ -120,6 +120,9 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     uniq, labels = np.unique(labels, return_inverse=True)
     normals = [normals[u] for u in uniq]
     queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq)))]
+    # Packing gives every chart one density, so a face ends with about (its area at that density) /
+    # (total area) of the atlas: keep that 50 times above analyze's zero-area threshold (1e-12 diag^2).
+    min_area = 1e-10 * float(area[~degenerate].sum())
     done: list[tuple[ChartMesh, np.ndarray]] = []
     used = Counter()
     splits = 0
@@ -128,7 +131,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         a3 = area[chart.faces]
         result = None
         for m, UV in candidates(chart.V, chart.F, (*prefix, method, *fallbacks), normal, a3):
-            if (a3 <= 1e-14).all() or chart_ok(UV, chart.F, a3):
+            if (a3 <= 1e-12).all() or chart_ok(UV, chart.F, a3, min_area=min_area):
                 limit = options.max_chart_stretch
                 stretched = limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit
                 if m != method and stretched:
