@@ -3,6 +3,7 @@
 Peers, each timed on its UV operations only (median of --repeat), each in its
 own process so a crash costs one row:
   uvtool-auto          uvtool.unwrap.auto.unwrap(method="auto"), resolution 1024, padding 2
+                       (any uvtool-METHOD with --peers, e.g. uvtool-lscm,uvtool-slim,uvtool-xatlas)
   xatlas-default       xatlas.Atlas().generate() with default options (in-process xatlas, no normalisation)
   xatlas-1024-pad2     the same with PackOptions(resolution=1024, padding=2)
   blender-smart-pack   bpy: Smart UV Project (66 deg) + Pack Islands, when a Python with `bpy`
@@ -39,16 +40,17 @@ def run_peer(peer: str, mesh_npz: str, out_npz: str, repeat: int) -> None:
     data = np.load(mesh_npz)
     V, F = data["V"], data["F"]
     times = []
-    if peer == "uvtool-auto":
+    if peer.startswith("uvtool-"):
         from uvtool import Mesh
         from uvtool.unwrap.auto import unwrap
         from uvtool.unwrap.pipeline import UnwrapOptions
 
+        method = peer.removeprefix("uvtool-")
         mesh = Mesh(V, F)
-        unwrap(Mesh(V[:3], [[0, 1, 2]]), "lscm")  # load compiled code outside the timing
+        unwrap(Mesh(np.eye(3), [[0, 1, 2]]), "lscm")  # load compiled code outside the timing
         for _ in range(repeat):
             t = time.perf_counter()
-            uv, info = unwrap(mesh, "auto", UnwrapOptions(resolution=1024, padding=2))
+            uv, info = unwrap(mesh, method, UnwrapOptions(resolution=1024, padding=2))
             times.append(time.perf_counter() - t)
         corners = uv.UV[uv.FUV].reshape(-1, 2)
     else:
@@ -97,6 +99,8 @@ def main():
     ap.add_argument("--meshes", default=",".join(MESHES))
     ap.add_argument("--bpy-python", default=os.environ.get("UVTOOL_BPY_PYTHON", str(DEFAULT_BPY)))
     ap.add_argument("--timeout", type=float, default=900)
+    ap.add_argument("--peers", help="comma-separated peers (default: uvtool-auto, the two xatlas ones, Blender); "
+                                    "uvtool-METHOD runs any uvtool method, e.g. uvtool-lscm,uvtool-slim")
     ap.add_argument("--peer", help=argparse.SUPPRESS)
     ap.add_argument("--io", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -108,10 +112,11 @@ def main():
     from uvtool.io import read_mesh
 
     warnings.simplefilter("ignore")
-    peers = ["uvtool-auto", "xatlas-default", "xatlas-1024-pad2"]
     have_bpy = Path(args.bpy_python).exists()
-    if have_bpy:
-        peers.append("blender-smart-pack")
+    if args.peers:
+        peers = args.peers.split(",")
+    else:
+        peers = ["uvtool-auto", "xatlas-default", "xatlas-1024-pad2"] + (["blender-smart-pack"] if have_bpy else [])
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.meshes.split(","):

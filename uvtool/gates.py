@@ -89,20 +89,17 @@ def _tokenize(text: str) -> list[tuple[str, str]]:
     return out
 
 
-def _parse_or(t, i, text):
-    i, left = _parse_and(t, i, text)
-    while i < len(t) and t[i] == ("word", "or"):
-        i, right = _parse_and(t, i + 1, text)
-        left = ("or", left, right)
-    return i, left
+def _binary(word, operand):
+    """A parser for ``operand (word operand)*``, left-associative."""
 
+    def parse(t, i, text):
+        i, left = operand(t, i, text)
+        while i < len(t) and t[i] == ("word", word):
+            i, right = operand(t, i + 1, text)
+            left = (word, left, right)
+        return i, left
 
-def _parse_and(t, i, text):
-    i, left = _parse_not(t, i, text)
-    while i < len(t) and t[i] == ("word", "and"):
-        i, right = _parse_not(t, i + 1, text)
-        left = ("and", left, right)
-    return i, left
+    return parse
 
 
 def _parse_not(t, i, text):
@@ -122,6 +119,10 @@ def _parse_not(t, i, text):
     op = t[i][1]
     i, right = _value(t, i + 1, text)
     return i, ("cmp", op, left, right)
+
+
+_parse_and = _binary("and", _parse_not)
+_parse_or = _binary("or", _parse_and)
 
 
 def _value(t, i, text):
