@@ -73,9 +73,9 @@ def cli(ctx: click.Context, debug: bool):
 
 
 def _register():
-    from . import analyze, convert, info, project, schema, seams, unwrap
+    from . import analyze, bake, convert, info, project, schema, seams, unwrap
 
-    for module in (info, convert, project, seams, unwrap, analyze, schema):
+    for module in (info, convert, project, seams, unwrap, analyze, bake, schema):
         cli.add_command(module.command)
     cli.add_command(unwrap.pack_command)
 

@@ -1,0 +1,118 @@
+"""Baking: rasterisation, procedural textures, gutters and mips with exact answers."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from uvtool import Mesh, UVSet
+from uvtool.cli.main import cli
+from uvtool.texture import procedural
+from uvtool.texture.bake import bake
+from uvtool.texture.mips import dilate, leaks_per_level, linear_to_srgb, mip_chain, srgb_to_linear
+from uvtool.texture.raster import rasterize
+
+from conftest import DATA, assert_valid_gltf
+
+
+def unit_square(n=4):
+    xs = np.linspace(0, 1, n + 1)
+    V = np.array([[x, y, 0.0] for y in xs for x in xs])
+    F = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            F += [[a, a + 1, a + n + 2], [a, a + n + 2, a + n + 1]]
+    F = np.array(F)
+    return Mesh(V, F, (UVSet(V[:, :2].copy(), F),))
+
+
+def test_rasterize_covers_the_unit_square_once():
+    m = unit_square()
+    s = rasterize(m.uv_sets[0].UV, m.uv_sets[0].FUV, 32, 32, samples=4)
+    assert (s.face >= 0).all()
+    # Surface points reproduce texel-sample positions; row 0 is the top (v = 1).
+    P = s.points(m.V, m.F)
+    assert P[0, 0, 0, :2] == pytest.approx([0.25 / 32, 1 - 0.25 / 32])
+    assert P[31, 31, 3, :2] == pytest.approx([1 - 0.25 / 32, 0.25 / 32])
+
+
+def test_checker_on_a_planar_square_equals_the_analytic_checker():
+    m = unit_square()
+    r = bake(m, "checker", size=64, samples=1, padding=0, params={"frequency": 4.0})
+    # Texel centres: the analytic checker of cell 1/4 in normalised units (diagonal sqrt 2, centred).
+    i, j = np.meshgrid(np.arange(64), np.arange(64))
+    x, y = (i + 0.5) / 64, 1 - (j + 0.5) / 64
+    px, py = (x - 0.5) / np.sqrt(2), (y - 0.5) / np.sqrt(2)
+    parity = (np.floor(px * 4) + np.floor(py * 4)).astype(int) & 1
+    expected = np.where(parity[..., None] == 1, 0.9, 0.1)
+    assert np.abs(r.image / 255.0 - expected).max() <= 0.5 / 255 + 1e-9
+
+
+def test_perlin_noise_properties():
+    rng = np.random.default_rng(0)
+    lattice = rng.integers(-50, 50, (500, 3)).astype(float)
+    assert np.abs(procedural.noise(lattice)).max() == 0.0
+    P = rng.random((200000, 3)) * 20
+    n = procedural.noise(P, seed=3)
+    assert n.min() >= -1 and n.max() <= 1 and n.std() > 0.1
+    # Continuous: a step of 1e-6 changes the value by O(1e-6).
+    assert np.abs(procedural.noise(P + 1e-6, seed=3) - n).max() < 1e-4
+    assert not np.allclose(procedural.noise(P, seed=4), n)  # the seed matters
+    assert np.abs(procedural.noise(P, fade="hermite") - procedural.noise(P)).max() > 0
+
+
+def test_stripes_width():
+    P = np.column_stack([np.linspace(0, 1, 100001), np.zeros(100001), np.zeros(100001)])
+    c = procedural.stripes(P, frequency=4, width=0.25, smooth=0.0, c0=(0, 0, 0), c1=(1, 1, 1))
+    assert c[:, 0].mean() == pytest.approx(0.25, abs=1e-3)
+
+
+def test_mip_of_a_constant_is_that_constant():
+    img = np.full((64, 64, 3), 0.37)
+    for level in mip_chain(img):
+        np.testing.assert_allclose(level, 0.37, atol=1e-12)
+    assert len(mip_chain(img)) == 7
+
+
+def test_mips_average_in_linear_light():
+    img = np.zeros((2, 2, 3))
+    img[0, 0] = img[1, 1] = 1.0  # half white, half black
+    top = mip_chain(img)[1][0, 0, 0]
+    assert top == pytest.approx(float(linear_to_srgb(0.5)))  # 0.735, not the naive 0.5
+    assert srgb_to_linear(linear_to_srgb(np.array([0.2])))[0] == pytest.approx(0.2)
+
+
+def test_dilation_and_leaks():
+    filled = np.zeros((8, 8), bool)
+    filled[2:4, 2:4] = True
+    img = np.where(filled[..., None], 1.0, 0.0) * np.ones(3)
+    out, mask = dilate(img, filled, 2)
+    # Four-neighbour rounds grow by Manhattan distance: 2 rounds reach distance 2.
+    jj, ii = np.mgrid[0:8, 0:8]
+    dist = np.maximum(2 - ii, 0) + np.maximum(ii - 3, 0) + np.maximum(2 - jj, 0) + np.maximum(jj - 3, 0)
+    np.testing.assert_array_equal(mask, dist <= 2)
+    np.testing.assert_allclose(out[mask], 1.0)
+    # Undilated: level 1 blocks lie inside the chart, level 2 blocks mix in background.
+    assert leaks_per_level(filled.astype(float), filled)[:3] == [0, 0, 1]
+    # Dilated by 2: the level-2 block still reaches the corner (0, 0), which no round filled.
+    assert leaks_per_level(filled.astype(float), mask)[:3] == [0, 0, 1]
+
+
+def test_bake_cli_writes_valid_glb(tmp_path, validate_gltf):
+    out = tmp_path / "b.glb"
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "noise", "--size", "100",
+                                 "--mip-dir", str(tmp_path / "mips")])
+    assert r.exit_code == 0, r.output
+    report = json.loads(r.stdout)
+    assert report["size"] == 128 and report["mip_levels"] == 8  # 100 rounded up to a power of two
+    assert len(list((tmp_path / "mips").iterdir())) == 8
+    assert_valid_gltf(validate_gltf(out))
+    doc = json.loads(out.read_bytes()[20 : 20 + int.from_bytes(out.read_bytes()[12:16], "little")])
+    assert doc["samplers"][0]["minFilter"] == 9987
+
+
+def test_bake_without_uvs_suggests_unwrap(corpus):
+    r = CliRunner().invoke(cli, ["bake", str(corpus / "bunny.off"), "-o", "/tmp/x.glb", "--source", "checker"])
+    assert r.exit_code == 1 and "uvtool unwrap" in r.stderr

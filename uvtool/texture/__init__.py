@@ -1,0 +1,2 @@
+"""Textures: rasterising UV layouts into texels, procedural solid textures,
+gutter filling and mip chains (``uvtool bake``)."""

@@ -1,0 +1,122 @@
+"""Procedural solid textures, evaluated at surface points (continuous across seams).
+
+All take points ``P`` (n, 3) float64 and return colours (n, 3) float64 in
+[0, 1] (sRGB-encoded display values), except :func:`noise` and
+:func:`turbulence`, which return scalars.
+
+* ``noise``: Perlin's improved gradient noise (2002): a seeded permutation of
+  0..255, 12 gradients (the cube's edge midpoints), quintic fade
+  ``6t^5 - 15t^4 + 10t^3`` (or Hermite ``3t^2 - 2t^3``); 0 at lattice points.
+* ``turbulence``: ``sum_k |noise(2^k p)| / 2^k`` over ``octaves``.
+* ``stripes``: colour c1 where ``sin(2 pi f (p . d)) >= cos(pi w)``, which is a
+  fraction ``w`` of every period, c0 elsewhere, with a smooth step of ``t``.
+* ``marble``: stripes whose phase is shifted by ``amount * turbulence``.
+* ``checker``: 3D checker of cell size ``1 / frequency``; ``uvgrid`` is drawn
+  in UV space instead (see :func:`uvgrid`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["permutation", "noise", "turbulence", "stripes", "marble", "checker", "uvgrid"]
+
+# The 12 gradient directions of improved noise (cube edge midpoints).
+_GRAD = np.array([[1, 1, 0], [-1, 1, 0], [1, -1, 0], [-1, -1, 0], [1, 0, 1], [-1, 0, 1], [1, 0, -1], [-1, 0, -1],
+                  [0, 1, 1], [0, -1, 1], [0, 1, -1], [0, -1, -1]], dtype=np.float64)
+
+
+def permutation(seed: int = 0) -> np.ndarray:
+    """The permutation table: a seeded shuffle of 0..255, repeated to 512 entries."""
+    p = np.random.default_rng(seed).permutation(256)
+    return np.concatenate([p, p]).astype(np.int64)
+
+
+def _fade(t, kind):
+    if kind == "hermite":
+        return t * t * (3 - 2 * t)
+    return t * t * t * (t * (t * 6 - 15) + 10)
+
+
+def noise(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> np.ndarray:
+    """(n,) Perlin noise in [-1, 1] at points (n, 3); 0 at every lattice point."""
+    P = np.asarray(P, dtype=np.float64)
+    perm = permutation(seed)
+    cell = np.floor(P)
+    f = P - cell
+    c = cell.astype(np.int64) & 255
+    u = _fade(f, fade)
+    out = np.zeros(len(P))
+    # Trilinear blend of the 8 corners' gradient ramps.
+    for corner in range(8):
+        o = np.array([(corner >> 0) & 1, (corner >> 1) & 1, (corner >> 2) & 1])
+        h = perm[perm[perm[c[:, 0] + o[0]] + c[:, 1] + o[1]] + c[:, 2] + o[2]] % 12
+        ramp = np.einsum("ij,ij->i", _GRAD[h], f - o)
+        w = np.prod(np.where(o == 1, u, 1 - u), axis=1)
+        out += w * ramp
+    return out
+
+
+def turbulence(P: np.ndarray, octaves: int = 4, seed: int = 0) -> np.ndarray:
+    """(n,) sum over octaves of |noise(2^k p)| / 2^k."""
+    total = np.zeros(len(P))
+    for k in range(octaves):
+        total += np.abs(noise(P * 2.0**k, seed)) / 2.0**k
+    return total
+
+
+def _mix(c0, c1, t):
+    return np.asarray(c0, dtype=np.float64)[None] * (1 - t[:, None]) + np.asarray(c1, dtype=np.float64)[None] * t[:, None]
+
+
+def _band(phase, width, smooth):
+    """1 on a fraction ``width`` of each period of the phase, 0 elsewhere; ``smooth``
+    widens the edges into a smooth step (in units of the sine's amplitude).
+
+    ``sin(2 pi phase) >= cos(pi width)`` holds on exactly a fraction ``width``
+    of every period.
+    """
+    s = np.sin(2 * np.pi * phase)
+    threshold = np.cos(np.pi * width)
+    if smooth <= 0:
+        return (s >= threshold).astype(np.float64)
+    x = np.clip((s - threshold) / smooth + 0.5, 0, 1)
+    return x * x * (3 - 2 * x)
+
+
+def stripes(P, direction=(1.0, 0.0, 0.0), frequency=4.0, width=0.5, smooth=0.1, c0=(0.1, 0.1, 0.1), c1=(0.9, 0.9, 0.9)):
+    """(n, 3) stripes along ``direction`` (``frequency`` per unit length)."""
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    return _mix(c0, c1, _band(frequency * (P @ d), width, smooth))
+
+
+def marble(P, direction=(1.0, 0.0, 0.0), frequency=3.0, amount=2.0, octaves=4, seed=0,
+           c0=(0.25, 0.22, 0.2), c1=(0.95, 0.94, 0.92)):
+    """(n, 3) stripes distorted by turbulence: ``phase = f (p . d) + amount * turbulence(p)``."""
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    phase = frequency * (P @ d) + amount * turbulence(P * frequency, octaves, seed)
+    return _mix(c0, c1, _band(phase, 0.5, 0.6))
+
+
+def checker(P, frequency=4.0, c0=(0.1, 0.1, 0.1), c1=(0.9, 0.9, 0.9)):
+    """(n, 3) 3D checker: cells of size 1/frequency, colour by the parity of the cell index sum."""
+    parity = np.floor(P * frequency).astype(np.int64).sum(axis=1) & 1
+    return _mix(c0, c1, parity.astype(np.float64))
+
+
+def uvgrid(UV, cells=8):
+    """(n, 3) a UV debug grid: ``cells`` x ``cells`` squares with hue by u, value by v,
+    dark lines at cell borders, and the (0, 0) corner cell red so orientation shows."""
+    UV = np.asarray(UV, dtype=np.float64)
+    g = UV * cells
+    cu, cv = np.floor(g[:, 0]), np.floor(g[:, 1])
+    fu, fv = g[:, 0] - cu, g[:, 1] - cv
+    base = np.column_stack([0.3 + 0.6 * (cu % cells) / cells, 0.3 + 0.6 * (cv % cells) / cells,
+                            np.where((cu + cv) % 2 == 0, 0.85, 0.55)])
+    line = (np.minimum(fu, 1 - fu) < 0.04) | (np.minimum(fv, 1 - fv) < 0.04)
+    out = np.where(line[:, None], 0.05, base)
+    origin = (cu == 0) & (cv == 0) & ~line
+    out[origin] = (0.9, 0.1, 0.1)
+    return out
