@@ -33,7 +33,7 @@ def test_rasterize_covers_the_unit_square_once():
     s = rasterize(m.uv_sets[0].UV, m.uv_sets[0].FUV, 32, 32, samples=4)
     assert (s.face >= 0).all()
     # Surface points reproduce texel-sample positions; row 0 is the top (v = 1).
-    P = s.points(m.V, m.F)
+    P = s.interpolate(m.V, m.F).reshape(32, 32, 4, 3)
     assert P[0, 0, 0, :2] == pytest.approx([0.25 / 32, 1 - 0.25 / 32])
     assert P[31, 31, 3, :2] == pytest.approx([1 - 0.25 / 32, 0.25 / 32])
 
@@ -89,10 +89,11 @@ def test_dilation_and_leaks():
     filled[2:4, 2:4] = True
     img = np.where(filled[..., None], 1.0, 0.0) * np.ones(3)
     out, mask = dilate(img, filled, 2)
-    # Four-neighbour rounds grow by Manhattan distance: 2 rounds reach distance 2.
+    # Texels within Euclidean distance 2 of the square are filled.
     jj, ii = np.mgrid[0:8, 0:8]
-    dist = np.maximum(2 - ii, 0) + np.maximum(ii - 3, 0) + np.maximum(2 - jj, 0) + np.maximum(jj - 3, 0)
-    np.testing.assert_array_equal(mask, dist <= 2)
+    dx = np.maximum(np.maximum(2 - ii, ii - 3), 0)
+    dy = np.maximum(np.maximum(2 - jj, jj - 3), 0)
+    np.testing.assert_array_equal(mask, np.hypot(dx, dy) <= 2)
     np.testing.assert_allclose(out[mask], 1.0)
     # Undilated: level 1 blocks lie inside the chart, level 2 blocks mix in background.
     assert leaks_per_level(filled.astype(float), filled)[:3] == [0, 0, 1]

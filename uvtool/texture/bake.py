@@ -85,8 +85,8 @@ def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: in
     lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
     Vn = (mesh.V - (lo + hi) / 2) / (float(np.linalg.norm(hi - lo)) or 1.0)
     covered = S.face >= 0
-    P = S.points(Vn, mesh.F)[covered]
-    UVs = np.einsum("nk,nkd->nd", S.bary[covered], uv.UV[uv.FUV[S.face[covered]]])
+    P = S.interpolate(Vn, mesh.F)
+    UVs = S.interpolate(uv.UV, uv.FUV)
     colours = np.zeros(S.face.shape + (3,))
     colours[covered] = _evaluate(source, P, UVs, params)
     cov = S.coverage

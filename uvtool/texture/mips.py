@@ -1,8 +1,9 @@
 """Gutter filling and mip chains.
 
-* ``dilate``: ``padding`` rounds; each round gives every empty texel next to a
-  filled one the mean of its filled 4-neighbours, so bilinear and mipmapped
-  lookups near chart borders fetch chart colours instead of the background.
+* ``dilate``: every empty texel within ``padding`` texels of a chart takes the
+  colour of the nearest chart texel (Euclidean distance transform), so
+  bilinear and mipmapped lookups near chart borders fetch chart colours
+  instead of the background.
 * ``mip_chain``: level k + 1 averages 2 x 2 texels of level k, in linear
   light for colour (sRGB decoded, averaged, re-encoded; IEC 61966-2-1),
   down to 1 x 1. Sizes must be powers of two (the caller rounds up).
@@ -30,35 +31,21 @@ def next_pow2(n: int) -> int:
 
 
 def dilate(image: np.ndarray, filled: np.ndarray, padding: int) -> tuple[np.ndarray, np.ndarray]:
-    """Grow ``image`` (h, w, c) from texels where ``filled`` (h, w) by ``padding`` texels.
+    """Fill empty texels within ``padding`` texels (Euclidean) of a filled one with
+    the colour of the nearest filled texel.
 
-    Returns the image and the new filled mask.
+    Returns the image (h, w, c) float64 and the new filled mask (h, w).
     """
-    img = image.astype(np.float64).copy()
-    mask = filled.astype(bool).copy()
-    for _ in range(padding):
-        total = np.zeros_like(img)
-        count = np.zeros(mask.shape)
-        for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            src_mask = np.roll(mask, (dy, dx), axis=(0, 1))
-            src = np.roll(img, (dy, dx), axis=(0, 1))
-            # no wrap-around across the image border
-            if dy == 1:
-                src_mask[0] = False
-            elif dy == -1:
-                src_mask[-1] = False
-            if dx == 1:
-                src_mask[:, 0] = False
-            elif dx == -1:
-                src_mask[:, -1] = False
-            total += np.where(src_mask[..., None], src, 0.0)
-            count += src_mask
-        grow = ~mask & (count > 0)
-        if not grow.any():
-            break
-        img[grow] = total[grow] / count[grow][:, None]
-        mask |= grow
-    return img, mask
+    from scipy.ndimage import distance_transform_edt
+
+    filled = filled.astype(bool)
+    if padding <= 0 or filled.all() or not filled.any():
+        return image.astype(np.float64), filled.copy()
+    dist, (rows, cols) = distance_transform_edt(~filled, return_indices=True)
+    grow = ~filled & (dist <= padding)
+    out = image.astype(np.float64)  # a copy
+    out[grow] = image[rows[grow], cols[grow]]
+    return out, filled | grow
 
 
 def mip_chain(image: np.ndarray, srgb: bool = True) -> list[np.ndarray]:
@@ -67,12 +54,12 @@ def mip_chain(image: np.ndarray, srgb: bool = True) -> list[np.ndarray]:
     if h & (h - 1) or w & (w - 1):
         raise ValueError(f"mip chains need power-of-two sizes, got {w}x{h}")
     level = srgb_to_linear(image) if srgb else np.asarray(image, dtype=np.float64)
-    out = [level]
+    out = [np.asarray(image, dtype=np.float64)]  # level 0 as given: no decode/encode round trip
     while level.shape[0] > 1 or level.shape[1] > 1:
         hh, ww = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
         level = level.reshape(hh, level.shape[0] // hh, ww, level.shape[1] // ww, -1).mean(axis=(1, 3))
-        out.append(level)
-    return [linear_to_srgb(x) for x in out] if srgb else out
+        out.append(linear_to_srgb(level) if srgb else level)
+    return out
 
 
 def leaks_per_level(coverage: np.ndarray, filled: np.ndarray) -> list[int]:

@@ -17,6 +17,7 @@ All take points ``P`` (n, 3) float64 and return colours (n, 3) float64 in
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 __all__ = ["permutation", "noise", "turbulence", "stripes", "marble", "checker", "uvgrid"]
@@ -32,28 +33,36 @@ def permutation(seed: int = 0) -> np.ndarray:
     return np.concatenate([p, p]).astype(np.int64)
 
 
-def _fade(t, kind):
-    if kind == "hermite":
-        return t * t * (3 - 2 * t)
-    return t * t * t * (t * (t * 6 - 15) + 10)
+@numba.njit(cache=True, parallel=True)
+def _noise(P, perm, quintic, out):
+    for n in numba.prange(P.shape[0]):
+        x, y, z = P[n, 0], P[n, 1], P[n, 2]
+        X, Y, Z = np.floor(x), np.floor(y), np.floor(z)
+        fx, fy, fz = x - X, y - Y, z - Z
+        ix, iy, iz = int(X) & 255, int(Y) & 255, int(Z) & 255
+        if quintic:
+            u = fx * fx * fx * (fx * (fx * 6 - 15) + 10)
+            v = fy * fy * fy * (fy * (fy * 6 - 15) + 10)
+            w = fz * fz * fz * (fz * (fz * 6 - 15) + 10)
+        else:
+            u, v, w = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy), fz * fz * (3 - 2 * fz)
+        total = 0.0
+        for corner in range(8):
+            ox, oy, oz = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1
+            h = perm[perm[perm[ix + ox] + iy + oy] + iz + oz] % 12
+            ramp = _GRAD[h, 0] * (fx - ox) + _GRAD[h, 1] * (fy - oy) + _GRAD[h, 2] * (fz - oz)
+            weight = (u if ox else 1 - u) * (v if oy else 1 - v) * (w if oz else 1 - w)
+            total += weight * ramp
+        out[n] = total
 
 
 def noise(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> np.ndarray:
     """(n,) Perlin noise in [-1, 1] at points (n, 3); 0 at every lattice point."""
-    P = np.asarray(P, dtype=np.float64)
-    perm = permutation(seed)
-    cell = np.floor(P)
-    f = P - cell
-    c = cell.astype(np.int64) & 255
-    u = _fade(f, fade)
-    out = np.zeros(len(P))
-    # Trilinear blend of the 8 corners' gradient ramps.
-    for corner in range(8):
-        o = np.array([(corner >> 0) & 1, (corner >> 1) & 1, (corner >> 2) & 1])
-        h = perm[perm[perm[c[:, 0] + o[0]] + c[:, 1] + o[1]] + c[:, 2] + o[2]] % 12
-        ramp = np.einsum("ij,ij->i", _GRAD[h], f - o)
-        w = np.prod(np.where(o == 1, u, 1 - u), axis=1)
-        out += w * ramp
+    if fade not in ("quintic", "hermite"):
+        raise ValueError("fade must be 'quintic' or 'hermite'")
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    out = np.empty(len(P))
+    _noise(P, permutation(seed), fade == "quintic", out)
     return out
 
 

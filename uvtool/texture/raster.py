@@ -36,11 +36,25 @@ class Samples:
         """(h, w) float64: fraction of each texel's samples that a face covers."""
         return (self.face >= 0).mean(axis=2)
 
-    def points(self, V: np.ndarray, F: np.ndarray) -> np.ndarray:
-        """(h, w, s, 3) surface points of the samples (0 where uncovered)."""
-        f = np.maximum(self.face, 0)
-        P = np.einsum("...k,...kd->...d", self.bary, V[F[f]])
-        return np.where((self.face >= 0)[..., None], P, 0.0)
+    def interpolate(self, X: np.ndarray, FX: np.ndarray) -> np.ndarray:
+        """(n, d) per-corner values ``X[FX]`` interpolated at the covered samples,
+        in the order of ``face >= 0`` (row-major over texels, then samples)."""
+        face = self.face.ravel()
+        idx = np.flatnonzero(face >= 0)
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        out = np.empty((len(idx), X.shape[1]))
+        _interpolate(idx, face, self.bary.reshape(-1, 3), X, np.ascontiguousarray(FX, dtype=np.int64), out)
+        return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _interpolate(idx, face, bary, X, FX, out):
+    for n in numba.prange(len(idx)):
+        k = idx[n]
+        f = face[k]
+        for d in range(X.shape[1]):
+            out[n, d] = (bary[k, 0] * X[FX[f, 0], d] + bary[k, 1] * X[FX[f, 1], d]
+                         + bary[k, 2] * X[FX[f, 2], d])
 
 
 @numba.njit(cache=True)
