@@ -117,3 +117,69 @@ def test_bake_cli_writes_valid_glb(tmp_path, validate_gltf):
 def test_bake_without_uvs_suggests_unwrap(corpus):
     r = CliRunner().invoke(cli, ["bake", str(corpus / "bunny.off"), "-o", "/tmp/x.glb", "--source", "checker"])
     assert r.exit_code == 1 and "uvtool unwrap" in r.stderr
+
+
+def test_transfer_onto_the_identical_layout_reproduces_the_source():
+    """Away from chart borders every texel comes back within 1/255."""
+    from uvtool.io import read_mesh
+    from uvtool.io.images import read_image
+
+    mesh = read_mesh(str(DATA / "spot.obj"))
+    image = read_image(str(DATA / "spot_texture.png"))
+    src = image.pixels()[..., :3]
+    h = src.shape[0]
+    r = bake(mesh, "transfer", size=h, samples=1, padding=0, image=image)
+    cov = rasterize(mesh.uv_sets[0].UV, mesh.uv_sets[0].FUV, h, h).face[..., 0] >= 0
+    from scipy.ndimage import binary_erosion
+
+    interior = binary_erosion(cov, iterations=2)
+    diff = np.abs(r.image.astype(int) - src.astype(int))[interior]
+    assert interior.sum() > 0.3 * h * h and diff.max() <= 1
+
+
+def test_transfer_onto_a_new_layout_matches_at_surface_points(tmp_path):
+    """Sample surface points: the new texture at their new UV equals the old texture at their old UV."""
+    from uvtool.io import read_mesh
+    from uvtool.io.images import read_image
+    from uvtool.texture.transfer import sample_bilinear
+    from uvtool.unwrap.auto import unwrap
+
+    mesh = read_mesh(str(DATA / "spot.obj"))
+    image = read_image(str(DATA / "spot_texture.png"))
+    new_uv, _ = unwrap(mesh, "auto")
+    target = mesh.replace(uv_sets=(new_uv,))
+    r = bake(target, "transfer", size=1024, samples=1, padding=4, source_mesh=mesh, image=image)
+    rng = np.random.default_rng(0)
+    faces = rng.integers(0, len(mesh.F), 400)
+    b = rng.dirichlet([4, 4, 4], 400)  # interior points, away from chart borders
+    old = (b[:, :, None] * mesh.uv_sets[0].UV[mesh.uv_sets[0].FUV[faces]]).sum(axis=1)
+    new = (b[:, :, None] * new_uv.UV[new_uv.FUV[faces]]).sum(axis=1)
+    expected = sample_bilinear(image.pixels(), old)
+    got = sample_bilinear(r.image, new)
+    # Two resamplings (source texels -> baked texels -> samples): within a few levels on smooth regions.
+    assert np.median(np.abs(got - expected)) < 2 / 255
+    assert np.mean(np.abs(got - expected) < 0.05) > 0.95
+
+
+def test_transfer_needs_the_same_faces():
+    from uvtool.errors import MeshDataError
+    from uvtool.io import read_mesh
+
+    mesh = read_mesh(str(DATA / "spot.obj"))
+    with pytest.raises(MeshDataError, match="same faces"):
+        bake(mesh, "transfer", size=16, source_mesh=unit_square())
+    with pytest.raises(MeshDataError, match="no base-colour texture"):
+        bake(mesh, "transfer", size=16)
+
+
+def test_bake_transfer_cli(tmp_path, validate_gltf):
+    unwrapped = tmp_path / "auto.glb"
+    assert CliRunner().invoke(cli, ["unwrap", "auto", str(DATA / "spot.obj"), "-o", str(unwrapped)]).exit_code == 0
+    out = tmp_path / "t.glb"
+    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "transfer", "--from",
+                                 str(DATA / "spot.obj"), "--image", str(DATA / "spot_texture.png"), "--size", "256"])
+    assert r.exit_code == 0, r.output
+    assert_valid_gltf(validate_gltf(out))
+    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--image",
+                                 str(DATA / "spot_texture.png")])
+    assert r.exit_code == 2 and "--source transfer" in r.stderr

@@ -8,6 +8,7 @@ import os
 import click
 
 from ..io import atomic_write, read_mesh, write_mesh
+from ..io.images import read_image
 from ..mesh import LINEAR, LINEAR_MIPMAP_LINEAR, Material, Sampler
 from ..texture.bake import SOURCES, bake
 from .options import WRAP, emit_json, input_format
@@ -36,10 +37,14 @@ def _wrap(ctx, param, value):
 @click.option("--octaves", type=click.IntRange(1, 12), default=4, show_default=True, help="Turbulence octaves.")
 @click.option("--mip-dir", type=click.Path(file_okay=False), help="Also write every mip level as a PNG here.")
 @click.option("--report", type=click.Path(allow_dash=True), help="Write the JSON report here (default: stdout).")
-@click.option("--uv-set", type=int, default=0, show_default=True)
+@click.option("--uv-set", type=int, default=0, show_default=True, help="UV set to bake into.")
+@click.option("--from", "from_mesh", type=click.Path(dir_okay=False),
+              help="transfer: the mesh with the source layout and texture (same faces; default MESH itself).")
+@click.option("--from-uv", type=int, default=0, show_default=True, help="transfer: the source UV set.")
+@click.option("--image", type=click.Path(dir_okay=False), help="transfer: the source image (default: the source's texture).")
 @input_format
 def command(mesh, output, source, size, samples, padding, wrap, frequency, seed, octaves, mip_dir, report, uv_set,
-            in_format):
+            from_mesh, from_uv, image, in_format):
     """Bake a procedural texture onto MESH's UVs and write a glTF whose sampler
     has minFilter LINEAR_MIPMAP_LINEAR (viewers build the chain).
 
@@ -47,14 +52,22 @@ def command(mesh, output, source, size, samples, padding, wrap, frequency, seed,
     at each texel's surface point, so they are continuous across seams;
     uvgrid is drawn in UV space to show a layout's orientation and scale.
 
+    transfer moves a texture from another layout of the same faces (--from,
+    --from-uv, --image), so a re-unwrapped asset keeps its look.
+
     \b
     Examples:
       uvtool bake spot_auto.glb -o spot_marble.glb --source marble --size 2048
       uvtool bake spot.obj -o grid.glb --source uvgrid --mip-dir mips/
+      uvtool bake spot_auto.glb -o spot_new.glb --source transfer --from spot.obj --image spot_texture.png
     """
+    if source != "transfer" and (from_mesh or image):
+        raise click.UsageError("--from and --image go with --source transfer")
     m = read_mesh(mesh, format=in_format)
     result = bake(m, source, size=size, uv_set=uv_set, samples=int(samples), padding=padding,
-                  params={"frequency": frequency, "seed": seed, "octaves": octaves})
+                  params={"frequency": frequency, "seed": seed, "octaves": octaves},
+                  source_mesh=read_mesh(from_mesh) if from_mesh else None, from_uv=from_uv,
+                  image=read_image(image) if image else None)
     sampler = Sampler(wrap_s=wrap[0], wrap_t=wrap[1], mag_filter=LINEAR, min_filter=LINEAR_MIPMAP_LINEAR)
     material = Material(name=f"baked_{source}", texture=result.png(), texcoord=uv_set, sampler=sampler)
     out = dataclasses.replace(m, materials=(material,), FM=None)

@@ -16,10 +16,11 @@ from ..mesh import Image, Mesh
 from . import procedural
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
 from .raster import rasterize
+from .transfer import sample_bilinear
 
 __all__ = ["SOURCES", "BakeResult", "bake"]
 
-SOURCES = ("checker", "uvgrid", "stripes", "noise", "turbulence", "marble")
+SOURCES = ("checker", "uvgrid", "stripes", "noise", "turbulence", "marble", "transfer")
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,27 @@ class BakeResult:
         return Image(buf.getvalue(), "image/png", "baked")
 
 
-def _evaluate(source: str, P: np.ndarray, UV: np.ndarray, params: dict) -> np.ndarray:
+def _transfer_inputs(mesh: Mesh, source: Mesh, from_uv: int, image: Image | None) -> dict:
+    diag = float(np.linalg.norm(mesh.V.max(axis=0) - mesh.V.min(axis=0))) or 1.0
+    # Same faces: equal corner positions face by face (vertex numbering may differ, e.g. after a GLB
+    # round trip; positions within float32 storage precision).
+    same = source.F.shape == mesh.F.shape and np.allclose(source.V[source.F], mesh.V[mesh.F], rtol=0, atol=1e-5 * diag)
+    if not same:
+        raise MeshDataError(
+            f"the source mesh ({len(source.F)} faces) and the target ({len(mesh.F)}) do not have the same faces in the "
+            "same order: transfer needs the output of `uvtool project`/`unwrap` on the same file"
+        )
+    src_uv = source.uv(from_uv)
+    wrap = (10497, 10497)
+    if image is None:
+        textured = [m for m in source.materials if m.texture is not None]
+        if not textured:
+            raise MeshDataError("the source mesh has no base-colour texture; give one with --image")
+        image, wrap = textured[0].texture, (textured[0].sampler.wrap_s, textured[0].sampler.wrap_t)
+    return {"_from_uv": src_uv, "_image": image.pixels(), "_wrap": wrap}
+
+
+def _evaluate(source: str, P: np.ndarray, UV: np.ndarray, params: dict, samples=None) -> np.ndarray:
     seed = int(params.get("seed", 0))
     freq = float(params.get("frequency", 4.0))
     if source == "checker":
@@ -58,11 +79,15 @@ def _evaluate(source: str, P: np.ndarray, UV: np.ndarray, params: dict) -> np.nd
     if source == "marble":
         return procedural.marble(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
                                  float(params.get("amount", 2.0)), int(params.get("octaves", 4)), seed)
+    if source == "transfer":
+        src_uv, image, wrap = params["_from_uv"], params["_image"], params["_wrap"]
+        return sample_bilinear(image, samples.interpolate(src_uv.UV, src_uv.FUV), wrap)
     raise MeshDataError(f"unknown source {source!r} (one of: {', '.join(SOURCES)})")
 
 
 def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
-         params: dict | None = None) -> BakeResult:
+         params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
+         image: Image | None = None) -> BakeResult:
     """Bake ``source`` onto UV set ``uv_set`` of ``mesh``.
 
     Parameters
@@ -77,8 +102,14 @@ def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: in
         Source parameters: frequency (per unit of the mesh's normalised size:
         positions are divided by the bounding-box diagonal), seed, octaves,
         direction, width, smooth, amount, cells.
+    source_mesh, from_uv, image : for ``transfer``
+        The mesh holding the source layout (default ``mesh``; it must have the
+        same faces), its UV set, and the image (default: its first textured
+        material's base colour).
     """
     params = dict(params or {})
+    if source == "transfer":
+        params.update(_transfer_inputs(mesh, source_mesh or mesh, from_uv, image))
     uv = mesh.uv(uv_set)
     n = next_pow2(size)
     S = rasterize(uv.UV, uv.FUV, n, n, samples)
@@ -88,7 +119,7 @@ def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: in
     P = S.interpolate(Vn, mesh.F)
     UVs = S.interpolate(uv.UV, uv.FUV)
     colours = np.zeros(S.face.shape + (3,))
-    colours[covered] = _evaluate(source, P, UVs, params)
+    colours[covered] = _evaluate(source, P, UVs, params, S)
     cov = S.coverage
     sums = colours.sum(axis=2)
     counts = covered.sum(axis=2)
@@ -106,6 +137,6 @@ def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: in
         "covered_texels": int(np.count_nonzero(cov > 0)),
         "mip_levels": len(levels),
         "background_leaks_per_mip": leaks_per_level(cov, filled),
-        "params": params,
+        "params": {k: v for k, v in params.items() if not k.startswith("_")},
     }
     return BakeResult(to8(levels[0]), [to8(x) for x in levels], info)
