@@ -183,3 +183,23 @@ def test_bake_transfer_cli(tmp_path, validate_gltf):
     r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--image",
                                  str(DATA / "spot_texture.png")])
     assert r.exit_code == 2 and "--source transfer" in r.stderr
+
+
+def test_image_limits_and_bad_images(tmp_path):
+    from PIL import Image as PILImage
+
+    from uvtool.errors import MeshReadError
+    from uvtool.io.images import read_image
+
+    PILImage.new("RGB", (300, 200)).save(tmp_path / "big.png")
+    with pytest.raises(MeshReadError, match="300x200, over the limit of 50000 pixels"):
+        read_image(str(tmp_path / "big.png"), max_pixels=50_000)
+    assert read_image(str(tmp_path / "big.png")).pixels().shape == (200, 300, 3)
+    (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\n garbage")
+    with pytest.raises(MeshReadError, match="not a readable image"):
+        read_image(str(tmp_path / "bad.png"))
+    with pytest.raises(MeshReadError, match="cannot read image"):
+        read_image(str(tmp_path / "missing.png"))
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(tmp_path / "o.glb"), "--source",
+                                 "transfer", "--image", str(tmp_path / "big.png"), "--max-image-pixels", "1000"])
+    assert r.exit_code == 1 and "over the limit" in r.stderr and "Traceback" not in r.output

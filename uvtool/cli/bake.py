@@ -8,7 +8,7 @@ import os
 import click
 
 from ..io import atomic_write, read_mesh, write_mesh
-from ..io.images import read_image
+from ..io.images import MAX_PIXELS, read_image
 from ..mesh import LINEAR, LINEAR_MIPMAP_LINEAR, Material, Sampler
 from ..texture.bake import SOURCES, bake
 from .options import WRAP, emit_json, input_format
@@ -42,9 +42,11 @@ def _wrap(ctx, param, value):
               help="transfer: the mesh with the source layout and texture (same faces; default MESH itself).")
 @click.option("--from-uv", type=int, default=0, show_default=True, help="transfer: the source UV set.")
 @click.option("--image", type=click.Path(dir_okay=False), help="transfer: the source image (default: the source's texture).")
+@click.option("--max-image-pixels", type=click.IntRange(1), default=MAX_PIXELS, show_default=True,
+              help="Refuse larger source images (decompression bombs).")
 @input_format
 def command(mesh, output, source, size, samples, padding, wrap, frequency, seed, octaves, mip_dir, report, uv_set,
-            from_mesh, from_uv, image, in_format):
+            from_mesh, from_uv, image, max_image_pixels, in_format):
     """Bake a procedural texture onto MESH's UVs and write a glTF whose sampler
     has minFilter LINEAR_MIPMAP_LINEAR (viewers build the chain).
 
@@ -67,7 +69,7 @@ def command(mesh, output, source, size, samples, padding, wrap, frequency, seed,
     result = bake(m, source, size=size, uv_set=uv_set, samples=int(samples), padding=padding,
                   params={"frequency": frequency, "seed": seed, "octaves": octaves},
                   source_mesh=read_mesh(from_mesh) if from_mesh else None, from_uv=from_uv,
-                  image=read_image(image) if image else None)
+                  image=read_image(image, max_image_pixels) if image else None)
     sampler = Sampler(wrap_s=wrap[0], wrap_t=wrap[1], mag_filter=LINEAR, min_filter=LINEAR_MIPMAP_LINEAR)
     material = Material(name=f"baked_{source}", texture=result.png(), texcoord=uv_set, sampler=sampler)
     out = dataclasses.replace(m, materials=(material,), FM=None)

@@ -23,13 +23,18 @@ def sniff_mime(data: bytes) -> str | None:
     return None
 
 
-def image_from_bytes(data: bytes, name: str, source: str | None = None) -> Image:
+MAX_PIXELS = 16384 * 16384
+
+
+def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixels: int = MAX_PIXELS) -> Image:
     """Wrap encoded image bytes; formats other than PNG/JPEG are re-encoded as PNG.
 
     Raises
     ------
     MeshReadError
-        If Pillow cannot decode the bytes.
+        If Pillow cannot decode the bytes, or the image has more than
+        ``max_pixels`` pixels (read from the header, before any decoding, so a
+        decompression bomb costs nothing).
     """
     mime = sniff_mime(data)
     where = source or name
@@ -37,26 +42,36 @@ def image_from_bytes(data: bytes, name: str, source: str | None = None) -> Image
         from PIL import Image as PILImage
 
         with PILImage.open(io.BytesIO(data)) as im:
+            w, h = im.size
+            if w * h > max_pixels:
+                raise MeshReadError(
+                    f"{where}: image is {w}x{h}, over the limit of {max_pixels} pixels "
+                    "(raise it with --max-image-pixels if you trust the file)"
+                )
             im.verify()
         if mime is None:
             with PILImage.open(io.BytesIO(data)) as im:
                 buf = io.BytesIO()
                 im.save(buf, format="PNG")
             data, mime = buf.getvalue(), "image/png"
-    except Exception as exc:  # Pillow raises many types for bad data
+    except MeshReadError:
+        raise
+    except Exception as exc:  # Pillow raises many types for bad data (DecompressionBombError too)
         raise MeshReadError(f"{where}: not a readable image ({exc})") from None
     return Image(data=data, mime_type=mime, name=name, source=source)
 
 
-def read_image(path: str) -> Image:
-    """Read an image file. Raises MeshReadError naming the file if it is missing or bad."""
+def read_image(path: str, max_pixels: int = MAX_PIXELS) -> Image:
+    """Read an image file. Raises MeshReadError naming the file if it is missing, bad or too large."""
     try:
         with open(path, "rb") as fh:
             data = fh.read()
+    except IsADirectoryError:
+        raise MeshReadError(f"{path}: is a directory, not an image") from None
     except OSError as exc:
         raise MeshReadError(f"{path}: cannot read image ({exc.strerror})") from None
     stem = os.path.splitext(os.path.basename(path))[0]
-    return image_from_bytes(data, name=stem, source=os.path.abspath(path))
+    return image_from_bytes(data, name=stem, source=os.path.abspath(path), max_pixels=max_pixels)
 
 
 # PNG chunks that declare a colour space other than glTF's sRGB; the Khronos
