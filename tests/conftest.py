@@ -101,3 +101,15 @@ def random_mesh(seed: int, n: int = 60, m: int = 120) -> Mesh:
     UV = rng.random((n + 20, 2))
     FUV = rng.integers(0, len(UV), size=(m, 3))
     return Mesh(V, F, (UVSet(UV, FUV),), name=f"random{seed}")
+
+
+def grid(n=6, w=1.0, h=1.0):
+    """Flat n x n grid in z=0 over [0,w] x [0,h]: V (vertices, 3) and F (2 n^2, 3)."""
+    xs, ys = np.linspace(0, w, n + 1), np.linspace(0, h, n + 1)
+    V = np.array([[x, y, 0.0] for y in ys for x in xs])
+    F = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            F += [[a, a + 1, a + n + 2], [a, a + n + 2, a + n + 1]]
+    return V, np.array(F)

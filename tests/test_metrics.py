@@ -13,19 +13,7 @@ from uvtool.io import read_mesh
 from uvtool.metrics import analyze, weighted_quantile
 from uvtool.metrics.overlap import find_overlaps, triangle_overlap_area
 
-from conftest import CORPUS
-
-
-def grid(n=6, w=1.0, h=1.0):
-    """Flat n x n grid in z=0 over [0,w] x [0,h]; identity UVs."""
-    xs, ys = np.linspace(0, w, n + 1), np.linspace(0, h, n + 1)
-    V = np.array([[x, y, 0.0] for y in ys for x in xs])
-    F = []
-    for j in range(n):
-        for i in range(n):
-            a = j * (n + 1) + i
-            F += [[a, a + 1, a + n + 2], [a, a + n + 2, a + n + 1]]
-    return V, np.array(F)
+from conftest import CORPUS, grid
 
 
 def mesh_with_uv(V, F, UV):

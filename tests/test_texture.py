@@ -13,18 +13,12 @@ from uvtool.texture.bake import bake
 from uvtool.texture.mips import dilate, leaks_per_level, linear_to_srgb, mip_chain, srgb_to_linear
 from uvtool.texture.raster import rasterize
 
-from conftest import DATA, assert_valid_gltf
+from conftest import DATA, assert_valid_gltf, grid
 
 
 def unit_square(n=4):
-    xs = np.linspace(0, 1, n + 1)
-    V = np.array([[x, y, 0.0] for y in xs for x in xs])
-    F = []
-    for j in range(n):
-        for i in range(n):
-            a = j * (n + 1) + i
-            F += [[a, a + 1, a + n + 2], [a, a + n + 2, a + n + 1]]
-    F = np.array(F)
+    """The unit square in z=0 with identity UVs."""
+    V, F = grid(n)
     return Mesh(V, F, (UVSet(V[:, :2].copy(), F),))
 
 
