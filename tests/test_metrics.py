@@ -63,7 +63,8 @@ def test_fold_inside_a_chart_counts_its_minority_faces():
     a = analyze(mesh_with_uv(V, F, UV), resolution=64)
     r = a.report["injectivity"]
     assert r["flipped_faces"] == 60
-    assert a.per_face["flipped"][F[:, :].mean(axis=1) >= 0].sum() == 60
+    folded = V[F][:, :, 0].mean(axis=1) > fold  # the faces right of the fold line, and only those
+    np.testing.assert_array_equal(a.per_face["flipped"], folded)
     assert r["overlap_area_fraction"] > 0 and r["overlapping_face_pairs"] > 0 and r["bijective"] is False
 
 

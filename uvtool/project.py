@@ -179,7 +179,7 @@ def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, s
     """Corner UVs for a periodic u: shift the near side of cut-spanning faces by
     one period, and give pole corners their face's mean longitude.
 
-    Returns UV (k, 2), FUV (m, 3), pole corner count, faces left spanning (raw map).
+    Returns UV (k, 2), FUV (m, 3) and the number of pole corners.
     """
     if not split:
         return np.column_stack([u, v]), F, 0

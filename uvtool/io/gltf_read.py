@@ -214,13 +214,12 @@ class _Reader:
         label = im.get("name") or os.path.basename(urllib.parse.unquote(im.get("uri", ""))) or f"image{i}"
         if label.startswith("data:"):
             label = f"image{i}"
+        source = None
         if "bufferView" in im:
             d, o, _ = self.view_bytes(im["bufferView"])
             data = d[o : o + self.doc["bufferViews"][im["bufferView"]]["byteLength"]]
-            source = None
         else:
             data = self._uri_bytes(im["uri"], "image")
-            source = None
             if not im["uri"].startswith("data:") and self.base_dir is not None:
                 source = os.path.abspath(os.path.join(self.base_dir, urllib.parse.unquote(im["uri"])))
         return image_from_bytes(data, name=label, source=source)

@@ -60,29 +60,31 @@ def _transfer_inputs(mesh: Mesh, source: Mesh, from_uv: int, image: Image | None
     return {"_from_uv": src_uv, "_image": image.pixels(), "_wrap": wrap}
 
 
-def _evaluate(source: str, P: np.ndarray, UV: np.ndarray, params: dict, samples=None) -> np.ndarray:
+def _evaluate(source: str, S, Vn: np.ndarray, F: np.ndarray, uv, params: dict) -> np.ndarray:
+    """(n, 3) colours at the covered samples ``S``; each source interpolates only what it needs:
+    surface points (solid textures), the target UVs (uvgrid) or the source UVs (transfer)."""
     seed = int(params.get("seed", 0))
     freq = float(params.get("frequency", 4.0))
+    if source == "uvgrid":
+        return procedural.uvgrid(S.interpolate(uv.UV, uv.FUV), int(params.get("cells", 8)))
+    if source == "transfer":
+        src_uv, image, wrap = params["_from_uv"], params["_image"], params["_wrap"]
+        return sample_bilinear(image, S.interpolate(src_uv.UV, src_uv.FUV), wrap)
+    if source not in SOURCES:
+        raise MeshDataError(f"unknown source {source!r} (one of: {', '.join(SOURCES)})")
+    P = S.interpolate(Vn, F)
     if source == "checker":
         return procedural.checker(P, freq)
-    if source == "uvgrid":
-        return procedural.uvgrid(UV, int(params.get("cells", 8)))
     if source == "stripes":
         return procedural.stripes(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
                                   float(params.get("width", 0.5)), float(params.get("smooth", 0.1)))
     if source == "noise":
-        v = 0.5 + 0.5 * procedural.noise(P * freq, seed)
-        return np.repeat(v[:, None], 3, axis=1)
+        return np.repeat((0.5 + 0.5 * procedural.noise(P * freq, seed))[:, None], 3, axis=1)
     if source == "turbulence":
         v = np.clip(procedural.turbulence(P * freq, int(params.get("octaves", 4)), seed), 0, 1)
         return np.repeat(v[:, None], 3, axis=1)
-    if source == "marble":
-        return procedural.marble(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
-                                 float(params.get("amount", 2.0)), int(params.get("octaves", 4)), seed)
-    if source == "transfer":
-        src_uv, image, wrap = params["_from_uv"], params["_image"], params["_wrap"]
-        return sample_bilinear(image, samples.interpolate(src_uv.UV, src_uv.FUV), wrap)
-    raise MeshDataError(f"unknown source {source!r} (one of: {', '.join(SOURCES)})")
+    return procedural.marble(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
+                             float(params.get("amount", 2.0)), int(params.get("octaves", 4)), seed)
 
 
 def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
@@ -116,10 +118,8 @@ def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: in
     lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
     Vn = (mesh.V - (lo + hi) / 2) / (float(np.linalg.norm(hi - lo)) or 1.0)
     covered = S.face >= 0
-    P = S.interpolate(Vn, mesh.F)
-    UVs = S.interpolate(uv.UV, uv.FUV)
     colours = np.zeros(S.face.shape + (3,))
-    colours[covered] = _evaluate(source, P, UVs, params, S)
+    colours[covered] = _evaluate(source, S, Vn, mesh.F, uv, params)
     cov = S.coverage
     sums = colours.sum(axis=2)
     counts = covered.sum(axis=2)

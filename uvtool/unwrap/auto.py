@@ -9,6 +9,7 @@ a result is flip-free, overlap-free, has no collapsed faces and lies inside
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -45,12 +46,12 @@ def valid_layout(report: dict) -> tuple[bool, str]:
 def _run(mesh: Mesh, method: str, options: UnwrapOptions, chart: ChartOptions, pack: PackOptions, timeout: float,
          uv: UVSet | None):
     if method == "xatlas":
-        pack = PackOptions(**{**pack.__dict__, "resolution": options.resolution, "padding": options.padding,
-                              "rotate_charts": options.rotate})
+        pack = dataclasses.replace(pack, resolution=options.resolution, padding=options.padding,
+                                   rotate_charts=options.rotate)
         r = run_xatlas(mesh.V, mesh.F, chart, pack, uv=uv, timeout=timeout)
         return r.uv, r.info
     if method == "auto-charts":  # auto's own chart chain: SLIM from LSCM, else LSCM, else planar; split otherwise
-        strict = UnwrapOptions(**{**options.__dict__, "max_chart_stretch": options.max_chart_stretch or AUTO_CHART_STRETCH})
+        strict = dataclasses.replace(options, max_chart_stretch=options.max_chart_stretch or AUTO_CHART_STRETCH)
         r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"), prefix=("flat",))
     else:
         r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv)

@@ -36,13 +36,10 @@ class PackResult:
     uv : list of (p_i, 2) float64, one per chart
     texels_per_unit : float
         Texels per unit of surface length.
-    used_height : int
-        Texel rows the packing used (of ``resolution``).
     """
 
     uv: list
     texels_per_unit: float
-    used_height: int
 
 
 def min_area_rotation(P: np.ndarray) -> float:
@@ -131,4 +128,4 @@ def pack_charts(
             "raise --resolution or lower --padding"
         )
     uvs, scale = packed
-    return PackResult(uvs, float(scale * block), int(np.ceil(max(uv[:, 1].max() for uv in uvs) * resolution)))
+    return PackResult(uvs, float(scale * block))

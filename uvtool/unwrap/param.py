@@ -115,7 +115,7 @@ def _flip_free(UV, F) -> bool:
     return bool(np.isfinite(UV).all() and (double_areas(UV, F) > 0).all())
 
 
-def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3d: np.ndarray):
+def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, skip_isometric: bool = False):
     """Yield ``(method, UV)`` for ``methods`` in order, each computed at most once.
 
     ``flat`` is the in-cone projection, offered only when it is already within
@@ -123,7 +123,8 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3
     ``slim`` starts from the first flip-free map among LSCM, harmonic and the
     in-cone projection, and is skipped when that start already overlaps itself
     (SLIM keeps no boundary apart, so it would only overlap more); its start is
-    reused when ``lscm`` or ``planar`` come later.
+    reused when ``lscm`` or ``planar`` come later. With ``skip_isometric``, a
+    start already within L2 1.01 of an isometry is offered as is, without SLIM.
     """
     cache: dict[str, np.ndarray | None] = {}
 
@@ -146,7 +147,7 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, area_3
             start = next((UV for UV in starts if UV is not None and _flip_free(UV, F)), None)
             if start is None or find_overlaps(start[F], np.ones(len(F), dtype=bool)).pairs:
                 continue
-            if area_3d is not None and chart_stretch(V, F, start) <= SLIM_SKIP_STRETCH:
+            if skip_isometric and chart_stretch(V, F, start) <= SLIM_SKIP_STRETCH:
                 yield m, start  # already nearly isometric: SLIM would change next to nothing
                 continue
             try:
@@ -184,7 +185,7 @@ def parametrize(V: np.ndarray, F: np.ndarray, method: str, normal: np.ndarray) -
     """
     if method not in METHODS:
         raise ValueError(f"unknown chart method {method!r}")
-    for _, UV in candidates(V, F, [method], normal, None):
+    for _, UV in candidates(V, F, [method], normal):
         return UV
     raise ChartFailed(f"{method} cannot parametrise this chart")
 

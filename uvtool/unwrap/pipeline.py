@@ -130,7 +130,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         chart, normal = queue.pop()
         a3 = area[chart.faces]
         result = None
-        for m, UV in candidates(chart.V, chart.F, (*prefix, method, *fallbacks), normal, a3):
+        for m, UV in candidates(chart.V, chart.F, (*prefix, method, *fallbacks), normal, skip_isometric=True):
             if (a3 <= 1e-12).all() or chart_ok(UV, chart.F, a3, min_area=min_area):
                 limit = options.max_chart_stretch
                 stretched = limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit
