@@ -1,8 +1,10 @@
-"""Time a 2048^2 noise bake on a 100k-face mesh, mip chain, PNG encode and GLB write
-included; prints one JSON object. Goal (issue 6): under 5 s on this 2-core machine.
+"""Time a 2048^2 bake (noise, or a transfer of a 2048^2 image) on a 100k-face mesh, mip
+chain, PNG encode and GLB write included; prints one JSON object. Goals (issue 6): each
+under 5 s on this 2-core machine.
 
 The mesh: the first 100k faces of an icosphere, unwrapped once by `auto` (not timed).
-Usage: python benchmarks/bench_bake.py [--repeat 3] [--size 2048] [--samples 1]
+For transfer the source is the mesh's own layout with a 2048^2 noise image.
+Usage: python benchmarks/bench_bake.py [--repeat 3] [--size 2048] [--samples 1] [--source noise|transfer]
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--size", type=int, default=2048)
     ap.add_argument("--samples", type=int, default=1)
+    ap.add_argument("--source", choices=["noise", "transfer"], default="noise")
     args = ap.parse_args()
     s = trimesh.creation.icosphere(subdivisions=7)
     F = np.asarray(s.faces, dtype=np.int64)[:100_000]
@@ -37,20 +40,23 @@ def main():
     V, F = np.asarray(s.vertices)[used], remap[F]
     uv, _ = unwrap(Mesh(V, F), "auto")
     mesh = Mesh(V, F, (uv,))
-    bake(mesh, "noise", size=64)  # load compiled code outside the timing
+    image = None
+    if args.source == "transfer":
+        image = bake(mesh, "noise", size=args.size).png()
+    bake(mesh, args.source, size=64, image=image)  # load compiled code outside the timing
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeat):
             t = time.perf_counter()
-            r = bake(mesh, "noise", size=args.size, samples=args.samples, padding=4)
+            r = bake(mesh, args.source, size=args.size, samples=args.samples, padding=4, image=image)
             t_bake = time.perf_counter() - t
             mat = Material(texture=r.png(), sampler=Sampler(min_filter=LINEAR_MIPMAP_LINEAR))
             write_mesh(mesh.replace(materials=(mat,)), f"{tmp}/b.glb")
             rows.append((time.perf_counter() - t, t_bake))
     total, bake_only = np.median(np.array(rows), axis=0)
-    json.dump({"benchmark": "bake", "faces": int(len(F)), "size": args.size, "samples": args.samples,
+    json.dump({"benchmark": "bake", "source": args.source, "faces": int(len(F)), "size": args.size, "samples": args.samples,
                "seconds_total_median": round(float(total), 3), "seconds_bake_median": round(float(bake_only), 3),
-               "goal": "2048^2 noise, mips and GLB included, < 5 s"}, sys.stdout, indent=1)
+               "goal": "2048^2, mips and GLB included, < 5 s"}, sys.stdout, indent=1)
     print()
 
 
