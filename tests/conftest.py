@@ -66,6 +66,25 @@ def validate_gltf():
     return run
 
 
+@pytest.fixture(scope="session")
+def mikktspace_ref(tmp_path_factory):
+    """``mikktspace_ref(P, N, UV) -> (c, 4)`` reference tangents of unindexed corners
+    (c = 3 * faces) from mikktspace-wasm, given uvtool's bottom-left UVs."""
+    node = shutil.which("node")
+    _need(node is not None, "node is not installed")
+    _need((ROOT / "tests/js/node_modules/mikktspace").is_dir(), "mikktspace not installed (make node-tools)")
+    script = ROOT / "tests" / "js" / "mikktspace_ref.mjs"
+
+    def run(P, N, UV):
+        d = tmp_path_factory.mktemp("mikk")
+        for name, a in (("positions", P), ("normals", N), ("uvs", UV)):
+            np.asarray(a, dtype=np.float32).tofile(d / f"{name}.f32")
+        subprocess.run([node, str(script), str(d)], check=True, capture_output=True)
+        return np.fromfile(d / "tangents.f32", dtype=np.float32).reshape(-1, 4).astype(np.float64)
+
+    return run
+
+
 def assert_valid_gltf(reports):
     for r in reports:
         assert r["errors"] == 0 and r["warnings"] == 0, r
