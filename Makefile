@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-NODE_TOOLS := tests/js/node_modules/gltf-validator/package.json
+NODE_TOOLS := tests/js/node_modules/.package-lock.json
 
 .PHONY: demo test install node-tools bench clean
 
@@ -13,14 +13,16 @@ $(BIN)/python:
 
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@# The KTX2 encoder has wheels for CPython 3.11-3.13 on x86-64 Linux only: optional elsewhere.
+	$(BIN)/python -m pip install --quiet -e '.[ktx2]' || echo "note: alktx2 not installable here; --mipmaps ktx2 is unavailable" >&2
 	touch $(STAMP)
 
 install: $(STAMP)
 
-# The Khronos glTF-Validator (npm). Skipped, with a note, where npm is missing:
-# the validator tests then skip locally and fail under CI=true.
+# The Khronos glTF-Validator and the MikkTSpace reference (npm). Skipped, with a note, where npm is missing:
+# their tests then skip locally and fail under CI=true. Reinstalled when the lock file changes.
 node-tools:
-	@if [ -f $(NODE_TOOLS) ]; then :; \
+	@if [ -f $(NODE_TOOLS) ] && [ $(NODE_TOOLS) -nt tests/js/package-lock.json ]; then :; \
 	elif command -v npm >/dev/null 2>&1; then cd tests/js && npm ci --no-audit --no-fund --silent; \
 	else echo "note: npm not found; glTF validation tests will be skipped" >&2; fi
 
@@ -38,6 +40,10 @@ demo: $(STAMP)
 	$(BIN)/uvtool analyze out/spot_auto.glb -o out/spot_auto.report.json
 	$(BIN)/uvtool bake out/spot_auto.glb -o out/spot_marble.glb --source marble --size 1024 --frequency 6 \
 	    --report out/spot_marble.bake.json
+	$(BIN)/uvtool bake out/spot_auto.glb -o out/spot_textured.glb --source transfer --from out/spot.glb \
+	    --report out/spot_textured.bake.json
+	$(BIN)/uvtool bake out/spot_textured.glb -o out/spot_bumps.glb --source normal:turbulence --frequency 16 \
+	    --bump-height 0.03 --report out/spot_bumps.bake.json
 	$(BIN)/uvtool analyze out/spot_spherical.glb -o out/spot_spherical.report.json
 	$(BIN)/uvtool analyze out/spot_cubemap.glb -o out/spot_cubemap.report.json
 	@echo "demo: results in out/"; ls out

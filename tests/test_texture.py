@@ -170,13 +170,15 @@ def test_bake_transfer_cli(tmp_path, validate_gltf):
     unwrapped = tmp_path / "auto.glb"
     assert CliRunner().invoke(cli, ["unwrap", "auto", str(DATA / "spot.obj"), "-o", str(unwrapped)]).exit_code == 0
     out = tmp_path / "t.glb"
-    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "transfer", "--from",
-                                 str(DATA / "spot.obj"), "--image", str(DATA / "spot_texture.png"), "--size", "256"])
+    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", f"image:{DATA / 'spot_texture.png'}",
+                                 "--from", str(DATA / "spot.obj"), "--size", "256"])
     assert r.exit_code == 0, r.output
     assert_valid_gltf(validate_gltf(out))
-    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--image",
-                                 str(DATA / "spot_texture.png")])
+    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--from",
+                                 str(DATA / "spot.obj")])
     assert r.exit_code == 2 and "--source transfer" in r.stderr
+    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "chequer"])
+    assert r.exit_code == 2 and "unknown source 'chequer'" in r.stderr
 
 
 def test_image_limits_and_bad_images(tmp_path):
@@ -195,5 +197,5 @@ def test_image_limits_and_bad_images(tmp_path):
     with pytest.raises(MeshReadError, match="cannot read image"):
         read_image(str(tmp_path / "missing.png"))
     r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(tmp_path / "o.glb"), "--source",
-                                 "transfer", "--image", str(tmp_path / "big.png"), "--max-image-pixels", "1000"])
+                                 f"image:{tmp_path / 'big.png'}", "--max-image-pixels", "1000"])
     assert r.exit_code == 1 and "over the limit" in r.stderr and "Traceback" not in r.output

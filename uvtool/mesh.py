@@ -69,6 +69,7 @@ class Image:
     mime_type: str = "image/png"
     name: str = "texture"
     source: str | None = None  # file it was read from, if any
+    ktx2: bytes | None = None  # the same picture and its mip chain as KTX2 (KHR_texture_basisu); ``data`` is the fallback
 
     def pixels(self) -> np.ndarray:
         """Decode to an (h, w, c) uint8 array, row 0 at the top."""
@@ -114,9 +115,11 @@ class TextureTransform:
 
 @dataclass(frozen=True)
 class Material:
-    """A PBR base colour: a linear RGBA factor and an optional texture.
+    """A PBR base colour (a linear RGBA factor and an optional texture) and an
+    optional tangent-space normal map.
 
-    ``texcoord`` is the index of the UV set the texture is mapped with.
+    ``texcoord`` is the index of the UV set both textures are mapped with;
+    ``sampler`` and ``transform`` apply to both.
     """
 
     name: str = "material"
@@ -127,6 +130,8 @@ class Material:
     transform: TextureTransform | None = None
     metallic: float = 0.0
     roughness: float = 1.0
+    normal_texture: Image | None = None
+    normal_scale: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -198,6 +198,11 @@ class _Reader:
                     tuple(tt.get("offset", (0.0, 0.0))), float(tt.get("rotation", 0.0)), tuple(tt.get("scale", (1.0, 1.0)))
                 )
                 texcoord = tt.get("texCoord", texcoord)
+        normal, normal_scale = None, 1.0
+        ninfo = m.get("normalTexture")
+        if ninfo is not None and "source" in self.doc["textures"][ninfo["index"]]:
+            normal = self.image(self.doc["textures"][ninfo["index"]]["source"])
+            normal_scale = float(ninfo.get("scale", 1.0))
         return Material(
             name=m.get("name") or f"material{index}",
             base_color=base,
@@ -207,6 +212,8 @@ class _Reader:
             transform=transform,
             metallic=float(pbr.get("metallicFactor", 1.0)),
             roughness=float(pbr.get("roughnessFactor", 1.0)),
+            normal_texture=normal,
+            normal_scale=normal_scale,
         )
 
     def image(self, i: int):

@@ -5,6 +5,12 @@ Vertices are split per distinct corner ``(position, UV_0..k, normal)`` with
 vertices (``V2 = V[vmap]``). Faces are grouped into one primitive per
 material; all primitives share the vertex accessors. UVs are written with
 glTF's top-left origin (``v_gltf = 1 - v``).
+
+When a material has a normal map, NORMAL (the mesh's, or angle-weighted
+vertex normals) and TANGENT (MikkTSpace, :mod:`uvtool.tangents`, on that
+material's UV set) are written, and vertices are split by tangent frame too.
+An image carrying KTX2 bytes is written twice: the KTX2 under
+KHR_texture_basisu and the PNG/JPEG as the fallback ``source``.
 """
 
 from __future__ import annotations
@@ -15,8 +21,10 @@ import struct
 import numpy as np
 
 from .._version import __version__
+from ..errors import MeshDataError
 from ..mesh import Image, Material, Mesh
 from ..seams import split_vertices
+from ..tangents import mikktspace, vertex_normals
 from ..topology import face_normals
 from .images import strip_colour_profile
 
@@ -82,30 +90,94 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
         External images to write (empty for GLB).
     """
     buf = _Buffer()
+    materials = list(mesh.materials) or [Material(name="default")]
+    fm = mesh.face_materials
+    used = np.unique(fm)
+    N, FN = mesh.N, mesh.FN
+    tangent_set = _normal_mapped_uv_set(mesh, materials, used)
+    if tangent_set is not None and N is None:
+        N, FN = vertex_normals(mesh.V, mesh.F), mesh.F
     attr_faces = [s.FUV for s in mesh.uv_sets]
-    if mesh.N is not None:
-        attr_faces.append(mesh.FN)
+    if N is not None:
+        attr_faces.append(FN)
+    if tangent_set is not None:
+        uvt = mesh.uv_sets[tangent_set]
+        Nu = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+        T, FT = mikktspace(mesh.V, mesh.F, Nu, FN, uvt.UV, uvt.FUV)
+        attr_faces.append(FT)
     split = split_vertices(mesh.F, *attr_faces)
     V2 = mesh.V[split.vmap].astype(np.float32)
     attributes = {"POSITION": buf.accessor(V2, _FLOAT, "VEC3", _ARRAY_BUFFER, minmax=True)}
-    if mesh.N is not None:
-        N2 = _unit_normals(mesh.N[split.amaps[-1]], mesh.V, mesh.F, split)
+    if N is not None:
+        N2 = _unit_normals(N[split.amaps[len(mesh.uv_sets)]], mesh.V, mesh.F, split)
         attributes["NORMAL"] = buf.accessor(N2, _FLOAT, "VEC3", _ARRAY_BUFFER)
+    if tangent_set is not None:
+        T2 = T[split.amaps[-1]].astype(np.float32)
+        T2[:, :3] /= np.linalg.norm(T2[:, :3], axis=1, keepdims=True)
+        attributes["TANGENT"] = buf.accessor(T2, _FLOAT, "VEC4", _ARRAY_BUFFER)
     for k, uvs in enumerate(mesh.uv_sets):
         uv = uvs.UV[split.amaps[k]]
         uv_gl = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]).astype(np.float32)
         attributes[f"TEXCOORD_{k}"] = buf.accessor(uv_gl, _FLOAT, "VEC2", _ARRAY_BUFFER)
 
     index_type = np.uint16 if len(V2) < 65535 else np.uint32
-    materials = list(mesh.materials) or [Material(name="default")]
-    fm = mesh.face_materials
-    used = np.unique(fm)
     doc: dict = {"asset": {"version": "2.0", "generator": f"uvtool {__version__}"}}
     gl_materials, textures, samplers, images, external = [], [], [], [], []
     sampler_ids: dict = {}
     image_ids: dict = {}
     primitives = []
     extensions: set[str] = set()
+
+    def add_image(image: Image) -> int:
+        if image_uri is None:
+            images.append({"bufferView": buf.view(image.data), "mimeType": image.mime_type})
+        else:
+            uri = image_uri(len(images), image)
+            images.append({"uri": uri, "mimeType": image.mime_type})
+            external.append((uri, image))
+        return len(images) - 1
+
+    def texture_info(mat: Material, image: Image) -> dict:
+        key = id(image)
+        if key not in image_ids:
+            image = strip_colour_profile(image)
+            png = add_image(image)
+            ktx = None
+            if image.ktx2 is not None:
+                ktx = add_image(Image(image.ktx2, "image/ktx2", image.name))
+                extensions.add("KHR_texture_basisu")
+            image_ids[key] = (png, ktx)
+        png, ktx = image_ids[key]
+        s = mat.sampler
+        skey = (s.wrap_s, s.wrap_t, s.mag_filter, s.min_filter)
+        if skey not in sampler_ids:
+            sampler_ids[skey] = len(samplers)
+            sd = {"wrapS": s.wrap_s, "wrapT": s.wrap_t}
+            if s.mag_filter is not None:
+                sd["magFilter"] = s.mag_filter
+            if s.min_filter is not None:
+                sd["minFilter"] = s.min_filter
+            samplers.append(sd)
+        tex = {"sampler": sampler_ids[skey], "source": png}
+        if ktx is not None:
+            tex["extensions"] = {"KHR_texture_basisu": {"source": ktx}}
+        textures.append(tex)
+        info: dict = {"index": len(textures) - 1}
+        texcoord = min(mat.texcoord, len(mesh.uv_sets) - 1)
+        if texcoord:
+            info["texCoord"] = texcoord
+        if mat.transform is not None:
+            t = mat.transform
+            info["extensions"] = {
+                "KHR_texture_transform": {
+                    "offset": [float(t.offset[0]), float(t.offset[1])],
+                    "rotation": float(t.rotation),
+                    "scale": [float(t.scale[0]), float(t.scale[1])],
+                }
+            }
+            extensions.add("KHR_texture_transform")
+        return info
+
     for mat_index in used:
         mat = materials[mat_index]
         faces = split.F2[fm == mat_index].astype(index_type)
@@ -119,44 +191,13 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
             "metallicFactor": float(mat.metallic),
             "roughnessFactor": float(mat.roughness),
         }
-        if mat.texture is not None and mesh.uv_sets:
-            key = id(mat.texture)
-            if key not in image_ids:
-                image_ids[key] = len(images)
-                image = strip_colour_profile(mat.texture)
-                if image_uri is None:
-                    images.append({"bufferView": buf.view(image.data), "mimeType": image.mime_type})
-                else:
-                    uri = image_uri(len(images), image)
-                    images.append({"uri": uri, "mimeType": image.mime_type})
-                    external.append((uri, image))
-            s = mat.sampler
-            skey = (s.wrap_s, s.wrap_t, s.mag_filter, s.min_filter)
-            if skey not in sampler_ids:
-                sampler_ids[skey] = len(samplers)
-                sd = {"wrapS": s.wrap_s, "wrapT": s.wrap_t}
-                if s.mag_filter is not None:
-                    sd["magFilter"] = s.mag_filter
-                if s.min_filter is not None:
-                    sd["minFilter"] = s.min_filter
-                samplers.append(sd)
-            textures.append({"sampler": sampler_ids[skey], "source": image_ids[key]})
-            info: dict = {"index": len(textures) - 1}
-            texcoord = min(mat.texcoord, len(mesh.uv_sets) - 1)
-            if texcoord:
-                info["texCoord"] = texcoord
-            if mat.transform is not None:
-                t = mat.transform
-                info["extensions"] = {
-                    "KHR_texture_transform": {
-                        "offset": [float(t.offset[0]), float(t.offset[1])],
-                        "rotation": float(t.rotation),
-                        "scale": [float(t.scale[0]), float(t.scale[1])],
-                    }
-                }
-                extensions.add("KHR_texture_transform")
-            pbr["baseColorTexture"] = info
         gm = {"name": mat.name, "pbrMetallicRoughness": pbr}
+        if mat.texture is not None and mesh.uv_sets:
+            pbr["baseColorTexture"] = texture_info(mat, mat.texture)
+        if mat.normal_texture is not None and mesh.uv_sets:
+            gm["normalTexture"] = texture_info(mat, mat.normal_texture)
+            if mat.normal_scale != 1.0:
+                gm["normalTexture"]["scale"] = float(mat.normal_scale)
         if mat.base_color[3] < 1.0:
             gm["alphaMode"] = "BLEND"
         gl_materials.append(gm)
@@ -175,6 +216,17 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
     doc["bufferViews"] = buf.views
     doc["buffers"] = [{"byteLength": len(binary)}]
     return doc, binary, external
+
+
+def _normal_mapped_uv_set(mesh: Mesh, materials: list, used: np.ndarray) -> int | None:
+    """The UV set the used materials' normal maps are mapped with (tangents are
+    per vertex, so one set), or None without normal maps."""
+    sets = {min(materials[i].texcoord, len(mesh.uv_sets) - 1) for i in used if materials[i].normal_texture is not None}
+    if not sets or not mesh.uv_sets:
+        return None
+    if len(sets) > 1:
+        raise MeshDataError(f"normal maps on UV sets {sorted(sets)}: TANGENT can follow only one")
+    return sets.pop()
 
 
 def pack_glb(doc: dict, binary: bytes) -> bytes:

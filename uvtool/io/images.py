@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import os
 
@@ -109,4 +110,4 @@ def strip_colour_profile(image: Image) -> Image:
         stripped = b"".join(out)
     else:
         return image
-    return image if stripped == data else Image(stripped, image.mime_type, image.name, image.source)
+    return image if stripped == data else dataclasses.replace(image, data=stripped)

@@ -1,7 +1,14 @@
 """Baking a texture in UV space: every texel sample inside a face gets the
 source's value at its surface point; samples are averaged (antialiasing),
 gutters are dilated by ``padding`` texels, and the mip chain is built in
-linear light.
+linear light (colour), as renormalised vectors (normal maps) or plainly
+(data maps).
+
+With a texture ``transform`` (KHR_texture_transform) the bake is done in
+texture space: texel ``t = M uv`` gets the value of the surface point a
+viewer will show there, so the asset looks the same with the transform
+applied; with REPEAT or MIRRORED_REPEAT wrap, faces in other periods are
+folded into the texture (:func:`uvtool.texture.raster.tile_copies`).
 """
 
 from __future__ import annotations
@@ -12,90 +19,75 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshDataError
-from ..mesh import Image, Mesh
-from . import procedural
+from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
+from ..tangents import mikktspace, vertex_normals
+from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
-from .raster import rasterize
-from .transfer import sample_bilinear
+from .normalmap import FLAT
+from .raster import Samples, rasterize, tile_copies
+from .sources import Context, Source, evaluate, parse_source
 
-__all__ = ["SOURCES", "BakeResult", "bake"]
-
-SOURCES = ("checker", "uvgrid", "stripes", "noise", "turbulence", "marble", "transfer")
+__all__ = ["BakeResult", "bake"]
 
 
 @dataclass(frozen=True)
 class BakeResult:
-    """The baked image (h, w, 3) uint8 sRGB (row 0 at the top), its mip levels
-    (uint8, level 0 first), and figures for the report."""
+    """The baked image (h, w, 3) uint8 (row 0 at the top; sRGB for ``colour``,
+    linear for ``normal`` and ``data``), its mip levels (uint8, level 0 first),
+    the normals the bake used (tangent-space maps need the writer to use
+    them too) and figures for the report."""
 
     image: np.ndarray
     mips: list
+    kind: str
     info: dict
+    normals: tuple | None = None  # (N, FN) when the mesh had none and the bake computed them
 
     def png(self) -> Image:
-        from PIL import Image as PILImage
-
-        buf = io.BytesIO()
-        PILImage.fromarray(self.image).save(buf, format="PNG")
-        return Image(buf.getvalue(), "image/png", "baked")
+        return Image(_png_bytes(self.image), "image/png", f"baked_{self.info['source']}")
 
 
-def _transfer_inputs(mesh: Mesh, source: Mesh, from_uv: int, image: Image | None) -> dict:
+def _png_bytes(pixels: np.ndarray) -> bytes:
+    from PIL import Image as PILImage
+
+    buf = io.BytesIO()
+    PILImage.fromarray(pixels).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv: int, image: Image | None):
+    """The source UV set, image pixels and wrap for transfer / image / image bumps."""
+    src = source_mesh or mesh
     diag = float(np.linalg.norm(mesh.V.max(axis=0) - mesh.V.min(axis=0))) or 1.0
     # Same faces: equal corner positions face by face (vertex numbering may differ, e.g. after a GLB
     # round trip; positions within float32 storage precision).
-    same = source.F.shape == mesh.F.shape and np.allclose(source.V[source.F], mesh.V[mesh.F], rtol=0, atol=1e-5 * diag)
+    same = src.F.shape == mesh.F.shape and np.allclose(src.V[src.F], mesh.V[mesh.F], rtol=0, atol=1e-5 * diag)
     if not same:
         raise MeshDataError(
-            f"the source mesh ({len(source.F)} faces) and the target ({len(mesh.F)}) do not have the same faces in the "
-            "same order: transfer needs the output of `uvtool project`/`unwrap` on the same file"
+            f"the source mesh ({len(src.F)} faces) and the target ({len(mesh.F)}) do not have the same faces in the "
+            "same order: the source layout must be the output of `uvtool project`/`unwrap` on the same file"
         )
-    src_uv = source.uv(from_uv)
-    wrap = (10497, 10497)
+    wrap = (REPEAT, REPEAT)
     if image is None:
-        textured = [m for m in source.materials if m.texture is not None]
+        textured = [m for m in src.materials if m.texture is not None]
         if not textured:
-            raise MeshDataError("the source mesh has no base-colour texture; give one with --image")
+            raise MeshDataError("the source mesh has no base-colour texture; name an image with image:PATH")
         image, wrap = textured[0].texture, (textured[0].sampler.wrap_s, textured[0].sampler.wrap_t)
-    return {"_from_uv": src_uv, "_image": image.pixels(), "_wrap": wrap}
+    return src.uv(from_uv), image.pixels(), wrap
 
 
-def _evaluate(source: str, S, Vn: np.ndarray, F: np.ndarray, uv, params: dict) -> np.ndarray:
-    """(n, 3) colours at the covered samples ``S``; each source interpolates only what it needs:
-    surface points (solid textures), the target UVs (uvgrid) or the source UVs (transfer)."""
-    seed = int(params.get("seed", 0))
-    freq = float(params.get("frequency", 4.0))
-    if source == "uvgrid":
-        return procedural.uvgrid(S.interpolate(uv.UV, uv.FUV), int(params.get("cells", 8)))
-    if source == "transfer":
-        src_uv, image, wrap = params["_from_uv"], params["_image"], params["_wrap"]
-        return sample_bilinear(image, S.interpolate(src_uv.UV, src_uv.FUV), wrap)
-    if source not in SOURCES:
-        raise MeshDataError(f"unknown source {source!r} (one of: {', '.join(SOURCES)})")
-    P = S.interpolate(Vn, F)
-    if source == "checker":
-        return procedural.checker(P, freq)
-    if source == "stripes":
-        return procedural.stripes(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
-                                  float(params.get("width", 0.5)), float(params.get("smooth", 0.1)))
-    if source == "noise":
-        return np.repeat((0.5 + 0.5 * procedural.noise(P * freq, seed))[:, None], 3, axis=1)
-    if source == "turbulence":
-        v = np.clip(procedural.turbulence(P * freq, int(params.get("octaves", 4)), seed), 0, 1)
-        return np.repeat(v[:, None], 3, axis=1)
-    return procedural.marble(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
-                             float(params.get("amount", 2.0)), int(params.get("octaves", 4)), seed)
-
-
-def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
+def bake(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
          params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
-         image: Image | None = None) -> BakeResult:
+         image: Image | None = None, space: str = "tangent", transform: np.ndarray | None = None,
+         wrap=(CLAMP_TO_EDGE, CLAMP_TO_EDGE), mipmaps: bool = True) -> BakeResult:
     """Bake ``source`` onto UV set ``uv_set`` of ``mesh``.
 
     Parameters
     ----------
+    source : str or Source
+        A spec (see :mod:`uvtool.texture.sources`).
     size : int
-        Texture size; rounded up to a power of two (mip chains need one).
+        Texture size; rounded up to a power of two when ``mipmaps``.
     samples : int
         Samples per texel (a square number).
     padding : int
@@ -103,40 +95,78 @@ def bake(mesh: Mesh, source: str, size: int = 1024, uv_set: int = 0, samples: in
     params : dict
         Source parameters: frequency (per unit of the mesh's normalised size:
         positions are divided by the bounding-box diagonal), seed, octaves,
-        direction, width, smooth, amount, cells.
-    source_mesh, from_uv, image : for ``transfer``
+        direction, width, smooth, amount, cells, bump_height (normal maps:
+        displacement of a height of 1, as a fraction of the diagonal).
+    source_mesh, from_uv, image : for ``transfer``, ``image:PATH`` and image bumps
         The mesh holding the source layout (default ``mesh``; it must have the
-        same faces), its UV set, and the image (default: its first textured
-        material's base colour).
+        same faces), its UV set, and the image (``transfer``: default the
+        source's first textured material's base colour).
+    space : ``tangent`` or ``object``
+        Normal maps from a bump: tangent space (MikkTSpace) or object space.
+    transform : (3, 3) float64 or None
+        Texture transform (uvtool UV space) the texture will be shown with.
+    wrap : (int, int)
+        Sampler wrap modes the texture will be shown with.
+    mipmaps : bool
+        Build the mip chain (and round the size up to a power of two).
     """
+    src = parse_source(source) if isinstance(source, str) else source
     params = dict(params or {})
-    if source == "transfer":
-        params.update(_transfer_inputs(mesh, source_mesh or mesh, from_uv, image))
+    kind = src.kind(space)
     uv = mesh.uv(uv_set)
-    n = next_pow2(size)
-    S = rasterize(uv.UV, uv.FUV, n, n, samples)
+    n = next_pow2(size) if mipmaps else int(size)
+
     lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
-    Vn = (mesh.V - (lo + hi) / 2) / (float(np.linalg.norm(hi - lo)) or 1.0)
+    ctx = {"Vn": (mesh.V - (lo + hi) / 2) / (float(np.linalg.norm(hi - lo)) or 1.0), "V": mesh.V, "F": mesh.F,
+           "uv": uv, "params": params}
+    if src.name in ("transfer", "image") or (src.bump is not None and src.bump.name == "image"):
+        ctx["src_uv"], ctx["image"], ctx["wrap"] = _source_layout(mesh, src, source_mesh, from_uv, image)
+    computed_normals = None
+    if src.name == "normal":
+        N, FN = (mesh.N, mesh.FN) if mesh.N is not None else (vertex_normals(mesh.V, mesh.F), mesh.F)
+        if mesh.N is None:
+            computed_normals = (N, FN)
+        N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+        ctx["N"], ctx["FN"] = N, FN
+        if kind == "normal":
+            ctx["T"], ctx["FT"] = mikktspace(mesh.V, mesh.F, N, FN, uv.UV, uv.FUV)
+
+    T = apply_matrix(uv.UV, transform) if transform is not None else uv.UV
+    UVc, FUVc, face_of = tile_copies(T, uv.FUV, wrap)
+    S = rasterize(UVc, FUVc, n, n, samples)
+    S = Samples(np.where(S.face >= 0, face_of[np.maximum(S.face, 0)], -1), S.bary)
     covered = S.face >= 0
-    colours = np.zeros(S.face.shape + (3,))
-    colours[covered] = _evaluate(source, S, Vn, mesh.F, uv, params)
-    cov = S.coverage
-    sums = colours.sum(axis=2)
+    values = np.zeros(S.face.shape + (3,))
+    values[covered] = evaluate(src, S, Context(**ctx), space)
     counts = covered.sum(axis=2)
-    img = np.divide(sums, np.maximum(counts, 1)[..., None])
+    img = np.divide(values.sum(axis=2), np.maximum(counts, 1)[..., None])
     filled = counts > 0
     img, filled = dilate(img, filled, padding)
-    levels = mip_chain(img)
-    to8 = lambda a: np.round(np.clip(a, 0, 1) * 255).astype(np.uint8)  # noqa: E731
+    if kind == "normal":
+        v = 2.0 * img - 1.0
+        length = np.linalg.norm(v, axis=2, keepdims=True)
+        img = np.where(filled[..., None] & (length > 1e-12), 0.5 * v / np.maximum(length, 1e-300) + 0.5, FLAT)
+    levels = mip_chain(img, kind) if mipmaps else [img]
+    # Halves round up, with a margin for float noise: the flat normal 0.5 is 128 in every texel.
+    to8 = lambda a: np.floor(np.clip(a, 0, 1) * 255 + (0.5 + 1e-6)).clip(0, 255).astype(np.uint8)  # noqa: E731
+    cov = S.coverage
     info = {
-        "source": source,
+        "source": src.spec,
+        "kind": kind,
         "size": n,
         "size_requested": int(size),
         "samples": samples,
         "padding": padding,
         "covered_texels": int(np.count_nonzero(cov > 0)),
         "mip_levels": len(levels),
-        "background_leaks_per_mip": leaks_per_level(cov, filled),
+        "background_leaks_per_mip": leaks_per_level(cov, filled, len(levels)),
         "params": {k: v for k, v in params.items() if not k.startswith("_")},
     }
-    return BakeResult(to8(levels[0]), [to8(x) for x in levels], info)
+    if src.name == "normal":
+        info["space"] = space if src.bump is not None else "object"
+        info["normals"] = "computed (angle-weighted)" if computed_normals is not None else "mesh"
+    if src.name == "position":
+        info["position_bbox"] = {"min": lo.tolist(), "extent": float((hi - lo).max())}
+    if len(face_of) != len(uv.FUV):
+        info["face_copies"] = int(len(face_of))
+    return BakeResult(to8(levels[0]), [to8(x) for x in levels], kind, info, computed_normals)

@@ -6,7 +6,8 @@
   instead of the background.
 * ``mip_chain``: level k + 1 averages 2 x 2 texels of level k, in linear
   light for colour (sRGB decoded, averaged, re-encoded; IEC 61966-2-1),
-  down to 1 x 1. Sizes must be powers of two (the caller rounds up).
+  as renormalised vectors for normal maps, down to 1 x 1. Sizes must be
+  powers of two (the caller rounds up).
 """
 
 from __future__ import annotations
@@ -48,29 +49,47 @@ def dilate(image: np.ndarray, filled: np.ndarray, padding: int) -> tuple[np.ndar
     return out, filled | grow
 
 
-def mip_chain(image: np.ndarray, srgb: bool = True) -> list[np.ndarray]:
-    """Levels 0..log2(size) of an (h, w, c) float image in [0, 1] (h, w powers of two)."""
+def mip_chain(image: np.ndarray, kind: str = "colour") -> list[np.ndarray]:
+    """Levels 0..log2(size) of an (h, w, c) float image in [0, 1] (h, w powers of two).
+
+    ``kind``: ``colour`` averages in linear light (sRGB decoded, re-encoded);
+    ``normal`` averages the decoded unit vectors and renormalises them (a
+    zero average becomes the flat normal); ``data`` averages the values.
+    """
     h, w = image.shape[:2]
     if h & (h - 1) or w & (w - 1):
         raise ValueError(f"mip chains need power-of-two sizes, got {w}x{h}")
-    level = srgb_to_linear(image) if srgb else np.asarray(image, dtype=np.float64)
-    out = [np.asarray(image, dtype=np.float64)]  # level 0 as given: no decode/encode round trip
+    if kind not in ("colour", "normal", "data"):
+        raise ValueError(f"unknown image kind {kind!r}")
+    image = np.asarray(image, dtype=np.float64)
+    level = srgb_to_linear(image) if kind == "colour" else image
+    if kind == "normal":
+        level = 2.0 * image - 1.0
+    out = [image]  # level 0 as given: no decode/encode round trip
     while level.shape[0] > 1 or level.shape[1] > 1:
         hh, ww = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
         level = level.reshape(hh, level.shape[0] // hh, ww, level.shape[1] // ww, -1).mean(axis=(1, 3))
-        out.append(linear_to_srgb(level) if srgb else level)
+        if kind == "colour":
+            out.append(linear_to_srgb(level))
+        elif kind == "normal":
+            length = np.linalg.norm(level, axis=2, keepdims=True)
+            unit = np.where(length > 1e-12, level / np.maximum(length, 1e-300), [0.0, 0.0, 1.0])
+            out.append(0.5 * unit + 0.5)
+        else:
+            out.append(level)
     return out
 
 
-def leaks_per_level(coverage: np.ndarray, filled: np.ndarray) -> list[int]:
+def leaks_per_level(coverage: np.ndarray, filled: np.ndarray, levels: int | None = None) -> list[int]:
     """Texels, per mip level, that are inside a chart (a covered texel below them)
-    yet average in background (a texel neither covered nor gutter-filled)."""
+    yet average in background (a texel neither covered nor gutter-filled); for
+    the first ``levels`` levels (default: all, sizes powers of two)."""
     inside = coverage > 0
     background = ~filled
     out = []
     while True:
         out.append(int(np.count_nonzero(inside & background)))
-        if inside.shape[0] <= 1 and inside.shape[1] <= 1:
+        if (inside.shape[0] <= 1 and inside.shape[1] <= 1) or len(out) == levels:
             return out
         h, w = max(inside.shape[0] // 2, 1), max(inside.shape[1] // 2, 1)
         inside = inside.reshape(h, -1, w, inside.shape[1] // w).any(axis=(1, 3))

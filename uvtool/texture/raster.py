@@ -4,8 +4,9 @@ its barycentric point, hence the 3D surface point a bake evaluates.
 Samples: ``samples = s^2`` stratified points per texel at
 ``((i + (a + 0.5) / s) / W, (j + (b + 0.5) / s) / H)``; image row 0 is the top
 (``v = 1`` edge), as images are stored. Where faces overlap in UV the last
-one drawn wins. UVs are taken modulo nothing: texels outside [0,1]^2 are not
-covered.
+one drawn wins. ``rasterize`` takes UVs as they are (texels outside
+[0,1]^2 are not covered); ``tile_copies`` first brings faces that lie in
+other periods of a repeating or mirrored texture into [0,1]^2.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["Samples", "rasterize"]
+__all__ = ["Samples", "rasterize", "tile_copies"]
 
 
 @dataclass(frozen=True)
@@ -107,3 +108,60 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
     bary = np.zeros((height, width, samples, 3))
     _raster(np.ascontiguousarray(UV[FUV], dtype=np.float64), width, height, s, face, bary)
     return Samples(face, bary)
+
+
+MAX_TILES = 64  # periods one face may span per axis
+
+
+def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(10497, 10497)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of the faces moved into the texture's period [0,1]^2, as a
+    sampler with these wrap modes sees them.
+
+    A face over periods ``i`` (along u) is copied once per period it touches,
+    shifted by ``-i`` (REPEAT) or, in odd periods, mirrored (MIRRORED_REPEAT);
+    along a CLAMP_TO_EDGE axis faces stay where they are (the part outside
+    [0,1] samples the edge texels and cannot be baked).
+
+    Parameters
+    ----------
+    UV : (k, 2) float64
+    FUV : (m, 3) int64
+    wrap : (int, int) glTF wrap modes for u and v
+
+    Returns
+    -------
+    UVc : (3 c, 2) float64, FUVc : (c, 3) int64
+        The copies (per-corner coordinates).
+    face : (c,) int64
+        The face each copy comes from; barycentric points are the same.
+
+    Raises
+    ------
+    MeshDataError
+        If a face spans more than ``MAX_TILES`` periods along an axis.
+    """
+    from ..errors import MeshDataError
+    from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT
+
+    W = UV[FUV]  # (m, 3, 2)
+    lo = np.floor(W.min(axis=1))
+    hi = np.ceil(W.max(axis=1)) - 1
+    hi = np.maximum(hi, lo)
+    for axis in range(2):
+        if wrap[axis] == CLAMP_TO_EDGE:
+            lo[:, axis] = hi[:, axis] = 0
+    count = (hi - lo + 1).astype(np.int64)
+    if len(count) and count.max() > MAX_TILES:
+        raise MeshDataError(f"a face spans {int(count.max())} texture periods; scale the UVs or the transform down")
+    if not len(count) or (count == 1).all() and not lo.any():
+        return W.reshape(-1, 2), np.arange(3 * len(FUV)).reshape(-1, 3), np.arange(len(FUV))
+    per_face = count[:, 0] * count[:, 1]
+    face = np.repeat(np.arange(len(FUV)), per_face)
+    k = np.arange(len(face)) - np.repeat(np.cumsum(per_face) - per_face, per_face)
+    tile = lo[face] + np.column_stack([k % count[face, 0], k // count[face, 0]])  # (c, 2) period indices
+    C = W[face] - tile[:, None, :]
+    for axis in range(2):
+        if wrap[axis] == MIRRORED_REPEAT:
+            odd = (tile[:, axis] % 2) == 1
+            C[odd, :, axis] = 1.0 - C[odd, :, axis]
+    return C.reshape(-1, 2), np.arange(3 * len(face)).reshape(-1, 3), face

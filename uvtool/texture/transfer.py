@@ -26,14 +26,18 @@ def _wrap(x: np.ndarray, n: int, mode: int) -> np.ndarray:
     return np.mod(x, n)
 
 
-def sample_bilinear(image: np.ndarray, UV: np.ndarray, wrap=(10497, 10497)) -> np.ndarray:
-    """Sample an (h, w, c) uint8 sRGB image at UVs (n, 2) (origin bottom-left).
+def sample_bilinear(image: np.ndarray, UV: np.ndarray, wrap=(10497, 10497), srgb: bool = True) -> np.ndarray:
+    """Sample an (h, w, c) image at UVs (n, 2) (origin bottom-left).
 
+    ``image`` is uint8 (values / 255) or float in [0, 1]. With ``srgb`` the
+    first three channels are interpolated in linear light and re-encoded;
+    otherwise every channel is interpolated as is (heights, data maps).
     Texel centres sit at ``((i + 0.5) / w, 1 - (j + 0.5) / h)`` as in OpenGL;
-    returns (n, c) float64 in [0, 1] (sRGB encoded).
+    returns (n, c) float64 in [0, 1] (c = 3 with ``srgb``).
     """
     h, w = image.shape[:2]
-    lin = srgb_to_linear(image[..., :3].astype(np.float64) / 255.0)
+    values = image.astype(np.float64) / 255.0 if image.dtype == np.uint8 else np.asarray(image, dtype=np.float64)
+    lin = srgb_to_linear(values[..., :3]) if srgb else values
     x = UV[:, 0] * w - 0.5
     y = (1.0 - UV[:, 1]) * h - 0.5
     x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
@@ -42,4 +46,5 @@ def sample_bilinear(image: np.ndarray, UV: np.ndarray, wrap=(10497, 10497)) -> n
     ya, yb = _wrap(y0, h, wrap[1]), _wrap(y0 + 1, h, wrap[1])
     top = lin[ya, xa] * (1 - fx) + lin[ya, xb] * fx
     bottom = lin[yb, xa] * (1 - fx) + lin[yb, xb] * fx
-    return linear_to_srgb(top * (1 - fy) + bottom * fy)
+    out = top * (1 - fy) + bottom * fy
+    return linear_to_srgb(out) if srgb else out

@@ -1,0 +1,259 @@
+"""Normal maps, data maps, texture-space bakes (transform, wrap), filters and KTX2."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from uvtool import Mesh, UVSet
+from uvtool.cli.main import cli
+from uvtool.io import read_mesh
+from uvtool.mesh import MIRRORED_REPEAT, REPEAT, Image
+from uvtool.tangents import mikktspace
+from uvtool.texture.bake import bake
+from uvtool.texture.mips import mip_chain
+from uvtool.texture.normalmap import decode
+from uvtool.texture.raster import rasterize
+
+from conftest import DATA, IN_CI, assert_valid_gltf, grid
+
+
+def unit_square(n=4, shift=(0.0, 0.0)):
+    V, F = grid(n)
+    return Mesh(V, F, (UVSet(V[:, :2] + shift, F),))
+
+
+def png(pixels) -> Image:
+    from PIL import Image as PILImage
+    import io
+
+    buf = io.BytesIO()
+    PILImage.fromarray(np.asarray(pixels, dtype=np.uint8)).save(buf, format="PNG")
+    return Image(buf.getvalue())
+
+
+def test_flat_height_gives_the_unperturbed_normal():
+    # A constant height image on a curved mesh with seams: (0, 0, 1) in tangent space everywhere.
+    spot = read_mesh(str(DATA / "spot.obj"))
+    r = bake(spot, "normal:image:x", size=128, samples=1, padding=2, image=png(np.full((64, 64, 3), 77)))
+    covered = r.image.reshape(-1, 3)[np.any(r.image.reshape(-1, 3) != 0, axis=1)]
+    assert r.kind == "normal" and len(covered) == 128 * 128  # gutters and background are flat too
+    np.testing.assert_array_equal(np.unique(covered, axis=0), [[128, 128, 255]])
+
+
+def test_ramp_height_tilts_the_normal_by_the_hand_computed_slope():
+    # h = column / 255 over 256 columns: dh/du = 256/255. On the unit square (u = x, diagonal sqrt 2, positions
+    # normalised by it) the gradient per normalised unit is sqrt(2) * 256/255; with bump height H the normal is
+    # normalize(-H g, 0, 1), in tangent space too (T = +x, B = +y, N = +z).
+    ramp = np.repeat(np.repeat(np.arange(256, dtype=np.uint8)[None, :, None], 8, axis=0), 3, axis=2)
+    H = 0.1
+    r = bake(unit_square(), "normal:image:ramp", size=64, samples=1, padding=0, image=png(ramp),
+             params={"bump_height": H})
+    g = math.sqrt(2) * 256 / 255
+    want = np.array([-H * g, 0.0, 1.0]) / math.hypot(H * g, 1.0)
+    inner = decode(r.image[4:-4, 4:-4].astype(np.float64) / 255).reshape(-1, 3)
+    np.testing.assert_allclose(inner, np.tile(want, (len(inner), 1)), atol=2.5 / 255)
+
+
+def test_tangent_space_map_decodes_to_the_object_space_map():
+    # Decoding the tangent-space bake with the interpolated MikkTSpace frame (as a viewer does) gives the
+    # object-space bake of the same bump, texel by texel, on a curved mesh with seams.
+    spot = read_mesh(str(DATA / "spot.obj"))
+    args = dict(size=256, samples=1, padding=0, params={"frequency": 12.0, "bump_height": 0.02})
+    tan = bake(spot, "normal:noise", space="tangent", **args)
+    obj = bake(spot, "normal:noise", space="object", **args)
+    uv = spot.uv(0)
+    N, FN = tan.normals
+    N = N / np.linalg.norm(N, axis=1, keepdims=True)
+    T, FT = mikktspace(spot.V, spot.F, N, FN, uv.UV, uv.FUV)
+    S = rasterize(uv.UV, uv.FUV, 256, 256, 1)
+    covered = S.face[..., 0] >= 0
+    face = S.face[..., 0][covered]
+    Ti, Ni = S.interpolate(T[:, :3], FT), S.interpolate(N, FN)
+    Bi = T[FT[face, 0], 3][:, None] * np.cross(Ni, Ti)
+    x = decode(tan.image[covered] / 255.0)
+    n = x[:, :1] * Ti + x[:, 1:2] * Bi + x[:, 2:] * Ni
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    want = decode(obj.image[covered] / 255.0)
+    angle = np.degrees(np.arccos(np.clip(np.sum(n * want, axis=1), -1, 1)))
+    assert np.quantile(angle, 0.999) < 1.0 and angle.max() < 3.0, np.sort(angle)[-5:]
+    flat = decode(tan.image[covered] / 255.0)[:, 2]
+    assert flat.min() < 0.99  # the bump did tilt normals
+
+
+def test_normal_mips_are_renormalised():
+    a, b = np.array([0.6, 0.0, 0.8]), np.array([-0.6, 0.0, 0.8])
+    img = np.empty((2, 2, 3))
+    img[0, 0] = img[1, 1] = 0.5 * a + 0.5
+    img[0, 1] = img[1, 0] = 0.5 * b + 0.5
+    level = mip_chain(img, "normal")[1][0, 0]
+    np.testing.assert_allclose(level, [0.5, 0.5, 1.0])  # the mean (0, 0, 0.8) renormalised
+    assert mip_chain(img, "colour")[1][0, 0, 2] < 1.0  # a colour average would not renormalise
+
+
+def test_position_map_holds_normalised_positions():
+    m = unit_square()
+    m = Mesh(m.V * [2.0, 1.0, 1.0] + [1.0, 0.0, 0.0], m.F, m.uv_sets)  # x in [1, 3], y in [0, 1]
+    r = bake(m, "position", size=64, samples=1, padding=0, mipmaps=False)
+    assert r.kind == "data" and r.info["position_bbox"] == {"min": [1.0, 0.0, 0.0], "extent": 2.0}
+    # Texel (row j, column i) centre: u = (i + .5)/64, v = 1 - (j + .5)/64; x = 1 + 2u -> (x - 1)/2 = u; y/2 = v/2.
+    i, j = 40, 10
+    u, v = (i + 0.5) / 64, 1 - (j + 0.5) / 64
+    np.testing.assert_allclose(r.image[j, i] / 255.0, [u, v / 2, 0.0], atol=0.6 / 255)
+
+
+def test_repeat_and_mirror_fold_other_periods_into_the_texture():
+    base = bake(unit_square(), "checker", size=32, samples=1, padding=0, params={"frequency": 3.0})
+    shifted = bake(unit_square(shift=(1.0, 0.0)), "checker", size=32, samples=1, padding=0,
+                   params={"frequency": 3.0}, wrap=(REPEAT, REPEAT))
+    np.testing.assert_array_equal(shifted.image, base.image)
+    mirrored = bake(unit_square(shift=(1.0, 0.0)), "checker", size=32, samples=1, padding=0,
+                    params={"frequency": 3.0}, wrap=(MIRRORED_REPEAT, REPEAT))
+    np.testing.assert_array_equal(mirrored.image, base.image[:, ::-1])
+    # Clamped, the shifted layout lies outside the texture: nothing to bake.
+    assert bake(unit_square(shift=(1.0, 0.0)), "checker", size=32, samples=1, padding=0).info["covered_texels"] == 0
+
+
+def test_transform_bakes_in_texture_space():
+    # With offset/scale the texture shows, at M uv, the value of the surface point at uv.
+    from uvtool.texture.procedural import checker
+    from uvtool.transforms import parse_transform
+
+    M = parse_transform("scale=0.5 offset=0.25,0.25")
+    r = bake(unit_square(), "checker", size=128, samples=1, padding=0, params={"frequency": 4.0}, transform=M)
+    rng = np.random.default_rng(1)
+    uv = rng.uniform(0.02, 0.98, (400, 2))
+    t = uv * 0.5 + 0.25
+    cols, rows = (t[:, 0] * 128).astype(int), ((1 - t[:, 1]) * 128).astype(int)
+    P = np.column_stack([uv, np.zeros(len(uv))])
+    Vn = (P - [0.5, 0.5, 0.0]) / math.sqrt(2)
+    want = np.round(checker(Vn, 4.0) * 255)
+    got = r.image[rows, cols]
+    agree = np.all(np.abs(got - want) <= 1, axis=1)
+    assert agree.mean() > 0.95  # the rest sit on cell borders within a texel
+    assert not r.image[:16].any()  # outside the transformed square: background
+
+
+def read_glb(path):
+    """(doc, accessor(i) -> ndarray) of a GLB file."""
+    import struct
+
+    data = path.read_bytes()
+    n = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + n])
+    binary = data[20 + n + 8:]
+    kinds = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+    types = {5126: np.float32, 5123: np.uint16, 5125: np.uint32}
+
+    def accessor(i):
+        a = doc["accessors"][i]
+        view = doc["bufferViews"][a["bufferView"]]
+        start = view.get("byteOffset", 0) + a.get("byteOffset", 0)
+        k = kinds[a["type"]]
+        return np.frombuffer(binary, types[a["componentType"]], a["count"] * k, start).reshape(-1, k)
+
+    return doc, accessor
+
+
+def test_normal_map_glb_has_mikktspace_tangents(tmp_path, validate_gltf, mikktspace_ref):
+    textured = tmp_path / "spot.glb"
+    r = CliRunner().invoke(cli, ["convert", str(DATA / "spot.obj"), str(textured), "--texture",
+                                 str(DATA / "spot_texture.png")])
+    assert r.exit_code == 0, r.output
+    out = tmp_path / "bumpy.glb"
+    r = CliRunner().invoke(cli, ["bake", str(textured), "-o", str(out), "--source", "normal:noise",
+                                 "--size", "128", "--frequency", "12"])
+    assert r.exit_code == 0, r.output
+    rep = json.loads(r.stdout)
+    assert rep["kind"] == "normal" and rep["space"] == "tangent" and rep["base_colour_texture"] == "kept"
+    assert_valid_gltf(validate_gltf(out))
+    doc, acc = read_glb(out)
+    prim = doc["meshes"][0]["primitives"][0]
+    assert "normalTexture" in doc["materials"][prim["material"]]
+    idx = acc(prim["indices"]).ravel()
+    P, N, T, UV = (acc(prim["attributes"][k])[idx].astype(np.float64) for k in ("POSITION", "NORMAL", "TANGENT", "TEXCOORD_0"))
+    UV[:, 1] = 1.0 - UV[:, 1]  # back to bottom-left, as MikkTSpace is fed
+    ref = mikktspace_ref(P, N, UV)
+    np.testing.assert_array_equal(T[:, 3], ref[:, 3])
+    assert np.sum(T[:, :3] * ref[:, :3], axis=1).min() > 0.9999
+
+
+def test_ktx2_mip_chain(tmp_path, validate_gltf):
+    from uvtool.io import ktx2
+
+    if not ktx2.available():
+        if IN_CI:
+            pytest.fail("alktx2 missing: make installs uvtool[ktx2]")
+        pytest.skip("alktx2 not installed")
+    out = tmp_path / "k.glb"
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
+                                 "--size", "64", "--mipmaps", "ktx2"])
+    assert r.exit_code == 0, r.output
+    rep = json.loads(r.stdout)
+    assert rep["ktx2"]["levels"] == 7 and rep["ktx2"]["codec"] == "etc1s"
+    # glTF-Validator 2.0.0-dev.3.10 does not know KHR_texture_basisu (KhronosGroup/glTF-Validator#177):
+    # no errors, and exactly its two warnings about the extension and the image/ktx2 MIME type.
+    (report,) = validate_gltf(out)
+    assert report["errors"] == 0, report
+    warnings = sorted(m.split()[0] for m in report["messages"] if m.split()[0] in ("UNSUPPORTED_EXTENSION", "VALUE_NOT_IN_LIST"))
+    assert report["warnings"] == 2 and warnings == ["UNSUPPORTED_EXTENSION", "VALUE_NOT_IN_LIST"], report
+    doc, _ = read_glb(out)
+    assert doc["extensionsUsed"] == ["KHR_texture_basisu"] and "extensionsRequired" not in doc
+    tex = doc["textures"][0]
+    ktx_image = doc["images"][tex["extensions"]["KHR_texture_basisu"]["source"]]
+    png_image = doc["images"][tex["source"]]
+    assert ktx_image["mimeType"] == "image/ktx2" and png_image["mimeType"] == "image/png"
+    import alktx2
+
+    data = out.read_bytes()
+    n = int.from_bytes(data[12:16], "little")
+    view = doc["bufferViews"][ktx_image["bufferView"]]
+    start = 20 + n + 8 + view.get("byteOffset", 0)
+    info = alktx2.inspect_ktx2(data[start:start + view["byteLength"]])
+    assert (info["width"], info["levels"], info["is_srgb"], info["is_etc1s"]) == (64, 7, True, True)
+
+
+def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
+    out = tmp_path / "n.glb"
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--size", "100",
+                                 "--filter", "nearest", "--samples", "1"])
+    assert r.exit_code == 0, r.output
+    rep = json.loads(r.stdout)
+    # No mipmap filter: no chain, so the size stays as asked.
+    assert (rep["size"], rep["mip_levels"], rep["filter"]) == (100, 1, {"min": 9728, "mag": 9728})
+    assert_valid_gltf(validate_gltf(out))
+    doc, _ = read_glb(out)
+    assert doc["samplers"][0] == {"wrapS": 33071, "wrapT": 33071, "magFilter": 9728, "minFilter": 9728}
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--size", "100"])
+    assert json.loads(r.stdout)["size"] == 128  # a mipmap filter rounds up to a power of two
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
+                                 "--filter", "linear", "--mipmaps", "ktx2"])
+    assert r.exit_code == 2 and "mipmap --filter" in r.stderr
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
+                                 "--filter", "cubic"])
+    assert r.exit_code == 2 and "MIN[,MAG]" in r.stderr
+    pos = tmp_path / "pos.png"
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(pos), "--source", "position", "--size", "64"])
+    assert r.exit_code == 0, r.output
+    from PIL import Image as PILImage
+
+    assert PILImage.open(pos).size == (64, 64)
+
+
+def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
+    out = tmp_path / "t.glb"
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker", "--size", "64",
+                                 "--wrap", "repeat", "--transform", "scale=2 rotate=90"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["face_copies"] > 5856  # faces folded in from the other periods
+    assert_valid_gltf(validate_gltf(out))
+    doc, _ = read_glb(out)
+    ext = doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"]
+    assert ext["scale"] == pytest.approx([2, 2]) and abs(ext["rotation"]) == pytest.approx(math.pi / 2)
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
+                                 "--transform", "1 0.5 0 0 1 0 0 0 1"])
+    assert r.exit_code == 1 and "shear" in r.stderr

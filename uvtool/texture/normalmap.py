@@ -1,0 +1,97 @@
+"""Normal maps from bump (height) fields.
+
+A height field ``h`` on the surface displaces it along the normal by
+``H * h``; to first order the displaced surface's normal is
+
+    n' = normalize(n - H * grad_s h),
+
+with ``grad_s h`` the surface gradient of ``h`` (its 3D gradient projected
+onto the tangent plane). For a solid (3D) height the gradient is taken by
+central differences; for a height image it is ``h_u grad_s u + h_v grad_s v``
+with the per-face gradients of the UV coordinates.
+
+Tangent space (MikkTSpace's baker convention): at each sample the
+interpolated, unnormalised vertex tangent ``T``, normal ``N`` and
+``B = w cross(N, T)`` give the coefficients ``x`` of ``n'`` in that basis,
+``n' ~ x_0 T + x_1 B + x_2 N``; a viewer that decodes with the same
+interpolated vectors gets ``n'`` back exactly. Stored as ``(x / |x| + 1) / 2``
+(glTF: +X right, +Y up in the image, +Z out of the surface).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "encode", "decode"]
+
+FLAT = (0.5, 0.5, 1.0)  # the encoded unperturbed normal
+
+
+def _unit(X: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(X, axis=-1, keepdims=True)
+    return np.divide(X, length, out=np.zeros_like(X), where=length > 1e-300)
+
+
+def encode(n: np.ndarray) -> np.ndarray:
+    """Unit vectors (..., 3) to colours in [0, 1]."""
+    return 0.5 * _unit(n) + 0.5
+
+
+def decode(c: np.ndarray) -> np.ndarray:
+    """Colours in [0, 1] (..., 3) to unit vectors (zero stays zero)."""
+    return _unit(2.0 * np.asarray(c, dtype=np.float64) - 1.0)
+
+
+def solid_gradient(height, P: np.ndarray, step: float = 1e-4) -> np.ndarray:
+    """(n, 3) gradient of a solid height ``height(P) -> (n,)`` by central differences."""
+    g = np.empty_like(P)
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = step
+        g[:, k] = (height(P + d) - height(P - d)) / (2 * step)
+    return g
+
+
+def uv_gradients(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray) -> np.ndarray:
+    """(m, 2, 3) per-face surface gradients of u and v (zero on faces degenerate
+    in 3D or in UV).
+
+    With edges ``E = [P1 - P0, P2 - P0]`` (3 x 2) and UV edges ``D`` (2 x 2,
+    columns du, dv), the gradient ``g`` of a linear function in the face plane
+    with ``E^T g = d`` is ``g = E (E^T E)^-1 d``.
+    """
+    P, W = V[F], UV[FUV]
+    E = np.stack([P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]], axis=2)  # (m, 3, 2)
+    D = np.stack([W[:, 1] - W[:, 0], W[:, 2] - W[:, 0]], axis=1)  # (m, 2, 2): rows edges, cols (u, v)
+    G = np.einsum("mki,mkj->mij", E, E)
+    det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
+    ok = np.abs(det) > 1e-300
+    inv = np.zeros_like(G)
+    inv[ok, 0, 0], inv[ok, 1, 1] = G[ok, 1, 1] / det[ok], G[ok, 0, 0] / det[ok]
+    inv[ok, 0, 1], inv[ok, 1, 0] = -G[ok, 0, 1] / det[ok], -G[ok, 1, 0] / det[ok]
+    grad = np.einsum("mki,mij,mjc->mck", E, inv, D)  # (m, 2, 3)
+    uv_ok = np.abs(D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0]) > 0
+    grad[~(ok & uv_ok)] = 0.0
+    return grad
+
+
+def bumped_normals(N: np.ndarray, grad: np.ndarray, height: float) -> np.ndarray:
+    """(n, 3) unit ``normalize(n - height * grad_s)`` for interpolated normals ``N``
+    (n, 3) and 3D height gradients ``grad`` (n, 3), projected on the tangent plane."""
+    n = _unit(N)
+    gs = grad - np.sum(grad * n, axis=1, keepdims=True) * n
+    return _unit(n - height * gs)
+
+
+def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """(k, 3) unit coefficients of ``n`` (k, 3) in the basis ``T, w cross(N, T), N``
+    of interpolated tangents ``T`` (k, 3), signs ``w`` (k,) and normals ``N`` (k, 3).
+    A singular basis (zero tangent) gives the flat normal (0, 0, 1)."""
+    B = w[:, None] * np.cross(N, T)
+    M = np.stack([T, B, N], axis=2)  # columns
+    det = np.linalg.det(M)
+    ok = np.abs(det) > 1e-12 * np.linalg.norm(T, axis=1) * np.linalg.norm(N, axis=1) ** 2
+    x = np.tile([0.0, 0.0, 1.0], (len(n), 1))
+    if ok.any():
+        x[ok] = np.linalg.solve(M[ok], n[ok][:, :, None])[:, :, 0]
+    return _unit(x)
