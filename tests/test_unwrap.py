@@ -56,18 +56,23 @@ def test_xatlas_result_is_aspect_corrected_and_valid(bumpy):
 
 
 def chart_boundary_points(mesh, uv, step):
-    """Dense samples of every chart's boundary edges in UV, with their chart ids."""
+    """Dense samples of every chart's boundary edges in UV (edges with no twin of the
+    same UV indices), with their chart ids."""
     r = analyze(Mesh(mesh.V, mesh.F, (uv,)), resolution=16)
     chart = r.per_face["chart"]
     T = uv.UV[uv.FUV]
+    E = np.sort(np.stack([uv.FUV, uv.FUV[:, [1, 2, 0]]], axis=2), axis=2).reshape(-1, 2)
+    _, inverse, counts = np.unique(E, axis=0, return_inverse=True, return_counts=True)
+    border = (counts[inverse.ravel()] == 1).reshape(-1, 3)
     pts, ids = [], []
     for j in range(3):
-        a, b = T[:, j], T[:, (j + 1) % 3]
+        keep = border[:, j]
+        a, b = T[keep, j], T[keep, (j + 1) % 3]
         n = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / step).astype(int), 1)
         t = np.concatenate([np.linspace(0, 1, k + 1) for k in n])
-        f = np.repeat(np.arange(len(T)), n + 1)
+        f = np.repeat(np.arange(len(a)), n + 1)
         pts.append(a[f] + (b[f] - a[f]) * t[:, None])
-        ids.append(chart[f])
+        ids.append(chart[keep][f])
     return np.vstack(pts), np.concatenate(ids)
 
 
@@ -78,8 +83,9 @@ def test_packing_keeps_padding_between_charts_and_from_the_border(bumpy, padding
     step = 0.05 / R
     P, ids = chart_boundary_points(bumpy, uv, step)
     gap = padding / R - 2 * step
-    pairs = cKDTree(P).query_pairs(gap, output_type="ndarray")
-    assert not (ids[pairs[:, 0]] != ids[pairs[:, 1]]).any()
+    assert len(np.unique(ids)) > 10
+    for c in np.unique(ids):
+        assert cKDTree(P[ids == c]).count_neighbors(cKDTree(P[ids != c]), gap) == 0, c
     assert P.min() >= gap and P.max() <= 1 - gap
 
 

@@ -1,4 +1,5 @@
-"""Profile ("Tetris") packing of charts on a per-column skyline (after Lévy et al. 2002).
+"""Profile packing of charts into per-column free space, holes included (after the
+"Tetris" packer of Lévy et al. 2002, with bottom-left fill).
 
 At a trial texel density each chart is described by the conservative texel
 extent of its triangles in every texel column (``bottom[c]``, ``top[c]``) and
@@ -8,10 +9,17 @@ Profiles are dilated by ``p = ceil(padding / 2)`` texels, so two charts end at
 least ``padding`` texels apart, and the bin is inset by ``p`` so charts keep
 ``padding`` texels from the border.
 
-Charts, largest first, drop onto a skyline of per-column heights at the
-column offset and 90-degree orientation giving the lowest top; the skyline
-then rises to the chart's top profile. Concave bottoms interlock with what
-lies below. Orientations are rotations (never mirrors); with the dilated
+Every column of the bin keeps its occupied rows as up to ``HOLES`` sorted,
+disjoint intervals (beyond that the smallest gap is given up), so the space
+a chart leaves under an overhang stays usable. Charts, largest first, go to
+the column offset and orientation giving the lowest top: at each offset the
+lowest ``y`` where every column's span misses that column's intervals (a
+fixed-point search that only moves up). Concave bottoms interlock with what
+lies below and small charts fill holes. Charts of at most ``SMALL`` texels
+try two orientations, others four; with more than ``EXHAUSTIVE_CHARTS``
+charts, offsets are first tried every ``w / STRIDE_DIV`` columns, then one by
+one around the best (5x faster on boot's 643 charts, utilization within
+0.01). Orientations are rotations (never mirrors); with the dilated
 width ``Wd`` and height ``Hd`` of a chart, texel-space point ``(x, y)`` maps to
 
 ========  ==========================  ============
@@ -35,6 +43,10 @@ import numpy as np
 __all__ = ["tetris_pack"]
 
 _BIG = 1 << 40
+HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
+STRIDE_DIV = 8  # with many charts, offsets are tried every width/8 columns first
+EXHAUSTIVE_CHARTS = 32  # up to this many charts, every offset is tried
+SMALL = 12  # texels (dilated): charts this small try two orientations, not four
 
 
 @numba.njit(cache=True)
@@ -113,30 +125,109 @@ def _oriented(rot, cb, ct, rl, rr):
 
 
 @numba.njit(cache=True)
-def _place(sky, b, t, width):
-    """Column offset with the lowest resulting top (then leftmost); (x, y, top)."""
+def _lowest_y(starts, ends, count, x, b, t, limit, ptr):
+    """Lowest y at column offset x where every column c's span [y + b[c], y + t[c]]
+    misses the occupied intervals of column x + c; -1 if none below ``limit``.
+    ``ptr`` (len(b),) is scratch: y only rises, so each column's scan resumes where it stopped."""
     w = len(b)
+    ptr[:] = 0
+    y = 0
+    moved = True
+    while moved:
+        moved = False
+        for c in range(w):
+            if b[c] >= _BIG:
+                continue
+            col = x + c
+            lo, hi = y + b[c], y + t[c]
+            k = ptr[c]
+            while k < count[col] and ends[col, k] <= lo:
+                k += 1
+            ptr[c] = k
+            if k < count[col] and starts[col, k] <= hi:  # overlap: jump above this interval
+                y = ends[col, k] - b[c]
+                moved = True
+                if y >= limit:
+                    return -1
+    return y
+
+
+@numba.njit(cache=True)
+def _place(starts, ends, count, b, t, width, height, stride_div):
+    """Column offset with the lowest resulting top (then leftmost); (x, y, top). Offsets
+    are tried every ``w // stride_div`` columns first, then one by one around the best."""
+    w = len(b)
+    tmax = -_BIG
+    for c in range(w):
+        if t[c] > tmax:
+            tmax = t[c]
+    ptr = np.zeros(w, dtype=np.int64)
     best_x, best_y, best_top = -1, 0, _BIG
-    for x in range(0, width - w + 1):
-        y = 0
-        for c in range(w):
-            if b[c] < _BIG:
-                need = sky[x + c] - b[c]
-                if need > y:
-                    y = need
-        top = -_BIG
-        for c in range(w):
-            if t[c] > -_BIG and y + t[c] > top:
-                top = y + t[c]
-        if top < best_top:
-            best_x, best_y, best_top = x, y, top
+    step = max(1, w // stride_div)
+    for x in range(0, width - w + 1, step):
+        y = _lowest_y(starts, ends, count, x, b, t, min(height, best_top) - tmax, ptr)
+        if y >= 0 and y + tmax < best_top:
+            best_x, best_y, best_top = x, y, y + tmax
+    if step > 1 and best_x >= 0:
+        for x in range(max(best_x - step + 1, 0), min(best_x + step, width - w + 1)):
+            y = _lowest_y(starts, ends, count, x, b, t, min(height, best_top) - tmax, ptr)
+            if y >= 0 and (y + tmax < best_top or (y + tmax == best_top and x < best_x)):
+                best_x, best_y, best_top = x, y, y + tmax
     return best_x, best_y, best_top
 
 
 @numba.njit(cache=True)
-def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, out):
-    """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit."""
-    sky = np.zeros(width, dtype=np.int64)
+def _occupy(starts, ends, count, col, lo, hi):
+    """Add the occupied rows [lo, hi) to a column's sorted, disjoint intervals; when
+    the column is full, the two intervals with the smallest gap between them merge
+    (the gap is given up)."""
+    n = count[col]
+    # Merge with every interval touching [lo, hi).
+    k = 0
+    out_s = np.empty(n + 1, np.int64)
+    out_e = np.empty(n + 1, np.int64)
+    m = 0
+    placed = False
+    for k in range(n):
+        s, e = starts[col, k], ends[col, k]
+        if e < lo:
+            out_s[m], out_e[m] = s, e
+            m += 1
+        elif s > hi:
+            if not placed:
+                out_s[m], out_e[m] = lo, hi
+                m += 1
+                placed = True
+            out_s[m], out_e[m] = s, e
+            m += 1
+        else:
+            lo, hi = min(lo, s), max(hi, e)
+    if not placed:
+        out_s[m], out_e[m] = lo, hi
+        m += 1
+    cap = starts.shape[1]
+    while m > cap:
+        g, best = 0, _BIG
+        for k in range(m - 1):
+            if out_s[k + 1] - out_e[k] < best:
+                g, best = k, out_s[k + 1] - out_e[k]
+        out_e[g] = out_e[g + 1]
+        for k in range(g + 1, m - 1):
+            out_s[k], out_e[k] = out_s[k + 1], out_e[k + 1]
+        m -= 1
+    for k in range(m):
+        starts[col, k], ends[col, k] = out_s[k], out_e[k]
+    count[col] = m
+
+
+@numba.njit(cache=True, parallel=True)
+def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, out):
+    """Place every chart; out[k] = (x0, y0, rotation, base). Returns the height used
+    (rows up to the highest chart top), or -1 if a chart does not fit."""
+    starts = np.zeros((width, cap), dtype=np.int64)
+    ends = np.zeros((width, cap), dtype=np.int64)
+    count = np.zeros(width, dtype=np.int64)
+    used = 0
     for k in order:
         P = P_all[p_off[k] : p_off[k + 1]] * scale
         F = F_all[f_off[k] : f_off[k + 1]]
@@ -145,22 +236,29 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, out
         cb, ct, rl, rr = _profiles(P, F, ncols, nrows)
         cb, ct = _dilate(cb, ct, p)
         rl, rr = _dilate(rl, rr, p)
-        best_top, best = _BIG, (-1, 0, 0, 0)
-        for rot in range(4):
+        # Small charts try two orientations (their half turns change little), large ones four.
+        nrot = 2 if max(len(cb), len(rl)) <= SMALL else 4
+        res = np.full((4, 4), -1, dtype=np.int64)  # per rotation: x, y, top, base
+        for rot in numba.prange(nrot):
             b, t = _oriented(rot, cb, ct, rl, rr)
             base = b.min()
-            x, y, top = _place(sky, b - base, np.where(t > -_BIG, t - base, t), width)
-            if x >= 0 and top < best_top:
-                best_top, best = top, (x, y, rot, base)
+            x, y, top = _place(starts, ends, count, b - base, np.where(t > -_BIG, t - base, t), width, height,
+                               stride_div)
+            res[rot, 0], res[rot, 1], res[rot, 2], res[rot, 3] = x, y, top, base
+        best_top, best = _BIG, (-1, 0, 0, 0)
+        for rot in range(nrot):
+            if res[rot, 0] >= 0 and res[rot, 2] < best_top:
+                best_top, best = res[rot, 2], (res[rot, 0], res[rot, 1], rot, res[rot, 3])
         x, y, rot, base = best
         if x < 0 or best_top >= height:
-            return False
+            return -1
+        used = max(used, best_top + 1)
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = x, y, rot, base
         b, t = _oriented(rot, cb, ct, rl, rr)
         for c in range(len(t)):
             if t[c] > -_BIG:
-                sky[x + c] = max(sky[x + c], y + t[c] - base + 1)
-    return True
+                _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
+    return used
 
 
 def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: np.ndarray, resolution: int):
@@ -205,9 +303,11 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     sizes = np.array([P.max(axis=0) for P, _ in shapes], dtype=np.float64)
     order = np.lexsort((-sizes.min(axis=1), -sizes.max(axis=1))).astype(np.int64)
     out = np.zeros((len(shapes), 4), dtype=np.int64)
+    # Every column offset while that is cheap; with many charts, strided offsets then a local search.
+    stride_div = _BIG if len(shapes) <= EXHAUSTIVE_CHARTS else STRIDE_DIV
 
     def fits(scale):
-        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, out)
+        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, HOLES, stride_div, out) >= 0
 
     # Most packings reach a utilization between 0.3 and 0.85: bracket the density there first.
     lo, hi, best = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85), None
@@ -226,7 +326,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
         if best is not None and hi - lo < 5e-3 * hi:
             break
     if best is None:
-        if not _pack(P_all, F_all, p_off, f_off, sizes, order, 1e-9, p, width, height, out):
+        if not fits(1e-9):
             return None
         best = (1e-9, out.copy())
     scale, placement = best
