@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import Mesh, UVSet
-from ..metrics import analyze
+from ..metrics.report import injectivity
 from ..seams import uv_charts
 from ..topology import face_normals
 from .pack import pack_charts
@@ -30,7 +30,8 @@ AUTO_CHART_STRETCH = 1.05  # auto splits a chart rather than keep a fallback str
 
 
 def valid_layout(report: dict) -> tuple[bool, str]:
-    """Whether an analyze report describes a usable atlas, and if not, why."""
+    """Whether an analyze report (or its ``injectivity`` and ``uv_bounds`` parts)
+    describes a usable atlas, and if not, why."""
     inj = report["injectivity"]
     problems = [
         f"{inj[k]} {label}"
@@ -98,7 +99,8 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
         if method != "auto":
             attempts.append({"method": m, "seconds": seconds, "outcome": "done"})
             return result, {"method": method, "chosen": m, "reason": "asked for", "attempts": attempts, **info}
-        ok, why = valid_layout(analyze(Mesh(mesh.V, mesh.F, (result,)), resolution=64).report)
+        inj = injectivity(Mesh(mesh.V, mesh.F, (result,)))
+        ok, why = valid_layout({"injectivity": inj.summary, "uv_bounds": {"inside_unit_square": inj.inside_unit_square}})
         attempts.append({"method": m, "seconds": seconds, "outcome": "valid" if ok else why})
         if ok:
             reason = (

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..frames import frame
 from ..metrics.distortion import face_distortion
+from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
 from ..topology import double_areas, topology
 
@@ -89,7 +90,7 @@ def _arap(V, F):
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 
-def _slim(V, F, UV0, iterations=3):
+def _slim(V, F, UV0, iterations=2):
     """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0``."""
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
@@ -99,6 +100,8 @@ def _slim(V, F, UV0, iterations=3):
 
 
 SLIM_SKIP_STRETCH = 1.01
+SLIM_SKIP_STRETCH_SMALL = 1.002  # charts of at most SLIM_SMALL_FACES faces: SLIM is cheap there
+SLIM_SMALL_FACES = 1000
 
 
 def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
@@ -124,7 +127,8 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, skip_i
     in-cone projection, and is skipped when that start already overlaps itself
     (SLIM keeps no boundary apart, so it would only overlap more); its start is
     reused when ``lscm`` or ``planar`` come later. With ``skip_isometric``, a
-    start already within L2 1.01 of an isometry is offered as is, without SLIM.
+    start already within L2 1.01 of an isometry (1.002 for charts of at most
+    1000 faces, where SLIM is cheap) is offered as is, without SLIM.
     """
     cache: dict[str, np.ndarray | None] = {}
 
@@ -147,7 +151,8 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, skip_i
             start = next((UV for UV in starts if UV is not None and _flip_free(UV, F)), None)
             if start is None or find_overlaps(start[F], np.ones(len(F), dtype=bool)).pairs:
                 continue
-            if skip_isometric and chart_stretch(V, F, start) <= SLIM_SKIP_STRETCH:
+            skip = SLIM_SKIP_STRETCH_SMALL if len(F) <= SLIM_SMALL_FACES else SLIM_SKIP_STRETCH
+            if skip_isometric and chart_stretch(V, F, start) <= skip:
                 yield m, start  # already nearly isometric: SLIM would change next to nothing
                 continue
             try:
@@ -197,7 +202,8 @@ def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray, min_area: float
     """A chart passes when no face with 3D area is flipped, or compressed more
     than :data:`MAX_COMPRESSION` times below the chart's mean UV/3D area ratio,
     or smaller than ``min_area`` once the chart is scaled to UV area = 3D area
-    (packing would collapse it), and no two of its faces overlap."""
+    (packing would collapse it), and no two of its faces overlap (certified by
+    its one simple boundary loop when it has one, else by the all-pairs test)."""
     a = double_areas(UV, F) / 2
     real = area_3d > 0
     if (a[real] <= 0).any():
@@ -207,5 +213,6 @@ def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray, min_area: float
         return False
     if (a[real] / mean_ratio < min_area).any():
         return False
-    T = UV[F]
-    return find_overlaps(T, np.ones(len(F), dtype=bool)).pairs == 0
+    if (a > 0).all() and simple_boundary_loop(UV, F):
+        return True  # every face counter-clockwise inside one simple boundary loop: injective
+    return find_overlaps(UV[F], np.ones(len(F), dtype=bool)).pairs == 0

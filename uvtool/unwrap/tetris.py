@@ -16,10 +16,10 @@ the column offset and orientation giving the lowest top: at each offset the
 lowest ``y`` where every column's span misses that column's intervals (a
 fixed-point search that only moves up). Concave bottoms interlock with what
 lies below and small charts fill holes. Charts of at most ``SMALL`` texels
-try two orientations, others four; with more than ``EXHAUSTIVE_CHARTS``
-charts, offsets are first tried every ``w / STRIDE_DIV`` columns, then one by
-one around the best (5x faster on boot's 643 charts, utilization within
-0.01). Orientations are rotations (never mirrors); with the dilated
+try two orientations, others four. Offsets are first tried every
+``w / STRIDE_DIV`` columns for a chart of width ``w``, then one by one around
+the ``REFINE`` best (3-5x faster than every offset, utilization within 0.01).
+Orientations are rotations (never mirrors); with the dilated
 width ``Wd`` and height ``Hd`` of a chart, texel-space point ``(x, y)`` maps to
 
 ========  ==========================  ============
@@ -44,8 +44,9 @@ __all__ = ["tetris_pack"]
 
 _BIG = 1 << 40
 HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
-STRIDE_DIV = 8  # with many charts, offsets are tried every width/8 columns first
-EXHAUSTIVE_CHARTS = 32  # up to this many charts, every offset is tried
+STRIDE_DIV = 16  # offsets are first tried every width/16 columns (width/4 beyond MANY_CHARTS charts)
+MANY_CHARTS = 300
+REFINE = 6  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
 SMALL = 12  # texels (dilated): charts this small try two orientations, not four
 
 
@@ -153,9 +154,10 @@ def _lowest_y(starts, ends, count, x, b, t, limit, ptr):
 
 
 @numba.njit(cache=True)
-def _place(starts, ends, count, b, t, width, height, stride_div):
+def _place(starts, ends, count, b, t, width, height, stride_div, refine):
     """Column offset with the lowest resulting top (then leftmost); (x, y, top). Offsets
-    are tried every ``w // stride_div`` columns first, then one by one around the best."""
+    are tried every ``w // stride_div`` columns first, then one by one around the
+    ``refine`` best."""
     w = len(b)
     tmax = -_BIG
     for c in range(w):
@@ -164,12 +166,29 @@ def _place(starts, ends, count, b, t, width, height, stride_div):
     ptr = np.zeros(w, dtype=np.int64)
     best_x, best_y, best_top = -1, 0, _BIG
     step = max(1, w // stride_div)
+    # Coarse pass: the refine best offsets (lowest tops) among every step-th one.
+    cand_x = np.full(refine, -1, dtype=np.int64)
+    cand_top = np.full(refine, _BIG, dtype=np.int64)
     for x in range(0, width - w + 1, step):
-        y = _lowest_y(starts, ends, count, x, b, t, min(height, best_top) - tmax, ptr)
-        if y >= 0 and y + tmax < best_top:
-            best_x, best_y, best_top = x, y, y + tmax
-    if step > 1 and best_x >= 0:
-        for x in range(max(best_x - step + 1, 0), min(best_x + step, width - w + 1)):
+        y = _lowest_y(starts, ends, count, x, b, t, min(height, cand_top[refine - 1]) - tmax, ptr)
+        if y < 0 or y + tmax >= cand_top[refine - 1]:
+            continue
+        k = refine - 1
+        while k > 0 and cand_top[k - 1] > y + tmax:
+            cand_x[k], cand_top[k] = cand_x[k - 1], cand_top[k - 1]
+            k -= 1
+        cand_x[k], cand_top[k] = x, y + tmax
+    best_x, best_y, best_top = -1, 0, _BIG
+    if step == 1:
+        if cand_x[0] >= 0:
+            best_x, best_top = cand_x[0], cand_top[0]
+            best_y = best_top - tmax
+        return best_x, best_y, best_top
+    # Fine pass: every offset around each candidate.
+    for j in range(refine):
+        if cand_x[j] < 0:
+            continue
+        for x in range(max(cand_x[j] - step + 1, 0), min(cand_x[j] + step, width - w + 1)):
             y = _lowest_y(starts, ends, count, x, b, t, min(height, best_top) - tmax, ptr)
             if y >= 0 and (y + tmax < best_top or (y + tmax == best_top and x < best_x)):
                 best_x, best_y, best_top = x, y, y + tmax
@@ -221,7 +240,7 @@ def _occupy(starts, ends, count, col, lo, hi):
 
 
 @numba.njit(cache=True, parallel=True)
-def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, out):
+def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, out):
     """Place every chart; out[k] = (x0, y0, rotation, base). Returns the height used
     (rows up to the highest chart top), or -1 if a chart does not fit."""
     starts = np.zeros((width, cap), dtype=np.int64)
@@ -243,7 +262,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
             b, t = _oriented(rot, cb, ct, rl, rr)
             base = b.min()
             x, y, top = _place(starts, ends, count, b - base, np.where(t > -_BIG, t - base, t), width, height,
-                               stride_div)
+                               stride_div, refine)
             res[rot, 0], res[rot, 1], res[rot, 2], res[rot, 3] = x, y, top, base
         best_top, best = _BIG, (-1, 0, 0, 0)
         for rot in range(nrot):
@@ -278,6 +297,29 @@ def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: 
     return np.column_stack([X + x0 + p, Y - base + y0 + p]) / resolution
 
 
+def _largest_fitting(fits, out: np.ndarray, lo: float, hi: float, top: float, iterations: int, tol: float):
+    """(scale, copy of ``out``) for the largest scale ``fits`` accepts (``fits`` fills
+    ``out`` with the placement), searched from the bracket [lo, hi] (widened to
+    [0, lo] or [hi, top] when it does not hold) by bisection to a relative width
+    ``tol``; None if nothing tried fits."""
+    best = None
+    if fits(lo):
+        best = (lo, out.copy())
+        if fits(hi):
+            lo, hi, best = hi, top, (hi, out.copy())
+    else:
+        lo, hi = 0.0, lo
+    for _ in range(iterations):
+        mid = (lo + hi) / 2
+        if fits(mid):
+            lo, best = mid, (mid, out.copy())
+        else:
+            hi = mid
+        if best is not None and hi - lo < tol * hi:
+            break
+    return best
+
+
 def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, iterations: int = 14):
     """Pack shapes at the largest texel density that fits (binary search).
 
@@ -294,8 +336,6 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     (uvs, scale) : list of (p_i, 2) UVs in [0,1]^2 and the density used, or None if
     nothing fits even at the smallest density.
     """
-    p = -(-padding // 2)
-    width = height = resolution - 2 * p
     P_all = np.ascontiguousarray(np.vstack([P for P, _ in shapes]), dtype=np.float64)
     F_all = np.ascontiguousarray(np.vstack([F for _, F in shapes]), dtype=np.int64)
     p_off = np.concatenate([[0], np.cumsum([len(P) for P, _ in shapes])]).astype(np.int64)
@@ -303,28 +343,17 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     sizes = np.array([P.max(axis=0) for P, _ in shapes], dtype=np.float64)
     order = np.lexsort((-sizes.min(axis=1), -sizes.max(axis=1))).astype(np.int64)
     out = np.zeros((len(shapes), 4), dtype=np.int64)
-    # Every column offset while that is cheap; with many charts, strided offsets then a local search.
-    stride_div = _BIG if len(shapes) <= EXHAUSTIVE_CHARTS else STRIDE_DIV
+    # Offsets every w/16 columns and six local searches; with many charts (boot's 643), w/4 and one.
+    stride_div, refine = (STRIDE_DIV, REFINE) if len(shapes) <= MANY_CHARTS else (STRIDE_DIV // 4, 1)
+
+    p = -(-padding // 2)
+    size = resolution - 2 * p
 
     def fits(scale):
-        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, HOLES, stride_div, out) >= 0
+        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine, out) >= 0
 
-    # Most packings reach a utilization between 0.3 and 0.85: bracket the density there first.
-    lo, hi, best = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85), None
-    if fits(lo):
-        best = (lo, out.copy())
-        if fits(hi):
-            lo, hi, best = hi, scale_hi, (hi, out.copy())
-    else:
-        lo, hi = 0.0, lo
-    for _ in range(iterations):
-        mid = (lo + hi) / 2 if best is not None else hi / 2
-        if fits(mid):
-            lo, best = mid, (mid, out.copy())
-        else:
-            hi = mid
-        if best is not None and hi - lo < 5e-3 * hi:
-            break
+    lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
+    best = _largest_fitting(fits, out, lo, hi, scale_hi, iterations, 5e-3)
     if best is None:
         if not fits(1e-9):
             return None
