@@ -11,7 +11,7 @@ least ``padding`` texels apart, and the bin is inset by ``p`` so charts keep
 
 Every column of the bin keeps its occupied rows as up to ``HOLES`` sorted,
 disjoint intervals (beyond that the smallest gap is given up), so the space
-a chart leaves under an overhang stays usable. Charts, largest first, go to
+a chart leaves under an overhang stays usable. Charts, largest (by w + h) first, go to
 the column offset and orientation giving the lowest top: at each offset the
 lowest ``y`` where every column's span misses that column's intervals (a
 fixed-point search that only moves up). Concave bottoms interlock with what
@@ -341,7 +341,9 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     p_off = np.concatenate([[0], np.cumsum([len(P) for P, _ in shapes])]).astype(np.int64)
     f_off = np.concatenate([[0], np.cumsum([len(F) for _, F in shapes])]).astype(np.int64)
     sizes = np.array([P.max(axis=0) for P, _ in shapes], dtype=np.float64)
-    order = np.lexsort((-sizes.min(axis=1), -sizes.max(axis=1))).astype(np.int64)
+    # Largest first by half-perimeter (w + h): on the benchmark meshes never below ordering by the
+    # longer side, up to 0.03 above it.
+    order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
     out = np.zeros((len(shapes), 4), dtype=np.int64)
     # Offsets every w/16 columns and six local searches; with many charts (boot's 643), w/4 and one.
     stride_div, refine = (STRIDE_DIV, REFINE) if len(shapes) <= MANY_CHARTS else (STRIDE_DIV // 4, 1)
