@@ -12,7 +12,7 @@ from ..errors import UVToolError
 from ..io import atomic_write, read_mesh, write_mesh
 from ..io.images import MAX_PIXELS, read_image
 from ..mesh import CLAMP_TO_EDGE, Image, Material, Sampler
-from ..texture.bake import _png_bytes, bake
+from ..texture.bake import encode_png, bake
 from ..texture.sources import NAMES, parse_source
 from ..transforms import as_texture_transform, parse_transform
 from .options import MAG_FILTER, MIN_FILTER, _wrap, emit_json, input_format
@@ -120,7 +120,7 @@ def command(mesh, output, src, space, bump_height, size, samples, padding, wrap,
                   transform=matrix, wrap=wrap, mipmaps=mipmapped)
     info = dict(result.info)
     if to_png:
-        atomic_write(output, _png_bytes(result.image))
+        atomic_write(output, encode_png(result.image))
         written = output
     else:
         image = result.png()
@@ -141,7 +141,7 @@ def command(mesh, output, src, space, bump_height, size, samples, padding, wrap,
     if mip_dir:
         os.makedirs(mip_dir, exist_ok=True)
         for k, level in enumerate(result.mips):
-            atomic_write(os.path.join(mip_dir, f"level{k:02d}.png"), _png_bytes(level))
+            atomic_write(os.path.join(mip_dir, f"level{k:02d}.png"), encode_png(level))
     info["filter"] = {"min": min_filter, "mag": mag_filter}
     info["wrap"] = {"s": wrap[0], "t": wrap[1]}
     emit_json({"schema_version": "1.0", "input": mesh, "output": written, **info}, report or "-")

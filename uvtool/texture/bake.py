@@ -27,7 +27,7 @@ from .normalmap import FLAT
 from .raster import Samples, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
-__all__ = ["BakeResult", "bake"]
+__all__ = ["BakeResult", "bake", "encode_png"]
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,11 @@ class BakeResult:
     normals: tuple | None = None  # (N, FN) when the mesh had none and the bake computed them
 
     def png(self) -> Image:
-        return Image(_png_bytes(self.image), "image/png", f"baked_{self.info['source']}")
+        return Image(encode_png(self.image), "image/png", f"baked_{self.info['source']}")
 
 
-def _png_bytes(pixels: np.ndarray) -> bytes:
+def encode_png(pixels: np.ndarray) -> bytes:
+    """PNG bytes of an (h, w, c) uint8 image (row 0 at the top)."""
     from PIL import Image as PILImage
 
     buf = io.BytesIO()

@@ -37,6 +37,12 @@ class Samples:
         """(h, w) float64: fraction of each texel's samples that a face covers."""
         return (self.face >= 0).mean(axis=2)
 
+    @property
+    def covered_faces(self) -> np.ndarray:
+        """(n,) int64: the face of every covered sample, in the order of ``interpolate``."""
+        face = self.face.ravel()
+        return face[face >= 0]
+
     def interpolate(self, X: np.ndarray, FX: np.ndarray) -> np.ndarray:
         """(n, d) per-corner values ``X[FX]`` interpolated at the covered samples,
         in the order of ``face >= 0`` (row-major over texels, then samples)."""

@@ -29,7 +29,7 @@ from ..errors import MeshDataError
 from . import normalmap, procedural
 from .transfer import sample_bilinear
 
-__all__ = ["SOLID", "NAMES", "Source", "parse_source"]
+__all__ = ["SOLID", "NAMES", "Source", "Context", "parse_source", "solid", "evaluate"]
 
 SOLID = ("checker", "stripes", "noise", "turbulence", "marble")
 NAMES = SOLID + ("uvgrid", "transfer", "image:PATH", "normal:BUMP", "normal", "position")
@@ -154,9 +154,7 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
     n = normalmap.bumped_normals(Ni, _height_gradient(source.bump, S, ctx), float(ctx.params.get("bump_height", 0.01)))
     if space == "object":
         return normalmap.encode(n)
-    face = S.face.ravel()
-    face = face[face >= 0]
-    w = ctx.T[ctx.FT[face, 0], 3]
+    w = ctx.T[ctx.FT[S.covered_faces, 0], 3]
     return normalmap.encode(normalmap.to_tangent_space(n, S.interpolate(ctx.T[:, :3], ctx.FT), w, Ni))
 
 
@@ -174,7 +172,5 @@ def _height_gradient(bump: Source, S, ctx: Context) -> np.ndarray:
     du, dv = np.array([1.0 / w, 0.0]), np.array([0.0, 1.0 / h])
     h_u = (sample_bilinear(heights, uv + du, ctx.wrap, srgb=False) - sample_bilinear(heights, uv - du, ctx.wrap, srgb=False))[:, 0] * (w / 2)
     h_v = (sample_bilinear(heights, uv + dv, ctx.wrap, srgb=False) - sample_bilinear(heights, uv - dv, ctx.wrap, srgb=False))[:, 0] * (h / 2)
-    face = S.face.ravel()
-    face = face[face >= 0]
-    G = normalmap.uv_gradients(ctx.Vn, ctx.F, ctx.src_uv.UV, ctx.src_uv.FUV)[face]
+    G = normalmap.uv_gradients(ctx.Vn, ctx.F, ctx.src_uv.UV, ctx.src_uv.FUV)[S.covered_faces]
     return h_u[:, None] * G[:, 0] + h_v[:, None] * G[:, 1]
