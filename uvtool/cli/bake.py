@@ -17,7 +17,7 @@ from ..texture.sources import NAMES, parse_source
 from ..transforms import as_texture_transform, parse_transform
 from .options import MAG_FILTER, MIN_FILTER, _wrap, emit_json, input_format
 
-MIPMAP_FILTERS = {9984, 9985, 9986, 9987}
+MIPMAP_FILTERS = {v for name, v in MIN_FILTER.items() if "mipmap" in name}
 
 
 def _source(ctx, param, value):

@@ -16,6 +16,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..errors import MeshDataError
+from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT
+
 __all__ = ["Samples", "rasterize", "tile_copies"]
 
 
@@ -146,9 +149,6 @@ def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(10497, 10497)) -> tuple[n
     MeshDataError
         If a face spans more than ``MAX_TILES`` periods along an axis.
     """
-    from ..errors import MeshDataError
-    from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT
-
     W = UV[FUV]  # (m, 3, 2)
     lo = np.floor(W.min(axis=1))
     hi = np.ceil(W.max(axis=1)) - 1
