@@ -202,7 +202,6 @@ def _occupy(starts, ends, count, col, lo, hi):
     (the gap is given up)."""
     n = count[col]
     # Merge with every interval touching [lo, hi).
-    k = 0
     out_s = np.empty(n + 1, np.int64)
     out_e = np.empty(n + 1, np.int64)
     m = 0
@@ -241,12 +240,10 @@ def _occupy(starts, ends, count, col, lo, hi):
 
 @numba.njit(cache=True, parallel=True)
 def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, out):
-    """Place every chart; out[k] = (x0, y0, rotation, base). Returns the height used
-    (rows up to the highest chart top), or -1 if a chart does not fit."""
+    """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit."""
     starts = np.zeros((width, cap), dtype=np.int64)
     ends = np.zeros((width, cap), dtype=np.int64)
     count = np.zeros(width, dtype=np.int64)
-    used = 0
     for k in order:
         P = P_all[p_off[k] : p_off[k + 1]] * scale
         F = F_all[f_off[k] : f_off[k + 1]]
@@ -270,14 +267,13 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
                 best_top, best = res[rot, 2], (res[rot, 0], res[rot, 1], rot, res[rot, 3])
         x, y, rot, base = best
         if x < 0 or best_top >= height:
-            return -1
-        used = max(used, best_top + 1)
+            return False
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = x, y, rot, base
         b, t = _oriented(rot, cb, ct, rl, rr)
         for c in range(len(t)):
             if t[c] > -_BIG:
                 _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
-    return used
+    return True
 
 
 def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: np.ndarray, resolution: int):
@@ -352,7 +348,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     size = resolution - 2 * p
 
     def fits(scale):
-        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine, out) >= 0
+        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine, out)
 
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
     best = _largest_fitting(fits, out, lo, hi, scale_hi, iterations, 5e-3)
