@@ -46,7 +46,7 @@ _BIG = 1 << 40
 HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
 STRIDE_DIV = 16  # offsets are first tried every width/16 columns (width/4 beyond MANY_CHARTS charts)
 MANY_CHARTS = 300
-REFINE = 6  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
+REFINE = 3  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
 SMALL = 12  # texels (dilated): charts this small try two orientations, not four
 
 
@@ -341,7 +341,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     # longer side, up to 0.03 above it.
     order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
     out = np.zeros((len(shapes), 4), dtype=np.int64)
-    # Offsets every w/16 columns and six local searches; with many charts (boot's 643), w/4 and one.
+    # Offsets every w/16 columns and three local searches; with many charts (boot's 643), w/4 and one.
     stride_div, refine = (STRIDE_DIV, REFINE) if len(shapes) <= MANY_CHARTS else (STRIDE_DIV // 4, 1)
 
     p = -(-padding // 2)
