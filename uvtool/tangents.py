@@ -32,10 +32,11 @@ import numpy as np
 
 from .topology import unique_rows
 
-__all__ = ["vertex_normals", "mikktspace"]
+__all__ = ["unit", "vertex_normals", "mikktspace"]
 
 
-def _unit(X: np.ndarray) -> np.ndarray:
+def unit(X: np.ndarray) -> np.ndarray:
+    """Vectors along the last axis scaled to length 1; zero vectors stay zero."""
     length = np.linalg.norm(X, axis=-1, keepdims=True)
     return np.divide(X, length, out=np.zeros_like(X), where=length > 1e-300)
 
@@ -49,7 +50,7 @@ def _corner_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = None) ->
     if N is not None:
         e_next = e_next - np.sum(e_next * N, axis=2, keepdims=True) * N
         e_prev = e_prev - np.sum(e_prev * N, axis=2, keepdims=True) * N
-    cos = np.sum(_unit(e_next) * _unit(e_prev), axis=2)
+    cos = np.sum(unit(e_next) * unit(e_prev), axis=2)
     return np.arccos(np.clip(cos, -1.0, 1.0))
 
 
@@ -63,12 +64,12 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     F : (m, 3) int64
     """
     P = V[F]
-    fn = _unit(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]))
+    fn = unit(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]))
     w = _corner_angles(V, F)
     acc = np.zeros((len(V), 3))
     for k in range(3):
         np.add.at(acc, F[:, k], fn * w[:, k, None])
-    out = _unit(acc)
+    out = unit(acc)
     out[~np.any(out != 0, axis=1)] = (0.0, 0.0, 1.0)
     return out
 
@@ -100,12 +101,12 @@ def mikktspace(V: np.ndarray, F: np.ndarray, N: np.ndarray, FN: np.ndarray, UV: 
     area2 = s1[:, 0] * s2[:, 1] - s1[:, 1] * s2[:, 0]
     orient = area2 > 0
     # eq. 18: area2 * dP/du; times sign(area2) and normalised it is the unit dP/du.
-    vos = _unit(s2[:, 1, None] * d1 - s1[:, 1, None] * d2) * np.where(orient, 1.0, -1.0)[:, None]
+    vos = unit(s2[:, 1, None] * d1 - s1[:, 1, None] * d2) * np.where(orient, 1.0, -1.0)[:, None]
     valid = (area2 != 0) & np.any(vos != 0, axis=1)
 
     orient = _inherit_orientation(orient, valid, wedges := _wedges(F, FN, FUV))
-    Nc = _unit(N[FN])  # (m, 3, 3) per-corner unit normals
-    proj = _unit(vos[:, None, :] - np.sum(vos[:, None, :] * Nc, axis=2, keepdims=True) * Nc)
+    Nc = unit(N[FN])  # (m, 3, 3) per-corner unit normals
+    proj = unit(vos[:, None, :] - np.sum(vos[:, None, :] * Nc, axis=2, keepdims=True) * Nc)
     weight = _corner_angles(V, F, Nc) * valid[:, None]
 
     groups, first = _corner_groups(wedges, orient)
@@ -113,13 +114,13 @@ def mikktspace(V: np.ndarray, F: np.ndarray, N: np.ndarray, FN: np.ndarray, UV: 
     contrib = (proj * weight[..., None]).reshape(-1, 3)
     for k in range(3):
         acc[:, k] = np.bincount(groups, weights=contrib[:, k], minlength=len(first))
-    tangent = _unit(acc)
+    tangent = unit(acc)
     # Groups with no valid face: any unit vector perpendicular to the normal.
     missing = ~np.any(tangent != 0, axis=1)
     if missing.any():
         n = Nc.reshape(-1, 3)[first[missing]]
         helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-        tangent[missing] = _unit(helper - np.sum(helper * n, axis=1, keepdims=True) * n)
+        tangent[missing] = unit(helper - np.sum(helper * n, axis=1, keepdims=True) * n)
     w = np.where(np.repeat(orient, 3)[first], 1.0, -1.0)
     return np.column_stack([tangent, w]), groups.reshape(F.shape)
 

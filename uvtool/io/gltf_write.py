@@ -24,7 +24,7 @@ from .._version import __version__
 from ..errors import MeshDataError
 from ..mesh import Image, Material, Mesh
 from ..seams import split_vertices
-from ..tangents import mikktspace, vertex_normals
+from ..tangents import mikktspace, unit, vertex_normals
 from ..topology import face_normals
 from .images import strip_colour_profile
 
@@ -102,8 +102,7 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
         attr_faces.append(FN)
     if tangent_set is not None:
         uvt = mesh.uv_sets[tangent_set]
-        Nu = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
-        T, FT = mikktspace(mesh.V, mesh.F, Nu, FN, uvt.UV, uvt.FUV)
+        T, FT = mikktspace(mesh.V, mesh.F, unit(N), FN, uvt.UV, uvt.FUV)
         attr_faces.append(FT)
     split = split_vertices(mesh.F, *attr_faces)
     V2 = mesh.V[split.vmap].astype(np.float32)

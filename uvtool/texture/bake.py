@@ -20,10 +20,10 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
-from ..tangents import mikktspace, vertex_normals
+from ..tangents import mikktspace, unit, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
-from .normalmap import FLAT
+from .normalmap import FLAT, renormalise
 from .raster import Samples, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
@@ -127,7 +127,7 @@ def bake(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, sa
         N, FN = (mesh.N, mesh.FN) if mesh.N is not None else (vertex_normals(mesh.V, mesh.F), mesh.F)
         if mesh.N is None:
             computed_normals = (N, FN)
-        N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+        N = unit(N)
         ctx["N"], ctx["FN"] = N, FN
         if kind == "normal":
             ctx["T"], ctx["FT"] = mikktspace(mesh.V, mesh.F, N, FN, uv.UV, uv.FUV)
@@ -144,9 +144,7 @@ def bake(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, sa
     filled = counts > 0
     img, filled = dilate(img, filled, padding)
     if kind == "normal":
-        v = 2.0 * img - 1.0
-        length = np.linalg.norm(v, axis=2, keepdims=True)
-        img = np.where(filled[..., None] & (length > 1e-12), 0.5 * v / np.maximum(length, 1e-300) + 0.5, FLAT)
+        img = np.where(filled[..., None], renormalise(img), FLAT)
     levels = mip_chain(img, kind) if mipmaps else [img]
     # Halves round up, with a margin for float noise: the flat normal 0.5 is 128 in every texel.
     to8 = lambda a: np.floor(np.clip(a, 0, 1) * 255 + (0.5 + 1e-6)).clip(0, 255).astype(np.uint8)  # noqa: E731

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .normalmap import renormalise
+
 __all__ = ["srgb_to_linear", "linear_to_srgb", "dilate", "mip_chain", "leaks_per_level", "next_pow2"]
 
 
@@ -53,8 +55,8 @@ def mip_chain(image: np.ndarray, kind: str = "colour") -> list[np.ndarray]:
     """Levels 0..log2(size) of an (h, w, c) float image in [0, 1] (h, w powers of two).
 
     ``kind``: ``colour`` averages in linear light (sRGB decoded, re-encoded);
-    ``normal`` averages the decoded unit vectors and renormalises them (a
-    zero average becomes the flat normal); ``data`` averages the values.
+    ``normal`` averages the vectors and renormalises them (a zero average
+    becomes the flat normal); ``data`` averages the values.
     """
     h, w = image.shape[:2]
     if h & (h - 1) or w & (w - 1):
@@ -63,8 +65,6 @@ def mip_chain(image: np.ndarray, kind: str = "colour") -> list[np.ndarray]:
         raise ValueError(f"unknown image kind {kind!r}")
     image = np.asarray(image, dtype=np.float64)
     level = srgb_to_linear(image) if kind == "colour" else image
-    if kind == "normal":
-        level = 2.0 * image - 1.0
     out = [image]  # level 0 as given: no decode/encode round trip
     while level.shape[0] > 1 or level.shape[1] > 1:
         hh, ww = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
@@ -72,9 +72,7 @@ def mip_chain(image: np.ndarray, kind: str = "colour") -> list[np.ndarray]:
         if kind == "colour":
             out.append(linear_to_srgb(level))
         elif kind == "normal":
-            length = np.linalg.norm(level, axis=2, keepdims=True)
-            unit = np.where(length > 1e-12, level / np.maximum(length, 1e-300), [0.0, 0.0, 1.0])
-            out.append(0.5 * unit + 0.5)
+            out.append(renormalise(level))
         else:
             out.append(level)
     return out

@@ -22,24 +22,30 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "encode", "decode"]
+from ..tangents import unit
+
+__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "encode", "decode",
+           "renormalise"]
 
 FLAT = (0.5, 0.5, 1.0)  # the encoded unperturbed normal
 
 
-def _unit(X: np.ndarray) -> np.ndarray:
-    length = np.linalg.norm(X, axis=-1, keepdims=True)
-    return np.divide(X, length, out=np.zeros_like(X), where=length > 1e-300)
-
-
 def encode(n: np.ndarray) -> np.ndarray:
     """Unit vectors (..., 3) to colours in [0, 1]."""
-    return 0.5 * _unit(n) + 0.5
+    return 0.5 * unit(n) + 0.5
 
 
 def decode(c: np.ndarray) -> np.ndarray:
     """Colours in [0, 1] (..., 3) to unit vectors (zero stays zero)."""
-    return _unit(2.0 * np.asarray(c, dtype=np.float64) - 1.0)
+    return unit(2.0 * np.asarray(c, dtype=np.float64) - 1.0)
+
+
+def renormalise(c: np.ndarray) -> np.ndarray:
+    """Colours (..., 3) of averaged or interpolated normals back to encoded unit
+    normals; a (near) zero average becomes the flat normal."""
+    v = 2.0 * np.asarray(c, dtype=np.float64) - 1.0
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(length > 1e-12, 0.5 * v / np.maximum(length, 1e-300) + 0.5, FLAT)
 
 
 def solid_gradient(height, P: np.ndarray, step: float = 1e-4) -> np.ndarray:
@@ -78,9 +84,9 @@ def uv_gradients(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray) 
 def bumped_normals(N: np.ndarray, grad: np.ndarray, height: float) -> np.ndarray:
     """(n, 3) unit ``normalize(n - height * grad_s)`` for interpolated normals ``N``
     (n, 3) and 3D height gradients ``grad`` (n, 3), projected on the tangent plane."""
-    n = _unit(N)
+    n = unit(N)
     gs = grad - np.sum(grad * n, axis=1, keepdims=True) * n
-    return _unit(n - height * gs)
+    return unit(n - height * gs)
 
 
 def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -94,4 +100,4 @@ def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray)
     x = np.tile([0.0, 0.0, 1.0], (len(n), 1))
     if ok.any():
         x[ok] = np.linalg.solve(M[ok], n[ok][:, :, None])[:, :, 0]
-    return _unit(x)
+    return unit(x)
