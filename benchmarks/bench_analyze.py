@@ -23,7 +23,7 @@ def one(size: int, repeat: int) -> dict:
     import trimesh
 
     from uvtool import Mesh
-    from uvtool import project as proj
+    from uvtool.projection import methods as proj
     from uvtool.metrics import analyze
 
     k = int(np.ceil(np.log(size / 20) / np.log(4)))

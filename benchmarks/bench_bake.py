@@ -22,8 +22,8 @@ import trimesh
 from uvtool import Material, Mesh, Sampler
 from uvtool.io import write_mesh
 from uvtool.mesh import LINEAR_MIPMAP_LINEAR
-from uvtool.texture.bake import bake
-from uvtool.unwrap.auto import unwrap
+from uvtool.texture.baker import bake_image as bake
+from uvtool.unwrap import unwrap
 
 
 def main():
@@ -39,7 +39,7 @@ def main():
     remap = np.full(len(s.vertices), -1)
     remap[used] = np.arange(len(used))
     V, F = np.asarray(s.vertices)[used], remap[F]
-    uv, _ = unwrap(Mesh(V, F), "auto")
+    uv = unwrap(Mesh(V, F), "auto").uv
     mesh = Mesh(V, F, (uv,))
     image = None
     if args.source == "transfer":

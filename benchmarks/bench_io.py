@@ -13,7 +13,7 @@ import time
 import warnings
 from pathlib import Path
 
-from uvtool.info import mesh_info
+from uvtool.metrics.info import mesh_info
 from uvtool.io import read_mesh, write_mesh
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"

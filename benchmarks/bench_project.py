@@ -15,7 +15,7 @@ import time
 import numpy as np
 import trimesh
 
-from uvtool import project as proj
+from uvtool.projection import methods as proj
 from uvtool.seams import split_vertices
 
 

@@ -2,7 +2,7 @@
 
 Peers, each timed on its UV operations only (median of --repeat), each in its
 own process so a crash costs one row:
-  uvtool-auto          uvtool.unwrap.auto.unwrap(method="auto"), resolution 1024, padding 2
+  uvtool-auto          uvtool.unwrap(mesh, "auto", measure=False), resolution 1024, padding 2
                        (any uvtool-METHOD with --peers, e.g. uvtool-lscm,uvtool-slim,uvtool-xatlas)
   xatlas-default       xatlas.Atlas().generate() with default options (in-process xatlas, no normalisation)
   xatlas-1024-pad2     the same with PackOptions(resolution=1024, padding=2)
@@ -42,15 +42,15 @@ def run_peer(peer: str, mesh_npz: str, out_npz: str, repeat: int) -> None:
     times = []
     if peer.startswith("uvtool-"):
         from uvtool import Mesh
-        from uvtool.unwrap.auto import unwrap
-        from uvtool.unwrap.pipeline import UnwrapOptions
+        from uvtool.unwrap import UnwrapOptions, unwrap
 
         method = peer.removeprefix("uvtool-")
         mesh = Mesh(V, F)
         unwrap(Mesh(np.eye(3), [[0, 1, 2]]), "lscm")  # load compiled code outside the timing
         for _ in range(repeat):
             t = time.perf_counter()
-            uv, info = unwrap(mesh, method, UnwrapOptions(resolution=1024, padding=2))
+            res = unwrap(mesh, method, UnwrapOptions(resolution=1024, padding=2), measure=False)
+            uv = res.uv
             times.append(time.perf_counter() - t)
         corners = uv.UV[uv.FUV].reshape(-1, 2)
     else:

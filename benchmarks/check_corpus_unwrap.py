@@ -19,8 +19,8 @@ from uvtool import Mesh
 from uvtool.errors import UVToolError
 from uvtool.io import read_mesh
 from uvtool.metrics import analyze
-from uvtool.unwrap.auto import unwrap, valid_layout
-from uvtool.unwrap.pipeline import UnwrapOptions
+from uvtool.unwrap import unwrap, valid_layout
+from uvtool.unwrap import UnwrapOptions
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 EXT = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
@@ -44,7 +44,8 @@ def main():
             row = {"mesh": path.name, "faces": int(len(mesh.F)), "method": method}
             t = time.perf_counter()
             try:
-                uv, info = unwrap(mesh, method, UnwrapOptions(resolution=1024))
+                res = unwrap(mesh, method, UnwrapOptions(resolution=1024))
+                uv, info = res.uv, res.info
                 row["seconds"] = round(time.perf_counter() - t, 3)
                 r = analyze(Mesh(mesh.V, mesh.F, (uv,)), resolution=1024).report
                 ok, why = valid_layout(r)

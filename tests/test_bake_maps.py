@@ -13,8 +13,8 @@ from uvtool import Mesh, UVSet
 from uvtool.cli.main import cli
 from uvtool.io import read_mesh
 from uvtool.mesh import MIRRORED_REPEAT, REPEAT, Image
-from uvtool.tangents import mikktspace
-from uvtool.texture.bake import bake
+from uvtool.texture.tangents import mikktspace
+from uvtool.texture.baker import bake_image as bake
 from uvtool.texture.mips import mip_chain
 from uvtool.texture.normalmap import decode
 from uvtool.texture.raster import rasterize
@@ -166,7 +166,7 @@ def test_normal_map_glb_has_mikktspace_tangents(tmp_path, validate_gltf, mikktsp
     assert r.exit_code == 0, r.output
     out = tmp_path / "bumpy.glb"
     r = CliRunner().invoke(cli, ["bake", str(textured), "-o", str(out), "--source", "normal:noise",
-                                 "--size", "128", "--frequency", "12"])
+                                 "--resolution", "128", "--frequency", "12"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
     assert rep["kind"] == "normal" and rep["space"] == "tangent" and rep["base_colour_texture"] == "kept"
@@ -191,7 +191,7 @@ def test_ktx2_mip_chain(tmp_path, validate_gltf):
         pytest.skip("alktx2 not installed")
     out = tmp_path / "k.glb"
     r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
-                                 "--size", "64", "--mipmaps", "ktx2"])
+                                 "--resolution", "64", "--mipmaps", "ktx2"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
     assert rep["ktx2"]["levels"] == 7 and rep["ktx2"]["codec"] == "etc1s"
@@ -219,7 +219,7 @@ def test_ktx2_mip_chain(tmp_path, validate_gltf):
 
 def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
     out = tmp_path / "n.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--size", "100",
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--resolution", "100",
                                  "--filter", "nearest", "--samples", "1"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
@@ -228,7 +228,7 @@ def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
     assert_valid_gltf(validate_gltf(out))
     doc, _ = read_glb(out)
     assert doc["samplers"][0] == {"wrapS": 33071, "wrapT": 33071, "magFilter": 9728, "minFilter": 9728}
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--size", "100"])
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--resolution", "100"])
     assert json.loads(r.stdout)["size"] == 128  # a mipmap filter rounds up to a power of two
     r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
                                  "--filter", "linear", "--mipmaps", "ktx2"])
@@ -237,7 +237,7 @@ def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
                                  "--filter", "cubic"])
     assert r.exit_code == 2 and "MIN[,MAG]" in r.stderr
     pos = tmp_path / "pos.png"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(pos), "--source", "position", "--size", "64"])
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(pos), "--source", "position", "--resolution", "64"])
     assert r.exit_code == 0, r.output
     from PIL import Image as PILImage
 
@@ -246,7 +246,7 @@ def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
 
 def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
     out = tmp_path / "t.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker", "--size", "64",
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker", "--resolution", "64",
                                  "--wrap", "repeat", "--transform", "scale=2 rotate=90"])
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout)["face_copies"] > 5856  # faces folded in from the other periods

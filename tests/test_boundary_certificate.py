@@ -6,7 +6,7 @@ import numpy as np
 
 from uvtool.metrics.injectivity import simple_boundary_loop
 from uvtool.metrics.overlap import find_overlaps
-from uvtool.topology import double_areas
+from uvtool.geometry import double_areas
 
 from conftest import grid
 

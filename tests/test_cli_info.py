@@ -54,7 +54,7 @@ def test_stdin_needs_format_and_works_with_it(tmp_path, square):
     write_mesh(square, str(tmp_path / "sq.obj"))
     data = (tmp_path / "sq.obj").read_bytes()
     r = run("info", "-", input=data)
-    assert r.exit_code == 1 and "needs --format" in r.stderr
+    assert r.exit_code == 2 and "needs --format" in r.stderr
     r = run("info", "-", "--format", "obj", "--json", input=data)
     assert r.exit_code == 0 and json.loads(r.stdout)["mesh"]["faces"] == 2
 

@@ -5,7 +5,7 @@ import re
 import pytest
 
 from uvtool.errors import BadExpression
-from uvtool.gates import parse_gate
+from uvtool.metrics.gates import parse_gate
 
 REPORT = {
     "distortion": {"stretch_l2": 1.2, "conformal": {"p99": None}},

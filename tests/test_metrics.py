@@ -8,7 +8,7 @@ import pytest
 import trimesh
 
 from uvtool import Mesh, UVSet
-from uvtool import project as proj
+from uvtool.projection import methods as proj
 from uvtool.io import read_mesh
 from uvtool.metrics import analyze, weighted_quantile
 from uvtool.metrics.overlap import find_overlaps, triangle_overlap_area

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from uvtool import MeshDataError
-from uvtool import project as proj
-from uvtool.topology import double_areas
+from uvtool import MeshDataError, topology
+from uvtool.projection import methods as proj
+from uvtool.geometry import double_areas
 
 
 def sphere(subdiv=4):
@@ -109,7 +109,7 @@ def opengl_table(d):
 
 
 def test_cube_coords_match_the_opengl_table():
-    from uvtool.cubemap import cube_coords
+    from uvtool.projection.cubemap import cube_coords
 
     axes = np.vstack([np.eye(3), -np.eye(3)])
     face, st = cube_coords(axes)
@@ -128,7 +128,7 @@ def test_cube_coords_match_the_opengl_table():
 
 
 def test_cross_layout_is_continuous_across_neighbours():
-    from uvtool.cubemap import face_coords, layout_uv
+    from uvtool.projection.cubemap import face_coords, layout_uv
 
     # A direction on the +Z/+X edge lands on the shared cell border of the cross.
     d = np.array([[1.0, 0.3, 1.0]])
@@ -147,7 +147,7 @@ def test_cubemap_of_a_sphere_has_six_charts_and_no_folds():
     V, F = sphere(4)
     p = proj.cubemap(V, F, inset=2 / 1024)
     assert (double_areas(p.uv.UV, p.uv.FUV) > 0).all()
-    assert uv_charts(V, F, p.uv.UV, p.uv.FUV).count == 6
+    assert uv_charts(topology(V, F), p.uv).count == 6
     # Triangles across a cube edge overhang their cell by at most about one triangle.
     assert p.uv.UV.min() >= -0.03 and p.uv.UV.max() <= 1.03
     assert 0 < p.overhang_faces < len(F) // 10
@@ -215,7 +215,7 @@ def test_box_projection_sides():
     V, F = np.asarray(b.vertices), np.asarray(b.faces, dtype=np.int64)
     p = proj.box(V, F)
     assert (double_areas(p.uv.UV, p.uv.FUV) > 0).all()  # no side is mirrored
-    assert uv_charts(V, F, p.uv.UV, p.uv.FUV).count == 6
+    assert uv_charts(topology(V, F), p.uv).count == 6
     assert len(p.uv.UV) == 24
 
 

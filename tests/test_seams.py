@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from uvtool import UVSet
 from uvtool.seams import split_vertices, uv_charts
 from uvtool.topology import topology
 
@@ -38,9 +39,9 @@ def test_per_vertex_attributes_split_nothing(square):
 
 
 def test_cube_charts_and_seams(cube):
-    t = topology(cube.V, cube.F)
+    t = topology(cube.V, cube.F).counts
     assert t.genus == 0 and t.orientation_conflicts == 0
-    c = uv_charts(cube.V, cube.F, cube.uv_sets[0].UV, cube.uv_sets[0].FUV)
+    c = uv_charts(topology(cube), cube.uv_sets[0])
     assert c.count == 6
     assert len(c.seam_edges) == 12  # every cube edge, none of the 6 diagonals
     assert len(set(c.labels[[0, 6]])) == 1  # the two triangles of side 0 share a chart
@@ -51,10 +52,10 @@ def test_charts_ignore_how_vertices_are_stored(cube):
     V = cube.V[cube.F.ravel()]
     UV = cube.uv_sets[0].UV[cube.uv_sets[0].FUV.ravel()]
     F = np.arange(36).reshape(12, 3)
-    c = uv_charts(V, F, UV, F)
+    c = uv_charts(topology(V, F), UVSet(UV, F))
     assert c.count == 6 and len(c.seam_edges) == 12
 
 
 def test_one_chart_without_seams(square):
-    c = uv_charts(square.V, square.F, square.uv_sets[0].UV, square.uv_sets[0].FUV)
+    c = uv_charts(topology(square), square.uv_sets[0])
     assert c.count == 1 and len(c.seam_edges) == 0

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from uvtool.io import read_mesh
-from uvtool.tangents import mikktspace, vertex_normals
+from uvtool.texture.tangents import mikktspace, vertex_normals
 
 
 def test_vertex_normals_of_a_cube_corner_are_the_diagonal(cube):

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 from uvtool import Mesh, UVSet
 from uvtool.cli.main import cli
 from uvtool.texture import procedural
-from uvtool.texture.bake import bake
+from uvtool.texture.baker import bake_image as bake
 from uvtool.texture.mips import dilate, leaks_per_level, linear_to_srgb, mip_chain, srgb_to_linear
 from uvtool.texture.raster import rasterize
 
@@ -97,7 +97,7 @@ def test_dilation_and_leaks():
 
 def test_bake_cli_writes_valid_glb(tmp_path, validate_gltf):
     out = tmp_path / "b.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "noise", "--size", "100",
+    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "noise", "--resolution", "100",
                                  "--mip-dir", str(tmp_path / "mips")])
     assert r.exit_code == 0, r.output
     report = json.loads(r.stdout)
@@ -136,11 +136,11 @@ def test_transfer_onto_a_new_layout_matches_at_surface_points(tmp_path):
     from uvtool.io import read_mesh
     from uvtool.io.images import read_image
     from uvtool.texture.transfer import sample_bilinear
-    from uvtool.unwrap.auto import unwrap
+    from uvtool.unwrap import unwrap
 
     mesh = read_mesh(str(DATA / "spot.obj"))
     image = read_image(str(DATA / "spot_texture.png"))
-    new_uv, _ = unwrap(mesh, "auto")
+    new_uv = unwrap(mesh, "auto").uv
     target = mesh.replace(uv_sets=(new_uv,))
     r = bake(target, "transfer", size=1024, samples=1, padding=4, source_mesh=mesh, image=image)
     rng = np.random.default_rng(0)
@@ -171,7 +171,7 @@ def test_bake_transfer_cli(tmp_path, validate_gltf):
     assert CliRunner().invoke(cli, ["unwrap", "auto", str(DATA / "spot.obj"), "-o", str(unwrapped)]).exit_code == 0
     out = tmp_path / "t.glb"
     r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", f"image:{DATA / 'spot_texture.png'}",
-                                 "--from", str(DATA / "spot.obj"), "--size", "256"])
+                                 "--from", str(DATA / "spot.obj"), "--resolution", "256"])
     assert r.exit_code == 0, r.output
     assert_valid_gltf(validate_gltf(out))
     r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--from",

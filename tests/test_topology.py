@@ -27,48 +27,48 @@ def torus(n=8, k=6):
 
 
 def test_single_triangle():
-    t = topology(TET_V[:3], np.array([[0, 1, 2]]))
+    t = topology(TET_V[:3], np.array([[0, 1, 2]])).counts
     assert (t.vertices, t.edges, t.faces, t.components) == (3, 3, 1, 1)
     assert t.euler_characteristic == 1 and t.boundary_loops == 1 and t.genus == 0
 
 
 def test_tetrahedron_is_a_sphere():
-    t = topology(TET_V, TET_F)
+    t = topology(TET_V, TET_F).counts
     assert (t.euler_characteristic, t.genus, t.boundary_loops) == (2, 0, 0)
     assert t.non_manifold_edges == t.non_manifold_vertices == t.orientation_conflicts == 0
 
 
 def test_torus_has_genus_one():
     V, F = torus()
-    t = topology(V, F)
+    t = topology(V, F).counts
     assert t.euler_characteristic == 0 and t.genus == 1
 
 
 def test_flipped_face_is_an_orientation_conflict():
     F = TET_F.copy()
     F[0] = F[0, ::-1]
-    t = topology(TET_V, F)
+    t = topology(TET_V, F).counts
     assert t.orientation_conflicts == 3 and t.genus is None
 
 
 def test_three_faces_on_one_edge_is_non_manifold():
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], dtype=float)
     F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
-    t = topology(V, F)
+    t = topology(V, F).counts
     assert t.non_manifold_edges == 1 and t.genus is None
 
 
 def test_two_tetrahedra_sharing_a_vertex():
     V = np.vstack([TET_V, TET_V[1:] * -1])
     F2 = np.where(TET_F == 0, 0, TET_F + 3)[:, ::-1]
-    t = topology(V, np.vstack([TET_F, F2]))
+    t = topology(V, np.vstack([TET_F, F2])).counts
     assert t.non_manifold_vertices == 1 and t.components == 2
 
 
 def test_degenerate_and_duplicate_faces():
     V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], dtype=float)
     F = np.array([[0, 1, 2], [0, 1, 3], [3, 1, 0], [0, 0, 3]])
-    t = topology(V, F)
+    t = topology(V, F).counts
     assert t.degenerate_faces == 2  # collinear (0,1,2) and repeated vertex (0,0,3)
     assert t.duplicate_faces == 1  # (3,1,0) repeats (0,1,3)
 
@@ -77,7 +77,7 @@ def test_welding_makes_split_vertices_one_surface():
     # A tetrahedron stored glTF-style: three vertices per face.
     V = TET_V[TET_F.ravel()]
     F = np.arange(12).reshape(4, 3)
-    t = topology(V, F)
+    t = topology(V, F).counts
     assert (t.vertices, t.genus, t.boundary_loops) == (4, 0, 0)
 
 
@@ -108,7 +108,7 @@ def test_corpus_topology_matches_manifest(name, corpus):
     """The MANIFEST's figures were computed independently with trimesh 5.2.5."""
     row = MANIFEST[name]
     mesh = read_mesh(str(corpus / name))
-    t = topology(mesh.V, mesh.F)
+    t = topology(mesh.V, mesh.F).counts
     assert t.faces == int(row["faces"])
     assert t.vertices == int(row["vertices"])
     assert t.components == int(row["components"])

@@ -10,8 +10,8 @@ from uvtool import Mesh
 from uvtool.io import read_mesh
 from uvtool.metrics import analyze
 from uvtool.unwrap import auto as auto_mod
-from uvtool.unwrap.auto import repack, unwrap, valid_layout
-from uvtool.unwrap.pipeline import UnwrapOptions
+from uvtool.unwrap import repack, unwrap, valid_layout
+from uvtool.unwrap import UnwrapOptions
 from uvtool.unwrap.xatlas_adapter import PackOptions, UnwrapFailed, run_xatlas
 
 from conftest import CORPUS, DATA
@@ -35,7 +35,8 @@ def report_of(mesh, uv, resolution=1024):
 
 @pytest.mark.parametrize("method", ["lscm", "harmonic", "arap", "slim", "auto"])
 def test_methods_give_valid_layouts(spot, method):
-    uv, info = unwrap(spot, method, UnwrapOptions(resolution=512, padding=2))
+    res = unwrap(spot, method, UnwrapOptions(resolution=512, padding=2))
+    uv, info = res.uv, res.info
     r = report_of(spot, uv, 512)
     ok, why = valid_layout(r)
     assert ok, why
@@ -46,7 +47,8 @@ def test_methods_give_valid_layouts(spot, method):
 
 
 def test_xatlas_result_is_aspect_corrected_and_valid(bumpy):
-    uv, info = unwrap(bumpy, "xatlas", UnwrapOptions(resolution=512, padding=2))
+    res = unwrap(bumpy, "xatlas", UnwrapOptions(resolution=512, padding=2))
+    uv, info = res.uv, res.info
     r = report_of(bumpy, uv, 512)
     assert valid_layout(r)[0]
     # The longer atlas side spans [0, 1]; the other is scaled by height/width, not stretched.
@@ -79,7 +81,7 @@ def chart_boundary_points(mesh, uv, step):
 @pytest.mark.parametrize("padding", [2, 5])
 def test_packing_keeps_padding_between_charts_and_from_the_border(bumpy, padding):
     R = 256
-    uv, _ = unwrap(bumpy, "lscm", UnwrapOptions(resolution=R, padding=padding))
+    uv = unwrap(bumpy, "lscm", UnwrapOptions(resolution=R, padding=padding)).uv
     step = 0.05 / R
     P, ids = chart_boundary_points(bumpy, uv, step)
     gap = padding / R - 2 * step
@@ -90,18 +92,18 @@ def test_packing_keeps_padding_between_charts_and_from_the_border(bumpy, padding
 
 
 def test_mip_safe_level_has_no_clashes(bumpy):
-    uv, _ = unwrap(bumpy, "lscm", UnwrapOptions(resolution=256, padding=1, mip_safe=3))
+    uv = unwrap(bumpy, "lscm", UnwrapOptions(resolution=256, padding=1, mip_safe=3)).uv
     clashes = report_of(bumpy, uv, 256)["texels"]["clashes_per_mip"]
     assert clashes[:4] == [0, 0, 0, 0]
 
 
 @pytest.mark.parametrize("method", ["auto", "lscm", "xatlas"])
 def test_scale_and_translation_invariance(bumpy, method):
-    a, _ = unwrap(bumpy, method, UnwrapOptions(resolution=256))
+    a = unwrap(bumpy, method, UnwrapOptions(resolution=256)).uv
     small = Mesh(bumpy.V * 1e-6, bumpy.F)
     far = Mesh(bumpy.V + [1e6, -2e6, 5e5], bumpy.F)
     for other in (small, far):
-        b, _ = unwrap(other, method, UnwrapOptions(resolution=256))
+        b = unwrap(other, method, UnwrapOptions(resolution=256)).uv
         np.testing.assert_allclose(b.UV[b.FUV], a.UV[a.FUV], atol=1e-6)
 
 
@@ -125,14 +127,16 @@ def test_auto_falls_back_and_says_why(bumpy, monkeypatch):
         return real(V, F, method, options, **kwargs)
 
     monkeypatch.setattr(auto_mod, "unwrap_charts", broken)
-    uv, info = unwrap(bumpy, "auto", UnwrapOptions(resolution=256))
+    res = unwrap(bumpy, "auto", UnwrapOptions(resolution=256))
+    uv, info = res.uv, res.info
     assert info["chosen"] == "xatlas"
     assert "simulated failure" in info["reason"]
     assert valid_layout(report_of(bumpy, uv, 256))[0]
 
 
 def test_repack_keeps_chart_shapes(spot):
-    uv, info = repack(spot, 0, resolution=512, padding=2)
+    res = repack(spot, 0, UnwrapOptions(resolution=512, padding=2))
+    uv, info = res.uv, res.info
     before = analyze(spot, resolution=64)
     after = analyze(Mesh(spot.V, spot.F, (uv,)), resolution=512)
     # Rotation and one uniform scale per chart keep every face's angle distortion.
@@ -150,7 +154,8 @@ BROKEN = ["moebius.obj", "soup.stl", "double_sided.obj", "triple_vierbein.obj", 
 def test_defective_corpus_meshes(corpus, name):
     mesh = read_mesh(str(CORPUS / name))
     try:
-        uv, info = unwrap(mesh, "auto", UnwrapOptions(resolution=1024))
+        res = unwrap(mesh, "auto", UnwrapOptions(resolution=1024))
+        uv = res.uv
     except UnwrapFailed as exc:  # allowed: a clear error
         assert str(exc)
         return

@@ -1,19 +1,44 @@
 """uvtool: texture coordinates for triangle meshes.
 
-Public API::
+One entry point per stage, each taking and returning a :class:`Mesh`::
 
-    from uvtool import read_mesh, write_mesh, Mesh, UVSet
-    mesh = read_mesh("spot.obj")
-    write_mesh(mesh, "spot.glb")
+    import uvtool
+    mesh = uvtool.read_mesh("spot.obj")
+    topo = uvtool.topology(mesh)                      # built once, shared by the stages
+    cube = uvtool.project(mesh, "cubemap", layout="cross")
+    flat = uvtool.unwrap(mesh, "auto", topo=topo)      # .mesh, .report
+    report = uvtool.analyze(flat.mesh).report
+    baked = uvtool.bake(flat.mesh, "marble", resolution=1024)
+    uvtool.write_mesh(baked.mesh, "spot.glb")
+
+Names are imported on first use, so ``import uvtool`` (and ``uvtool --help``)
+stays fast: numba, scipy, libigl and xatlas load only when a stage needs them.
 """
 
 from ._version import __version__
 from .errors import GateFailed, MeshDataError, MeshReadError, MeshWriteError, UVToolError, UVToolWarning
-from .info import mesh_info
-from .io import read_mesh, write_mesh
 from .mesh import Image, Material, Mesh, Sampler, TextureTransform, UVSet
-from .seams import Charts, Split, split_vertices, uv_charts
-from .topology import Topology, topology
+from .topology import Topology, topology  # noqa: I001 (bound here: the names are also submodules)
+from .unwrap import UnwrapOptions, Unwrapped, repack, unwrap
+
+# name -> module that defines it (imported on first access)
+_LAZY = {
+    "read_mesh": "io",
+    "write_mesh": "io",
+    "mesh_info": "metrics.info",
+    "project": "projection",
+    "Projected": "projection",
+    "split_seams": "seams",
+    "SeamSplit": "seams",
+    "split_vertices": "seams",
+    "Split": "seams",
+    "uv_charts": "seams",
+    "Charts": "seams",
+    "analyze": "metrics",
+    "Analysis": "metrics",
+    "bake": "texture",
+    "Baked": "texture",
+}
 
 __all__ = [
     "__version__",
@@ -29,13 +54,26 @@ __all__ = [
     "Image",
     "Sampler",
     "TextureTransform",
-    "read_mesh",
-    "write_mesh",
-    "mesh_info",
     "topology",
     "Topology",
-    "split_vertices",
-    "Split",
-    "uv_charts",
-    "Charts",
+    "unwrap",
+    "repack",
+    "Unwrapped",
+    "UnwrapOptions",
+    *_LAZY,
 ]
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'uvtool' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(__all__)

@@ -87,7 +87,8 @@ class Image:
 # glTF sampler enums (glTF 2.0 spec, 5.26 "sampler").
 REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
 NEAREST, LINEAR = 9728, 9729
-LINEAR_MIPMAP_LINEAR = 9987
+NEAREST_MIPMAP_NEAREST, LINEAR_MIPMAP_NEAREST, NEAREST_MIPMAP_LINEAR, LINEAR_MIPMAP_LINEAR = 9984, 9985, 9986, 9987
+MIPMAP_FILTERS = frozenset({NEAREST_MIPMAP_NEAREST, LINEAR_MIPMAP_NEAREST, NEAREST_MIPMAP_LINEAR, LINEAR_MIPMAP_LINEAR})
 
 
 @dataclass(frozen=True)
@@ -240,6 +241,25 @@ class Mesh:
                 f"{self.name or 'mesh'} has {len(self.uv_sets)} UV set(s); there is no UV set {index}"
             )
         return self.uv_sets[index]
+
+    def with_uv_set(self, uv: UVSet, index: int | None = None) -> "Mesh":
+        """A copy whose UV set ``index`` is ``uv``; ``index == len(uv_sets)``
+        (or None) appends it.
+
+        Raises
+        ------
+        MeshDataError
+            If ``index`` would leave a gap.
+        """
+        sets = list(self.uv_sets)
+        index = len(sets) if index is None else index
+        if not 0 <= index <= len(sets):
+            raise MeshDataError(f"cannot write UV set {index}: the mesh has {len(sets)} UV set(s)")
+        if index == len(sets):
+            sets.append(uv)
+        else:
+            sets[index] = uv
+        return self.replace(uv_sets=tuple(sets))
 
     def replace(self, **changes) -> "Mesh":
         """A copy with some fields changed (the arrays are shared, not copied)."""

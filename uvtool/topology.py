@@ -11,11 +11,12 @@ faces disagree on their UV corners rather than a boundary.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
+
+from .geometry import DEGENERATE_AREA, bbox_diagonal, double_areas
 
 __all__ = [
     "weld_exact",
@@ -23,10 +24,9 @@ __all__ = [
     "EdgeTopology",
     "edge_topology",
     "face_components",
+    "TopologyCounts",
     "Topology",
     "topology",
-    "double_areas",
-    "face_normals",
 ]
 
 
@@ -122,38 +122,6 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first.astype(np.int64), inverse.astype(np.int64).ravel()
 
 
-def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(m, 3) float64 unnormalised face normals ``(b - a) x (c - a)``; length = twice the area."""
-    a = V[F[:, 0]]
-    e1 = V[F[:, 1]] - a
-    e2 = V[F[:, 2]] - a
-    out = np.empty_like(e1)
-    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    return out
-
-
-def double_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Twice the area of every face.
-
-    Parameters
-    ----------
-    V : (n, 2) or (n, 3) float64
-    F : (m, 3) int64
-
-    Returns
-    -------
-    (m,) float64, signed for 2-D input (counter-clockwise positive).
-    """
-    if V.shape[1] == 2:
-        a = V[F[:, 0]]
-        e1, e2 = V[F[:, 1]] - a, V[F[:, 2]] - a
-        return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    n = face_normals(V, F)
-    return np.sqrt(np.einsum("ij,ij->i", n, n))
-
-
 @dataclass(frozen=True)
 class EdgeTopology:
     """Undirected edges and how the half-edges of ``F`` use them.
@@ -217,6 +185,9 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
     count : int
     labels : (m,) int64
     """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
     if m == 0:
         return 0, np.zeros(0, np.int64)
     he = np.arange(3 * m)
@@ -231,8 +202,9 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
 
 
 @dataclass(frozen=True)
-class Topology:
-    """Counts that describe a mesh's surface, computed on welded positions."""
+class TopologyCounts:
+    """Counts that describe a mesh's surface, computed on welded positions
+    (``uvtool info``'s ``mesh`` section)."""
 
     vertices: int  # distinct positions used by faces
     edges: int
@@ -250,32 +222,89 @@ class Topology:
     unreferenced_vertices: int
 
 
-def topology(V: np.ndarray, F: np.ndarray, rel_area_tol: float = 1e-12) -> Topology:
-    """Compute :class:`Topology` of the mesh ``(V, F)``.
+@dataclass(frozen=True, eq=False)
+class Topology:
+    """The derived combinatorics of one mesh, computed once and handed to every
+    stage that needs them (:func:`topology` builds it).
 
-    Parameters
+    Attributes
     ----------
     V : (n, 3) float64
     F : (m, 3) int64
-    rel_area_tol : float
-        A face is degenerate if it repeats a (welded) vertex or its area is at
-        most ``rel_area_tol * diag**2`` (``diag``: bounding-box diagonal).
+        The mesh it describes (shared, not copied).
+    weld_first : (w,) int64
+        One source vertex for every distinct position.
+    weld : (n,) int64
+        Welded index of every source vertex (exactly equal positions are one).
+    Fw : (m, 3) int64
+        Faces over welded vertices.
+    edges : EdgeTopology
+        Undirected edges of ``Fw`` and how its half-edges use them.
 
     Notes
     -----
-    Faces that repeat a welded vertex are left out of the surface counts
-    (vertices, edges, components, Euler characteristic), as they have no area
-    and no proper edges. ``genus`` is ``(2 C - chi - b) / 2`` and is given only
-    when there are no non-manifold edges or vertices and no orientation
-    conflicts.
+    ``counts`` (the figures ``uvtool info`` reports) are computed on first
+    use and kept, as are the charts :func:`uvtool.seams.uv_charts` finds for
+    each UV set. Build one per mesh and pass it along::
+
+        topo = uvtool.topology(mesh)
+        report = uvtool.analyze(mesh, topo=topo).report
+        unwrapped = uvtool.unwrap(mesh, "auto", topo=topo)
     """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
+
+    V: np.ndarray
+    F: np.ndarray
+    weld_first: np.ndarray
+    weld: np.ndarray
+    Fw: np.ndarray
+    edges: EdgeTopology
+    _charts: dict = field(default_factory=dict, repr=False)  # id(UVSet) -> (UVSet, Charts), see seams.uv_charts
+
+    @cached_property
+    def counts(self) -> TopologyCounts:
+        """:class:`TopologyCounts` of the surface."""
+        return _counts(self.V, self.F, self.Fw)
+
+    def describes(self, V: np.ndarray, F: np.ndarray) -> bool:
+        """Whether this topology was built for these very arrays (or equal ones)."""
+        return (V is self.V or np.array_equal(V, self.V)) and (F is self.F or np.array_equal(F, self.F))
+
+
+def topology(mesh_or_V, F: np.ndarray | None = None) -> Topology:
+    """Build the :class:`Topology` of a mesh.
+
+    Parameters
+    ----------
+    mesh_or_V : Mesh or (n, 3) float64
+    F : (m, 3) int64, when the first argument is ``V``
+
+    Returns
+    -------
+    Topology
+    """
+    if F is None:
+        V, F = mesh_or_V.V, mesh_or_V.F
+    else:
+        V = np.asarray(mesh_or_V, dtype=np.float64)
+        F = np.asarray(F, dtype=np.int64)
     first, weld = weld_exact(V)
     Fw = weld[F] if len(F) else F.reshape(0, 3)
+    return Topology(V, F, first, weld, Fw, edge_topology(Fw))
+
+
+def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray) -> TopologyCounts:
+    """:class:`TopologyCounts` of ``(V, F)`` with welded faces ``Fw``.
+
+    A face is degenerate if it repeats a (welded) vertex or its area is at most
+    ``DEGENERATE_AREA * diag**2`` (``diag``: bounding-box diagonal). Faces
+    that repeat a welded vertex are left out of the surface counts (vertices,
+    edges, components, Euler characteristic), as they have no area and no
+    proper edges. ``genus`` is ``(2 C - chi - b) / 2`` and is given only when
+    there are no non-manifold edges or vertices and no orientation conflicts.
+    """
     repeated = (Fw[:, 0] == Fw[:, 1]) | (Fw[:, 1] == Fw[:, 2]) | (Fw[:, 2] == Fw[:, 0])
-    diag = float(np.linalg.norm(V.max(0) - V.min(0))) if len(V) else 0.0
-    tiny = double_areas(V, F) <= 2 * rel_area_tol * diag**2 if len(F) else np.zeros(0, bool)
+    diag = bbox_diagonal(V)
+    tiny = double_areas(V, F) <= 2 * DEGENERATE_AREA * diag**2 if len(F) else np.zeros(0, bool)
     degenerate = int(np.count_nonzero(repeated | tiny))
     used_all = np.unique(F) if len(F) else np.zeros(0, np.int64)
     Fs = Fw[~repeated]
@@ -304,7 +333,7 @@ def topology(V: np.ndarray, F: np.ndarray, rel_area_tol: float = 1e-12) -> Topol
     if manifold and m:
         g2 = 2 * n_comp - chi - b_loops
         genus = g2 // 2 if g2 % 2 == 0 and g2 >= 0 else None
-    return Topology(
+    return TopologyCounts(
         vertices=n_used,
         edges=len(et.edges),
         faces=len(F),
@@ -324,6 +353,9 @@ def topology(V: np.ndarray, F: np.ndarray, rel_area_tol: float = 1e-12) -> Topol
 
 def _count_loops(edges: np.ndarray) -> int:
     """Connected components of the graph formed by ``edges`` (e, 2)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
     if len(edges) == 0:
         return 0
     verts, inv = np.unique(edges, return_inverse=True)
@@ -338,6 +370,9 @@ def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
     A fan is a set of the vertex's corners connected through edges that two or
     more faces share (every such face is joined to the edge's first face).
     """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
     m = len(F)
     if m == 0:
         return 0

@@ -127,28 +127,28 @@ def parse_transform(text: str) -> np.ndarray:
         except ValueError:
             values = []
         if len(values) != 9 or not all(map(math.isfinite, values)):
-            raise MeshDataError(f"--transform needs 9 numbers (a 3x3 matrix) or scale=/offset=/rotate=, got {text!r}")
+            raise MeshDataError(f"a transform needs 9 numbers (a 3x3 matrix) or scale=/offset=/rotate=, got {text!r}")
         M = np.array(values).reshape(3, 3)
         if abs(np.linalg.det(M)) < 1e-300:
-            raise MeshDataError("the --transform matrix is singular")
+            raise MeshDataError("the transform matrix is singular")
         return M
     parts = {"scale": (1.0, 1.0), "offset": (0.0, 0.0), "rotate": (0.0,)}
     for item in text.split():
         key, _, value = item.partition("=")
         if key not in parts:
-            raise MeshDataError(f"unknown --transform part {key!r} (use scale=, offset=, rotate=)")
+            raise MeshDataError(f"unknown transform part {key!r} (use scale=, offset=, rotate=)")
         try:
             nums = tuple(float(x) for x in value.split(","))
         except ValueError:
-            raise MeshDataError(f"--transform {key}= needs numbers, got {value!r}") from None
+            raise MeshDataError(f"transform {key}= needs numbers, got {value!r}") from None
         want = 1 if key == "rotate" else 2
         if key == "scale" and len(nums) == 1:
             nums = nums * 2
         if len(nums) != want or not all(map(math.isfinite, nums)):
-            raise MeshDataError(f"--transform {key}= needs {want} number(s), got {value!r}")
+            raise MeshDataError(f"transform {key}= needs {want} number(s), got {value!r}")
         parts[key] = nums
     if 0.0 in parts["scale"]:
-        raise MeshDataError("--transform scale= must not be zero")
+        raise MeshDataError("transform scale= must not be zero")
     return affine_matrix(parts["scale"], parts["offset"], parts["rotate"][0])
 
 
@@ -165,7 +165,7 @@ def fit_matrix(UV: np.ndarray) -> np.ndarray:
     lo, hi = UV.min(axis=0), UV.max(axis=0)
     size = float((hi - lo).max())
     if not size > 0:
-        raise MeshDataError("all UVs coincide: --fit has nothing to scale")
+        raise MeshDataError("all UVs coincide: fitting has nothing to scale")
     s = 1.0 / size
     offset = -lo * s + (1.0 - (hi - lo) * s) / 2
     return np.array([[s, 0.0, offset[0]], [0.0, s, offset[1]], [0.0, 0.0, 1.0]])

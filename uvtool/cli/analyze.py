@@ -2,37 +2,35 @@
 
 from __future__ import annotations
 
-import io
-
 import click
-import numpy as np
 
 from ..errors import GateFailed, MeshWriteError
-from ..gates import parse_gate
-from ..io import atomic_write, read_mesh
+from ..io import atomic_write
 from ..metrics import analyze
+from ..metrics.gates import failed_gates, parse_gate
+from ..metrics.per_face import encode_per_face
 from ..schemas import load_schema
+from . import options as opt
 from .options import emit_json, input_format
 
 
 @click.command("analyze")
 @click.argument("mesh", type=click.Path(allow_dash=True))
-@click.option("--uv-set", type=int, default=0, show_default=True, help="UV set to measure.")
-@click.option("-o", "--output", default="-", type=click.Path(allow_dash=True), show_default=True,
-              help="Report file ('-': stdout).")
+@opt.uv_set
+@opt.output(required=False, default="-")
 @click.option("--per-face", type=click.Path(dir_okay=False), help="Write every per-face quantity to FILE.csv or FILE.npz.")
-@click.option("--resolution", type=click.IntRange(1, 16384), default=1024, show_default=True,
-              help="Texture size for texel utilization, clashes and density.")
+@opt.resolution
 @click.option("--fail-if", "fail_if", multiple=True, metavar="EXPR",
               help="Exit 3 if EXPR holds for the report (repeatable: any one fails).")
 @input_format
 def command(mesh, uv_set, output, per_face, resolution, fail_if, in_format):
     """Measure the UVs of MESH: stretch, angle and area distortion, flips,
-    overlaps, charts, seams, bounds and texel use, as one JSON report.
+    overlaps, charts, seams, bounds and texel use, as one JSON report
+    (to --output, standard output by default).
 
     The report is written before the gates are checked, so a failing CI job
     still leaves it behind. `uvtool schema report` prints its JSON Schema;
-    README.md defines every figure.
+    docs/reference.md defines every figure.
 
     \b
     Examples:
@@ -46,35 +44,13 @@ def command(mesh, uv_set, output, per_face, resolution, fail_if, in_format):
         gate.check_keys(load_schema("report"))
     if per_face and not per_face.lower().endswith((".csv", ".npz")):
         raise click.BadParameter("use a .csv or .npz file", param_hint="--per-face")
-    m = read_mesh(mesh, format=in_format)
-    result = analyze(m, uv_set=uv_set, resolution=resolution, input_name=mesh)
+    result = analyze(opt.read_input(mesh, in_format), uv_set=uv_set, resolution=resolution, input_name=mesh)
     emit_json(result.report, output)
     if per_face:
-        _write_per_face(per_face, result.per_face)
-    failed = []
-    for gate in gates:
-        violated, reasons = gate.evaluate(result.report)
-        if violated:
-            failed.append(f"{gate.text!r}: " + "; ".join(reasons))
+        try:
+            atomic_write(per_face, encode_per_face(result.per_face, per_face.lower()[-3:]))
+        except OSError as exc:
+            raise MeshWriteError(f"{per_face}: cannot write ({exc.strerror})") from None
+    failed = failed_gates(gates, result.report)
     if failed:
         raise GateFailed("quality gate failed: " + " | ".join(failed))
-
-
-def _write_per_face(path: str, columns: dict) -> None:
-    if path.lower().endswith(".npz"):
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **columns)
-        data = buf.getvalue()
-    else:
-        names = list(columns)
-        table = np.column_stack([np.asarray(columns[n], dtype=np.float64) for n in names])
-        buf = io.StringIO()
-        buf.write("face," + ",".join(names) + "\n")
-        ints = {n for n in names if np.asarray(columns[n]).dtype.kind in "biu"}
-        fmt = ["%d"] + ["%d" if n in ints else "%.17g" for n in names]
-        np.savetxt(buf, np.column_stack([np.arange(len(table)), table]), fmt=fmt, delimiter=",")
-        data = buf.getvalue().encode()
-    try:
-        atomic_write(path, data)
-    except OSError as exc:
-        raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None

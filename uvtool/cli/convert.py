@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ..io import read_mesh, write_mesh
+from . import options as opt
 from .options import apply_sampler_options, input_format, output_format, sampler_options
 
 
@@ -29,9 +29,9 @@ def command(source, target, in_format, out_format, wrap, min_filter, mag_filter,
       uvtool convert fuze.obj fuze.gltf --wrap clamp --min-filter linear
       cat bunny.ply | uvtool convert - - --format ply --to glb > bunny.glb
     """
-    mesh = read_mesh(source, format=in_format)
+    mesh = opt.read_input(source, in_format)
     mesh = apply_sampler_options(mesh, wrap, min_filter, mag_filter, texture)
-    written = write_mesh(mesh, target, format=out_format)
+    written = opt.write_output(mesh, target, out_format)
     if target != "-":
         for path in written:
             click.echo(f"wrote {path}", err=True)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import click
 
-from ..info import mesh_info
-from ..io import read_mesh
+from ..metrics.info import mesh_info
+from . import options as opt
 from .options import emit_json, input_format
 
 
@@ -27,7 +27,7 @@ def command(mesh: str, in_format: str | None, as_json: bool):
       uvtool info Duck.glb --json
       cat bunny.ply | uvtool info - --format ply --json
     """
-    m = read_mesh(mesh, format=in_format)
+    m = opt.read_input(mesh, in_format)
     report = mesh_info(m, input_name=mesh)
     if as_json:
         emit_json(report)

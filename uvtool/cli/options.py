@@ -1,4 +1,6 @@
-"""Options shared by several subcommands, and helpers to act on them."""
+"""The options registry: every option that more than one command takes is
+defined here once (name, type, range, default, help), the way rasterio's
+``rio/options.py`` does, plus small helpers that act on them."""
 
 from __future__ import annotations
 
@@ -7,17 +9,18 @@ import json
 
 import click
 
-from ..io import READ_FORMATS, WRITE_FORMATS, atomic_write
+from ..io import READ_FORMATS, WRITE_FORMATS, atomic_write, read_mesh, write_mesh
 from ..io.images import read_image
-from ..mesh import CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, MIRRORED_REPEAT, NEAREST, REPEAT, Material, Mesh, Sampler
+from ..mesh import (CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, LINEAR_MIPMAP_NEAREST, MIRRORED_REPEAT, NEAREST,
+                    NEAREST_MIPMAP_LINEAR, NEAREST_MIPMAP_NEAREST, REPEAT, Material, Mesh, Sampler)
 
 WRAP = {"repeat": REPEAT, "clamp": CLAMP_TO_EDGE, "mirror": MIRRORED_REPEAT}
 MIN_FILTER = {
     "nearest": NEAREST,
     "linear": LINEAR,
-    "nearest-mipmap-nearest": 9984,
-    "linear-mipmap-nearest": 9985,
-    "nearest-mipmap-linear": 9986,
+    "nearest-mipmap-nearest": NEAREST_MIPMAP_NEAREST,
+    "linear-mipmap-nearest": LINEAR_MIPMAP_NEAREST,
+    "nearest-mipmap-linear": NEAREST_MIPMAP_LINEAR,
     "linear-mipmap-linear": LINEAR_MIPMAP_LINEAR,
 }
 MAG_FILTER = {"nearest": NEAREST, "linear": LINEAR}
@@ -30,7 +33,57 @@ output_format = click.option(
 )
 
 
-def _wrap(ctx, param, value):
+def output(required: bool = True, default: str | None = None):
+    """``-o/--output``: where the command's main result goes."""
+    return click.option("-o", "--output", required=required, default=default, show_default=default is not None,
+                        type=click.Path(allow_dash=True),
+                        help="Output file; its extension sets the format ('-': standard output).")
+
+
+report = click.option("--report", type=click.Path(allow_dash=True),
+                      help="Write the JSON report here ('-': standard output; default: standard output "
+                           "unless the output itself goes there).")
+uv_set = click.option("--uv-set", type=click.IntRange(0, 255), default=0, show_default=True,
+                      help="UV set (glTF TEXCOORD_n) to read or write; where a command writes UVs, one past the "
+                           "last appends a set.")
+resolution = click.option("--resolution", type=click.IntRange(4, 16384), default=1024, show_default=True,
+                          help="Texture size in texels that the layout is made for, measured at, or baked to.")
+padding = click.option("--padding", type=click.IntRange(0, 256), default=2, show_default=True,
+                       help="Texels kept free between charts (or cube faces) and at the border.")
+quiet = click.option("--quiet", "-q", is_flag=True, help="No notes or progress on stderr (warnings and errors stay).")
+
+
+def read_input(path: str, in_format: str | None) -> Mesh:
+    """``read_mesh`` with the CLI's flag named where a format is missing."""
+    if path == "-" and in_format is None:
+        raise click.UsageError(f"reading standard input needs --format ({', '.join(READ_FORMATS)})")
+    return read_mesh(path, format=in_format)
+
+
+def write_output(mesh: Mesh, path: str, out_format: str | None) -> list[str]:
+    """``write_mesh`` with the CLI's flag named where a format is missing."""
+    if path == "-" and out_format is None:
+        raise click.UsageError(f"writing standard output needs --to ({', '.join(WRITE_FORMATS)})")
+    return write_mesh(mesh, path, format=out_format)
+
+
+def say(message: str, quiet: bool = False) -> None:
+    """An informational line on stderr, unless ``--quiet``."""
+    if not quiet:
+        click.echo(message, err=True)
+
+
+def with_output(report: dict, output: str) -> dict:
+    """``report`` with ``output`` inserted after ``input`` (key order is part of the JSON)."""
+    out = {}
+    for k, v in report.items():
+        out[k] = v
+        if k == "input":
+            out["output"] = output
+    return out
+
+
+def parse_wrap(ctx, param, value):
     if value is None:
         return None
     parts = value.lower().split(",")
@@ -45,7 +98,7 @@ def sampler_options(f):
     f = click.option("--mag-filter", type=click.Choice(list(MAG_FILTER)), help="Texture magnification filter.")(f)
     f = click.option("--min-filter", type=click.Choice(list(MIN_FILTER)), help="Texture minification filter.")(f)
     f = click.option(
-        "--wrap", callback=_wrap, metavar="S[,T]", help="Texture wrap per axis: repeat, clamp or mirror (e.g. clamp,repeat)."
+        "--wrap", callback=parse_wrap, metavar="S[,T]", help="Texture wrap per axis: repeat, clamp or mirror (e.g. clamp,repeat)."
     )(f)
     return f
 

@@ -6,12 +6,8 @@ import dataclasses
 
 import click
 
-from ..assign import assign_uvs
-from ..io import read_mesh, write_mesh
-from ..metrics import analyze
-from ..unwrap.auto import METHODS, repack, unwrap
-from ..unwrap.pipeline import UnwrapOptions
-from ..unwrap.xatlas_adapter import ChartOptions, PackOptions
+from ..unwrap import METHODS, ChartOptions, PackOptions, UnwrapOptions, repack, unwrap
+from . import options as opt
 from .options import apply_sampler_options, emit_json, input_format, output_format, sampler_options
 
 # Our own flags cover these PackOptions fields.
@@ -44,24 +40,22 @@ def xatlas_options(f):
 def packing_options(f):
     f = click.option("--mip-safe", type=click.IntRange(0, 8), help="Keep mip level K free of texels shared by charts.")(f)
     f = click.option("--rotate/--no-rotate", default=True, show_default=True, help="Rotate charts to pack tighter.")(f)
-    f = click.option("--padding", type=click.IntRange(0, 256), default=2, show_default=True,
-                     help="Free texels between charts and at the border.")(f)
-    f = click.option("--resolution", type=click.IntRange(16, 16384), default=1024, show_default=True,
-                     help="Texture size the packing is for.")(f)
+    f = opt.padding(f)
+    f = opt.resolution(f)
     return f
 
 
 @click.command("unwrap")
 @click.argument("method", type=click.Choice(METHODS))
 @click.argument("mesh", type=click.Path(allow_dash=True))
-@click.option("-o", "--output", required=True, type=click.Path(allow_dash=True), help="Output mesh (.glb, .gltf, .obj).")
-@click.option("--report", type=click.Path(allow_dash=True), help="Write the JSON report here (default: stdout).")
+@opt.output()
+@opt.report
 @click.option("--angle-limit", type=click.FloatRange(1, 89), default=45.0, show_default=True,
               help="Charts: largest angle between a face normal and its chart's normal (degrees).")
 @click.option("--respect-seams", is_flag=True, help="Keep existing UV seams and sharp edges as chart borders.")
 @packing_options
 @click.option("--timeout", type=float, default=120.0, show_default=True, help="Seconds xatlas may run.")
-@click.option("--uv-set", type=int, default=0, show_default=True, help="UV set to write (and whose seams to respect).")
+@opt.uv_set
 @xatlas_options
 @input_format
 @output_format
@@ -77,9 +71,11 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
               and overlaps, and split again until it passes; then packed.
     xatlas    xatlas in an isolated worker (crashes and hangs become errors);
               every ChartOptions/PackOptions field is a flag below.
-    auto      our charts with LSCM, falling back to xatlas, then to planar
-              charts, until the layout is flip-free, overlap-free and inside
-              [0,1]^2; the report says what was chosen and why.
+    auto      our charts, each by SLIM from an LSCM start (else LSCM, else
+              its in-cone projection, else split), falling back to xatlas,
+              then to planar charts, until the layout is flip-free,
+              overlap-free and inside [0,1]^2; the report says what was
+              chosen and why.
 
     The report is the `uvtool analyze` report of the result plus an `unwrap`
     section (method, choice, timings, charts).
@@ -90,28 +86,24 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
       uvtool unwrap lscm face.obj -o face.glb --resolution 2048 --padding 4 --mip-safe 3
       uvtool unwrap xatlas spot.obj -o spot.glb --max-chart-area 0.1 --brute-force --timeout 60
     """
-    m = read_mesh(mesh, format=in_format)
-    m = apply_sampler_options(m, wrap, min_filter, mag_filter, texture)
+    m = apply_sampler_options(opt.read_input(mesh, in_format), wrap, min_filter, mag_filter, texture)
     chart = ChartOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(ChartOptions))})
     pack = PackOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(PackOptions))
                           if k not in _SHARED_PACK})
     options = UnwrapOptions(angle_limit=angle_limit, respect_seams=respect_seams, resolution=resolution,
-                            padding=padding, rotate=rotate, mip_safe=mip_safe)
-    existing = uv_set if uv_set < len(m.uv_sets) else None
-    uv, info = unwrap(m, method, options, chart, pack, timeout, uv_set=existing)
-    out = assign_uvs(m, uv, index=min(uv_set, len(m.uv_sets)))
-    written = write_mesh(out, output, format=out_format)
-    result = analyze(out, uv_set=min(uv_set, len(m.uv_sets)), resolution=resolution, input_name=written[-1]).report
-    result["unwrap"] = info
+                            padding=padding, rotate=rotate, mip_safe=mip_safe, xatlas_chart=chart, xatlas_pack=pack,
+                            timeout=timeout)
+    result = unwrap(m, method, options, uv_set=uv_set)
+    written = opt.write_output(result.mesh, output, out_format)
     if report is not None or output != "-":
-        emit_json(result, report or "-")
+        emit_json({**result.report, "input": written[-1]}, report or "-")
 
 
 @click.command("pack")
 @click.argument("mesh", type=click.Path(allow_dash=True))
-@click.option("-o", "--output", required=True, type=click.Path(allow_dash=True), help="Output mesh (.glb, .gltf, .obj).")
-@click.option("--report", type=click.Path(allow_dash=True), help="Write the JSON report here (default: stdout).")
-@click.option("--uv-set", type=int, default=0, show_default=True, help="UV set to repack.")
+@opt.output()
+@opt.report
+@opt.uv_set
 @packing_options
 @input_format
 @output_format
@@ -125,11 +117,8 @@ def pack_command(mesh, output, report, uv_set, resolution, padding, rotate, mip_
       uvtool pack pizza.obj -o pizza_packed.glb --resolution 2048 --padding 4
       uvtool pack scan.glb -o scan.glb --mip-safe 4
     """
-    m = read_mesh(mesh, format=in_format)
-    uv, info = repack(m, uv_set, resolution=resolution, padding=padding, rotate=rotate, mip_safe=mip_safe)
-    out = assign_uvs(m, uv, index=uv_set)
-    written = write_mesh(out, output, format=out_format)
-    result = analyze(out, uv_set=uv_set, resolution=resolution, input_name=written[-1]).report
-    result["pack"] = info
+    result = repack(opt.read_input(mesh, in_format), uv_set,
+                    UnwrapOptions(resolution=resolution, padding=padding, rotate=rotate, mip_safe=mip_safe))
+    written = opt.write_output(result.mesh, output, out_format)
     if report is not None or output != "-":
-        emit_json(result, report or "-")
+        emit_json({**result.report, "input": written[-1]}, report or "-")

@@ -40,7 +40,7 @@ def format_of(path: str, allowed: tuple[str, ...]) -> str:
         raise MeshReadError(
             f"{path}: unsupported extension '.{ext}' (supported: {', '.join('.' + a for a in allowed)})"
             if ext
-            else f"{path}: no extension; name the format with --format ({', '.join(allowed)})"
+            else f"{path}: no extension; name the format ({', '.join(allowed)})"
         )
     return ext
 
@@ -85,7 +85,7 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None) -
     """
     stdin = path == "-"
     if stdin and format is None:
-        raise MeshReadError("reading standard input needs --format (one of: " + ", ".join(READ_FORMATS) + ")")
+        raise MeshReadError("reading standard input needs a format (one of: " + ", ".join(READ_FORMATS) + ")")
     fmt = format.lower() if format else format_of(path, READ_FORMATS)
     if fmt not in READ_FORMATS:
         raise MeshReadError(f"unknown format '{format}' (one of: {', '.join(READ_FORMATS)})")
@@ -217,7 +217,7 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
     """
     stdout = path == "-"
     if stdout and format is None:
-        raise MeshWriteError("writing to standard output needs --format (glb or obj)")
+        raise MeshWriteError("writing to standard output needs a format (glb or obj)")
     if format:
         fmt = format.lower()
         if fmt not in WRITE_FORMATS:

@@ -20,7 +20,7 @@ import warnings
 import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
-from ..mesh import Material, Mesh, Sampler, TextureTransform, UVSet
+from ..mesh import REPEAT, Material, Mesh, Sampler, TextureTransform, UVSet
 from .images import image_from_bytes
 
 __all__ = ["parse_gltf", "GLB_MAGIC"]
@@ -187,7 +187,7 @@ class _Reader:
             texcoord = info.get("texCoord", 0)
             if "sampler" in tex:
                 s = self.doc["samplers"][tex["sampler"]]
-                sampler = Sampler(s.get("wrapS", 10497), s.get("wrapT", 10497), s.get("magFilter"), s.get("minFilter"))
+                sampler = Sampler(s.get("wrapS", REPEAT), s.get("wrapT", REPEAT), s.get("magFilter"), s.get("minFilter"))
             else:
                 sampler = Sampler(mag_filter=None, min_filter=None)
             if "source" in tex:

@@ -24,8 +24,9 @@ from .._version import __version__
 from ..errors import MeshDataError
 from ..mesh import Image, Material, Mesh
 from ..seams import split_vertices
-from ..tangents import mikktspace, unit, vertex_normals
-from ..topology import face_normals
+from ..geometry import unit
+from ..texture.tangents import mikktspace, vertex_normals
+from ..geometry import cross_normals
 from .images import strip_colour_profile
 
 __all__ = ["build_gltf", "pack_glb"]
@@ -245,7 +246,7 @@ def _unit_normals(N2: np.ndarray, V: np.ndarray, F: np.ndarray, split) -> np.nda
     length = np.linalg.norm(N2, axis=1)
     bad = ~(length > 1e-12)
     if bad.any():
-        fn = np.repeat(face_normals(V, F), 3, axis=0)
+        fn = np.repeat(cross_normals(V, F), 3, axis=0)
         vn = np.column_stack([np.bincount(split.F2.ravel(), weights=fn[:, k], minlength=len(N2)) for k in range(3)])
         N2 = np.where(bad[:, None], vn, N2)
         length = np.linalg.norm(N2, axis=1)

@@ -47,7 +47,7 @@ def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixe
             if w * h > max_pixels:
                 raise MeshReadError(
                     f"{where}: image is {w}x{h}, over the limit of {max_pixels} pixels "
-                    "(raise it with --max-image-pixels if you trust the file)"
+                    "(raise the pixel limit if you trust the file)"
                 )
             im.verify()
         if mime is None:

@@ -42,7 +42,7 @@ def encode_mips(levels: list[np.ndarray], kind: str) -> tuple[bytes, str]:
     try:
         import alktx2
     except ImportError:
-        raise UVToolError("--mipmaps ktx2 needs the optional encoder: pip install 'uvtool[ktx2]'") from None
+        raise UVToolError("KTX2 mipmaps need the optional encoder: pip install 'uvtool[ktx2]'") from None
     codec = "etc1s" if kind == "colour" else "uastc"
     raw = []
     for level in levels:

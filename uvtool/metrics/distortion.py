@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..topology import face_normals
+from ..geometry import cross_normals
 
 __all__ = ["FaceDistortion", "face_distortion", "weighted_quantile", "distortion_summary"]
 
@@ -86,7 +86,7 @@ def face_distortion(
     -------
     FaceDistortion
     """
-    n = face_normals(V, F)
+    n = cross_normals(V, F)
     area_3d = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
     finite_uv = np.isfinite(UV[:, 0]) & np.isfinite(UV[:, 1])
     finite = finite_uv[FUV[:, 0]] & finite_uv[FUV[:, 1]] & finite_uv[FUV[:, 2]]

@@ -11,8 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import MeshDataError
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, used_uv_bounds
 from ..mesh import Mesh
 from ..seams import seam_stats, uv_charts
+from ..topology import Topology, topology
 from .distortion import distortion_summary, face_distortion
 from .injectivity import flipped_per_chart
 from .overlap import find_overlaps
@@ -58,18 +61,26 @@ class Injectivity:
     overlaps: object
 
 
-def injectivity(mesh: Mesh, uv_set: int = 0) -> Injectivity:
+def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> Injectivity:
     """Flipped (against their chart's majority orientation), collapsed,
     non-finite and overlapping faces of a UV set, and its bounds: what a
-    usable layout must be free of."""
+    usable layout must be free of.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    uv_set : int
+    topo : Topology, optional
+        ``mesh``'s topology, if already built.
+    """
     uv = mesh.uv(uv_set)
     V, F = mesh.V, mesh.F
+    topo = _topology_of(mesh, topo)
     fd = face_distortion(V, F, uv.UV, uv.FUV)
     finite = uv.finite_faces()
-    diag3 = float(np.linalg.norm(V.max(0) - V.min(0)))
-    degenerate = fd.area_3d <= 1e-12 * diag3**2
+    degenerate = fd.area_3d <= DEGENERATE_AREA * bbox_diagonal(V) ** 2
     zero_uv = finite & ~degenerate & ~fd.measured
-    charts = uv_charts(V, F, uv.UV, uv.FUV)
+    charts = uv_charts(topo, uv)
     flipped = flipped_per_chart(fd.area_uv, charts.labels, fd.measured)
     overlaps = find_overlaps(uv.corners(), finite & (np.abs(fd.area_uv) > 0) & ~zero_uv)
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
@@ -87,14 +98,12 @@ def injectivity(mesh: Mesh, uv_set: int = 0) -> Injectivity:
         and summary["nonfinite_uv_faces"] == 0
         and overlaps.pairs == 0
     )
-    used = uv.UV[np.unique(uv.FUV)]
-    used = used[np.isfinite(used).all(axis=1)]
-    lo, hi = (used.min(0), used.max(0)) if len(used) else (np.zeros(2), np.zeros(2))
-    inside = bool(len(used)) and bool((lo >= 0).all() and (hi <= 1).all())
+    lo, hi, inside = used_uv_bounds(uv.UV, uv.FUV)
     return Injectivity(summary, inside, (lo, hi), fd, charts, finite, degenerate, zero_uv, flipped, overlaps)
 
 
-def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str | None = None) -> Analysis:
+def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str | None = None,
+            topo: Topology | None = None, known: Injectivity | None = None) -> Analysis:
     """Measure UV set ``uv_set`` of ``mesh``.
 
     Parameters
@@ -105,6 +114,11 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         Texture size for the texel figures (utilization, clashes, density).
     input_name : str, optional
         What the report names as ``input``.
+    topo : Topology, optional
+        ``mesh``'s topology, if already built (:func:`uvtool.topology`).
+    known : Injectivity, optional
+        :func:`injectivity` of this very UV set, if already computed (an
+        unwrap's final check), so it is not computed twice.
 
     Raises
     ------
@@ -116,11 +130,12 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         raise ValueError("resolution must be positive")
     uv = mesh.uv(uv_set)
     V, F = mesh.V, mesh.F
-    inj = injectivity(mesh, uv_set)
+    topo = _topology_of(mesh, topo)
+    inj = known if known is not None else injectivity(mesh, uv_set, topo)
     fd, charts, finite, degenerate, zero_uv, flipped, overlaps = (
         inj.fd, inj.charts, inj.finite, inj.degenerate, inj.zero_uv, inj.flipped, inj.overlaps)
     cmap = chart_map(uv.corners(), charts.labels, finite & ~zero_uv, resolution)
-    seams = seam_stats(V, F, uv.UV, uv.FUV, charts)
+    seams = seam_stats(topo, uv)
     total3 = float(fd.area_3d.sum())
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
     lo, hi = inj.bounds
@@ -172,3 +187,12 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         "overlaps": overlaps.per_face,
     }
     return Analysis(report, per_face)
+
+
+def _topology_of(mesh: Mesh, topo: Topology | None) -> Topology:
+    """``topo`` if it describes ``mesh`` (else an error: a stale topology would give wrong figures), or a new one."""
+    if topo is None:
+        return topology(mesh)
+    if not topo.describes(mesh.V, mesh.F):
+        raise MeshDataError("the topology passed in was built for another mesh")
+    return topo

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..tangents import unit
+from ..geometry import unit
 
 __all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "encode", "decode",
            "renormalise"]

@@ -17,7 +17,7 @@ import numba
 import numpy as np
 
 from ..errors import MeshDataError
-from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT
+from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
 
 __all__ = ["Samples", "rasterize", "tile_copies"]
 
@@ -122,7 +122,7 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
 MAX_TILES = 64  # periods one face may span per axis
 
 
-def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(10497, 10497)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(REPEAT, REPEAT)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Copies of the faces moved into the texture's period [0,1]^2, as a
     sampler with these wrap modes sees them.
 

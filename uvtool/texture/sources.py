@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshDataError
+from ..mesh import REPEAT
 from . import normalmap, procedural
 from .transfer import sample_bilinear
 
@@ -128,7 +129,7 @@ class Context:
     params: dict
     src_uv: object = None
     image: np.ndarray | None = None
-    wrap: tuple = (10497, 10497)
+    wrap: tuple = (REPEAT, REPEAT)
     N: np.ndarray | None = None
     FN: np.ndarray | None = None
     T: np.ndarray | None = None

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT
+from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
 from .mips import linear_to_srgb, srgb_to_linear
 
 __all__ = ["sample_bilinear"]
@@ -26,7 +26,7 @@ def _wrap(x: np.ndarray, n: int, mode: int) -> np.ndarray:
     return np.mod(x, n)
 
 
-def sample_bilinear(image: np.ndarray, UV: np.ndarray, wrap=(10497, 10497), srgb: bool = True) -> np.ndarray:
+def sample_bilinear(image: np.ndarray, UV: np.ndarray, wrap=(REPEAT, REPEAT), srgb: bool = True) -> np.ndarray:
     """Sample an (h, w, c) image at UVs (n, 2) (origin bottom-left).
 
     ``image`` is uint8 (values / 255) or float in [0, 1]. With ``srgb`` the

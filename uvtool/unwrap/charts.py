@@ -26,7 +26,8 @@ import numba
 import numpy as np
 
 from ..seams import uv_charts
-from ..topology import edge_topology, face_normals, weld_exact
+from ..topology import EdgeTopology, Topology, edge_topology, topology
+from ..geometry import cross_normals
 
 __all__ = ["ChartSet", "segment", "chart_meshes", "face_adjacency", "merge_fragments"]
 
@@ -49,7 +50,8 @@ class ChartSet:
     normals: np.ndarray
 
 
-def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None,
+                   et: EdgeTopology | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Faces joined across manifold, consistently oriented edges, as CSR.
 
     Parameters
@@ -57,6 +59,8 @@ def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None) -> t
     Fw : (m, 3) int64 faces over welded vertices
     blocked_edges : (e,) bool over ``edge_topology(Fw).edges``, optional
         Edges that must not be crossed.
+    et : EdgeTopology, optional
+        ``edge_topology(Fw)``, if already built.
 
     Returns
     -------
@@ -65,7 +69,7 @@ def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None) -> t
         The faces next to face ``f`` are ``neighbours[start[f]:start[f + 1]]``.
     """
     m = len(Fw)
-    et = edge_topology(Fw)
+    et = et or edge_topology(Fw)
     he = np.arange(3 * m)
     h0 = et.he_first
     src = Fw.ravel()
@@ -123,6 +127,7 @@ def segment(
     angle_limit: float = 45.0,
     uv=None,
     respect_seams: bool = False,
+    topo: Topology | None = None,
 ) -> ChartSet:
     """Grow charts by normal deviation (see the module docstring).
 
@@ -136,6 +141,8 @@ def segment(
         Existing UVs, whose seams charts keep when ``respect_seams``.
     respect_seams : bool
         Keep existing UV seams and sharp edges as chart borders.
+    topo : Topology, optional
+        ``topology(V, F)``, if already built.
 
     Returns
     -------
@@ -143,25 +150,24 @@ def segment(
     """
     if not 0.0 < angle_limit < 90.0:
         raise ValueError("angle_limit must be between 0 and 90 degrees")
-    _, weld = weld_exact(V)
-    Fw = weld[F]
-    n = face_normals(V, F)
+    topo = topo or topology(V, F)
+    Fw, et = topo.Fw, topo.edges
+    n = cross_normals(V, F)
     areas = np.sqrt(np.einsum("ij,ij->i", n, n))
     unit = np.divide(n, areas[:, None], out=np.zeros_like(n), where=areas[:, None] > 0)
     blocked = None
     if respect_seams:
-        et = edge_topology(Fw)
         he = np.arange(3 * len(F))
         h0 = et.he_first
         sharp_he = (unit[he // 3] * unit[h0 // 3]).sum(axis=1) < np.cos(np.radians(angle_limit))
         blocked = np.zeros(len(et.edges), dtype=bool)
         blocked[et.he_edge[sharp_he & (he != h0)]] = True
         if uv is not None:
-            # uv_charts welds the same way, so its seam edges are pairs of the same welded ids.
-            seams = uv_charts(V, F, uv.UV, uv.FUV).seam_edges
+            # uv_charts uses the same weld, so its seam edges are pairs of the same welded ids.
+            seams = uv_charts(topo, uv).seam_edges
             n_w = int(Fw.max()) + 1
             blocked |= np.isin(et.edges[:, 0] * n_w + et.edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
-    start, nbr = face_adjacency(Fw, blocked)
+    start, nbr = face_adjacency(Fw, blocked, et)
     labels = np.full(len(F), -1, dtype=np.int64)
     chart_normals = np.zeros((len(F), 3))
     seeds = np.argsort(-areas, kind="stable")
@@ -226,14 +232,16 @@ class ChartMesh:
     vertices: np.ndarray
 
 
-def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int) -> list[ChartMesh]:
+def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int,
+                 topo: Topology | None = None) -> list[ChartMesh]:
     """Split a labelled mesh into per-chart meshes (vectorised; one slice per chart).
 
-    Vertices are welded first, so charts are connected through equal positions.
+    Vertices are welded (``topo``: ``topology(V, F)``, built if not given), so
+    charts are connected through equal positions.
     """
-    first, weld = weld_exact(V)
-    Vw = V[first]
-    Fw = weld[F]
+    topo = topo or topology(V, F)
+    Vw = V[topo.weld_first]
+    Fw = topo.Fw
     order = np.argsort(labels, kind="stable")
     bounds = np.searchsorted(labels[order], np.arange(count + 1))
     # Local vertex ids: unique (chart, vertex) corners, numbered per chart.

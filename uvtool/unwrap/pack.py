@@ -21,7 +21,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import MeshDataError
-from ..topology import double_areas
+from ..geometry import double_areas
 from .tetris import tetris_pack
 
 __all__ = ["PackResult", "pack_charts", "min_area_rotation"]
@@ -103,7 +103,7 @@ def pack_charts(
         raise MeshDataError("resolution must be at least 4 and padding non-negative")
     block = 1 << mip_safe if mip_safe else 1
     if resolution % block:
-        raise MeshDataError(f"--mip-safe {mip_safe} needs a resolution divisible by {block}")
+        raise MeshDataError(f"mip-safe level {mip_safe} needs a resolution divisible by {block}")
     # Mip-safe: pack on the level's coarser grid, at least one free block apart.
     grid = resolution // block
     gap = max(-(-padding // block), 1 if mip_safe else 0)
@@ -125,7 +125,7 @@ def pack_charts(
     if packed is None:
         raise MeshDataError(
             f"{len(shapes)} charts do not fit in a {resolution}x{resolution} texture with padding {padding}; "
-            "raise --resolution or lower --padding"
+            "raise the resolution or lower the padding"
         )
     uvs, scale = packed
     return PackResult(uvs, float(scale * block))

@@ -12,11 +12,12 @@ from __future__ import annotations
 import igl
 import numpy as np
 
-from ..frames import frame
+from ..projection.frames import frame
 from ..metrics.distortion import face_distortion
 from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
-from ..topology import double_areas, topology
+from ..topology import topology
+from ..geometry import double_areas
 
 __all__ = ["METHODS", "ChartFailed", "parametrize", "chart_ok", "is_disk"]
 
@@ -29,7 +30,7 @@ class ChartFailed(Exception):
 
 def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
     """True for a connected manifold chart with one boundary loop and Euler characteristic 1."""
-    t = topology(V, F)
+    t = topology(V, F).counts
     return (
         t.components == 1
         and t.boundary_loops == 1

@@ -18,25 +18,14 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 
 from ..errors import MeshDataError
 from ..mesh import UVSet
-from ..topology import face_normals
+from ..geometry import DEGENERATE_AREA, cross_normals, face_areas
+from ..topology import topology
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
+from .options import UnwrapOptions
 from .pack import pack_charts
 from .param import candidates, chart_ok, chart_stretch, parametrize
 
-__all__ = ["UnwrapOptions", "UnwrapResult", "unwrap_charts", "normalise"]
-
-
-@dataclass(frozen=True)
-class UnwrapOptions:
-    """Options of the chart-based unwrap (see ``uvtool unwrap --help``)."""
-
-    angle_limit: float = 45.0
-    respect_seams: bool = False
-    resolution: int = 1024
-    padding: int = 2
-    rotate: bool = True
-    mip_safe: int | None = None
-    max_chart_stretch: float | None = None  # fallback results above this L2 get split instead (if > 1 face)
+__all__ = ["UnwrapResult", "unwrap_charts", "normalise"]
 
 
 @dataclass(frozen=True)
@@ -107,10 +96,10 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     area) become one-face charts of their own.
     """
     Vn = normalise(V)
-    n = face_normals(Vn, F)
-    area = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
-    degenerate = area <= 1e-12  # analyze's definition: 1e-12 of the squared diagonal (1 after normalising)
-    cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams)
+    topo = topology(Vn, F)  # the normalised positions' weld: what charts are grown and cut on
+    area = face_areas(Vn, F)
+    degenerate = area <= DEGENERATE_AREA  # analyze's definition (the squared diagonal is 1 after normalising)
+    cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams, topo=topo)
     labels = cs.labels.copy()
     normals = list(cs.normals)
     if degenerate.any():  # their own charts, so they never block a real chart
@@ -119,7 +108,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         normals += [np.array([0.0, 0.0, 1.0])] * len(k)
     uniq, labels = np.unique(labels, return_inverse=True)
     normals = [normals[u] for u in uniq]
-    queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq)))]
+    queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq), topo))]
     # Packing gives every chart one density, so a face ends with about (its area at that density) /
     # (total area) of the atlas: keep that 50 times above analyze's zero-area threshold (1e-12 diag^2).
     min_area = 1e-10 * float(area[~degenerate].sum())
@@ -131,7 +120,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         a3 = area[chart.faces]
         result = None
         for m, UV in candidates(chart.V, chart.F, (*prefix, method, *fallbacks), normal, skip_isometric=True):
-            if (a3 <= 1e-12).all() or chart_ok(UV, chart.F, a3, min_area=min_area):
+            if (a3 <= DEGENERATE_AREA).all() or chart_ok(UV, chart.F, a3, min_area=min_area):
                 limit = options.max_chart_stretch
                 stretched = limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit
                 if m != method and stretched:
@@ -172,6 +161,6 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
 
 
 def _mean_normal(chart: ChartMesh) -> np.ndarray:
-    n = face_normals(chart.V, chart.F).sum(axis=0)
+    n = cross_normals(chart.V, chart.F).sum(axis=0)
     norm = np.linalg.norm(n)
     return n / norm if norm > 0 else np.array([0.0, 0.0, 1.0])

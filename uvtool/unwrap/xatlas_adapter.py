@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import UVToolError
 from ..mesh import UVSet
-from ..topology import face_normals
+from ..geometry import cross_normals
 
 __all__ = ["ChartOptions", "PackOptions", "UnwrapFailed", "run_xatlas", "CHART_FIELDS", "PACK_FIELDS"]
 
@@ -115,7 +115,7 @@ def run_xatlas(V: np.ndarray, F: np.ndarray, chart: ChartOptions = ChartOptions(
     """
     lo, hi = V.min(axis=0), V.max(axis=0)
     P = V - (lo + hi) / 2
-    n = face_normals(P, F)
+    n = cross_normals(P, F)
     area = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
     median = float(np.median(area[area > 0])) if (area > 0).any() else 1.0
     P = (P / np.sqrt(median)).astype(np.float32)
@@ -135,13 +135,13 @@ def run_xatlas(V: np.ndarray, F: np.ndarray, chart: ChartOptions = ChartOptions(
         ready = wait([parent, proc.sentinel], timeout)
         if not ready:
             proc.kill()
-            raise UnwrapFailed(f"xatlas did not finish within {timeout:g} s (raise --timeout, or try --method lscm)")
+            raise UnwrapFailed(f"xatlas did not finish within {timeout:g} s (raise the timeout, or try the lscm method)")
         try:
             status, payload = parent.recv()
         except EOFError:
             proc.join()
             raise UnwrapFailed(
-                f"xatlas crashed (exit code {proc.exitcode}); try another --method such as lscm or auto"
+                f"xatlas crashed (exit code {proc.exitcode}); try another method such as lscm or auto"
             ) from None
         if status != "ok":
             raise UnwrapFailed(f"xatlas failed: {payload}")

@@ -21,9 +21,9 @@ import operator
 import re
 from dataclasses import dataclass
 
-from .errors import BadExpression
+from ..errors import BadExpression
 
-__all__ = ["Gate", "parse_gate"]
+__all__ = ["Gate", "parse_gate", "failed_gates"]
 
 _TOKEN = re.compile(
     r"\s*(?:(?P<num>-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?|-?\.\d+(?:[eE][-+]?\d+)?)"
@@ -47,17 +47,17 @@ class Gate:
             for part in re.findall(r"[A-Za-z_][A-Za-z0-9_]*|\[\d+\]", key):
                 if part.startswith("["):
                     if node.get("type") != "array":
-                        raise BadExpression(f"--fail-if: {key!r}: {part} indexes something that is not a list")
+                        raise BadExpression(f"gate: {key!r}: {part} indexes something that is not a list")
                     node = node["items"]
                     continue
                 props = node.get("properties", {})
                 if part not in props:
                     raise BadExpression(
-                        f"--fail-if: the report has no key {key!r} (at {part!r}; keys there: {', '.join(sorted(props))})"
+                        f"gate: the report has no key {key!r} (at {part!r}; keys there: {', '.join(sorted(props))})"
                     )
                 node = props[part]
             if node.get("type") in ("object", "array"):
-                raise BadExpression(f"--fail-if: {key!r} is a section, not a value")
+                raise BadExpression(f"gate: {key!r} is a section, not a value")
 
     def evaluate(self, report: dict) -> tuple[bool, list[str]]:
         """``(violated, reasons)``: whether the expression holds for ``report``,
@@ -71,7 +71,7 @@ def parse_gate(text: str) -> Gate:
     tokens = _tokenize(text)
     pos, tree = _parse_or(tokens, 0, text)
     if pos != len(tokens):
-        raise BadExpression(f"--fail-if: unexpected '{tokens[pos][1]}' in {text!r}")
+        raise BadExpression(f"gate: unexpected '{tokens[pos][1]}' in {text!r}")
     return Gate(text, tree)
 
 
@@ -82,7 +82,7 @@ def _tokenize(text: str) -> list[tuple[str, str]]:
             break
         mt = _TOKEN.match(text, i)
         if not mt or mt.end() == i:
-            raise BadExpression(f"--fail-if: cannot read {text[i:].strip()!r} in {text!r}")
+            raise BadExpression(f"gate: cannot read {text[i:].strip()!r} in {text!r}")
         kind = mt.lastgroup
         out.append((kind, mt.group(kind)))
         i = mt.end()
@@ -104,18 +104,18 @@ def _binary(word, operand):
 
 def _parse_not(t, i, text):
     if i >= len(t):
-        raise BadExpression(f"--fail-if: expression ends early: {text!r}")
+        raise BadExpression(f"gate: expression ends early: {text!r}")
     if t[i] == ("word", "not"):
         i, inner = _parse_not(t, i + 1, text)
         return i, ("not", inner)
     if t[i] == ("paren", "("):
         i, inner = _parse_or(t, i + 1, text)
         if i >= len(t) or t[i] != ("paren", ")"):
-            raise BadExpression(f"--fail-if: missing ')' in {text!r}")
+            raise BadExpression(f"gate: missing ')' in {text!r}")
         return i + 1, inner
     i, left = _value(t, i, text)
     if i >= len(t) or t[i][0] != "op":
-        raise BadExpression(f"--fail-if: expected a comparison (< <= > >= == !=) after {left[1]!r} in {text!r}")
+        raise BadExpression(f"gate: expected a comparison (< <= > >= == !=) after {left[1]!r} in {text!r}")
     op = t[i][1]
     i, right = _value(t, i + 1, text)
     return i, ("cmp", op, left, right)
@@ -127,7 +127,7 @@ _parse_or = _binary("or", _parse_and)
 
 def _value(t, i, text):
     if i >= len(t):
-        raise BadExpression(f"--fail-if: expression ends early: {text!r}")
+        raise BadExpression(f"gate: expression ends early: {text!r}")
     kind, tok = t[i]
     if kind == "num":
         return i + 1, ("lit", float(tok))
@@ -135,7 +135,7 @@ def _value(t, i, text):
         return i + 1, ("lit", tok == "true")
     if kind == "word" and tok not in ("and", "or", "not"):
         return i + 1, ("key", tok)
-    raise BadExpression(f"--fail-if: expected a report key or a number, got {tok!r} in {text!r}")
+    raise BadExpression(f"gate: expected a report key or a number, got {tok!r} in {text!r}")
 
 
 def _lookup(report: dict, key: str):
@@ -144,15 +144,15 @@ def _lookup(report: dict, key: str):
         if part.startswith("["):
             k = int(part[1:-1])
             if not isinstance(node, list) or k >= len(node):
-                raise BadExpression(f"--fail-if: {key!r} has no element {k}")
+                raise BadExpression(f"gate: {key!r} has no element {k}")
             node = node[k]
         else:
             if not isinstance(node, dict) or part not in node:
                 near = ", ".join(sorted(node)) if isinstance(node, dict) else "none"
-                raise BadExpression(f"--fail-if: the report has no key {key!r} (at {part!r}; keys there: {near})")
+                raise BadExpression(f"gate: the report has no key {key!r} (at {part!r}; keys there: {near})")
             node = node[part]
     if isinstance(node, (dict, list)):
-        raise BadExpression(f"--fail-if: {key!r} is a section, not a value")
+        raise BadExpression(f"gate: {key!r} is a section, not a value")
     return node
 
 
@@ -191,3 +191,13 @@ def _keys(node):
 
 def _label(v) -> str:
     return v[1] if v[0] == "key" else json.dumps(v[1])
+
+
+def failed_gates(gates: list[Gate], report: dict) -> list[str]:
+    """One line for every gate that holds for ``report`` (empty: all pass)."""
+    failed = []
+    for gate in gates:
+        violated, reasons = gate.evaluate(report)
+        if violated:
+            failed.append(f"{gate.text!r}: " + "; ".join(reasons))
+    return failed

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import MeshDataError
+from ..errors import MeshDataError
 
 __all__ = ["FACE_NAMES", "LAYOUTS", "face_of", "face_coords", "cube_coords", "layout_uv"]
 

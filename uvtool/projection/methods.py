@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cubemap import face_coords, face_of, layout_uv
-from .errors import MeshDataError
+from ..errors import MeshDataError
 from .frames import center_of, default_up, frame, parse_axis, principal_axes, scale_of, used_vertices
-from .mesh import UVSet
-from .topology import face_normals
+from ..mesh import UVSet
+from ..geometry import cross_normals
 
 __all__ = [
     "METHODS",
@@ -100,7 +100,7 @@ def planar(V: np.ndarray, F: np.ndarray, axis="z", up=None) -> Projection:
     if isinstance(axis, str) and axis.lower() == "auto":
         _, var, axes = principal_axes(V, F)
         a = axes[:, 0]
-        n = face_normals(V, F).sum(axis=0)
+        n = cross_normals(V, F).sum(axis=0)
         if n @ a < 0:
             a = -a
         if up is None:
@@ -133,7 +133,7 @@ def box(V: np.ndarray, F: np.ndarray, split: bool = True) -> Projection:
     one UV per box side its triangles use; without, each vertex is projected
     along the dominant axis of its area-weighted normal.
     """
-    fn = face_normals(V, F)
+    fn = cross_normals(V, F)
     side = face_of(fn)
     e1 = np.array([f[0] for f in _BOX_FRAMES])
     e2 = np.array([f[1] for f in _BOX_FRAMES])
@@ -233,7 +233,7 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
     dist = np.linalg.norm(d, axis=1)
     used = used_vertices(F, len(V))
     if np.all(r[used] <= 1e-12 * scale):
-        raise MeshDataError("every vertex lies on the axis: a spherical map is undefined (move --center or --axis)")
+        raise MeshDataError("every vertex lies on the axis: a spherical map is undefined (move the centre or change the axis)")
     e1, e2 = frame(a)
     u = _longitude(d, e1, e2)
     lat = np.arcsin(np.clip(np.divide(h, dist, out=np.zeros_like(h), where=dist > 0), -1.0, 1.0))
@@ -263,13 +263,13 @@ def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: b
         _, var, axes = principal_axes(V, F)
         axis = axes[:, 2]
         if var[2] < var[1] * 1.01:
-            notes.append("the two largest principal variances are equal: the auto axis is ambiguous; give --axis")
+            notes.append("the two largest principal variances are equal: the auto axis is ambiguous; give an axis")
     a, c, d, h, r = _radial(V, F, center, axis)
     scale = scale_of(V)
     used = used_vertices(F, len(V))
     R = float(np.median(r[used]))
     if R <= 1e-12 * scale:
-        raise MeshDataError("the vertices lie on the axis: a cylindrical map is undefined (give another --axis)")
+        raise MeshDataError("the vertices lie on the axis: a cylindrical map is undefined (give another axis)")
     e1, e2 = frame(a)
     u = _longitude(d, e1, e2)
     v = (h - h[used].min()) / (2 * np.pi * R)
@@ -337,14 +337,14 @@ def projective(
     eye = np.asarray(eye, dtype=np.float64).ravel()
     target = np.asarray(target, dtype=np.float64).ravel()
     if eye.shape != (3,) or target.shape != (3,) or not (np.isfinite(eye).all() and np.isfinite(target).all()):
-        raise MeshDataError("--eye and --target must be three finite numbers each")
+        raise MeshDataError("eye and target must be three finite numbers each")
     if not 0.0 < fov < 180.0 or not math.isfinite(fov):
-        raise MeshDataError(f"--fov must be between 0 and 180 degrees, got {fov}")
+        raise MeshDataError(f"fov must be between 0 and 180 degrees, got {fov}")
     if not aspect > 0 or not math.isfinite(aspect):
-        raise MeshDataError(f"--aspect must be positive, got {aspect}")
+        raise MeshDataError(f"aspect must be positive, got {aspect}")
     fwd = target - eye
     if np.linalg.norm(fwd) == 0:
-        raise MeshDataError("--eye and --target are the same point")
+        raise MeshDataError("eye and target are the same point")
     fwd /= np.linalg.norm(fwd)
     right, true_up = frame(-fwd, parse_axis(up, "up"))
     d = V - eye

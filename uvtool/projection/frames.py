@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from .errors import MeshDataError
-from .topology import face_normals
+from ..errors import MeshDataError
+from ..geometry import cross_normals
 
 __all__ = ["parse_axis", "frame", "default_up", "principal_axes", "used_vertices", "center_of", "scale_of"]
 
@@ -49,7 +49,7 @@ def frame(axis: np.ndarray, up: np.ndarray | None = None) -> tuple[np.ndarray, n
         return e1, np.cross(axis, e1)
     e2 = up - axis * (up @ axis)
     if np.linalg.norm(e2) < 1e-9 * max(np.linalg.norm(up), 1e-300):
-        raise MeshDataError("the up direction is parallel to the axis; give another --up")
+        raise MeshDataError("the up direction is parallel to the axis; give another up direction")
     e2 /= np.linalg.norm(e2)
     return np.cross(e2, axis), e2
 
@@ -73,7 +73,7 @@ def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray
     axes : (3, 3) float64
         Columns are the unit axes matching ``variances``.
     """
-    n = face_normals(V, F)
+    n = cross_normals(V, F)
     area = np.sqrt(np.einsum("ij,ij->i", n, n))
     w = np.bincount(F.ravel(), weights=np.repeat(area, 3), minlength=len(V))
     if w.sum() <= 0:

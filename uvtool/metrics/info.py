@@ -11,16 +11,17 @@ import io
 
 import numpy as np
 
-from .mesh import Image, Mesh
-from .seams import uv_charts
-from .topology import topology
+from ..geometry import used_uv_bounds
+from ..mesh import Image, Mesh
+from ..seams import uv_charts
+from ..topology import Topology, topology
 
 __all__ = ["INFO_SCHEMA_VERSION", "mesh_info"]
 
 INFO_SCHEMA_VERSION = "1.0"
 
 
-def mesh_info(mesh: Mesh, input_name: str | None = None) -> dict:
+def mesh_info(mesh: Mesh, input_name: str | None = None, topo: Topology | None = None) -> dict:
     """Describe ``mesh``: counts, topology, defects, bounding box, materials, UV sets.
 
     Parameters
@@ -28,20 +29,23 @@ def mesh_info(mesh: Mesh, input_name: str | None = None) -> dict:
     mesh : Mesh
     input_name : str, optional
         What to report as ``input`` (default: the mesh's source path).
+    topo : Topology, optional
+        The mesh's topology, if already built.
 
     Returns
     -------
     dict
         Strict-JSON-serialisable (no NaN), with ``schema_version``.
     """
-    topo = dataclasses.asdict(topology(mesh.V, mesh.F))
+    topo = topo or topology(mesh)
+    counts = dataclasses.asdict(topo.counts)
     lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
     out = {
         "schema_version": INFO_SCHEMA_VERSION,
         "input": input_name or mesh.source or mesh.name,
         "mesh": {
             "stored_vertices": int(len(mesh.V)),
-            **topo,
+            **counts,
             "bounding_box": {"min": lo.tolist(), "max": hi.tolist(), "size": (hi - lo).tolist()},
         },
         "normals": mesh.N is not None,
@@ -58,10 +62,8 @@ def mesh_info(mesh: Mesh, input_name: str | None = None) -> dict:
         "uv_sets": [],
     }
     for k, uvs in enumerate(mesh.uv_sets):
-        charts = uv_charts(mesh.V, mesh.F, uvs.UV, uvs.FUV)
-        used = uvs.UV[np.unique(uvs.FUV)]
-        used = used[np.isfinite(used).all(axis=1)]
-        ulo, uhi = (used.min(axis=0), used.max(axis=0)) if len(used) else (np.zeros(2), np.zeros(2))
+        charts = uv_charts(topo, uvs)
+        ulo, uhi, inside = used_uv_bounds(uvs.UV, uvs.FUV)
         out["uv_sets"].append(
             {
                 "index": k,
@@ -70,7 +72,7 @@ def mesh_info(mesh: Mesh, input_name: str | None = None) -> dict:
                 "seam_edges": int(len(charts.seam_edges)),
                 "nonfinite_faces": int(np.count_nonzero(~uvs.finite_faces())),
                 "bounding_box": {"min": ulo.tolist(), "max": uhi.tolist()},
-                "inside_unit_square": bool((ulo >= 0).all() and (uhi <= 1).all()),
+                "inside_unit_square": inside,
             }
         )
     return out

@@ -30,15 +30,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .topology import unique_rows
+from ..geometry import unit
+from ..topology import unique_rows
 
-__all__ = ["unit", "vertex_normals", "mikktspace"]
-
-
-def unit(X: np.ndarray) -> np.ndarray:
-    """Vectors along the last axis scaled to length 1; zero vectors stay zero."""
-    length = np.linalg.norm(X, axis=-1, keepdims=True)
-    return np.divide(X, length, out=np.zeros_like(X), where=length > 1e-300)
+__all__ = ["vertex_normals", "mikktspace"]
 
 
 def _corner_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = None) -> np.ndarray:

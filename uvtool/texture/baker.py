@@ -20,14 +20,15 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
-from ..tangents import mikktspace, unit, vertex_normals
+from ..geometry import unit
+from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
 from .normalmap import FLAT, renormalise
 from .raster import Samples, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
-__all__ = ["BakeResult", "bake", "encode_png"]
+__all__ = ["BakeResult", "bake_image", "encode_png"]
 
 
 @dataclass(frozen=True)
@@ -77,7 +78,7 @@ def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv
     return src.uv(from_uv), image.pixels(), wrap
 
 
-def bake(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
+def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
          params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
          image: Image | None = None, space: str = "tangent", transform: np.ndarray | None = None,
          wrap=(CLAMP_TO_EDGE, CLAMP_TO_EDGE), mipmaps: bool = True) -> BakeResult:

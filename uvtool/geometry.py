@@ -1,0 +1,149 @@
+"""Small geometry used by every stage: face areas and normals, bounding boxes,
+UV bounds, the L2 stretch formula, and the named tolerances that decide what
+counts as degenerate.
+
+One definition each, so the stages cannot drift apart: a face that ``analyze``
+calls degenerate is degenerate for ``unwrap`` and ``project`` too.
+
+Tolerances (relative, so they do not depend on the mesh's units)
+-----------------------------------------------------------------
+DEGENERATE_AREA
+    A face is degenerate when its 3D area is at most
+    ``DEGENERATE_AREA * diag3**2`` (``diag3``: the bounding-box diagonal of the
+    positions).
+ZERO_UV_AREA
+    A face with positive 3D area is collapsed in UV when its UV area is at
+    most ``ZERO_UV_AREA * diag_uv**2`` (``diag_uv``: the bounding-box diagonal
+    of the finite UVs its UV set uses).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "DEGENERATE_AREA",
+    "ZERO_UV_AREA",
+    "cross_normals",
+    "face_normals",
+    "double_areas",
+    "face_areas",
+    "bbox_diagonal",
+    "used_uv_bounds",
+    "stretch_l2",
+    "unit",
+]
+
+DEGENERATE_AREA = 1e-12
+ZERO_UV_AREA = 1e-12
+
+
+def cross_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Unnormalised face normals ``(b - a) x (c - a)``.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    (m, 3) float64
+        Length twice the face's area; zero for a degenerate face.
+    """
+    a = V[F[:, 0]]
+    e1 = V[F[:, 1]] - a
+    e2 = V[F[:, 2]] - a
+    out = np.empty_like(e1)
+    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """Vectors along the last axis of ``v`` scaled to length 1; zero vectors stay zero."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-300)
+
+
+def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(m, 3) float64 unit face normals (counter-clockwise corners face the
+    viewer); zero for a degenerate face. Same convention as libigl's
+    ``per_face_normals`` up to the zero rows."""
+    return unit(cross_normals(V, F))
+
+
+def double_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Twice the area of every face.
+
+    Parameters
+    ----------
+    V : (n, 2) or (n, 3) float64
+    F : (m, 3) int64
+
+    Returns
+    -------
+    (m,) float64
+        Signed for 2-D input (counter-clockwise positive), non-negative for 3-D.
+    """
+    if V.shape[1] == 2:
+        a = V[F[:, 0]]
+        e1, e2 = V[F[:, 1]] - a, V[F[:, 2]] - a
+        return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    n = cross_normals(V, F)
+    return np.sqrt(np.einsum("ij,ij->i", n, n))
+
+
+def face_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(m,) float64 face areas (signed for 2-D ``V``, as :func:`double_areas`)."""
+    return 0.5 * double_areas(V, F)
+
+
+def bbox_diagonal(X: np.ndarray) -> float:
+    """Length of the bounding-box diagonal of the rows of ``X`` (k, d); 0 when empty."""
+    if len(X) == 0:
+        return 0.0
+    return float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
+
+
+def used_uv_bounds(UV: np.ndarray, FUV: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Bounds of the UVs that faces use, and whether they lie in the unit square.
+
+    Parameters
+    ----------
+    UV : (k, 2) float64
+    FUV : (m, 3) int64
+
+    Returns
+    -------
+    lo, hi : (2,) float64
+        Bounds of the used *finite* UVs (zeros when there are none).
+    inside_unit_square : bool
+        True when there is at least one used UV and every used UV is finite
+        and in ``[0, 1]^2``. A NaN or infinite UV is never inside.
+    """
+    used = np.zeros(len(UV), dtype=bool)
+    used[FUV.ravel()] = True
+    values = UV[used]
+    finite = np.isfinite(values).all(axis=1)
+    good = values[finite]
+    if len(good) == 0:
+        return np.zeros(2), np.zeros(2), False
+    lo, hi = good.min(axis=0), good.max(axis=0)
+    inside = bool(finite.all() and (lo >= 0).all() and (hi <= 1).all())
+    return lo, hi, inside
+
+
+def stretch_l2(s1: np.ndarray, s2: np.ndarray, weights: np.ndarray) -> float:
+    """Sander et al. 2001's L2 stretch, ``sqrt(sum w (s1^2 + s2^2) / 2 / sum w)``.
+
+    Parameters
+    ----------
+    s1, s2 : (k,) float64
+        Singular values of each face's UV -> surface Jacobian (already scaled
+        to one density).
+    weights : (k,) float64
+        3D face areas.
+    """
+    return float(np.sqrt(np.sum(weights * (s1**2 + s2**2) / 2) / np.sum(weights)))
