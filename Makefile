@@ -5,14 +5,14 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 NODE_TOOLS := tests/js/node_modules/.package-lock.json
 
-.PHONY: demo test install node-tools bench clean
+.PHONY: demo test test-fast install node-tools bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test]' --config-settings editable_mode=compat
 	@# The KTX2 encoder has wheels for CPython 3.11-3.13 on x86-64 Linux only: optional elsewhere.
 	$(BIN)/python -m pip install --quiet -e '.[ktx2]' || echo "note: alktx2 not installable here; --mipmaps ktx2 is unavailable" >&2
 	touch $(STAMP)
@@ -50,6 +50,10 @@ demo: $(STAMP)
 
 test: $(STAMP) node-tools
 	$(BIN)/python -m pytest -q
+
+# Everything but the tests marked slow: under a minute, for the edit-test loop.
+test-fast: $(STAMP) node-tools
+	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(STAMP)
 	@for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

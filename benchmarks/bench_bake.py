@@ -23,7 +23,7 @@ from uvtool import Material, Mesh, Sampler
 from uvtool.io import write_mesh
 from uvtool.mesh import LINEAR_MIPMAP_LINEAR
 from uvtool.texture.baker import bake_image as bake
-from uvtool.unwrap import unwrap
+from uvtool.unwrapping import unwrap
 
 
 def main():

@@ -42,7 +42,7 @@ def run_peer(peer: str, mesh_npz: str, out_npz: str, repeat: int) -> None:
     times = []
     if peer.startswith("uvtool-"):
         from uvtool import Mesh
-        from uvtool.unwrap import UnwrapOptions, unwrap
+        from uvtool.unwrapping import UnwrapOptions, unwrap
 
         method = peer.removeprefix("uvtool-")
         mesh = Mesh(V, F)

@@ -19,8 +19,8 @@ from uvtool import Mesh
 from uvtool.errors import UVToolError
 from uvtool.io import read_mesh
 from uvtool.metrics import analyze
-from uvtool.unwrap import unwrap, valid_layout
-from uvtool.unwrap import UnwrapOptions
+from uvtool.unwrapping import unwrap, valid_layout
+from uvtool.unwrapping import UnwrapOptions
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 EXT = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")

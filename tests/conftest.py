@@ -11,11 +11,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from uvtool import Mesh, UVSet
+from uvtool.cli.main import cli as uvtool_cli
+from uvtool.schemas import load_schema
 
 ROOT = Path(__file__).resolve().parent.parent
-CORPUS = ROOT.parent / "shared" / "corpus"
+SHARED_CORPUS = ROOT.parent / "shared" / "corpus"
+VENDORED_CORPUS = ROOT / "tests" / "data"  # a few small corpus meshes, so a fresh clone runs every test class
+# The wide sweep where ../shared is present (always in CI), the vendored subset elsewhere.
+CORPUS = SHARED_CORPUS if SHARED_CORPUS.is_dir() else VENDORED_CORPUS
 DATA = ROOT / "data"
 VALIDATOR = ROOT / "tests" / "js" / "validate_gltf.mjs"
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
@@ -29,10 +35,57 @@ def _need(condition: bool, reason: str):
         pytest.skip(reason)
 
 
+# The schema of the JSON each command prints or writes with --report (and analyze with -o).
+COMMAND_SCHEMA = {"info": "info", "analyze": "report", "project": "project", "seams": "seams", "unwrap": "unwrap",
+                  "pack": "pack", "bake": "bake"}
+
+
+def run_cli(*args, input=None):
+    """Invoke ``uvtool ARGS`` in-process; every JSON report it prints or writes
+    is validated against the command's schema before the result is returned."""
+    import jsonschema
+
+    argv = [str(a) for a in args]
+    result = CliRunner().invoke(uvtool_cli, argv, input=input)
+    schema_name = COMMAND_SCHEMA.get(argv[0]) if argv else None
+    if schema_name is None or result.exit_code not in (0, 3):
+        return result
+    validator = jsonschema.Draft202012Validator(load_schema(schema_name))
+    texts = []
+    if result.stdout.lstrip().startswith("{"):
+        texts.append(("stdout", result.stdout))
+    for flag in ("--report", "-o", "--output") if argv[0] == "analyze" else ("--report",):
+        if flag in argv:
+            path = argv[argv.index(flag) + 1]
+            if path != "-" and os.path.exists(path):
+                texts.append((path, Path(path).read_text()))
+    for where, text in texts:
+        errors = sorted(validator.iter_errors(json.loads(text)), key=str)
+        assert not errors, f"uvtool {argv[0]} wrote JSON ({where}) that breaks its schema: {errors[0]}"
+    return result
+
+
+@pytest.fixture
+def run():
+    """``run(*args, input=None)``: the shared CLI runner (:func:`run_cli`)."""
+    return run_cli
+
+
 @pytest.fixture(scope="session")
 def corpus() -> Path:
-    _need(CORPUS.is_dir(), f"corpus not found at {CORPUS}")
+    """The corpus folder (../shared/corpus, or the vendored tests/data)."""
     return CORPUS
+
+
+def corpus_file(name: str) -> Path:
+    """A corpus mesh by name; skipped when only the vendored subset is here and it lacks
+    the file (CI has ../shared/corpus, where every name exists, so there it never skips)."""
+    path = CORPUS / name
+    _need(path.exists() or CORPUS == VENDORED_CORPUS and not IN_CI,
+          f"{name} is not in the corpus at {CORPUS}")
+    if not path.exists():
+        pytest.skip(f"{name} is only in ../shared/corpus (the vendored tests/data has a subset)")
+    return path
 
 
 def corpus_manifest() -> dict[str, dict]:

@@ -7,10 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from uvtool import Mesh, UVSet
-from uvtool.cli.main import cli
 from uvtool.io import read_mesh
 from uvtool.mesh import MIRRORED_REPEAT, REPEAT, Image
 from uvtool.texture.tangents import mikktspace
@@ -19,7 +17,7 @@ from uvtool.texture.mips import mip_chain
 from uvtool.texture.normalmap import decode
 from uvtool.texture.raster import rasterize
 
-from conftest import DATA, IN_CI, assert_valid_gltf, grid
+from conftest import DATA, IN_CI, assert_valid_gltf, grid, run_cli
 
 
 def unit_square(n=4, shift=(0.0, 0.0)):
@@ -161,11 +159,11 @@ def read_glb(path):
 
 def test_normal_map_glb_has_mikktspace_tangents(tmp_path, validate_gltf, mikktspace_ref):
     textured = tmp_path / "spot.glb"
-    r = CliRunner().invoke(cli, ["convert", str(DATA / "spot.obj"), str(textured), "--texture",
+    r = run_cli(*["convert", str(DATA / "spot.obj"), str(textured), "--texture",
                                  str(DATA / "spot_texture.png")])
     assert r.exit_code == 0, r.output
     out = tmp_path / "bumpy.glb"
-    r = CliRunner().invoke(cli, ["bake", str(textured), "-o", str(out), "--source", "normal:noise",
+    r = run_cli(*["bake", str(textured), "-o", str(out), "--source", "normal:noise",
                                  "--resolution", "128", "--frequency", "12"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
@@ -190,7 +188,7 @@ def test_ktx2_mip_chain(tmp_path, validate_gltf):
             pytest.fail("alktx2 missing: make installs uvtool[ktx2]")
         pytest.skip("alktx2 not installed")
     out = tmp_path / "k.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
                                  "--resolution", "64", "--mipmaps", "ktx2"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
@@ -219,25 +217,25 @@ def test_ktx2_mip_chain(tmp_path, validate_gltf):
 
 def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
     out = tmp_path / "n.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--resolution", "100",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--resolution", "100",
                                  "--filter", "nearest", "--samples", "1"])
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
     # No mipmap filter: no chain, so the size stays as asked.
-    assert (rep["size"], rep["mip_levels"], rep["filter"]) == (100, 1, {"min": 9728, "mag": 9728})
+    assert (rep["resolution"], rep["mip_levels"], rep["filter"]) == (100, 1, {"min": 9728, "mag": 9728})
     assert_valid_gltf(validate_gltf(out))
     doc, _ = read_glb(out)
     assert doc["samplers"][0] == {"wrapS": 33071, "wrapT": 33071, "magFilter": 9728, "minFilter": 9728}
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--resolution", "100"])
-    assert json.loads(r.stdout)["size"] == 128  # a mipmap filter rounds up to a power of two
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid", "--resolution", "100"])
+    assert json.loads(r.stdout)["resolution"] == 128  # a mipmap filter rounds up to a power of two
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
                                  "--filter", "linear", "--mipmaps", "ktx2"])
     assert r.exit_code == 2 and "mipmap --filter" in r.stderr
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "uvgrid",
                                  "--filter", "cubic"])
     assert r.exit_code == 2 and "MIN[,MAG]" in r.stderr
     pos = tmp_path / "pos.png"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(pos), "--source", "position", "--resolution", "64"])
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(pos), "--source", "position", "--resolution", "64"])
     assert r.exit_code == 0, r.output
     from PIL import Image as PILImage
 
@@ -246,7 +244,7 @@ def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
 
 def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
     out = tmp_path / "t.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker", "--resolution", "64",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker", "--resolution", "64",
                                  "--wrap", "repeat", "--transform", "scale=2 rotate=90"])
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout)["face_copies"] > 5856  # faces folded in from the other periods
@@ -254,6 +252,6 @@ def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
     doc, _ = read_glb(out)
     ext = doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"]
     assert ext["scale"] == pytest.approx([2, 2]) and abs(ext["rotation"]) == pytest.approx(math.pi / 2)
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
                                  "--transform", "1 0.5 0 0 1 0 0 0 1"])
     assert r.exit_code == 1 and "shear" in r.stderr

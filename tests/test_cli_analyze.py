@@ -5,19 +5,12 @@ import json
 import jsonschema
 import numpy as np
 import pytest
-from click.testing import CliRunner
-
-from uvtool.cli.main import cli
-from uvtool.schemas import load_schema
-
 from conftest import CORPUS, DATA, corpus_meshes
 
-
-def run(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args])
+from uvtool.schemas import load_schema
 
 
-def test_report_to_stdout_validates():
+def test_report_to_stdout_validates(run):
     r = run("analyze", DATA / "spot.obj", "--resolution", "256")
     assert r.exit_code == 0, r.output
     report = json.loads(r.stdout)
@@ -26,7 +19,7 @@ def test_report_to_stdout_validates():
     assert len(report["texels"]["clashes_per_mip"]) == 9  # 256 ... 1
 
 
-def test_gate_exit_3_after_writing_the_report(tmp_path):
+def test_gate_exit_3_after_writing_the_report(tmp_path, run):
     out = tmp_path / "r.json"
     r = run("analyze", DATA / "spot.obj", "-o", out, "--resolution", "64",
             "--fail-if", "distortion.stretch_l2 > 1.1 or injectivity.flipped_faces > 0")
@@ -37,14 +30,14 @@ def test_gate_exit_3_after_writing_the_report(tmp_path):
     assert r.exit_code == 0
 
 
-def test_bad_gate_is_usage_error_before_any_work(tmp_path):
+def test_bad_gate_is_usage_error_before_any_work(tmp_path, run):
     r = run("analyze", DATA / "spot.obj", "-o", tmp_path / "r.json", "--fail-if", "distortion.nope > 1")
     assert r.exit_code == 2 and "no key" in r.stderr
     assert not (tmp_path / "r.json").exists()
 
 
 @pytest.mark.parametrize("ext", ["csv", "npz"])
-def test_per_face_output(tmp_path, ext):
+def test_per_face_output(tmp_path, ext, run):
     pf = tmp_path / f"faces.{ext}"
     r = run("analyze", DATA / "spot.obj", "-o", tmp_path / "r.json", "--per-face", pf, "--resolution", "64")
     assert r.exit_code == 0, r.output
@@ -56,19 +49,20 @@ def test_per_face_output(tmp_path, ext):
         assert lines[0].startswith("face,area_3d,area_uv,s1,s2") and len(lines) == 5857
 
 
-def test_mesh_without_uvs_suggests_commands(corpus):
-    r = run("analyze", CORPUS / "bunny.off")
+def test_mesh_without_uvs_suggests_commands(corpus, run):
+    r = run("analyze", CORPUS / "hourglass_ico.obj")
     assert r.exit_code == 1
     assert "no UVs" in r.stderr and "uvtool project" in r.stderr and "uvtool unwrap" in r.stderr
 
 
-def test_schema_command():
+def test_schema_command(run):
     r = run("schema", "report")
     assert r.exit_code == 0 and json.loads(r.stdout)["title"] == "uvtool analyze report"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", corpus_meshes())
-def test_every_corpus_file_analyzes_or_fails_cleanly(name, corpus):
+def test_every_corpus_file_analyzes_or_fails_cleanly(name, corpus, run):
     r = run("analyze", CORPUS / name, "--resolution", "64")
     assert "Traceback" not in r.output
     if r.exit_code == 0:

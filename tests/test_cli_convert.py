@@ -4,18 +4,12 @@ import json
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
+from conftest import DATA, assert_valid_gltf, corpus_file
 
-from uvtool.cli.main import cli
 from uvtool.io import read_mesh
-
-from conftest import CORPUS, DATA, assert_valid_gltf
 
 ROUND_TRIPS = ["spot_triangulated.obj", "fuze.obj", "capsule.obj", "Duck.glb", "BoxTextured.glb", "maze.obj", "pizza.obj"]
 
-
-def run(*args, input=None):
-    return CliRunner().invoke(cli, [str(a) for a in args], input=input)
 
 
 def corners(mesh):
@@ -23,9 +17,10 @@ def corners(mesh):
     return mesh.V[mesh.F][order], mesh.uv_sets[0].corners()[order]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ROUND_TRIPS)
-def test_round_trip_keeps_every_corner_uv(tmp_path, corpus, name, validate_gltf):
-    src = CORPUS / name
+def test_round_trip_keeps_every_corner_uv(tmp_path, corpus, name, validate_gltf, run):
+    src = corpus_file(name)
     other = "glb" if src.suffix == ".obj" else "obj"
     mid, back = tmp_path / f"mid.{other}", tmp_path / f"back{src.suffix}"
     assert run("convert", src, mid).exit_code == 0
@@ -39,7 +34,7 @@ def test_round_trip_keeps_every_corner_uv(tmp_path, corpus, name, validate_gltf)
     assert_valid_gltf(validate_gltf(*glbs))
 
 
-def test_texture_and_sampler_options(tmp_path, validate_gltf):
+def test_texture_and_sampler_options(tmp_path, validate_gltf, run):
     out = tmp_path / "spot.gltf"
     r = run("convert", DATA / "spot.obj", out, "--texture", DATA / "spot_texture.png", "--wrap", "clamp,mirror",
             "--min-filter", "linear", "--mag-filter", "nearest")
@@ -50,12 +45,12 @@ def test_texture_and_sampler_options(tmp_path, validate_gltf):
     assert_valid_gltf(validate_gltf(out))
 
 
-def test_bad_wrap_is_usage_error(tmp_path):
+def test_bad_wrap_is_usage_error(tmp_path, run):
     r = run("convert", DATA / "spot.obj", tmp_path / "x.glb", "--wrap", "sideways")
     assert r.exit_code == 2 and "repeat, clamp or mirror" in r.stderr
 
 
-def test_stdin_to_stdout(tmp_path):
+def test_stdin_to_stdout(tmp_path, run):
     data = (DATA / "spot.obj").read_bytes()
     r = run("convert", "-", "-", "--format", "obj", "--to", "glb", input=data)
     assert r.exit_code == 0
@@ -63,7 +58,7 @@ def test_stdin_to_stdout(tmp_path):
     assert len(read_mesh(str(tmp_path / "s.glb")).F) == 5856
 
 
-def test_refuses_to_overwrite_input(tmp_path):
+def test_refuses_to_overwrite_input(tmp_path, run):
     src = tmp_path / "spot.obj"
     src.write_bytes((DATA / "spot.obj").read_bytes())
     r = run("convert", src, src)
@@ -71,6 +66,6 @@ def test_refuses_to_overwrite_input(tmp_path):
     assert src.read_bytes() == (DATA / "spot.obj").read_bytes()
 
 
-def test_missing_texture_is_clear(tmp_path):
+def test_missing_texture_is_clear(tmp_path, run):
     r = run("convert", DATA / "spot.obj", tmp_path / "x.glb", "--texture", tmp_path / "none.png")
     assert r.exit_code == 1 and "none.png" in r.stderr and "cannot read image" in r.stderr

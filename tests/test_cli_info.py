@@ -4,19 +4,12 @@ import json
 
 import jsonschema
 import pytest
-from click.testing import CliRunner
-
-from uvtool.cli.main import cli
-from uvtool.schemas import load_schema
-
 from conftest import CORPUS, corpus_meshes
 
-
-def run(*args, input=None):
-    return CliRunner().invoke(cli, list(args), input=input)
+from uvtool.schemas import load_schema
 
 
-def test_version_and_help():
+def test_version_and_help(run):
     r = run("--version")
     assert r.exit_code == 0 and "uvtool, version" in r.stdout
     r = run("--help")
@@ -25,7 +18,7 @@ def test_version_and_help():
     assert r.exit_code == 0 and "Examples" in r.stdout
 
 
-def test_info_json_of_the_cube(tmp_path, cube):
+def test_info_json_of_the_cube(tmp_path, cube, run):
     from uvtool.io import write_mesh
 
     write_mesh(cube, str(tmp_path / "cube.obj"))
@@ -39,7 +32,7 @@ def test_info_json_of_the_cube(tmp_path, cube):
     assert info["uv_sets"][0]["inside_unit_square"] is True
 
 
-def test_info_table(tmp_path, square):
+def test_info_table(tmp_path, square, run):
     from uvtool.io import write_mesh
 
     write_mesh(square, str(tmp_path / "sq.obj"))
@@ -48,7 +41,7 @@ def test_info_table(tmp_path, square):
     assert "boundary loops" in r.stdout and "UV set 0" in r.stdout and "1 charts" in r.stdout
 
 
-def test_stdin_needs_format_and_works_with_it(tmp_path, square):
+def test_stdin_needs_format_and_works_with_it(tmp_path, square, run):
     from uvtool.io import write_mesh
 
     write_mesh(square, str(tmp_path / "sq.obj"))
@@ -59,7 +52,7 @@ def test_stdin_needs_format_and_works_with_it(tmp_path, square):
     assert r.exit_code == 0 and json.loads(r.stdout)["mesh"]["faces"] == 2
 
 
-def test_bad_input_exit_1_without_traceback(tmp_path):
+def test_bad_input_exit_1_without_traceback(tmp_path, run):
     (tmp_path / "bad.obj").write_text("v 1 2\nf 1 2 3\n")
     r = run("info", str(tmp_path / "bad.obj"))
     assert r.exit_code == 1
@@ -67,21 +60,22 @@ def test_bad_input_exit_1_without_traceback(tmp_path):
     assert "Traceback" not in r.output
 
 
-def test_debug_shows_traceback(tmp_path):
+def test_debug_shows_traceback(tmp_path, run):
     (tmp_path / "bad.obj").write_text("garbage\n")
     r = run("--debug", "info", str(tmp_path / "bad.obj"))
     assert r.exit_code == 1 and "Traceback" in r.stderr
 
 
-def test_usage_error_exit_2():
+def test_usage_error_exit_2(run):
     r = run("info")
     assert r.exit_code == 2 and "Missing argument" in r.stderr
     r = run("info", "x.obj", "--no-such-option")
     assert r.exit_code == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", corpus_meshes())
-def test_every_corpus_file_loads_or_fails_cleanly(name, corpus):
+def test_every_corpus_file_loads_or_fails_cleanly(name, corpus, run):
     r = run("info", str(CORPUS / name), "--json")
     assert "Traceback" not in r.output
     if r.exit_code == 0:

@@ -5,17 +5,10 @@ import json
 import numpy as np
 import pytest
 import trimesh
-from click.testing import CliRunner
-
-from uvtool import Mesh
-from uvtool.cli.main import cli
-from uvtool.io import read_mesh, write_mesh
-
 from conftest import DATA, assert_valid_gltf
 
-
-def run(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args])
+from uvtool import Mesh
+from uvtool.io import read_mesh, write_mesh
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +24,7 @@ def sphere_obj(tmp_path_factory):
     ("cylindrical", ["--axis", "0,0,1"]), ("cubemap", ["--layout", "cross", "--padding", "4"]), ("box", []),
     ("projective", ["--eye", "0,0,4", "--target", "0,0,0", "--fov", "45"]),
 ])
-def test_every_method_writes_valid_gltf_and_a_report(tmp_path, sphere_obj, method, extra, validate_gltf):
+def test_every_method_writes_valid_gltf_and_a_report(tmp_path, sphere_obj, method, extra, validate_gltf, run):
     out, rep = tmp_path / "o.glb", tmp_path / "r.json"
     r = run("project", method, sphere_obj, "-o", out, "--report", rep, "--texture", DATA / "spot_texture.png", *extra)
     assert r.exit_code == 0, r.output
@@ -44,7 +37,7 @@ def test_every_method_writes_valid_gltf_and_a_report(tmp_path, sphere_obj, metho
     assert_valid_gltf(validate_gltf(out))
 
 
-def test_split_vs_raw_spherical(tmp_path, sphere_obj):
+def test_split_vs_raw_spherical(tmp_path, sphere_obj, run):
     rep = tmp_path / "r.json"
     assert run("project", "spherical", sphere_obj, "-o", tmp_path / "a.glb", "--axis", "z", "--report", rep).exit_code == 0
     split = json.loads(rep.read_text())
@@ -57,7 +50,7 @@ def test_split_vs_raw_spherical(tmp_path, sphere_obj):
     assert split["seam_edges"] > 0 and split["pole_corners"] == np.isclose(np.abs(m.V[m.F][..., 2]), 1).sum()
 
 
-def test_fit_then_transform_leaves_unit_square_on_purpose(tmp_path):
+def test_fit_then_transform_leaves_unit_square_on_purpose(tmp_path, run):
     r = run("project", "planar", DATA / "spot.obj", "-o", tmp_path / "p.obj", "--axis", "z", "--fit",
             "--transform", "scale=10 offset=-4.5,-4.5")
     assert r.exit_code == 0, r.output
@@ -68,7 +61,7 @@ def test_fit_then_transform_leaves_unit_square_on_purpose(tmp_path):
     assert report["bounds"]["inside_unit_square"] is False
 
 
-def test_transform_as_extension_keeps_uvs(tmp_path, validate_gltf):
+def test_transform_as_extension_keeps_uvs(tmp_path, validate_gltf, run):
     out = tmp_path / "p.gltf"
     r = run("project", "planar", DATA / "spot.obj", "-o", out, "--axis", "z", "--fit", "--texture",
             DATA / "spot_texture.png", "--transform", "scale=2 rotate=30", "--as-extension", "--wrap", "repeat")
@@ -81,7 +74,7 @@ def test_transform_as_extension_keeps_uvs(tmp_path, validate_gltf):
     assert_valid_gltf(validate_gltf(out))
 
 
-def test_matrix_transform(tmp_path):
+def test_matrix_transform(tmp_path, run):
     r = run("project", "planar", DATA / "spot.obj", "-o", tmp_path / "p.obj", "--axis", "z", "--fit",
             "--transform", "2,0,1, 0,2,0, 0,0,1")
     assert r.exit_code == 0, r.output
@@ -97,14 +90,14 @@ def test_matrix_transform(tmp_path):
     (["spherical", "--center", "1,2"], 2, "three comma-separated"),
     (["planar", "--axis", "0,0,0"], 1, "non-zero"),
 ])
-def test_bad_arguments(tmp_path, args, code, message):
+def test_bad_arguments(tmp_path, args, code, message, run):
     r = run("project", args[0], DATA / "spot.obj", "-o", tmp_path / "x.glb", *args[1:])
     assert r.exit_code == code, r.output
     assert message in r.stderr and "Traceback" not in r.output
     assert not (tmp_path / "x.glb").exists()
 
 
-def test_eye_inside_the_mesh_is_reported(tmp_path, sphere_obj):
+def test_eye_inside_the_mesh_is_reported(tmp_path, sphere_obj, run):
     r = run("project", "projective", sphere_obj, "-o", tmp_path / "x.glb", "--eye", "0,0,0", "--target", "0,0,1")
     assert r.exit_code == 0
     report = json.loads(r.stdout)

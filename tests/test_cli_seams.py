@@ -3,19 +3,12 @@
 import json
 
 import numpy as np
-from click.testing import CliRunner
-
-from uvtool.cli.main import cli
-from uvtool.io import read_mesh, write_mesh
-
 from conftest import CORPUS, DATA
 
-
-def run(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args])
+from uvtool.io import read_mesh, write_mesh
 
 
-def test_cube_seams(tmp_path, cube):
+def test_cube_seams(tmp_path, cube, run):
     write_mesh(cube, str(tmp_path / "cube.obj"))
     r = run("seams", tmp_path / "cube.obj", "--json", "--seams-out", tmp_path / "s.json", "-o", tmp_path / "split.obj")
     assert r.exit_code == 0, r.output
@@ -32,18 +25,18 @@ def test_cube_seams(tmp_path, cube):
     assert sum(len(line) - 1 for line in lines) == 12
 
 
-def test_weld_merges_duplicates(tmp_path, corpus):
+def test_weld_merges_duplicates(tmp_path, corpus, run):
     r = run("seams", CORPUS / "Duck.glb", "--json", "--weld")
     s = json.loads(r.stdout)
     assert r.exit_code == 0 and s["welded_vertices"] == 122  # Duck stores vertices split by normal too
     assert s["charts"] == 10
 
 
-def test_no_uvs_is_a_clear_error(corpus):
-    r = run("seams", CORPUS / "bunny.off")
+def test_no_uvs_is_a_clear_error(corpus, run):
+    r = run("seams", CORPUS / "hourglass_ico.obj")
     assert r.exit_code == 1 and "no UVs" in r.stderr and "uvtool project" in r.stderr
 
 
-def test_table_output():
+def test_table_output(run):
     r = run("seams", DATA / "spot.obj")
     assert r.exit_code == 0 and "seam_edges" in r.stdout

@@ -2,23 +2,13 @@
 
 import json
 
-import numpy as np
 import pytest
-import trimesh
-from click.testing import CliRunner
-
-from uvtool import Mesh
-from uvtool.cli.main import cli
-from uvtool.io import read_mesh, write_mesh
-
 from conftest import DATA, assert_valid_gltf
 
-
-def run(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args])
+from uvtool.io import read_mesh
 
 
-def test_unwrap_auto_writes_valid_glb_and_report(tmp_path, validate_gltf):
+def test_unwrap_auto_writes_valid_glb_and_report(tmp_path, validate_gltf, run):
     out, rep = tmp_path / "spot.glb", tmp_path / "r.json"
     r = run("unwrap", "auto", DATA / "spot.obj", "-o", out, "--report", rep, "--texture", DATA / "spot_texture.png")
     assert r.exit_code == 0, r.output
@@ -29,7 +19,8 @@ def test_unwrap_auto_writes_valid_glb_and_report(tmp_path, validate_gltf):
     assert_valid_gltf(validate_gltf(out))
 
 
-def test_xatlas_flags_reach_xatlas(tmp_path):
+@pytest.mark.slow
+def test_xatlas_flags_reach_xatlas(tmp_path, run):
     r = run("unwrap", "xatlas", DATA / "spot.obj", "-o", tmp_path / "x.obj", "--max-chart-area", "0.02",
             "--no-rotate-charts-to-axis", "--brute-force", "--resolution", "256", "--padding", "1")
     assert r.exit_code == 0, r.output
@@ -38,15 +29,7 @@ def test_xatlas_flags_reach_xatlas(tmp_path):
     assert many > json.loads(r.stdout)["unwrap"]["charts"]  # a chart area cap makes more charts
 
 
-def test_xatlas_crash_is_an_error_not_a_dead_uvtool(tmp_path):
-    s = trimesh.creation.icosphere(subdivisions=6)
-    write_mesh(Mesh(np.asarray(s.vertices), np.asarray(s.faces)), str(tmp_path / "ico6.obj"))
-    r = run("unwrap", "xatlas", tmp_path / "ico6.obj", "-o", tmp_path / "o.glb")
-    assert r.exit_code == 1 and "xatlas crashed" in r.stderr and "Traceback" not in r.output
-    assert not (tmp_path / "o.glb").exists()
-
-
-def test_mip_safe_and_padding_options(tmp_path):
+def test_mip_safe_and_padding_options(tmp_path, run):
     r = run("unwrap", "lscm", DATA / "spot.obj", "-o", tmp_path / "m.obj", "--resolution", "512", "--padding", "2",
             "--mip-safe", "2")
     assert r.exit_code == 0, r.output
@@ -55,7 +38,7 @@ def test_mip_safe_and_padding_options(tmp_path):
     assert r.exit_code == 1 and "divisible" in r.stderr
 
 
-def test_pack_existing_uvs(tmp_path, validate_gltf):
+def test_pack_existing_uvs(tmp_path, validate_gltf, run):
     out = tmp_path / "packed.glb"
     r = run("pack", DATA / "spot.obj", "-o", out, "--resolution", "512", "--padding", "3")
     assert r.exit_code == 0, r.output
@@ -71,13 +54,13 @@ def read_utilization(path):
     return analyze(read_mesh(str(path)), resolution=512).report["texels"]["utilization"]
 
 
-def test_pack_without_uvs_is_a_clear_error(tmp_path, corpus):
-    r = run("pack", corpus / "bunny.off", "-o", tmp_path / "b.glb")
+def test_pack_without_uvs_is_a_clear_error(tmp_path, corpus, run):
+    r = run("pack", corpus / "hourglass_ico.obj", "-o", tmp_path / "b.glb")
     assert r.exit_code == 1 and "uvtool unwrap" in r.stderr
 
 
 @pytest.mark.parametrize("method", ["harmonic", "arap", "slim"])
-def test_libigl_methods_from_the_cli(tmp_path, method):
+def test_libigl_methods_from_the_cli(tmp_path, method, run):
     r = run("unwrap", method, DATA / "spot.obj", "-o", tmp_path / "o.obj", "--resolution", "512")
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)

@@ -12,7 +12,7 @@ from uvtool.io import read_mesh, write_mesh
 from uvtool.io.gltf_write import pack_glb
 from uvtool.mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, Sampler
 
-from conftest import assert_valid_gltf
+from conftest import assert_valid_gltf, corpus_file
 
 
 def tiny_png() -> bytes:
@@ -181,7 +181,7 @@ def test_corpus_glbs_validate_after_rewrite(tmp_path, corpus, validate_gltf):
     outs = []
     for name in ["Duck.glb", "BoxTextured.glb", "CesiumMilkTruck.glb"]:
         with pytest.warns() if name.startswith("Cesium") else _nullcontext():
-            m = read_mesh(str(corpus / name))
+            m = read_mesh(str(corpus_file(name)))
         outs.append(tmp_path / name)
         write_mesh(m, str(outs[-1]))
     assert_valid_gltf(validate_gltf(*outs))

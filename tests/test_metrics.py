@@ -13,7 +13,7 @@ from uvtool.io import read_mesh
 from uvtool.metrics import analyze, weighted_quantile
 from uvtool.metrics.overlap import find_overlaps, triangle_overlap_area
 
-from conftest import CORPUS, grid
+from conftest import corpus_file, grid
 
 
 def mesh_with_uv(V, F, UV):
@@ -205,8 +205,9 @@ def direct_report(mesh):
 
 @pytest.mark.parametrize("name", ["spot_triangulated.obj", "fuze.obj", "capsule.obj", "Duck.glb", "BoxTextured.glb",
                                   "maze.obj", "pizza.obj", "punctured-torus.obj"])
+@pytest.mark.slow
 def test_corpus_figures_agree_with_a_direct_computation(corpus, name):
-    mesh = read_mesh(str(CORPUS / name))
+    mesh = read_mesh(str(corpus_file(name)))
     r = analyze(mesh, resolution=64).report["distortion"]
     d = direct_report(mesh)
     got = {

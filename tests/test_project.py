@@ -258,3 +258,4 @@ def test_zero_area_faces_and_points_at_the_centre_stay_finite(method):
         kwargs["axis"] = "z"
     p = fn(V, F, **kwargs)
     assert np.isfinite(p.uv.UV).all()
+

@@ -5,7 +5,7 @@ import pytest
 
 from uvtool import UVSet
 from uvtool.seams import split_vertices, uv_charts
-from uvtool.topology import topology
+from uvtool.connectivity import topology
 
 from conftest import random_mesh
 

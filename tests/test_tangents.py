@@ -9,6 +9,8 @@ import pytest
 from uvtool.io import read_mesh
 from uvtool.texture.tangents import mikktspace, vertex_normals
 
+from conftest import corpus_file
+
 
 def test_vertex_normals_of_a_cube_corner_are_the_diagonal(cube):
     N = vertex_normals(cube.V, cube.F)
@@ -56,7 +58,7 @@ def test_degenerate_uv_face_gets_a_unit_perpendicular_tangent():
 
 @pytest.mark.parametrize("name", ["spot_triangulated.obj", "fuze.obj"])
 def test_agrees_with_the_reference_implementation(corpus, mikktspace_ref, name):
-    m = read_mesh(corpus / name)
+    m = read_mesh(corpus_file(name))
     uv = m.uv(0)
     if m.N is None:
         N, FN = vertex_normals(m.V, m.F), m.F

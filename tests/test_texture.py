@@ -4,16 +4,14 @@ import json
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from uvtool import Mesh, UVSet
-from uvtool.cli.main import cli
 from uvtool.texture import procedural
 from uvtool.texture.baker import bake_image as bake
 from uvtool.texture.mips import dilate, leaks_per_level, linear_to_srgb, mip_chain, srgb_to_linear
 from uvtool.texture.raster import rasterize
 
-from conftest import DATA, assert_valid_gltf, grid
+from conftest import DATA, assert_valid_gltf, grid, run_cli
 
 
 def unit_square(n=4):
@@ -97,11 +95,11 @@ def test_dilation_and_leaks():
 
 def test_bake_cli_writes_valid_glb(tmp_path, validate_gltf):
     out = tmp_path / "b.glb"
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "noise", "--resolution", "100",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "noise", "--resolution", "100",
                                  "--mip-dir", str(tmp_path / "mips")])
     assert r.exit_code == 0, r.output
     report = json.loads(r.stdout)
-    assert report["size"] == 128 and report["mip_levels"] == 8  # 100 rounded up to a power of two
+    assert report["resolution"] == 128 and report["mip_levels"] == 8  # 100 rounded up to a power of two
     assert len(list((tmp_path / "mips").iterdir())) == 8
     assert_valid_gltf(validate_gltf(out))
     doc = json.loads(out.read_bytes()[20 : 20 + int.from_bytes(out.read_bytes()[12:16], "little")])
@@ -109,10 +107,11 @@ def test_bake_cli_writes_valid_glb(tmp_path, validate_gltf):
 
 
 def test_bake_without_uvs_suggests_unwrap(corpus):
-    r = CliRunner().invoke(cli, ["bake", str(corpus / "bunny.off"), "-o", "/tmp/x.glb", "--source", "checker"])
+    r = run_cli(*["bake", str(corpus / "hourglass_ico.obj"), "-o", "/tmp/x.glb", "--source", "checker"])
     assert r.exit_code == 1 and "uvtool unwrap" in r.stderr
 
 
+@pytest.mark.slow
 def test_transfer_onto_the_identical_layout_reproduces_the_source():
     """Away from chart borders every texel comes back within 1/255."""
     from uvtool.io import read_mesh
@@ -131,12 +130,13 @@ def test_transfer_onto_the_identical_layout_reproduces_the_source():
     assert interior.sum() > 0.3 * h * h and diff.max() <= 1
 
 
+@pytest.mark.slow
 def test_transfer_onto_a_new_layout_matches_at_surface_points(tmp_path):
     """Sample surface points: the new texture at their new UV equals the old texture at their old UV."""
     from uvtool.io import read_mesh
     from uvtool.io.images import read_image
     from uvtool.texture.transfer import sample_bilinear
-    from uvtool.unwrap import unwrap
+    from uvtool.unwrapping import unwrap
 
     mesh = read_mesh(str(DATA / "spot.obj"))
     image = read_image(str(DATA / "spot_texture.png"))
@@ -166,18 +166,19 @@ def test_transfer_needs_the_same_faces():
         bake(mesh, "transfer", size=16)
 
 
+@pytest.mark.slow
 def test_bake_transfer_cli(tmp_path, validate_gltf):
     unwrapped = tmp_path / "auto.glb"
-    assert CliRunner().invoke(cli, ["unwrap", "auto", str(DATA / "spot.obj"), "-o", str(unwrapped)]).exit_code == 0
+    assert run_cli(*["unwrap", "auto", str(DATA / "spot.obj"), "-o", str(unwrapped)]).exit_code == 0
     out = tmp_path / "t.glb"
-    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", f"image:{DATA / 'spot_texture.png'}",
+    r = run_cli(*["bake", str(unwrapped), "-o", str(out), "--source", f"image:{DATA / 'spot_texture.png'}",
                                  "--from", str(DATA / "spot.obj"), "--resolution", "256"])
     assert r.exit_code == 0, r.output
     assert_valid_gltf(validate_gltf(out))
-    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--from",
+    r = run_cli(*["bake", str(unwrapped), "-o", str(out), "--source", "checker", "--from",
                                  str(DATA / "spot.obj")])
     assert r.exit_code == 2 and "--source transfer" in r.stderr
-    r = CliRunner().invoke(cli, ["bake", str(unwrapped), "-o", str(out), "--source", "chequer"])
+    r = run_cli(*["bake", str(unwrapped), "-o", str(out), "--source", "chequer"])
     assert r.exit_code == 2 and "unknown source 'chequer'" in r.stderr
 
 
@@ -196,6 +197,6 @@ def test_image_limits_and_bad_images(tmp_path):
         read_image(str(tmp_path / "bad.png"))
     with pytest.raises(MeshReadError, match="cannot read image"):
         read_image(str(tmp_path / "missing.png"))
-    r = CliRunner().invoke(cli, ["bake", str(DATA / "spot.obj"), "-o", str(tmp_path / "o.glb"), "--source",
+    r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(tmp_path / "o.glb"), "--source",
                                  f"image:{tmp_path / 'big.png'}", "--max-image-pixels", "1000"])
     assert r.exit_code == 1 and "over the limit" in r.stderr and "Traceback" not in r.output

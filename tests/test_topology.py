@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from uvtool.io import read_mesh
-from uvtool.topology import edge_topology, face_components, topology, unique_rows, weld_exact
+from uvtool.connectivity import edge_topology, face_components, topology, unique_rows, weld_exact
 
 from conftest import corpus_manifest
 
@@ -103,6 +103,7 @@ MANIFEST = corpus_manifest()
 WITH_STATS = [f for f, r in MANIFEST.items() if r["faces"] not in ("", "n/a")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", WITH_STATS)
 def test_corpus_topology_matches_manifest(name, corpus):
     """The MANIFEST's figures were computed independently with trimesh 5.2.5."""

@@ -9,12 +9,12 @@ from scipy.spatial import cKDTree
 from uvtool import Mesh
 from uvtool.io import read_mesh
 from uvtool.metrics import analyze
-from uvtool.unwrap import auto as auto_mod
-from uvtool.unwrap import repack, unwrap, valid_layout
-from uvtool.unwrap import UnwrapOptions
-from uvtool.unwrap.xatlas_adapter import PackOptions, UnwrapFailed, run_xatlas
+from uvtool.unwrapping import auto as auto_mod
+from uvtool.unwrapping import repack, unwrap, valid_layout
+from uvtool.unwrapping import UnwrapOptions
+from uvtool.unwrapping.xatlas_adapter import PackOptions, UnwrapFailed, run_xatlas
 
-from conftest import CORPUS, DATA
+from conftest import DATA, corpus_file
 
 
 @pytest.fixture(scope="module")
@@ -97,6 +97,7 @@ def test_mip_safe_level_has_no_clashes(bumpy):
     assert clashes[:4] == [0, 0, 0, 0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["auto", "lscm", "xatlas"])
 def test_scale_and_translation_invariance(bumpy, method):
     a = unwrap(bumpy, method, UnwrapOptions(resolution=256)).uv
@@ -107,10 +108,17 @@ def test_scale_and_translation_invariance(bumpy, method):
         np.testing.assert_allclose(b.UV[b.FUV], a.UV[a.FUV], atol=1e-6)
 
 
-def test_xatlas_crash_becomes_a_clear_error():
-    s = trimesh.creation.icosphere(subdivisions=6)  # xatlas 0.0.11 segfaults on this one
-    with pytest.raises(UnwrapFailed, match="crashed|did not finish"):
-        run_xatlas(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64), timeout=120)
+@pytest.mark.slow
+def test_xatlas_known_crasher_is_a_clear_error():
+    """xatlas 0.0.11 segfaults on this sphere; a later xatlas may unwrap it (then the result must be valid).
+    The crash path itself is tested with a worker that kills itself (test_isolation.py)."""
+    s = trimesh.creation.icosphere(subdivisions=6)
+    try:
+        r = run_xatlas(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64), timeout=120)
+    except UnwrapFailed as exc:
+        assert "crashed" in str(exc) or "did not finish" in str(exc)
+    else:
+        assert np.isfinite(r.uv.UV).all()
 
 
 def test_xatlas_timeout(bumpy):
@@ -150,9 +158,10 @@ BROKEN = ["moebius.obj", "soup.stl", "double_sided.obj", "triple_vierbein.obj", 
           "zero_area_face.obj", "box.obj", "capsule.obj", "inverted_triangles.obj", "cycloidal.ply"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BROKEN)
 def test_defective_corpus_meshes(corpus, name):
-    mesh = read_mesh(str(CORPUS / name))
+    mesh = read_mesh(str(corpus_file(name)))
     try:
         res = unwrap(mesh, "auto", UnwrapOptions(resolution=1024))
         uv = res.uv

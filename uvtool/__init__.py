@@ -17,17 +17,28 @@ stays fast: numba, scipy, libigl and xatlas load only when a stage needs them.
 
 from ._version import __version__
 from .errors import GateFailed, MeshDataError, MeshReadError, MeshWriteError, UVToolError, UVToolWarning
-from .mesh import Image, Material, Mesh, Sampler, TextureTransform, UVSet
-from .topology import Topology, topology  # noqa: I001 (bound here: the names are also submodules)
-from .unwrap import UnwrapOptions, Unwrapped, repack, unwrap
 
-# name -> module that defines it (imported on first access)
+# name -> module that defines it (imported on first access; the stage packages
+# are named apart from their entry points: projection/project, unwrapping/unwrap,
+# texture/bake, metrics/analyze, connectivity/topology)
 _LAZY = {
+    "Mesh": "mesh",
+    "UVSet": "mesh",
+    "Material": "mesh",
+    "Image": "mesh",
+    "Sampler": "mesh",
+    "TextureTransform": "mesh",
     "read_mesh": "io",
     "write_mesh": "io",
+    "topology": "connectivity",
+    "Topology": "connectivity",
     "mesh_info": "metrics.info",
     "project": "projection",
     "Projected": "projection",
+    "unwrap": "unwrapping",
+    "repack": "unwrapping",
+    "Unwrapped": "unwrapping",
+    "UnwrapOptions": "unwrapping",
     "split_seams": "seams",
     "SeamSplit": "seams",
     "split_vertices": "seams",
@@ -40,28 +51,8 @@ _LAZY = {
     "Baked": "texture",
 }
 
-__all__ = [
-    "__version__",
-    "UVToolError",
-    "MeshReadError",
-    "MeshWriteError",
-    "MeshDataError",
-    "GateFailed",
-    "UVToolWarning",
-    "Mesh",
-    "UVSet",
-    "Material",
-    "Image",
-    "Sampler",
-    "TextureTransform",
-    "topology",
-    "Topology",
-    "unwrap",
-    "repack",
-    "Unwrapped",
-    "UnwrapOptions",
-    *_LAZY,
-]
+__all__ = ["__version__", "UVToolError", "MeshReadError", "MeshWriteError", "MeshDataError", "GateFailed",
+           "UVToolWarning", *_LAZY]
 
 
 def __getattr__(name):

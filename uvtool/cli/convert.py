@@ -14,7 +14,8 @@ from .options import apply_sampler_options, input_format, output_format, sampler
 @input_format
 @output_format
 @sampler_options
-def command(source, target, in_format, out_format, wrap, min_filter, mag_filter, texture):
+@opt.quiet
+def command(source, target, in_format, out_format, wrap, min_filter, mag_filter, texture, quiet):
     """Convert SOURCE to TARGET (format from the extension: .glb, .gltf, .obj).
 
     Every corner's UV is kept. glTF output splits vertices along UV seams
@@ -34,4 +35,4 @@ def command(source, target, in_format, out_format, wrap, min_filter, mag_filter,
     written = opt.write_output(mesh, target, out_format)
     if target != "-":
         for path in written:
-            click.echo(f"wrote {path}", err=True)
+            opt.say(f"wrote {path}", quiet)

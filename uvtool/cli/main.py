@@ -1,4 +1,8 @@
-"""The ``uvtool`` click group: error handling, warnings, ``--debug``, ``--version``."""
+"""The ``uvtool`` click group: error handling, warnings, ``--debug``, ``--version``.
+
+Commands are imported when they run (or show their help), not at start-up:
+``uvtool --help`` and ``uvtool --version`` load click and nothing of numpy.
+"""
 
 from __future__ import annotations
 
@@ -16,9 +20,39 @@ Exit codes: 0 ok, 1 error (bad input, failed operation), 2 bad usage,
 Run `uvtool COMMAND --help` for a command's options and examples."""
 
 
+# name -> (module in uvtool.cli, attribute, one-line help shown by `uvtool --help`)
+COMMANDS = {
+    "info": ("info", "command", "Describe a mesh: counts, topology, defects, materials, UV sets."),
+    "convert": ("convert", "command", "Convert a mesh to another format, keeping every corner's UV."),
+    "project": ("project", "command", "Compute UVs by a projection (planar ... cubemap, box)."),
+    "seams": ("seams", "command", "Find the seams of existing UVs and split vertices along them."),
+    "unwrap": ("unwrap", "command", "Compute UVs by unwrapping into packed charts."),
+    "pack": ("unwrap", "pack_command", "Repack the charts of existing UVs."),
+    "analyze": ("analyze", "command", "Measure a UV layout: distortion, flips, overlaps, texel use."),
+    "bake": ("bake", "command", "Bake a texture (procedural, transferred, normal map) into a glTF."),
+    "schema": ("schema", "command", "Print the JSON Schema of one of uvtool's JSON outputs."),
+}
+
+
 class UVToolGroup(click.Group):
     """Turns library errors into ``Error: ...`` on stderr and an exit code, and
     shows warnings as ``Warning: ...`` lines; ``--debug`` shows tracebacks."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, name: str):
+        if name not in COMMANDS:
+            return None
+        import importlib
+
+        module, attr, _ = COMMANDS[name]
+        return getattr(importlib.import_module(f".{module}", __package__), attr)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The command list from :data:`COMMANDS`, without importing every command."""
+        with formatter.section("Commands"):
+            formatter.write_dl([(name, short) for name, (_, _, short) in COMMANDS.items()])
 
     def invoke(self, ctx: click.Context):
         debug = bool(ctx.params.get("debug"))
@@ -70,17 +104,6 @@ def cli(ctx: click.Context, debug: bool):
       uvtool analyze spot.glb --fail-if "injectivity.flipped_faces > 0"
     """
     ctx.ensure_object(dict)["debug"] = debug
-
-
-def _register():
-    from . import analyze, bake, convert, info, project, schema, seams, unwrap
-
-    for module in (info, convert, project, seams, unwrap, analyze, bake, schema):
-        cli.add_command(module.command)
-    cli.add_command(unwrap.pack_command)
-
-
-_register()
 
 
 def main():

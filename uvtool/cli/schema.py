@@ -14,8 +14,13 @@ def command(name: str):
     """Print the JSON Schema (draft 2020-12) of output NAME.
 
     \b
-    report   uvtool analyze
     info     uvtool info --json
+    report   uvtool analyze
+    project  uvtool project --report
+    seams    uvtool seams --json
+    unwrap   uvtool unwrap --report (the analyze report plus `unwrap`)
+    pack     uvtool pack --report (the analyze report plus `pack`)
+    bake     uvtool bake --report
 
     \b
     Example:

@@ -6,7 +6,7 @@ import dataclasses
 
 import click
 
-from ..unwrap import METHODS, ChartOptions, PackOptions, UnwrapOptions, repack, unwrap
+from ..unwrapping import METHODS, ChartOptions, PackOptions, UnwrapOptions, repack, unwrap
 from . import options as opt
 from .options import apply_sampler_options, emit_json, input_format, output_format, sampler_options
 

@@ -14,7 +14,6 @@ import logging
 import os
 import re
 import sys
-import tempfile
 import warnings
 from dataclasses import dataclass
 
@@ -23,6 +22,7 @@ import numpy as np
 from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
 from ..mesh import Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
+from .files import atomic_write, read_bytes
 from .gltf_read import GLB_MAGIC, parse_gltf
 from .gltf_write import build_gltf, pack_glb
 from .obj import format_obj, parse_obj
@@ -92,15 +92,9 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None) -
     name = "<stdin>" if stdin else path
     if data is None:
         try:
-            if stdin:
-                data = sys.stdin.buffer.read()
-            else:
-                with open(path, "rb") as fh:
-                    data = fh.read()
-        except IsADirectoryError:
-            raise MeshReadError(f"{path}: is a directory, not a mesh file") from None
+            data = sys.stdin.buffer.read() if stdin else read_bytes(path, "mesh file")
         except OSError as exc:
-            raise MeshReadError(f"{path}: cannot read ({exc.strerror})") from None
+            raise MeshReadError(f"standard input: cannot read ({exc.strerror})") from None
     if not data.strip():
         raise MeshReadError(f"{name}: empty file")
     sniffed = _sniff(data)
@@ -156,20 +150,6 @@ def _read_with_trimesh(data: bytes, fmt: str, name: str) -> Mesh:
 class _Output:
     path: str
     data: bytes
-
-
-def atomic_write(path: str, data: bytes) -> None:
-    """Write ``data`` to a temporary file beside ``path``, then rename it into place."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _protected(mesh: Mesh, extra) -> set[str]:

@@ -8,6 +8,7 @@ import os
 
 from ..errors import MeshReadError
 from ..mesh import Image
+from .files import read_bytes
 
 __all__ = ["sniff_mime", "image_from_bytes", "read_image", "strip_colour_profile"]
 
@@ -64,13 +65,7 @@ def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixe
 
 def read_image(path: str, max_pixels: int = MAX_PIXELS) -> Image:
     """Read an image file. Raises MeshReadError naming the file if it is missing, bad or too large."""
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except IsADirectoryError:
-        raise MeshReadError(f"{path}: is a directory, not an image") from None
-    except OSError as exc:
-        raise MeshReadError(f"{path}: cannot read image ({exc.strerror})") from None
+    data = read_bytes(path, "image")
     stem = os.path.splitext(os.path.basename(path))[0]
     return image_from_bytes(data, name=stem, source=os.path.abspath(path), max_pixels=max_pixels)
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import cross_normals
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, face_areas, stretch_l2
 
 __all__ = ["FaceDistortion", "face_distortion", "weighted_quantile", "distortion_summary"]
 
@@ -67,7 +67,7 @@ class FaceDistortion:
 
 
 def face_distortion(
-    V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray, rel_tol: float = 1e-12
+    V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray, rel_tol: float = DEGENERATE_AREA
 ) -> FaceDistortion:
     """Singular values of every face's UV -> surface Jacobian.
 
@@ -86,8 +86,7 @@ def face_distortion(
     -------
     FaceDistortion
     """
-    n = cross_normals(V, F)
-    area_3d = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
+    area_3d = face_areas(V, F)
     finite_uv = np.isfinite(UV[:, 0]) & np.isfinite(UV[:, 1])
     finite = finite_uv[FUV[:, 0]] & finite_uv[FUV[:, 1]] & finite_uv[FUV[:, 2]]
     UVf = np.where(finite_uv[:, None], UV, 0.0)
@@ -95,11 +94,11 @@ def face_distortion(
     u1, u2 = UVf[FUV[:, 1]] - p0, UVf[FUV[:, 2]] - p0
     det = u1[:, 0] * u2[:, 1] - u1[:, 1] * u2[:, 0]
     area_uv = 0.5 * det
-    diag3 = float(np.linalg.norm(V.max(0) - V.min(0))) if len(V) else 0.0
+    diag3 = bbox_diagonal(V)
     used = np.zeros(len(UV), dtype=bool)
     used[FUV[finite].ravel()] = True
     fin_uv = UV[used]
-    diag_uv = float(np.linalg.norm(fin_uv.max(0) - fin_uv.min(0))) if len(fin_uv) else 0.0
+    diag_uv = bbox_diagonal(fin_uv)
     measured = finite & (area_3d > rel_tol * diag3**2) & (np.abs(area_uv) > rel_tol * diag_uv**2)
 
     # In the face's own frame (x along b - a, y in the plane) the 3D edges are
@@ -181,7 +180,7 @@ def distortion_summary(fd: FaceDistortion) -> dict:
     iso = fd.isometric[m]
     return {
         "faces_measured": int(m.sum()),
-        "stretch_l2": float(np.sqrt(np.sum(w * (s1**2 + s2**2) / 2) / np.sum(w))),
+        "stretch_l2": stretch_l2(s1, s2, w),
         "stretch_linf": float(s1.max()),
         "conformal": conformal,
         "area": {"log_mean_abs": area["mean"], "p90": area["p90"], "p99": area["p99"]},

@@ -14,7 +14,7 @@ import numpy as np
 from ..geometry import used_uv_bounds
 from ..mesh import Image, Mesh
 from ..seams import uv_charts
-from ..topology import Topology, topology
+from ..connectivity import Topology, topology
 
 __all__ = ["INFO_SCHEMA_VERSION", "mesh_info"]
 

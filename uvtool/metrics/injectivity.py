@@ -12,6 +12,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .grid import bin_boxes
+
 __all__ = ["flipped_per_chart", "simple_boundary_loop"]
 
 
@@ -111,19 +113,7 @@ def _segments_touch(UV, sa, sb):
         c0[i, 1] = min(int((min(ay, by) - lo_y) / cell), g - 1)
         c1[i, 0] = min(int((max(ax, bx) - lo_x) / cell), g - 1)
         c1[i, 1] = min(int((max(ay, by) - lo_y) / cell), g - 1)
-    counts = np.zeros(g * g + 1, np.int64)
-    for i in range(s):
-        for y in range(c0[i, 1], c1[i, 1] + 1):
-            for x in range(c0[i, 0], c1[i, 0] + 1):
-                counts[y * g + x + 1] += 1
-    starts = np.cumsum(counts)
-    items = np.empty(starts[-1], np.int64)
-    fill = starts[:-1].copy()
-    for i in range(s):
-        for y in range(c0[i, 1], c1[i, 1] + 1):
-            for x in range(c0[i, 0], c1[i, 0] + 1):
-                items[fill[y * g + x]] = i
-                fill[y * g + x] += 1
+    starts, items = bin_boxes(c0, c1, g, g * g)
     for cidx in range(g * g):
         for p in range(starts[cidx], starts[cidx + 1]):
             i = items[p]

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .grid import bin_boxes
+
 __all__ = ["Overlaps", "find_overlaps", "triangle_overlap_area"]
 
 
@@ -154,26 +156,6 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
     return pairs, area
 
 
-@numba.njit(cache=True)
-def _bin(c0, c1, nx, ncells):
-    """CSR lists of the faces whose bounding box covers each grid cell."""
-    counts = np.zeros(ncells + 1, dtype=np.int64)
-    for f in range(c0.shape[0]):
-        for y in range(c0[f, 1], c1[f, 1] + 1):
-            for x in range(c0[f, 0], c1[f, 0] + 1):
-                counts[y * nx + x + 1] += 1
-    starts = np.cumsum(counts)
-    items = np.empty(starts[-1], dtype=np.int64)
-    fill = starts[:-1].copy()
-    for f in range(c0.shape[0]):
-        for y in range(c0[f, 1], c1[f, 1] + 1):
-            for x in range(c0[f, 0], c1[f, 0] + 1):
-                cell = y * nx + x
-                items[fill[cell]] = f
-                fill[cell] += 1
-    return starts, items
-
-
 def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> Overlaps:
     """Find face pairs whose UV interiors intersect.
 
@@ -210,7 +192,7 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> O
     ny = int(extent[1] / h) + 1
     c0 = np.minimum(((lo - origin) / h).astype(np.int64), [nx - 1, ny - 1])
     c1 = np.minimum(((hi - origin) / h).astype(np.int64), [nx - 1, ny - 1])
-    starts, items = _bin(c0, c1, nx, nx * ny)
+    starts, items = bin_boxes(c0, c1, nx, nx * ny)
     local = np.zeros(len(idx), dtype=np.int64)
     pairs, area = _scan(Tv, lo, hi, c0, c1, starts, items, origin, h, nx, eps_rel * diag, local)
     per_face[idx] = local

@@ -15,7 +15,7 @@ from ..errors import MeshDataError
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, used_uv_bounds
 from ..mesh import Mesh
 from ..seams import seam_stats, uv_charts
-from ..topology import Topology, topology
+from ..connectivity import Topology, topology
 from .distortion import distortion_summary, face_distortion
 from .injectivity import flipped_per_chart
 from .overlap import find_overlaps

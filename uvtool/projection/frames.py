@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..errors import MeshDataError
-from ..geometry import cross_normals
+from ..geometry import bbox_diagonal, double_areas
 
 __all__ = ["parse_axis", "frame", "default_up", "principal_axes", "used_vertices", "center_of", "scale_of"]
 
@@ -73,8 +73,7 @@ def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray
     axes : (3, 3) float64
         Columns are the unit axes matching ``variances``.
     """
-    n = cross_normals(V, F)
-    area = np.sqrt(np.einsum("ij,ij->i", n, n))
+    area = double_areas(V, F)
     w = np.bincount(F.ravel(), weights=np.repeat(area, 3), minlength=len(V))
     if w.sum() <= 0:
         w = used_vertices(F, len(V)).astype(np.float64)
@@ -104,4 +103,5 @@ def center_of(V, F, center) -> np.ndarray:
 
 
 def scale_of(V: np.ndarray) -> float:
-    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) or 1.0
+    """The bounding-box diagonal of ``V``, or 1 where it is 0."""
+    return bbox_diagonal(V) or 1.0

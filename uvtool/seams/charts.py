@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import UVSet
-from ..topology import Topology, face_components, weld_exact
+from ..connectivity import Topology, face_components, weld_exact
 
 __all__ = ["Charts", "uv_charts", "seam_stats", "seam_polylines"]
 

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..topology import unique_rows, weld_exact
+from ..geometry import bbox_diagonal
+from ..connectivity import unique_rows, weld_exact
 
 __all__ = ["Split", "split_vertices", "weld_vertices"]
 
@@ -96,7 +97,7 @@ def weld_vertices(V: np.ndarray, UV: np.ndarray, F: np.ndarray, tol: float = 1e-
 
     if tol < 0:
         raise ValueError("tolerance must be non-negative")
-    diag = float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) or 1.0
+    diag = bbox_diagonal(V) or 1.0
     if tol == 0:
         groups = unique_rows(np.column_stack([weld_exact(V)[1], weld_exact(UV)[1]]))[1]
     else:

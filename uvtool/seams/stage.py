@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..mesh import Mesh, UVSet
-from ..topology import topology
+from ..connectivity import topology
 from .charts import Charts, seam_polylines, seam_stats, uv_charts
 from .split import split_vertices, weld_vertices
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
-from ..geometry import unit
+from ..geometry import bbox_diagonal, unit
 from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
@@ -60,7 +60,7 @@ def encode_png(pixels: np.ndarray) -> bytes:
 def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv: int, image: Image | None):
     """The source UV set, image pixels and wrap for transfer / image / image bumps."""
     src = source_mesh or mesh
-    diag = float(np.linalg.norm(mesh.V.max(axis=0) - mesh.V.min(axis=0))) or 1.0
+    diag = bbox_diagonal(mesh.V) or 1.0
     # Same faces: equal corner positions face by face (vertex numbering may differ, e.g. after a GLB
     # round trip; positions within float32 storage precision).
     same = src.F.shape == mesh.F.shape and np.allclose(src.V[src.F], mesh.V[mesh.F], rtol=0, atol=1e-5 * diag)
@@ -119,7 +119,7 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     n = next_pow2(size) if mipmaps else int(size)
 
     lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
-    ctx = {"Vn": (mesh.V - (lo + hi) / 2) / (float(np.linalg.norm(hi - lo)) or 1.0), "V": mesh.V, "F": mesh.F,
+    ctx = {"Vn": (mesh.V - (lo + hi) / 2) / (bbox_diagonal(mesh.V) or 1.0), "V": mesh.V, "F": mesh.F,
            "uv": uv, "params": params}
     if src.name in ("transfer", "image") or (src.bump is not None and src.bump.name == "image"):
         ctx["src_uv"], ctx["image"], ctx["wrap"] = _source_layout(mesh, src, source_mesh, from_uv, image)
@@ -153,10 +153,10 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     info = {
         "source": src.spec,
         "kind": kind,
-        "size": n,
-        "size_requested": int(size),
+        "resolution": n,
+        "resolution_requested": int(size),
         "samples": samples,
-        "padding": padding,
+        "gutter": padding,
         "covered_texels": int(np.count_nonzero(cov > 0)),
         "mip_levels": len(levels),
         "background_leaks_per_mip": leaks_per_level(cov, filled, len(levels)),

@@ -1,8 +1,9 @@
 """xatlas, run in an isolated worker process.
 
 xatlas can crash (0.0.11 segfaults on ``trimesh.creation.icosphere(6)``) or
-take very long; it runs in a spawned process with a timeout, so either becomes
-a clear :class:`UnwrapFailed` instead of a dead uvtool.
+take very long; it runs in a spawned process with a timeout
+(:func:`uvtool.isolation.run_isolated`), so either becomes a clear
+:class:`UnwrapFailed` instead of a dead uvtool.
 
 Two behaviours of the binding are corrected here:
 
@@ -17,15 +18,14 @@ Two behaviours of the binding are corrected here:
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing as mp
-from multiprocessing.connection import wait
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import UVToolError
+from ..isolation import WorkerCrashed, WorkerFailed, WorkerTimeout, run_isolated
 from ..mesh import UVSet
-from ..geometry import cross_normals
+from ..geometry import face_areas
 
 __all__ = ["ChartOptions", "PackOptions", "UnwrapFailed", "run_xatlas", "CHART_FIELDS", "PACK_FIELDS"]
 
@@ -77,28 +77,23 @@ class XatlasResult:
     info: dict = field(default_factory=dict)
 
 
-def _worker(conn, positions, indices, uvs, chart, pack):
-    try:
-        import xatlas
+def _xatlas(positions, indices, uvs, chart, pack):
+    """Runs in the worker process: xatlas's atlas for one mesh."""
+    import xatlas
 
-        atlas = xatlas.Atlas()
-        if uvs is not None:
-            atlas.add_mesh(positions, indices, None, uvs)
-        else:
-            atlas.add_mesh(positions, indices)
-        co, po = xatlas.ChartOptions(), xatlas.PackOptions()
-        for k, v in chart.items():
-            setattr(co, k, v)
-        for k, v in pack.items():
-            setattr(po, k, v)
-        atlas.generate(chart_options=co, pack_options=po)
-        vmapping, out_indices, out_uvs = atlas[0]
-        conn.send(("ok", (vmapping, out_indices, out_uvs, atlas.width, atlas.height, atlas.chart_count,
-                          atlas.atlas_count)))
-    except Exception as exc:  # reported to the parent as a clear error
-        conn.send(("error", f"{type(exc).__name__}: {exc}"))
-    finally:
-        conn.close()
+    atlas = xatlas.Atlas()
+    if uvs is not None:
+        atlas.add_mesh(positions, indices, None, uvs)
+    else:
+        atlas.add_mesh(positions, indices)
+    co, po = xatlas.ChartOptions(), xatlas.PackOptions()
+    for k, v in chart.items():
+        setattr(co, k, v)
+    for k, v in pack.items():
+        setattr(po, k, v)
+    atlas.generate(chart_options=co, pack_options=po)
+    vmapping, out_indices, out_uvs = atlas[0]
+    return vmapping, out_indices, out_uvs, atlas.width, atlas.height, atlas.chart_count, atlas.atlas_count
 
 
 def run_xatlas(V: np.ndarray, F: np.ndarray, chart: ChartOptions = ChartOptions(), pack: PackOptions = PackOptions(),
@@ -115,8 +110,7 @@ def run_xatlas(V: np.ndarray, F: np.ndarray, chart: ChartOptions = ChartOptions(
     """
     lo, hi = V.min(axis=0), V.max(axis=0)
     P = V - (lo + hi) / 2
-    n = cross_normals(P, F)
-    area = 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
+    area = face_areas(P, F)
     median = float(np.median(area[area > 0])) if (area > 0).any() else 1.0
     P = (P / np.sqrt(median)).astype(np.float32)
     uvs = None
@@ -126,32 +120,16 @@ def run_xatlas(V: np.ndarray, F: np.ndarray, chart: ChartOptions = ChartOptions(
         indices = np.arange(3 * len(F), dtype=np.uint32).reshape(-1, 3)
     else:
         indices = F.astype(np.uint32)
-    ctx = mp.get_context("spawn")
-    parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_worker, args=(child, P, indices, uvs, dataclasses.asdict(chart), dataclasses.asdict(pack)))
-    proc.start()
-    child.close()
     try:
-        ready = wait([parent, proc.sentinel], timeout)
-        if not ready:
-            proc.kill()
-            raise UnwrapFailed(f"xatlas did not finish within {timeout:g} s (raise the timeout, or try the lscm method)")
-        try:
-            status, payload = parent.recv()
-        except EOFError:
-            proc.join()
-            raise UnwrapFailed(
-                f"xatlas crashed (exit code {proc.exitcode}); try another method such as lscm or auto"
-            ) from None
-        if status != "ok":
-            raise UnwrapFailed(f"xatlas failed: {payload}")
-        vmapping, out_idx, out_uv, width, height, charts, atlases = payload
-    finally:
-        parent.close()
-        proc.join(5)
-        if proc.is_alive():
-            proc.kill()
-            proc.join()
+        vmapping, out_idx, out_uv, width, height, charts, atlases = run_isolated(
+            _xatlas, P, indices, uvs, dataclasses.asdict(chart), dataclasses.asdict(pack), timeout=timeout,
+            what="xatlas")
+    except WorkerTimeout as exc:
+        raise UnwrapFailed(f"{exc} (raise the timeout, or try the lscm method)") from None
+    except WorkerCrashed as exc:
+        raise UnwrapFailed(f"{exc}; try another method such as lscm or auto") from None
+    except WorkerFailed as exc:
+        raise UnwrapFailed(str(exc)) from None
     out_idx = np.asarray(out_idx, dtype=np.int64)
     source = np.asarray(vmapping, dtype=np.int64)[out_idx] if out_idx.size else out_idx
     expected = np.arange(3 * len(F)).reshape(-1, 3) if uvs is not None else F

@@ -16,8 +16,8 @@ from ..projection.frames import frame
 from ..metrics.distortion import face_distortion
 from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
-from ..topology import topology
-from ..geometry import double_areas
+from ..connectivity import topology
+from ..geometry import double_areas, stretch_l2
 
 __all__ = ["METHODS", "ChartFailed", "parametrize", "chart_ok", "is_disk"]
 
@@ -111,8 +111,7 @@ def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
     w = fd.area_3d[fd.measured]
     if not w.sum() > 0:
         return 1.0
-    s1, s2 = fd.s1[fd.measured], fd.s2[fd.measured]
-    return float(np.sqrt(np.sum(w * (s1**2 + s2**2) / 2) / w.sum()))
+    return stretch_l2(fd.s1[fd.measured], fd.s2[fd.measured], w)
 
 
 def _flip_free(UV, F) -> bool:

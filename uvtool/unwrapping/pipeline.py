@@ -18,8 +18,8 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 
 from ..errors import MeshDataError
 from ..mesh import UVSet
-from ..geometry import DEGENERATE_AREA, cross_normals, face_areas
-from ..topology import topology
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, cross_normals, face_areas
+from ..connectivity import topology
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
 from .options import UnwrapOptions
 from .pack import pack_charts
@@ -49,7 +49,7 @@ def normalise(V: np.ndarray) -> np.ndarray:
     downstream, identical.
     """
     lo, hi = V.min(axis=0), V.max(axis=0)
-    diag = float(np.linalg.norm(hi - lo))
+    diag = bbox_diagonal(V)
     if not diag > 0:
         raise MeshDataError("all vertices coincide: there is nothing to unwrap")
     return np.round((V - (lo + hi) / 2) / diag / QUANTUM) * QUANTUM
@@ -91,7 +91,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
 
     Every chart is parametrised by each of ``prefix`` (shortcuts such as
     ``flat``), then ``method``, then each of ``fallbacks``,
-    and split in two when none passes (:func:`uvtool.unwrap.param.chart_ok`:
+    and split in two when none passes (:func:`uvtool.unwrapping.param.chart_ok`:
     no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
     area) become one-face charts of their own.
     """

@@ -14,7 +14,7 @@ import time
 from ..errors import MeshDataError
 from ..mesh import Mesh, UVSet
 from ..metrics.report import Injectivity, injectivity
-from ..topology import Topology
+from ..connectivity import Topology
 from .options import METHODS, UnwrapOptions
 from .pipeline import unwrap_charts
 from .xatlas_adapter import UnwrapFailed, run_xatlas

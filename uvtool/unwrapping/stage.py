@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from ..errors import MeshDataError
 from ..geometry import face_areas
 from ..mesh import Mesh, UVSet
-from ..topology import Topology, topology
+from ..connectivity import Topology, topology
 from .options import UnwrapOptions
 
 if TYPE_CHECKING:

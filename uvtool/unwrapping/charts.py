@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from ..seams import uv_charts
-from ..topology import EdgeTopology, Topology, edge_topology, topology
+from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals
 
 __all__ = ["ChartSet", "segment", "chart_meshes", "face_adjacency", "merge_fragments"]

@@ -23,6 +23,7 @@ __all__ = [
     "unique_rows",
     "EdgeTopology",
     "edge_topology",
+    "graph_components",
     "face_components",
     "TopologyCounts",
     "Topology",
@@ -168,6 +169,47 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     return EdgeTopology(edges, he_edge, he_order, start, count, he_order[start[he_edge]])
 
 
+def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the undirected graph on ``n`` nodes with edges ``(a[i], b[i])``.
+
+    Parameters
+    ----------
+    n : int
+    a, b : (e,) int64
+
+    Returns
+    -------
+    count : int
+    labels : (n,) int64
+        Component of every node, numbered in the order of each component's
+        smallest node (as scipy's ``connected_components`` numbers them).
+
+    Notes
+    -----
+    Vectorised union by minimum label: every round hooks the larger of the
+    two roots of each edge onto the smaller and compresses every path to its
+    root, until no edge joins two roots (a few rounds on meshes; linear memory,
+    no scipy import, which keeps ``uvtool info`` quick to start).
+    """
+    parent = np.arange(n, dtype=np.int64)
+    a = np.asarray(a, dtype=np.int64)
+    b = np.asarray(b, dtype=np.int64)
+    while len(a):
+        pa, pb = parent[a], parent[b]
+        apart = pa != pb
+        if not apart.any():
+            break
+        a, b, pa, pb = a[apart], b[apart], pa[apart], pb[apart]
+        np.minimum.at(parent, np.maximum(pa, pb), np.minimum(pa, pb))
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    roots, labels = np.unique(parent, return_inverse=True)
+    return int(len(roots)), labels.astype(np.int64).ravel()
+
+
 def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -> tuple[int, np.ndarray]:
     """Connected components of faces joined across shared edges.
 
@@ -185,8 +227,6 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
     count : int
     labels : (m,) int64
     """
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
 
     if m == 0:
         return 0, np.zeros(0, np.int64)
@@ -196,8 +236,7 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
         keep &= joins
     a = he[keep] // 3
     b = et.he_first[keep] // 3
-    graph = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(m, m))
-    n, labels = connected_components(graph, directed=False)
+    n, labels = graph_components(m, a, b)
     return int(n), labels.astype(np.int64)
 
 
@@ -353,15 +392,12 @@ def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray) -> TopologyCounts:
 
 def _count_loops(edges: np.ndarray) -> int:
     """Connected components of the graph formed by ``edges`` (e, 2)."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
 
     if len(edges) == 0:
         return 0
     verts, inv = np.unique(edges, return_inverse=True)
     inv = inv.reshape(-1, 2)
-    g = sp.coo_matrix((np.ones(len(inv), np.int8), (inv[:, 0], inv[:, 1])), shape=(len(verts),) * 2)
-    return int(connected_components(g, directed=False)[0])
+    return graph_components(len(verts), inv[:, 0], inv[:, 1])[0]
 
 
 def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
@@ -370,8 +406,6 @@ def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
     A fan is a set of the vertex's corners connected through edges that two or
     more faces share (every such face is joined to the edge's first face).
     """
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
 
     m = len(F)
     if m == 0:
@@ -388,8 +422,7 @@ def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
     same = corner_v[start] == corner_v[start0]
     a = np.concatenate([start, end])
     b = np.concatenate([np.where(same, start0, end0), np.where(same, end0, start0)])
-    g = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(3 * m, 3 * m))
-    _, fan = connected_components(g, directed=False)
+    _, fan = graph_components(3 * m, a, b)
     fans = unique_rows(np.stack([corner_v, fan], axis=1))[0]
     per_vertex = np.bincount(corner_v[fans])
     return int(np.count_nonzero(per_vertex > 1))
