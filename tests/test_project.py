@@ -259,3 +259,17 @@ def test_zero_area_faces_and_points_at_the_centre_stay_finite(method):
     p = fn(V, F, **kwargs)
     assert np.isfinite(p.uv.UV).all()
 
+
+def test_faces_pierced_by_the_axis_are_counted_and_named():
+    """A triangle around the y axis (corners at 0, 120, 240 degrees) is pierced; one beside it is not;
+    one with a corner on the axis is a pole face, not pierced."""
+    c, s = np.cos(np.radians([0, 120, 240])), np.sin(np.radians([0, 120, 240]))
+    around = np.column_stack([c, np.zeros(3), s])
+    beside = around + [3.0, 0.0, 0.0]
+    touching = np.array([[0.0, 0.5, 0.0], [1.0, 0.5, 0.0], [1.0, 0.5, 1.0]])
+    V = np.vstack([around, beside, touching])
+    F = np.array([[0, 1, 2], [3, 4, 5], [6, 7, 8]])
+    for method in (proj.spherical, proj.cylindrical):
+        p = method(V, F, center=[0.0, 0.0, 0.0], axis="y")
+        assert p.pierced_faces == 1
+        assert any("pierced by the axis" in n for n in p.notes)

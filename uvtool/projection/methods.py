@@ -58,6 +58,10 @@ class Projection:
     overhang_faces : int
         Cubemap: faces with a corner outside their face's cell (triangles that
         cross a cube edge; padding absorbs small overhangs).
+    pierced_faces : int
+        Spherical/cylindrical: faces the axis passes through inside (not at a
+        corner). Their corners' longitudes span a whole turn, so no seam split
+        can unfold them: they stay folded or stretched around the pole.
     notes : tuple of str
         Fallbacks taken, in words.
     """
@@ -68,6 +72,7 @@ class Projection:
     outside_image: int = 0
     pole_corners: int = 0
     overhang_faces: int = 0
+    pierced_faces: int = 0
     notes: tuple[str, ...] = field(default=())
 
 
@@ -169,6 +174,10 @@ def _dedupe_corners(F: np.ndarray, corner_uv: np.ndarray, tag: np.ndarray, n_tag
 # -- spherical & cylindrical -----------------------------------------------------
 
 
+_PIERCED_NOTE = ("{} face(s) are pierced by the axis: their u spans a whole turn and no seam split can unfold "
+                 "them (put a vertex on the axis, or move the axis)")
+
+
 def _longitude(d: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     """u in [0, 1): (atan2(d.e2, d.e1) + pi) / 2pi; the cut is at direction -e1."""
     u = (np.arctan2(d @ e2, d @ e1) + np.pi) / (2 * np.pi)
@@ -203,6 +212,16 @@ def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, s
     flat[pole_corner] = n + np.arange(int(pole_corner.sum()))
     UV, FUV = _dedupe_corners(flat.reshape(F.shape), corner_uv, tag, 2)
     return UV, FUV, int(pc.sum())
+
+
+def _pierced(d: np.ndarray, F: np.ndarray, e1: np.ndarray, e2: np.ndarray, pole: np.ndarray) -> int:
+    """Faces whose projection onto the plane across the axis holds the axis strictly
+    inside: the three corners turn around it in one sense (no corner on the axis)."""
+    x, y = d @ e1, d @ e2
+    X, Y = x[F], y[F]
+    cross = X * np.roll(Y, -1, axis=1) - Y * np.roll(X, -1, axis=1)  # corner j to j+1, seen from the axis
+    around = ((cross > 0).all(axis=1) | (cross < 0).all(axis=1)) & ~pole[F].any(axis=1)
+    return int(np.count_nonzero(around))
 
 
 def _radial(V, F, center, axis):
@@ -240,11 +259,14 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
     v = lat / np.pi + 0.5
     pole = r <= 1e-9 * scale
     UV, FUV, poles = _wrap_split(F, u, v, pole, split)
-    notes = ()
+    notes = []
     if np.any(dist[used] <= 1e-12 * scale):
-        notes = ("a vertex lies at the centre: it is mapped to the equator (v = 0.5)",)
+        notes.append("a vertex lies at the centre: it is mapped to the equator (v = 0.5)")
+    pierced = _pierced(d, F, e1, e2, pole)
+    if pierced:
+        notes.append(_PIERCED_NOTE.format(pierced))
     params = {"center": c.tolist(), "axis": a.tolist(), "u_zero_direction": (-e1).tolist(), "split": split}
-    return Projection(UVSet(UV, FUV), params, pole_corners=poles, notes=notes)
+    return Projection(UVSet(UV, FUV), params, pole_corners=poles, pierced_faces=pierced, notes=tuple(notes))
 
 
 def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: bool = True) -> Projection:
@@ -275,8 +297,11 @@ def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: b
     v = (h - h[used].min()) / (2 * np.pi * R)
     pole = r <= 1e-9 * scale
     UV, FUV, poles = _wrap_split(F, u, v, pole, split)
+    pierced = _pierced(d, F, e1, e2, pole)
+    if pierced:
+        notes.append(_PIERCED_NOTE.format(pierced))
     params = {"center": c.tolist(), "axis": a.tolist(), "radius": R, "u_zero_direction": (-e1).tolist(), "split": split}
-    return Projection(UVSet(UV, FUV), params, pole_corners=poles, notes=tuple(notes))
+    return Projection(UVSet(UV, FUV), params, pole_corners=poles, pierced_faces=pierced, notes=tuple(notes))
 
 
 # -- cubemap ----------------------------------------------------------------------

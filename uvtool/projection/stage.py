@@ -10,7 +10,7 @@ from ..errors import MeshDataError
 from ..geometry import DEGENERATE_AREA, ZERO_UV_AREA, bbox_diagonal, double_areas, used_uv_bounds
 from ..mesh import Mesh
 from ..seams import seam_stats
-from ..topology import Topology, topology
+from ..connectivity import Topology, topology
 from . import methods
 from .assign import assign_uvs
 
@@ -106,6 +106,7 @@ def project(mesh: Mesh, method: str, *, uv_set: int = 0, fit: bool = False, tran
         "outside_image": p.outside_image,
         "pole_corners": p.pole_corners,
         "overhang_faces": p.overhang_faces,
+        "pierced_faces": p.pierced_faces,
         "notes": list(p.notes),
     }
     return Projected(out, p, report)
