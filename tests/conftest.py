@@ -37,7 +37,7 @@ def _need(condition: bool, reason: str):
 
 # The schema of the JSON each command prints or writes with --report (and analyze with -o).
 COMMAND_SCHEMA = {"info": "info", "analyze": "report", "project": "project", "seams": "seams", "unwrap": "unwrap",
-                  "pack": "pack", "bake": "bake"}
+                  "pack": "pack", "bake": "bake", "batch": "batch"}
 
 
 def run_cli(*args, input=None):
@@ -48,7 +48,7 @@ def run_cli(*args, input=None):
     argv = [str(a) for a in args]
     result = CliRunner().invoke(uvtool_cli, argv, input=input)
     schema_name = COMMAND_SCHEMA.get(argv[0]) if argv else None
-    if schema_name is None or result.exit_code not in (0, 3):
+    if schema_name is None or result.exit_code not in (0, 3) and argv[0] != "batch":
         return result
     validator = jsonschema.Draft202012Validator(load_schema(schema_name))
     texts = []

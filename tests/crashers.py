@@ -26,3 +26,33 @@ def fail(*args, **kwargs):
 
 def square(x):
     return x * x
+
+
+def crash_on_bad(job):
+    """Batch job: segfault on inputs named *bad*, else the real work."""
+    from uvtool.batch.asset import run_job
+
+    if "bad" in os.path.basename(job.input):
+        segfault()
+    return run_job(job)
+
+
+def hang_on_bad(job):
+    from uvtool.batch.asset import run_job
+
+    if "bad" in os.path.basename(job.input):
+        hang()
+    return run_job(job)
+
+
+def hog_on_bad(job):
+    """Batch job: take about 1.5 GB of resident memory on inputs named *bad*."""
+    import numpy as np
+
+    from uvtool.batch.asset import run_job
+
+    if "bad" in os.path.basename(job.input):
+        block = np.ones(200_000_000)  # touched, so resident
+        time.sleep(30)
+        return {"never": block.sum()}
+    return run_job(job)

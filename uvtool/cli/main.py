@@ -30,6 +30,7 @@ COMMANDS = {
     "pack": ("unwrap", "pack_command", "Repack the charts of existing UVs."),
     "analyze": ("analyze", "command", "Measure a UV layout: distortion, flips, overlaps, texel use."),
     "bake": ("bake", "command", "Bake a texture (procedural, transferred, normal map) into a glTF."),
+    "batch": ("batch", "command", "Run steps over a library of assets: parallel, resumable, crash-isolated."),
     "schema": ("schema", "command", "Print the JSON Schema of one of uvtool's JSON outputs."),
 }
 

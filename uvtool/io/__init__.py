@@ -216,9 +216,9 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
         if bad:
             raise MeshWriteError(f"UV set {k} has {bad} face(s) with NaN or infinite UVs; recompute them "
                                  "(`uvtool project` or `uvtool unwrap`) before writing")
-    folder = os.path.dirname(os.path.abspath(path)) if not stdout else "."
-    if not os.path.isdir(folder):
-        raise MeshWriteError(f"{path}: folder {folder} does not exist")
+    folder = os.path.dirname(path) if not stdout else "."  # as the caller gave it: reports name the same paths
+    if not os.path.isdir(folder or "."):
+        raise MeshWriteError(f"{path}: folder {os.path.abspath(folder or '.')} does not exist")
     stem = os.path.splitext(os.path.basename(path))[0] if not stdout else "mesh"
     outputs = _encode(mesh, fmt, stem, folder, stdout)
     if stdout:

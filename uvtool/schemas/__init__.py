@@ -13,12 +13,12 @@ from importlib import resources
 
 __all__ = ["SCHEMAS", "load_schema"]
 
-SCHEMAS = ("info", "report", "project", "seams", "unwrap", "pack", "bake")
+SCHEMAS = ("info", "report", "project", "seams", "unwrap", "pack", "bake", "batch", "batch-record")
 _SECTIONS = {"unwrap": "unwrap_section", "pack": "pack_section"}
 
 
 def _read(name: str) -> dict:
-    return json.loads(resources.files(__package__).joinpath(f"{name}.schema.json").read_text())
+    return json.loads(resources.files(__package__).joinpath(f"{name.replace('-', '_')}.schema.json").read_text())
 
 
 def load_schema(name: str) -> dict:

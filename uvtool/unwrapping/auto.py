@@ -9,7 +9,6 @@ collapsed faces and lies inside [0,1]^2; the info says what was chosen and why.
 from __future__ import annotations
 
 import dataclasses
-import time
 
 from ..errors import MeshDataError
 from ..mesh import Mesh, UVSet
@@ -73,8 +72,8 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
     uv : UVSet
         In [0,1]^2.
     info : dict
-        ``method``, ``chosen``, ``reason``, ``attempts`` (method, seconds,
-        outcome) and the method's own figures.
+        ``method``, ``chosen``, ``reason``, ``attempts`` (method and
+        outcome; no timings, so identical runs give identical reports) and the method's own figures.
     checked : Injectivity or None
         Auto's final check of the chosen layout (None for other methods).
 
@@ -88,19 +87,17 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
     plan = ["auto-charts", "xatlas", "planar"] if method == "auto" else [method]
     attempts = []
     for m in plan:
-        t = time.perf_counter()
         try:
             result, info = _run(mesh, m, options, uv)
         except UnwrapFailed as exc:
-            attempts.append({"method": m, "seconds": round(time.perf_counter() - t, 3), "outcome": str(exc)})
+            attempts.append({"method": m, "outcome": str(exc)})
             continue
-        seconds = round(time.perf_counter() - t, 3)
         if method != "auto":
-            attempts.append({"method": m, "seconds": seconds, "outcome": "done"})
+            attempts.append({"method": m, "outcome": "done"})
             return result, {"method": method, "chosen": m, "reason": "asked for", "attempts": attempts, **info}, None
         inj = injectivity(Mesh(mesh.V, mesh.F, (result,)), topo=topo)
         ok, why = valid_layout({"injectivity": inj.summary, "uv_bounds": {"inside_unit_square": inj.inside_unit_square}})
-        attempts.append({"method": m, "seconds": seconds, "outcome": "valid" if ok else why})
+        attempts.append({"method": m, "outcome": "valid" if ok else why})
         if ok:
             reason = (
                 "our charts (SLIM from LSCM per chart): flip-free, overlap-free, inside [0,1]^2"

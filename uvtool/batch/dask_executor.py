@@ -1,0 +1,119 @@
+"""The Dask executor: the same per-asset function on a Dask cluster, an embedded
+``distributed.LocalCluster`` (one single-threaded worker process per job) or an
+existing one (``--scheduler tcp://HOST:PORT``).
+
+A task cannot be killed from outside in Dask, so each asset guards itself:
+``faulthandler`` (a C watchdog thread, which fires even while native code holds
+the GIL) ends the worker process at the time limit, and a thread watching the
+resident memory ends it past ``max_memory``; each first writes why into a
+status file beside the scratch folder. The nanny restarts the worker; the
+client reads the status file to tell a time-out or a memory overrun from a
+crash. With ``allowed-failures`` 0 a dead worker fails the task at once
+(on an external cluster, set ``distributed.scheduler.allowed-failures: 0``
+in its configuration, or crashed assets are retried first).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import time
+
+from .asset import SCRATCH, Job, run_job
+from .pool import failure_record, rss_bytes
+
+__all__ = ["run_dask", "guarded_job"]
+
+
+def _status_path(job: Job) -> str:
+    return os.path.join(job.outdir, SCRATCH, f"{job.index}.status")
+
+
+def guarded_job(job: Job, timeout: float | None, max_memory: int | None, target=None) -> dict:
+    """:func:`run_job` with a time limit and a memory limit that end this process."""
+    import faulthandler
+
+    os.makedirs(os.path.join(job.outdir, SCRATCH), exist_ok=True)
+    status = open(_status_path(job), "w")  # noqa: SIM115 (faulthandler needs the file open until cancelled)
+    done = threading.Event()
+
+    def watch_memory():
+        while not done.wait(0.1):
+            rss = rss_bytes(os.getpid()) or 0
+            if rss > max_memory:
+                status.write(f"memory {rss}\n")
+                status.flush()
+                os._exit(70)
+
+    try:
+        if timeout is not None:
+            status.write("Timeout armed\n")  # replaced by faulthandler's "Timeout (h:mm:ss)!" when it fires
+            status.flush()
+            faulthandler.dump_traceback_later(timeout, exit=True, file=status)
+        if max_memory is not None:
+            threading.Thread(target=watch_memory, daemon=True).start()
+        return (target or run_job)(job)
+    finally:
+        done.set()
+        if timeout is not None:
+            faulthandler.cancel_dump_traceback_later()
+        status.close()
+        os.unlink(_status_path(job))
+
+
+def _dead_record(job: Job, seconds: float, timeout: float | None, max_memory: int | None, error: Exception) -> dict:
+    try:
+        with open(_status_path(job)) as fh:
+            lines = fh.read().splitlines()
+        os.unlink(_status_path(job))
+    except OSError:
+        lines = []
+    fired = [ln for ln in lines if ln.startswith(("Timeout (", "memory "))]
+    if fired and fired[-1].startswith("Timeout ("):
+        return failure_record(job, "timeout", f"took longer than --timeout {timeout:g} s", seconds)
+    if fired:
+        rss = int(fired[-1].split()[1])
+        return failure_record(job, "failed", f"used more than --max-memory ({max_memory / 2**20:.0f} MB resident)",
+                              seconds, round(rss / 2**20, 1))
+    return failure_record(job, "crashed", f"the Dask worker died while processing this asset ({type(error).__name__})",
+                          seconds)
+
+
+def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, timeout: float | None = None,
+             max_memory: int | None = None, target=None):
+    """Yield the record of every job as it finishes, computed on Dask.
+
+    Parameters
+    ----------
+    jobs : list of Job
+    n_workers : int
+        Workers of the embedded LocalCluster (ignored with ``scheduler``).
+    scheduler : str, optional
+        Address of an existing scheduler (``tcp://HOST:PORT``); its workers
+        need uvtool installed and OUTDIR and the inputs at the same paths.
+    """
+    import dask
+    from distributed import Client, LocalCluster, as_completed
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.worker.daemon": False,
+                          "distributed.admin.tick.limit": "1h"}):
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(scheduler or cluster)
+        try:
+            started = time.perf_counter()
+            futures = {client.submit(guarded_job, job, timeout, max_memory, target, pure=False,
+                                     key=f"uvtool-asset-{job.index}-{job.key[:16]}"): job for job in jobs}
+            for future in as_completed(futures):
+                job = futures[future]
+                try:
+                    yield future.result()
+                except Exception as exc:  # noqa: BLE001 (KilledWorker and the like: the worker died)
+                    yield _dead_record(job, time.perf_counter() - started, timeout, max_memory, exc)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
