@@ -171,3 +171,13 @@ def test_defective_corpus_meshes(corpus, name):
     r = report_of(mesh, uv)
     assert r["injectivity"]["flipped_faces"] == 0 and r["injectivity"]["overlapping_face_pairs"] == 0
     assert r["uv_bounds"]["inside_unit_square"] and r["injectivity"]["nonfinite_uv_faces"] == 0
+
+
+def test_unwrap_reports_progress_by_faces(spot):
+    seen = []
+    unwrap(spot, "auto", UnwrapOptions(resolution=256), progress=lambda stage, done, total: seen.append((stage, done, total)))
+    stages = [s for s, _, _ in seen]
+    assert stages[0] == "unwrapping (auto-charts)" and stages[-1] == "measuring"
+    faces = [(d, t) for s, d, t in seen if s == "parametrising charts"]
+    assert faces[0] == (0, len(spot.F)) and faces[-1] == (len(spot.F), len(spot.F))
+    assert all(a[0] <= b[0] for a, b in zip(faces, faces[1:]))

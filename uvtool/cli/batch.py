@@ -5,12 +5,12 @@ from __future__ import annotations
 import json
 import re
 import sys
-import time
 
 import click
 
 from ..errors import EXIT_ERROR, EXIT_GATE
 from . import options as opt
+from .progress import BatchProgress
 
 
 def _size(ctx, param, value):
@@ -30,38 +30,6 @@ def _default_memory(jobs: int) -> int | None:
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 0.75 / max(jobs, 1))
     except (ValueError, OSError, AttributeError):
         return None
-
-
-class _Progress:
-    """A tqdm bar on a terminal; a plain line every 10 s (and at the end) otherwise."""
-
-    def __init__(self, quiet: bool):
-        self.quiet, self.bar, self.failures, self.last, self.start = quiet, None, 0, 0.0, time.perf_counter()
-
-    def __call__(self, rec: dict, done: int, total: int) -> None:
-        if rec["status"] != "ok":
-            self.failures += 1
-        if self.quiet:
-            return
-        if sys.stderr.isatty():
-            if self.bar is None:
-                from tqdm import tqdm
-
-                self.bar = tqdm(total=total, unit="asset", file=sys.stderr, dynamic_ncols=True)
-            self.bar.update(1)
-            self.bar.set_postfix(not_ok=self.failures, refresh=False)
-            return
-        now = time.perf_counter()
-        if now - self.last >= 10 or done == total:
-            self.last = now
-            rate = done / (now - self.start) * 60 if now > self.start else 0.0
-            eta = (total - done) / rate * 60 if rate > 0 else 0.0
-            click.echo(f"batch: {done}/{total} done, {self.failures} not ok, {rate:.1f} assets/min, "
-                       f"ETA {eta:.0f} s", err=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 @click.command("batch")
@@ -116,7 +84,7 @@ def command(inputs, outdir, steps, recipe, jobs, executor, scheduler, timeout, m
     n = jobs or os.cpu_count() or 1
     if max_memory is None:
         max_memory = _default_memory(n)
-    progress = _Progress(quiet)
+    progress = BatchProgress(quiet)
     statuses = []
     try:
         for rec in run(inputs, parsed, outdir, jobs=n, executor=executor, scheduler=scheduler, timeout=timeout,

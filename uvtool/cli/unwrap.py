@@ -8,6 +8,7 @@ import click
 
 from ..unwrapping import METHODS, ChartOptions, PackOptions, UnwrapOptions, repack, unwrap
 from . import options as opt
+from .progress import StageProgress
 from .options import apply_sampler_options, emit_json, input_format, output_format, sampler_options
 
 # Our own flags cover these PackOptions fields.
@@ -56,12 +57,13 @@ def packing_options(f):
 @packing_options
 @click.option("--timeout", type=float, default=120.0, show_default=True, help="Seconds xatlas may run.")
 @opt.uv_set
+@opt.quiet
 @xatlas_options
 @input_format
 @output_format
 @sampler_options
 def command(method, mesh, output, report, angle_limit, respect_seams, resolution, padding, rotate, mip_safe, timeout,
-            uv_set, in_format, out_format, wrap, min_filter, mag_filter, texture, **xa):
+            uv_set, quiet, in_format, out_format, wrap, min_filter, mag_filter, texture, **xa):
     """Unwrap MESH by METHOD and write it with the new UVs to --output.
 
     \b
@@ -93,7 +95,8 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
     options = UnwrapOptions(angle_limit=angle_limit, respect_seams=respect_seams, resolution=resolution,
                             padding=padding, rotate=rotate, mip_safe=mip_safe, xatlas_chart=chart, xatlas_pack=pack,
                             timeout=timeout)
-    result = unwrap(m, method, options, uv_set=uv_set)
+    with StageProgress("unwrap", quiet) as progress:
+        result = unwrap(m, method, options, uv_set=uv_set, progress=progress)
     written = opt.write_output(result.mesh, output, out_format)
     if report is not None or output != "-":
         emit_json({**result.report, "input": written[-1]}, report or "-")

@@ -14,6 +14,7 @@ from ..errors import MeshDataError
 from ..mesh import Mesh, UVSet
 from ..metrics.report import Injectivity, injectivity
 from ..connectivity import Topology
+from ..progress import Progress, null_progress
 from .options import METHODS, UnwrapOptions
 from .pipeline import unwrap_charts
 from .xatlas_adapter import UnwrapFailed, run_xatlas
@@ -38,7 +39,7 @@ def valid_layout(report: dict) -> tuple[bool, str]:
     return (not problems), ", ".join(problems)
 
 
-def _run(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None):
+def _run(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None, progress: Progress):
     if method == "xatlas":
         pack = dataclasses.replace(options.xatlas_pack, resolution=options.resolution, padding=options.padding,
                                    rotate_charts=options.rotate)
@@ -46,14 +47,15 @@ def _run(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None):
         return r.uv, r.info
     if method == "auto-charts":  # auto's own chart chain: SLIM from LSCM, else LSCM, else planar; split otherwise
         strict = dataclasses.replace(options, max_chart_stretch=options.max_chart_stretch or AUTO_CHART_STRETCH)
-        r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"), prefix=("flat",))
+        r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"), prefix=("flat",),
+                          progress=progress)
     else:
-        r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv)
+        r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv, progress=progress)
     return r.uv, r.info
 
 
 def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None = None,
-               topo: Topology | None = None) -> tuple[UVSet, dict, Injectivity | None]:
+               topo: Topology | None = None, progress: Progress = null_progress) -> tuple[UVSet, dict, Injectivity | None]:
     """Unwrap ``mesh`` by ``method`` (one of :data:`METHODS`).
 
     Parameters
@@ -66,6 +68,8 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
         ``use_input_mesh_uvs`` uses).
     topo : Topology, optional
         ``mesh``'s topology, for auto's checks.
+    progress : callable, optional
+        ``progress(stage, done, total)`` (:mod:`uvtool.progress`).
 
     Returns
     -------
@@ -88,13 +92,15 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
     attempts = []
     for m in plan:
         try:
-            result, info = _run(mesh, m, options, uv)
+            progress(f"unwrapping ({m})", 0, None)
+            result, info = _run(mesh, m, options, uv, progress)
         except UnwrapFailed as exc:
             attempts.append({"method": m, "outcome": str(exc)})
             continue
         if method != "auto":
             attempts.append({"method": m, "outcome": "done"})
             return result, {"method": method, "chosen": m, "reason": "asked for", "attempts": attempts, **info}, None
+        progress("checking the layout", 0, None)
         inj = injectivity(Mesh(mesh.V, mesh.F, (result,)), topo=topo)
         ok, why = valid_layout({"injectivity": inj.summary, "uv_bounds": {"inside_unit_square": inj.inside_unit_square}})
         attempts.append({"method": m, "outcome": "valid" if ok else why})

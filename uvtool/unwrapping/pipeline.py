@@ -18,6 +18,7 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 
 from ..errors import MeshDataError
 from ..mesh import UVSet
+from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, cross_normals, face_areas
 from ..connectivity import topology
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
@@ -86,7 +87,7 @@ def _split(chart: ChartMesh) -> list[ChartMesh]:
 
 
 def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOptions, uv: UVSet | None = None,
-                  fallbacks=("planar",), prefix=()) -> UnwrapResult:
+                  fallbacks=("planar",), prefix=(), progress: Progress = null_progress) -> UnwrapResult:
     """Unwrap by our chart segmentation and a per-chart ``method``.
 
     Every chart is parametrised by each of ``prefix`` (shortcuts such as
@@ -95,6 +96,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
     area) become one-face charts of their own.
     """
+    progress("growing charts", 0, None)
     Vn = normalise(V)
     topo = topology(Vn, F)  # the normalised positions' weld: what charts are grown and cut on
     area = face_areas(Vn, F)
@@ -115,6 +117,8 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     done: list[tuple[ChartMesh, np.ndarray]] = []
     used = Counter()
     splits = 0
+    faces_done = 0
+    progress("parametrising charts", 0, len(F))
     while queue:
         chart, normal = queue.pop()
         a3 = area[chart.faces]
@@ -138,6 +142,9 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                 queue.extend((p, _mean_normal(p)) for p in pieces)
                 continue
         done.append((chart, result))
+        faces_done += len(chart.F)
+        progress("parametrising charts", faces_done, len(F))
+    progress("packing", 0, None)
     packed = pack_charts(
         [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],
         resolution=options.resolution,

@@ -17,6 +17,7 @@ from ..errors import MeshDataError
 from ..geometry import face_areas
 from ..mesh import Mesh, UVSet
 from ..connectivity import Topology, topology
+from ..progress import Progress, null_progress
 from .options import UnwrapOptions
 
 if TYPE_CHECKING:
@@ -64,7 +65,8 @@ class Unwrapped:
 
 
 def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOptions(), *, uv_set: int = 0,
-           topo: Topology | None = None, measure: bool = True, input_name: str | None = None) -> Unwrapped:
+           topo: Topology | None = None, measure: bool = True, input_name: str | None = None,
+           progress: Progress = null_progress) -> Unwrapped:
     """Unwrap ``mesh`` and pack the charts into [0,1]^2.
 
     Parameters
@@ -83,6 +85,9 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
         Also compute the analyze report of the result (``analysis``).
     input_name : str, optional
         What the report names as ``input``.
+    progress : callable, optional
+        ``progress(stage, done, total)``: growing charts, parametrising charts
+        (faces done of all), packing, checking, measuring (:mod:`uvtool.progress`).
 
     Returns
     -------
@@ -105,7 +110,9 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
 
     existing = mesh.uv_sets[uv_set] if uv_set < len(mesh.uv_sets) else None
     topo = topo or topology(mesh)
-    uv, info, checked = run_method(mesh, method, options, uv=existing, topo=topo)
+    uv, info, checked = run_method(mesh, method, options, uv=existing, topo=topo, progress=progress)
+    if measure:
+        progress("measuring", 0, None)
     out = mesh.with_uv_set(uv, uv_set)
     analysis = analyze(out, uv_set, options.resolution, input_name=input_name, topo=topo, known=checked) if measure else None
     return Unwrapped(out, uv_set, info, analysis, "unwrap")
