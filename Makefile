@@ -46,6 +46,8 @@ demo: $(STAMP)
 	    --bump-height 0.03 --report out/spot_bumps.bake.json
 	$(BIN)/uvtool analyze out/spot_spherical.glb -o out/spot_spherical.report.json
 	$(BIN)/uvtool analyze out/spot_cubemap.glb -o out/spot_cubemap.report.json
+	$(BIN)/uvtool batch data tests/data -o out/batch --steps "unwrap auto; analyze --resolution 512" --jobs 2 \
+	    --quiet > out/batch.summary.json || test $$? -eq 1
 	@echo "demo: results in out/"; ls out
 
 test: $(STAMP) node-tools

@@ -168,6 +168,9 @@ def run(inputs, steps: str | list[Step], outdir: str, *, jobs: int | None = None
             kept.append(old)
         else:
             todo.append(Job(index, asset.path, asset.rel, outdir, tuple(steps), key, tuple(fail_if)))
+    # Largest files first: the longest assets start early, so the last worker does not finish
+    # alone long after the others (longest-processing-time-first scheduling).
+    todo.sort(key=lambda job: (-os.path.getsize(job.input), job.index))
     out = _ResultsFile(results_path, kept)
     total, done = len(assets), 0
     try:

@@ -10,6 +10,7 @@ smoothing groups are ignored.
 from __future__ import annotations
 
 import os
+import re
 import warnings
 
 import numpy as np
@@ -43,35 +44,7 @@ def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
     if b"\x00" in data[:4096]:
         raise MeshReadError(f"{name}: binary data, not a text OBJ file")
     text = data.decode("utf-8", errors="replace").replace("\\\n", " ")
-    v_lines, vt_lines, vn_lines = [], [], []
-    corners: list[str] = []
-    sizes: list[int] = []
-    counts: list[tuple[int, int, int]] = []  # (#v, #vt, #vn) seen before each face
-    face_mtl: list[int] = []
-    mtl_names: list[str] = []
-    mtllibs: list[str] = []
-    current = -1
-    for line in text.splitlines():
-        head, _, rest = line.strip().partition(" ")
-        if head == "v":
-            v_lines.append(rest)
-        elif head == "f":
-            toks = rest.split()
-            corners.extend(toks)
-            sizes.append(len(toks))
-            counts.append((len(v_lines), len(vt_lines), len(vn_lines)))
-            face_mtl.append(current)
-        elif head == "vt":
-            vt_lines.append(rest)
-        elif head == "vn":
-            vn_lines.append(rest)
-        elif head == "usemtl":
-            key = rest.strip()
-            if key not in mtl_names:
-                mtl_names.append(key)
-            current = mtl_names.index(key)
-        elif head == "mtllib":
-            mtllibs.append(rest.strip())
+    v_lines, vt_lines, vn_lines, corners, sizes, counts, face_mtl, mtl_names, mtllibs = _scan_lines(text)
     if not sizes:
         raise MeshReadError(f"{name}: no faces found (is this an OBJ file?)")
 
@@ -126,10 +99,51 @@ def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
     return Mesh(V, F, uv_sets, N, FN, materials, FM, name=os.path.splitext(os.path.basename(name))[0])
 
 
+def _scan_lines(text: str):
+    """Sort the lines of an OBJ file by kind, line by line (any OBJ)."""
+    v_lines, vt_lines, vn_lines = [], [], []
+    corners: list[str] = []
+    sizes: list[int] = []
+    counts: list[tuple[int, int, int]] = []  # (#v, #vt, #vn) seen before each face
+    face_mtl: list[int] = []
+    mtl_names: list[str] = []
+    mtllibs: list[str] = []
+    current = -1
+    for line in text.splitlines():
+        head, _, rest = line.strip().partition(" ")
+        if head == "v":
+            v_lines.append(rest)
+        elif head == "f":
+            toks = rest.split()
+            corners.extend(toks)
+            sizes.append(len(toks))
+            counts.append((len(v_lines), len(vt_lines), len(vn_lines)))
+            face_mtl.append(current)
+        elif head == "vt":
+            vt_lines.append(rest)
+        elif head == "vn":
+            vn_lines.append(rest)
+        elif head == "usemtl":
+            key = rest.strip()
+            if key not in mtl_names:
+                mtl_names.append(key)
+            current = mtl_names.index(key)
+        elif head == "mtllib":
+            mtllibs.append(rest.strip())
+    return v_lines, vt_lines, vn_lines, corners, sizes, counts, face_mtl, mtl_names, mtllibs
+
+
 def _floats(lines: list[str], width: int, what: str, name: str, fill: float | None = None,
             finite: bool = True) -> np.ndarray:
     """Parse the first ``width`` numbers of each line into an (r, width) array;
     with ``finite``, NaN or infinity is an error."""
+    fast = _uniform_floats(lines, width)
+    if fast is not None:
+        arr = fast
+        if finite and not np.isfinite(arr).all():
+            bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=1)))
+            raise MeshReadError(f"{name}: {bad} {what} line(s) hold NaN or infinite values")
+        return arr
     rows = [ln.split()[:width] for ln in lines]
     if fill is not None:
         rows = [r + [str(fill)] * (width - len(r)) if len(r) < width else r for r in rows]
@@ -146,6 +160,19 @@ def _floats(lines: list[str], width: int, what: str, name: str, fill: float | No
     return arr
 
 
+def _uniform_floats(lines: list[str], width: int) -> np.ndarray | None:
+    """The common case in one pass of C code: every line holds exactly ``width`` numbers.
+    None when the counts do not add up (a ``w`` or colour column, a short line) or a
+    token is not a number; the caller then reads line by line."""
+    tokens = " ".join(lines).split()
+    if len(tokens) != width * len(lines):
+        return None
+    try:
+        return np.array(tokens, dtype=np.float64).reshape(len(lines), width)
+    except ValueError:
+        return None
+
+
 def _all_float(tokens: list[str]) -> bool:
     try:
         [float(t) for t in tokens]
@@ -156,6 +183,9 @@ def _all_float(tokens: list[str]) -> bool:
 
 def _corner_indices(corners: list[str], name: str) -> np.ndarray:
     """(c, 3) int64 raw OBJ indices (v, vt, vn) of each corner token; 0 = absent."""
+    fast = _uniform_corners(corners)
+    if fast is not None:
+        return fast
     out = np.zeros((len(corners), 3), dtype=np.int64)
     try:
         if not any("/" in c for c in corners):
@@ -168,6 +198,36 @@ def _corner_indices(corners: list[str], name: str) -> np.ndarray:
     except ValueError:
         bad = next(c for c in corners if not all(t.lstrip("-").isdigit() for t in c.split("/") if t))
         raise MeshReadError(f"{name}: cannot read face corner '{bad}'") from None
+    return out
+
+
+def _uniform_corners(corners: list[str]) -> np.ndarray | None:
+    """(c, 3) raw indices when every corner has one form (``v``, ``v/vt``, ``v//vn`` or
+    ``v/vt/vn``), parsed in one pass of C code; None otherwise (the caller reads token by token).
+
+    With ``s`` slashes over ``n`` corners, ``s == 2n`` means every corner has two;
+    ``s == n`` means one each unless some corner has two (then another has none).
+    """
+    text = " ".join(corners)
+    n = len(corners)
+    slashes = text.count("/")
+    if slashes == 0:
+        parts = 1
+    elif slashes == 2 * n:
+        parts, text = 3, text.replace("//", "/0/")  # 0 marks an absent index (OBJ indices are never 0)
+    elif slashes == n and re.search(r"/\S*/", text) is None:
+        parts = 2
+    else:
+        return None
+    tokens = text.replace("/", " ").split() if parts > 1 else text.split()
+    if len(tokens) != parts * n:
+        return None
+    try:
+        vals = np.array(tokens, dtype=np.int64).reshape(n, parts)
+    except ValueError:
+        return None
+    out = np.zeros((n, 3), dtype=np.int64)
+    out[:, :parts] = vals
     return out
 
 
