@@ -70,22 +70,31 @@ def main() -> None:
         raise SystemExit(f"needs the corpus at {CORPUS}")
     work = Path(tempfile.mkdtemp(prefix="uvtool-bench-batch-"))
     inputs = [str(CORPUS)]
+    tiny = [str(CORPUS / "zero_area_face.obj")]  # one face: what a batch costs before any real work
     out = {"benchmark": "batch", "steps": args.steps, "cpus": os.cpu_count()}
+    f1, _ = batch_seconds(tiny, args.steps, str(work / "t1"), 1)
+    f2, _ = batch_seconds(tiny, args.steps, str(work / "t2"), 2)
     s1, sum1 = batch_seconds(inputs, args.steps, str(work / "j1"), 1)
     s2, sum2 = batch_seconds(inputs, args.steps, str(work / "j2"), 2)
     n = sum1["assets"]
     out["corpus"] = {"assets": n, "status_jobs1": sum1["status"], "seconds_jobs1": round(s1, 2),
                      "seconds_jobs2": round(s2, 2), "assets_per_minute_jobs1": round(n / s1 * 60, 1),
                      "assets_per_minute_jobs2": round(n / s2 * 60, 1), "speedup_jobs2": round(s1 / s2, 2),
-                     "goal_speedup": 1.7}
+                     "start_up_seconds_jobs1": round(f1, 2), "start_up_seconds_jobs2": round(f2, 2),
+                     "speedup_jobs2_after_start_up": round((s1 - f1) / (s2 - f2), 2), "goal_speedup": 1.7}
     s_lib = in_process_seconds(inputs, args.steps, str(work / "lib"))
     out["overhead"] = {"in_process_seconds": round(s_lib, 2), "batch_jobs1_seconds": round(s1, 2),
-                       "per_asset_ms": round((s1 - s_lib) / n * 1000, 1), "goal_ms": 50,
-                       "note": "batch time includes its process start-up and the worker's import of uvtool"}
+                       "batch_start_up_seconds": round(f1, 2),
+                       "per_asset_ms": round((s1 - f1 - s_lib) / n * 1000, 1),
+                       "per_asset_ms_with_start_up": round((s1 - s_lib) / n * 1000, 1), "goal_ms": 50,
+                       "note": "start-up: a batch of one one-face asset (process start, worker import, numba "
+                               "cache loads); the in-process run is timed after a warm-up asset"}
     if not args.skip_dask:
+        fd, _ = batch_seconds(tiny, args.steps, str(work / "td"), 2, "dask")
         sd, _ = batch_seconds(inputs, args.steps, str(work / "dask"), 2, "dask")
         out["dask"] = {"process_jobs2_seconds": round(s2, 2), "dask_jobs2_seconds": round(sd, 2),
-                       "dask_over_process": round(sd / s2, 3), "goal": 1.15}
+                       "dask_over_process": round(sd / s2, 3), "dask_start_up_seconds": round(fd, 2),
+                       "dask_over_process_after_start_up": round((sd - fd) / (s2 - f2), 3), "goal": 1.15}
     small = work / "small"
     small.mkdir()
     for k in range(args.info_count):

@@ -47,9 +47,9 @@ def guarded_job(job: Job, timeout: float | None, max_memory: int | None, target=
                 os._exit(70)
 
     try:
-        if timeout is not None:
-            status.write("Timeout armed\n")  # replaced by faulthandler's "Timeout (h:mm:ss)!" when it fires
-            status.flush()
+        status.write(f"started {time.time()}\n")
+        status.flush()
+        if timeout is not None:  # faulthandler appends "Timeout (h:mm:ss)!" and a traceback when it fires
             faulthandler.dump_traceback_later(timeout, exit=True, file=status)
         if max_memory is not None:
             threading.Thread(target=watch_memory, daemon=True).start()
@@ -70,7 +70,11 @@ def _dead_record(job: Job, seconds: float, timeout: float | None, max_memory: in
     except OSError:
         lines = []
     fired = [ln for ln in lines if ln.startswith(("Timeout (", "memory "))]
-    if fired and fired[-1].startswith("Timeout ("):
+    started = [float(ln.split()[1]) for ln in lines if ln.startswith("started ")]
+    if started:
+        seconds = time.time() - started[-1]
+    overdue = timeout is not None and started and seconds >= timeout  # the watchdog's own line may be lost
+    if (fired and fired[-1].startswith("Timeout (")) or (not fired and overdue):
         return failure_record(job, "timeout", f"took longer than --timeout {timeout:g} s", seconds)
     if fired:
         rss = int(fired[-1].split()[1])
