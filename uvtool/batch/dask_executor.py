@@ -8,9 +8,10 @@ the GIL) ends the worker process at the time limit, and a thread watching the
 resident memory ends it past ``max_memory``; each first writes why into a
 status file beside the scratch folder. The nanny restarts the worker; the
 client reads the status file to tell a time-out or a memory overrun from a
-crash. With ``allowed-failures`` 0 a dead worker fails the task at once
-(on an external cluster, set ``distributed.scheduler.allowed-failures: 0``
-in its configuration, or crashed assets are retried first).
+crash. With ``allowed-failures`` 0 a dead worker fails the task at once, and with
+``worker-saturation`` 1.0 a worker holds only the task it runs, so no other
+asset dies with it (on an external cluster, set both in the scheduler's
+configuration, or crashed assets are retried first).
 """
 
 from __future__ import annotations
@@ -100,8 +101,10 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
     import dask
     from distributed import Client, LocalCluster, as_completed
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.worker.daemon": False,
-                          "distributed.admin.tick.limit": "1h"}):
+    # One task per worker thread at a time (worker-saturation 1.0): when a worker dies, only the asset
+    # it was running is involved; with allowed-failures 0 that asset fails at once and no other does.
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h"}):
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
