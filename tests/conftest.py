@@ -57,7 +57,7 @@ def run_cli(*args, input=None):
     for flag in ("--report", "-o", "--output") if argv[0] == "analyze" else ("--report",):
         if flag in argv:
             path = argv[argv.index(flag) + 1]
-            if path != "-" and os.path.exists(path):
+            if path != "-" and os.path.isfile(path):
                 texts.append((path, Path(path).read_text()))
     for where, text in texts:
         errors = sorted(validator.iter_errors(json.loads(text)), key=str)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import click
 
 from ..errors import EXIT_USAGE, UVToolError
+from ..files import guarding_inputs
 
 __all__ = ["STEP_COMMANDS", "Step", "BatchUsageError", "parse_steps", "load_recipe", "run_step"]
 
@@ -197,7 +198,7 @@ def run_step(step: Step, mesh: str, folder: str) -> tuple[str | None, str | None
     out = io.StringIO()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()), guarding_inputs():
             cmd.main(args=argv, prog_name=f"uvtool {step.name}", standalone_mode=False)
     if STEP_COMMANDS[step.name]["report"] == "stdout":
         from ..io import atomic_write

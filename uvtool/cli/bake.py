@@ -7,7 +7,7 @@ import os
 import click
 
 from ..errors import UVToolError
-from ..io import atomic_write, read_mesh, write_mesh
+from ..io import atomic_write
 from ..io.images import MAX_PIXELS
 from ..mesh import MIPMAP_FILTERS
 from ..texture import bake
@@ -70,8 +70,9 @@ def _filter(ctx, param, value):
 @click.option("--max-image-pixels", type=click.IntRange(1), default=MAX_PIXELS, show_default=True,
               help="Refuse larger source images (decompression bombs).")
 @input_format
+@opt.output_format
 def command(mesh, output, src, space, bump_height, resolution, samples, gutter, wrap, filters, mipmaps, transform, frequency,
-            seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, in_format):
+            seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, in_format, out_format):
     """Bake a texture onto MESH's UVs and write a glTF with it.
 
     \b
@@ -101,6 +102,7 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
     """
     if src.image_path is None and src.name != "transfer" and from_mesh:
         raise click.UsageError("--from goes with --source transfer, image:PATH or normal:image:PATH")
+    opt.check_streams(output, report)
     min_filter, mag_filter = filters
     if mipmaps == "ktx2" and min_filter not in MIPMAP_FILTERS:
         raise click.UsageError("--mipmaps ktx2 stores a mip chain: use a mipmap --filter")
@@ -108,15 +110,16 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
                   gutter=gutter, wrap=wrap, min_filter=min_filter, mag_filter=mag_filter, mipmaps=mipmaps,
                   transform=parse_transform(transform) if transform else None,
                   params={"frequency": frequency, "seed": seed, "octaves": octaves, "bump_height": bump_height},
-                  source_mesh=read_mesh(from_mesh) if from_mesh else None, from_uv=from_uv,
+                  source_mesh=opt.read_input(from_mesh, None) if from_mesh else None, from_uv=from_uv,
                   max_image_pixels=max_image_pixels, space=space, input_name=mesh)
     if output.lower().endswith(".png"):
         atomic_write(output, encode_png(result.texture.image))
         written = output
     else:
-        written = write_mesh(result.mesh, output)[-1]
+        written = opt.write_output(result.mesh, output, out_format)[-1]
     if mip_dir:
         os.makedirs(mip_dir, exist_ok=True)
         for k, level in enumerate(result.texture.mips):
             atomic_write(os.path.join(mip_dir, f"level{k:02d}.png"), encode_png(level))
-    emit_json(opt.with_output(result.report, written), report or "-")
+    if report is not None or output != "-":
+        emit_json(opt.with_output(result.report, written), report or "-")

@@ -13,6 +13,7 @@ import click
 
 from .._version import __version__
 from ..errors import EXIT_ERROR, UVToolError
+from ..files import guarding_inputs
 
 EPILOG = """\b
 Exit codes: 0 ok, 1 error (bad input, failed operation), 2 bad usage,
@@ -61,7 +62,8 @@ class UVToolGroup(click.Group):
             warnings.simplefilter("default")
             warnings.showwarning = _show_warning
             try:
-                return super().invoke(ctx)
+                with guarding_inputs():
+                    return super().invoke(ctx)
             except UVToolError as exc:
                 if debug:
                     traceback.print_exc()
@@ -69,6 +71,9 @@ class UVToolGroup(click.Group):
                 ctx.exit(exc.exit_code)
             except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
                 raise
+            except BrokenPipeError:  # `uvtool ... | head`: the reader left; end quietly, as cat does
+                _silence_stdout()
+                ctx.exit(141)
             except KeyboardInterrupt:
                 click.echo("Error: interrupted", err=True)
                 ctx.exit(130)
@@ -80,6 +85,18 @@ class UVToolGroup(click.Group):
                     err=True,
                 )
                 ctx.exit(EXIT_ERROR)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's final flush does not fail again."""
+    import os
+    import sys
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 
 import click
 
@@ -25,9 +26,18 @@ MIN_FILTER = {
 }
 MAG_FILTER = {"nearest": NEAREST, "linear": LINEAR}
 
-input_format = click.option(
-    "--format", "-f", "in_format", type=click.Choice(READ_FORMATS), help="Input format (required when reading stdin '-')."
-)
+def _allow_dirs(ctx, param, value):
+    ctx.meta["uvtool.allow_dirs"] = tuple(value)
+
+
+def input_format(f):
+    """``--format`` (of the input) and ``--allow-dir`` (where the files it references may lie)."""
+    f = click.option("--allow-dir", "allow_dirs", multiple=True, type=click.Path(file_okay=False, exists=True),
+                     callback=_allow_dirs, expose_value=False, is_eager=True, metavar="DIR",
+                     help="Also let the input reference files (buffers, images, MTL, textures) in DIR "
+                          "(repeatable); by default only its own folder.")(f)
+    return click.option("--format", "-f", "in_format", type=click.Choice(READ_FORMATS),
+                        help="Input format (required when reading stdin '-').")(f)
 output_format = click.option(
     "--to", "out_format", type=click.Choice(WRITE_FORMATS), help="Output format (required when writing stdout '-')."
 )
@@ -57,14 +67,27 @@ def read_input(path: str, in_format: str | None) -> Mesh:
     """``read_mesh`` with the CLI's flag named where a format is missing."""
     if path == "-" and in_format is None:
         raise click.UsageError(f"reading standard input needs --format ({', '.join(READ_FORMATS)})")
-    return read_mesh(path, format=in_format)
+    ctx = click.get_current_context(silent=True)
+    allow = ctx.meta.get("uvtool.allow_dirs", ()) if ctx is not None else ()
+    return read_mesh(path, format=in_format, allow_dirs=allow)
 
 
 def write_output(mesh: Mesh, path: str, out_format: str | None) -> list[str]:
-    """``write_mesh`` with the CLI's flag named where a format is missing."""
-    if path == "-" and out_format is None:
-        raise click.UsageError(f"writing standard output needs --to ({', '.join(WRITE_FORMATS)})")
+    """``write_mesh`` with the CLI's flag named where a format is missing; binary data
+    never goes to a terminal."""
+    if path == "-":
+        if out_format is None:
+            raise click.UsageError(f"writing standard output needs --to ({', '.join(WRITE_FORMATS)})")
+        if out_format != "obj" and sys.stdout.isatty():
+            raise click.UsageError(f"refusing to write binary {out_format.upper()} to a terminal: redirect "
+                                   "standard output to a file or a pipe")
     return write_mesh(mesh, path, format=out_format)
+
+
+def check_streams(output: str | None, report: str | None) -> None:
+    """Two streams never share standard output."""
+    if output == "-" and report == "-":
+        raise click.UsageError("-o - and --report - would both write to standard output: send one to a file")
 
 
 def say(message: str, quiet: bool = False) -> None:

@@ -83,6 +83,7 @@ def command(method, mesh, output, report, axis, up, center, eye, target, fov, as
         "cubemap": {"center": center, "layout": layout, "inset": padding / resolution},
         "box": {},
     }[method]
+    opt.check_streams(output, report)
     m = apply_sampler_options(opt.read_input(mesh, in_format), wrap, min_filter, mag_filter, texture)
     result = project(m, method, uv_set=uv_set, fit=fit, transform=parse_transform(transform) if transform else None,
                      as_extension=as_extension, split=not no_split, input_name=mesh, **params)

@@ -88,6 +88,7 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
       uvtool unwrap lscm face.obj -o face.glb --resolution 2048 --padding 4 --mip-safe 3
       uvtool unwrap xatlas spot.obj -o spot.glb --max-chart-area 0.1 --brute-force --timeout 60
     """
+    opt.check_streams(output, report)
     m = apply_sampler_options(opt.read_input(mesh, in_format), wrap, min_filter, mag_filter, texture)
     chart = ChartOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(ChartOptions))})
     pack = PackOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(PackOptions))
@@ -120,6 +121,7 @@ def pack_command(mesh, output, report, uv_set, resolution, padding, rotate, mip_
       uvtool pack pizza.obj -o pizza_packed.glb --resolution 2048 --padding 4
       uvtool pack scan.glb -o scan.glb --mip-safe 4
     """
+    opt.check_streams(output, report)
     result = repack(opt.read_input(mesh, in_format), uv_set,
                     UnwrapOptions(resolution=resolution, padding=padding, rotate=rotate, mip_safe=mip_safe))
     written = opt.write_output(result.mesh, output, out_format)

@@ -7,6 +7,7 @@ the target and renamed into place, and no output may overwrite an input.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
 import json
@@ -22,7 +23,7 @@ import numpy as np
 from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
 from ..mesh import Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
-from .files import atomic_write, read_bytes
+from ..files import atomic_write, read_bytes, was_read
 from .gltf_read import GLB_MAGIC, parse_gltf
 from .gltf_write import build_gltf, pack_glb
 from .obj import format_obj, parse_obj
@@ -59,7 +60,7 @@ def _sniff(data: bytes) -> str | None:
     return None
 
 
-def read_mesh(path: str, format: str | None = None, data: bytes | None = None) -> Mesh:
+def read_mesh(path: str, format: str | None = None, data: bytes | None = None, allow_dirs=()) -> Mesh:
     """Read a mesh file.
 
     Parameters
@@ -70,6 +71,10 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None) -
         One of :data:`READ_FORMATS`; default from the extension.
     data : bytes, optional
         The file's contents, if already in memory (``path`` names it in messages).
+    allow_dirs : iterable of str
+        Folders besides the mesh's own that the files it references (glTF
+        buffers and images, OBJ ``mtllib`` and ``map_Kd``) may lie in; a
+        reference outside all of them is an error.
 
     Returns
     -------
@@ -105,9 +110,9 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None) -
     base_dir = None if stdin else os.path.dirname(os.path.abspath(path))
     try:
         if fmt == "obj":
-            mesh = parse_obj(data, name, base_dir)
+            mesh = parse_obj(data, name, base_dir, allow_dirs)
         elif fmt in ("gltf", "glb"):
-            mesh = parse_gltf(data, name, base_dir)
+            mesh = parse_gltf(data, name, base_dir, allow_dirs)
         else:
             mesh = _read_with_trimesh(data, fmt, name)
     except MeshDataError as exc:
@@ -226,14 +231,19 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
         sys.stdout.buffer.flush()
         return ["-"]
     guard = _protected(mesh, protect)
-    for out in outputs:
-        if os.path.realpath(out.path) in guard:
-            raise MeshWriteError(f"refusing to overwrite input file {out.path}")
+    for out in outputs:  # every file checked before any is written
+        if os.path.realpath(out.path) in guard or was_read(out.path):
+            raise MeshWriteError(f"{out.path}: refusing to overwrite a file this command reads")
+    done = []
     try:
         for out in outputs:  # the main file last, so it never points at missing companions
             atomic_write(out.path, out.data)
-    except OSError as exc:
-        raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
+            done.append(out.path)
+    except BaseException:
+        for p in done:  # no companion (.bin, textures, .mtl) is left behind without its main file
+            with contextlib.suppress(OSError):
+                os.unlink(p)
+        raise
     return [o.path for o in outputs]
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
 from ..mesh import REPEAT, Material, Mesh, Sampler, TextureTransform, UVSet
+from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
 from .images import image_from_bytes
 
 __all__ = ["parse_gltf", "GLB_MAGIC"]
@@ -31,7 +32,7 @@ _COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 51
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 
 
-def parse_gltf(data: bytes, name: str, base_dir: str | None) -> Mesh:
+def parse_gltf(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Mesh:
     """Parse glTF or GLB bytes into a Mesh.
 
     Parameters
@@ -42,13 +43,17 @@ def parse_gltf(data: bytes, name: str, base_dir: str | None) -> Mesh:
     base_dir : str or None
         Folder for relative buffer and image URIs; None (stdin) allows only
         GLB-embedded and data-URI resources.
+    allow_dirs : iterable of str
+        Further folders URIs may resolve into (see :func:`uvtool.files.resolve_reference`).
     """
     try:
         doc, glb_bin = _split_container(data, name)
-        return _Reader(doc, glb_bin, name, base_dir).mesh()
+        return _Reader(doc, glb_bin, name, base_dir, allow_dirs).mesh()
     except MeshReadError:
         raise
-    except (KeyError, IndexError, TypeError, ValueError, struct.error) as exc:
+    except RecursionError:
+        raise MeshReadError(f"{name}: malformed glTF (nested too deeply)") from None
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError, struct.error) as exc:
         raise MeshReadError(f"{name}: malformed glTF ({type(exc).__name__}: {exc})") from None
 
 
@@ -92,8 +97,9 @@ def _json(raw: bytes, name: str) -> dict:
 
 
 class _Reader:
-    def __init__(self, doc: dict, glb_bin: bytes | None, name: str, base_dir: str | None):
+    def __init__(self, doc: dict, glb_bin: bytes | None, name: str, base_dir: str | None, allow_dirs=()):
         self.doc, self.glb_bin, self.name, self.base_dir = doc, glb_bin, name, base_dir
+        self.allow_dirs = tuple(allow_dirs)
         self._buffers: dict[int, bytes] = {}
         self._materials: dict[int | None, int] = {}
         self.materials: list[Material] = []
@@ -102,19 +108,19 @@ class _Reader:
     def _uri_bytes(self, uri: str, what: str) -> bytes:
         if uri.startswith("data:"):
             head, _, payload = uri.partition(",")
+            if len(payload) * 3 // 4 > MAX_FILE_BYTES:
+                raise MeshReadError(f"{self.name}: a data: URI of {len(payload)} characters is over the size limit")
             return base64.b64decode(payload) if head.endswith(";base64") else urllib.parse.unquote_to_bytes(payload)
         if self.base_dir is None:
             raise MeshReadError(f"{self.name}: {what} '{uri}' is an external file, which stdin input cannot resolve")
-        path = os.path.join(self.base_dir, urllib.parse.unquote(uri))
-        try:
-            with open(path, "rb") as fh:
-                return fh.read()
-        except OSError as exc:
-            raise MeshReadError(f"{self.name}: cannot read {what} {path} ({exc.strerror})") from None
+        return read_bytes(self._path(uri, what), what)
+
+    def _path(self, uri: str, what: str) -> str:
+        return resolve_reference(self.base_dir, urllib.parse.unquote(uri), what, self.name, self.allow_dirs)
 
     def buffer(self, i: int) -> bytes:
         if i not in self._buffers:
-            b = self.doc["buffers"][i]
+            b = self.doc["buffers"][_index(i, "buffer")]
             if "uri" in b:
                 data = self._uri_bytes(b["uri"], "buffer")
             elif i == 0 and self.glb_bin is not None:
@@ -127,7 +133,7 @@ class _Reader:
         return self._buffers[i]
 
     def view_bytes(self, i: int) -> tuple[bytes, int, int | None]:
-        bv = self.doc["bufferViews"][i]
+        bv = self.doc["bufferViews"][_index(i, "bufferView")]
         off = bv.get("byteOffset", 0)
         data = self.buffer(bv["buffer"])
         if off + bv["byteLength"] > len(data):
@@ -136,13 +142,18 @@ class _Reader:
 
     def accessor(self, i: int) -> np.ndarray:
         """(count, width) float64 (or int64 for integer SCALAR) values of accessor ``i``."""
-        acc = self.doc["accessors"][i]
+        acc = self.doc["accessors"][_index(i, "accessor")]
         dtype = np.dtype(_COMPONENT[acc["componentType"]]).newbyteorder("<")
-        width, count = _WIDTH[acc["type"]], acc["count"]
+        width, count = _WIDTH[acc["type"]], _count(acc["count"], "accessor count")
+        item = dtype.itemsize * width
+        if count * item > MAX_FILE_BYTES:
+            raise MeshReadError(f"{self.name}: accessor {i} declares {count} elements, more than any file can hold")
         if "bufferView" in acc:
-            data, off, stride = self.view_bytes(acc["bufferView"])
-            off += acc.get("byteOffset", 0)
-            item = dtype.itemsize * width
+            data, off, stride = self.view_bytes(_index(acc["bufferView"], "bufferView"))
+            off += _count(acc.get("byteOffset", 0), "byteOffset")
+            if stride is not None and (_count(stride, "byteStride") < item or stride % dtype.itemsize):
+                raise MeshReadError(f"{self.name}: accessor {i}: byteStride {stride} does not fit its "
+                                    f"{item}-byte elements")
             stride = stride or item
             need = off + stride * (count - 1) + item if count else off
             if need > len(data):
@@ -153,12 +164,16 @@ class _Reader:
             out = np.zeros((count, width), dtype=dtype)
         if "sparse" in acc:
             sp_ = acc["sparse"]
-            n = sp_["count"]
+            n = _count(sp_["count"], "sparse count")
+            if n > count:
+                raise MeshReadError(f"{self.name}: accessor {i} has more sparse values than elements")
             idt = np.dtype(_COMPONENT[sp_["indices"]["componentType"]]).newbyteorder("<")
             d, o, _ = self.view_bytes(sp_["indices"]["bufferView"])
             idx = np.frombuffer(d, idt, n, o + sp_["indices"].get("byteOffset", 0)).astype(np.int64)
             d, o, _ = self.view_bytes(sp_["values"]["bufferView"])
             vals = np.frombuffer(d, dtype, n * width, o + sp_["values"].get("byteOffset", 0)).reshape(n, width)
+            if n and (idx.min() < 0 or idx.max() >= count):
+                raise MeshReadError(f"{self.name}: accessor {i}: sparse indices fall outside its {count} elements")
             out[idx] = vals
         if acc.get("normalized") and dtype.kind in "iu":
             scale = float(np.iinfo(dtype).max)
@@ -177,13 +192,13 @@ class _Reader:
     def _material(self, index: int | None) -> Material:
         if index is None:
             return Material(name="default", metallic=1.0)
-        m = self.doc["materials"][index]
+        m = self.doc["materials"][_index(index, "material")]
         pbr = m.get("pbrMetallicRoughness", {})
         base = tuple(float(x) for x in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0)))
         texture, texcoord, sampler, transform = None, 0, Sampler(), None
         info = pbr.get("baseColorTexture")
         if info is not None:
-            tex = self.doc["textures"][info["index"]]
+            tex = self.doc["textures"][_index(info["index"], "texture")]
             texcoord = info.get("texCoord", 0)
             if "sampler" in tex:
                 s = self.doc["samplers"][tex["sampler"]]
@@ -200,8 +215,8 @@ class _Reader:
                 texcoord = tt.get("texCoord", texcoord)
         normal, normal_scale = None, 1.0
         ninfo = m.get("normalTexture")
-        if ninfo is not None and "source" in self.doc["textures"][ninfo["index"]]:
-            normal = self.image(self.doc["textures"][ninfo["index"]]["source"])
+        if ninfo is not None and "source" in self.doc["textures"][_index(ninfo["index"], "texture")]:
+            normal = self.image(self.doc["textures"][_index(ninfo["index"], "texture")]["source"])
             normal_scale = float(ninfo.get("scale", 1.0))
         return Material(
             name=m.get("name") or f"material{index}",
@@ -217,7 +232,7 @@ class _Reader:
         )
 
     def image(self, i: int):
-        im = self.doc["images"][i]
+        im = self.doc["images"][_index(i, "image")]
         label = im.get("name") or os.path.basename(urllib.parse.unquote(im.get("uri", ""))) or f"image{i}"
         if label.startswith("data:"):
             label = f"image{i}"
@@ -228,7 +243,7 @@ class _Reader:
         else:
             data = self._uri_bytes(im["uri"], "image")
             if not im["uri"].startswith("data:") and self.base_dir is not None:
-                source = os.path.abspath(os.path.join(self.base_dir, urllib.parse.unquote(im["uri"])))
+                source = self._path(im["uri"], "image")
         return image_from_bytes(data, name=label, source=source)
 
     # -- scene -------------------------------------------------------------------
@@ -237,27 +252,32 @@ class _Reader:
         doc = self.doc
         nodes = doc.get("nodes", [])
         if doc.get("scenes"):
-            roots = doc["scenes"][doc.get("scene", 0)].get("nodes", [])
+            roots = doc["scenes"][_index(doc.get("scene", 0), "scene")].get("nodes", [])
         else:
             children = {c for n in nodes for c in n.get("children", [])}
             roots = [i for i in range(len(nodes)) if i not in children]
-        stack = [(r, np.eye(4), 0) for r in roots]
+        stack = [(r, np.eye(4)) for r in reversed(roots)]
+        seen: set[int] = set()
         while stack:
-            i, parent, depth = stack.pop()
-            if depth > len(nodes):
-                raise MeshReadError(f"{self.name}: node hierarchy has a cycle")
+            i, parent = stack.pop()
+            if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(nodes):
+                raise MeshReadError(f"{self.name}: node index {i!r} does not exist ({len(nodes)} nodes)")
+            if i in seen:  # glTF 2.0 3.5.3: nodes form strict trees (this also ends cycles and instance bombs)
+                raise MeshReadError(f"{self.name}: node {i} is reached twice (a cycle or a second parent); "
+                                    "glTF node hierarchies must be trees")
+            seen.add(i)
             node = nodes[i]
             world = parent @ _local_matrix(node)
             if "mesh" in node:
                 yield node["mesh"], world
-            stack.extend((c, world, depth + 1) for c in reversed(node.get("children", [])))
+            stack.extend((c, world) for c in reversed(node.get("children", [])))
 
     def mesh(self) -> Mesh:
         Vs, Fs, Ns, FMs, UVs = [], [], [], [], []
         n_sets = 0
         offset = skipped = 0
         for mesh_index, world in self.instances():
-            for prim in self.doc["meshes"][mesh_index]["primitives"]:
+            for prim in self.doc["meshes"][_index(mesh_index, "mesh")]["primitives"]:
                 mode = prim.get("mode", 4)
                 if mode not in (4, 5, 6):
                     skipped += 1
@@ -316,6 +336,19 @@ class _Reader:
             N, FN = np.vstack(Ns), F
         FM = np.concatenate(FMs) if len(self.materials) > 1 else None
         return Mesh(V, F, tuple(uv_sets), N, FN, tuple(self.materials), FM, name=os.path.splitext(os.path.basename(self.name))[0])
+
+
+def _index(i, what: str) -> int:
+    """A glTF index: a non-negative integer (Python's negative indexing must never apply)."""
+    if not isinstance(i, int) or isinstance(i, bool) or i < 0:
+        raise ValueError(f"{what} index {i!r} is not a non-negative integer")
+    return i
+
+
+def _count(n, what: str) -> int:
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise ValueError(f"{what} {n!r} is not a non-negative integer")
+    return n
 
 
 def _local_matrix(node: dict) -> np.ndarray:

@@ -8,7 +8,7 @@ import os
 
 from ..errors import MeshReadError
 from ..mesh import Image
-from .files import read_bytes
+from ..files import read_bytes
 
 __all__ = ["sniff_mime", "image_from_bytes", "read_image", "strip_colour_profile"]
 

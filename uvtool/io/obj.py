@@ -17,12 +17,13 @@ import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
 from ..mesh import Material, Mesh, UVSet
+from ..files import read_bytes, resolve_reference
 from .images import read_image
 
 __all__ = ["parse_obj", "format_obj"]
 
 
-def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
+def parse_obj(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Mesh:
     """Parse OBJ bytes.
 
     Parameters
@@ -85,7 +86,7 @@ def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
 
     materials, FM = (), None
     if mtl_names:
-        lib = _read_mtllibs(mtllibs, base_dir, name)
+        lib = _read_mtllibs(mtllibs, base_dir, name, allow_dirs)
         fm_poly = np.asarray(face_mtl, dtype=np.int64)
         if (fm_poly < 0).any():  # faces before the first usemtl
             mtl_names = mtl_names + ["default"]
@@ -93,7 +94,7 @@ def parse_obj(data: bytes, name: str, base_dir: str | None) -> Mesh:
         materials = tuple(lib.get(n, Material(name=n)) for n in mtl_names)
         FM = fm_poly[poly_of_tri]
     elif mtllibs:
-        lib = _read_mtllibs(mtllibs, base_dir, name)
+        lib = _read_mtllibs(mtllibs, base_dir, name, allow_dirs)
         if lib:
             materials = (next(iter(lib.values())),)
     return Mesh(V, F, uv_sets, N, FN, materials, FM, name=os.path.splitext(os.path.basename(name))[0])
@@ -256,19 +257,20 @@ def _fan(sizes: np.ndarray) -> np.ndarray:
     return np.stack([base, base + local, base + local + 1], axis=1)
 
 
-def _read_mtllibs(libs: list[str], base_dir: str | None, name: str) -> dict[str, Material]:
-    """Materials of every ``mtllib`` that can be read; problems become warnings."""
+def _read_mtllibs(libs: list[str], base_dir: str | None, name: str, allow_dirs=()) -> dict[str, Material]:
+    """Materials of every ``mtllib`` that can be read; a missing library is a warning, one
+    outside the asset's folder an error (:func:`uvtool.files.resolve_reference`)."""
     out: dict[str, Material] = {}
     if base_dir is None:
         warnings.warn(f"{name}: materials are not read from standard input", UVToolWarning, stacklevel=3)
         return out
     for lib in libs:
-        path = os.path.join(base_dir, lib)
-        try:
-            with open(path, "r", encoding="utf-8", errors="replace") as fh:
-                out.update(_parse_mtl(fh.read(), os.path.dirname(path), path))
-        except OSError:
+        path = resolve_reference(base_dir, lib, "material library", name, allow_dirs)
+        if not os.path.exists(path):
             warnings.warn(f"{name}: material library {lib} not found; materials skipped", UVToolWarning, stacklevel=3)
+            continue
+        text = read_bytes(path, "material library").decode("utf-8", errors="replace")
+        out.update(_parse_mtl(text, os.path.dirname(path), path, allow_dirs))
     return out
 
 
@@ -276,7 +278,7 @@ _MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-c
                 "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-texres": 1, "-type": 1}
 
 
-def _parse_mtl(text: str, base_dir: str, where: str) -> dict[str, Material]:
+def _parse_mtl(text: str, base_dir: str, where: str, allow_dirs=()) -> dict[str, Material]:
     mats: dict[str, dict] = {}
     cur = None
     for line in text.splitlines():
@@ -303,7 +305,7 @@ def _parse_mtl(text: str, base_dir: str, where: str) -> dict[str, Material]:
     for key, m in mats.items():
         texture = None
         if m["map"]:
-            path = os.path.join(base_dir, m["map"].replace("\\", "/"))
+            path = resolve_reference(base_dir, m["map"].replace("\\", "/"), "texture", where, allow_dirs)
             try:
                 texture = read_image(path)
             except MeshReadError as exc:
