@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 NODE_TOOLS := tests/js/node_modules/.package-lock.json
 
-.PHONY: demo test test-fast install node-tools bench clean
+.PHONY: demo test test-fast fuzz install node-tools bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -56,6 +56,10 @@ test: $(STAMP) node-tools
 # Everything but the tests marked slow: under a minute, for the edit-test loop.
 test-fast: $(STAMP) node-tools
 	$(BIN)/python -m pytest -q -m "not slow"
+
+# The reader fuzzer with 5,000 mutated files per format (the test suite runs 60 per format).
+fuzz: $(STAMP)
+	UVTOOL_FUZZ_CASES=5000 $(BIN)/python -m pytest -q tests/test_fuzz.py -p no:cacheprovider
 
 bench: $(STAMP)
 	@for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

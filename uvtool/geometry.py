@@ -15,6 +15,10 @@ ZERO_UV_AREA
     A face with positive 3D area is collapsed in UV when its UV area is at
     most ``ZERO_UV_AREA * diag_uv**2`` (``diag_uv``: the bounding-box diagonal
     of the finite UVs its UV set uses).
+UV_LIMIT
+    A texture coordinate is usable when it is finite and within
+    ``[-UV_LIMIT, UV_LIMIT]``: beyond, texel arithmetic and UV areas overflow,
+    so such UVs count with NaN and infinity.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ import numpy as np
 __all__ = [
     "DEGENERATE_AREA",
     "ZERO_UV_AREA",
+    "UV_LIMIT",
+    "usable_uvs",
     "cross_normals",
     "face_normals",
     "double_areas",
@@ -36,6 +42,13 @@ __all__ = [
 
 DEGENERATE_AREA = 1e-12
 ZERO_UV_AREA = 1e-12
+UV_LIMIT = 1e12
+
+
+def usable_uvs(UV: np.ndarray) -> np.ndarray:
+    """(k,) bool: rows of ``UV`` (k, 2) that are finite and within ``UV_LIMIT``."""
+    with np.errstate(invalid="ignore"):
+        return (np.abs(UV) <= UV_LIMIT).all(axis=1)
 
 
 def cross_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -118,15 +131,15 @@ def used_uv_bounds(UV: np.ndarray, FUV: np.ndarray) -> tuple[np.ndarray, np.ndar
     Returns
     -------
     lo, hi : (2,) float64
-        Bounds of the used *finite* UVs (zeros when there are none).
+        Bounds of the used usable UVs (:func:`usable_uvs`; zeros when there are none).
     inside_unit_square : bool
-        True when there is at least one used UV and every used UV is finite
-        and in ``[0, 1]^2``. A NaN or infinite UV is never inside.
+        True when there is at least one used UV and every used UV is usable
+        and in ``[0, 1]^2``. A NaN, infinite or out-of-range UV is never inside.
     """
     used = np.zeros(len(UV), dtype=bool)
     used[FUV.ravel()] = True
     values = UV[used]
-    finite = np.isfinite(values).all(axis=1)
+    finite = usable_uvs(values)
     good = values[finite]
     if len(good) == 0:
         return np.zeros(2), np.zeros(2), False

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MeshDataError
+from .geometry import usable_uvs
 
 __all__ = ["Image", "Sampler", "TextureTransform", "Material", "UVSet", "Mesh", "frozen_array"]
 
@@ -157,8 +158,9 @@ class UVSet:
         _check_indices(self.FUV, len(self.UV), "FUV", "UV")
 
     def finite_faces(self) -> np.ndarray:
-        """(m,) bool: faces whose three UVs are finite."""
-        ok = np.isfinite(self.UV[:, 0]) & np.isfinite(self.UV[:, 1])
+        """(m,) bool: faces whose three UVs are usable: finite and within
+        :data:`uvtool.geometry.UV_LIMIT` (beyond it texel arithmetic overflows)."""
+        ok = usable_uvs(self.UV)
         return ok[self.FUV[:, 0]] & ok[self.FUV[:, 1]] & ok[self.FUV[:, 2]]
 
     def corners(self) -> np.ndarray:

@@ -22,7 +22,7 @@ import threading
 import time
 
 from .asset import SCRATCH, Job, run_job
-from .pool import failure_record, rss_bytes
+from .pool import SINGLE_THREADED, failure_record, rss_bytes
 
 __all__ = ["run_dask", "guarded_job"]
 
@@ -108,7 +108,8 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=None, silence_logs=logging.ERROR,
+                                   env=SINGLE_THREADED if n_workers > 1 else {})
         client = Client(scheduler or cluster)
         try:
             started = time.perf_counter()

@@ -11,6 +11,7 @@ killer) is a ``crashed`` asset, one that runs past ``timeout`` is killed and
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import time
 from collections import deque
 from multiprocessing.connection import wait
@@ -69,11 +70,27 @@ def failure_record(job: Job, status: str, error: str, seconds: float, peak_mb: f
             "outputs": [], "warnings": [], "summary": None, "seconds": round(seconds, 3), "peak_rss_mb": peak_mb}
 
 
+# With several workers, each runs its numeric libraries on one thread: N workers on N cores,
+# not N x N threads fighting over them.
+SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+                   "NUMBA_NUM_THREADS": "1"}
+
+
 class _Worker:
-    def __init__(self, ctx, target):
+    def __init__(self, ctx, target, single_threaded: bool = False):
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(target=_serve, args=(child, target), daemon=True)
-        self.proc.start()
+        saved = {k: os.environ.get(k) for k in SINGLE_THREADED}
+        if single_threaded:  # a spawned child takes the environment as it is at start()
+            os.environ.update(SINGLE_THREADED)
+        try:
+            self.proc.start()
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
         child.close()
         self.job: Job | None = None
         self.started = 0.0
@@ -119,7 +136,8 @@ def run_processes(jobs: list[Job], n_workers: int, timeout: float | None = None,
     """
     ctx = mp.get_context("spawn")
     pending = deque(jobs)
-    workers = [_Worker(ctx, target) for _ in range(min(n_workers, len(jobs)))]
+    single = n_workers > 1
+    workers = [_Worker(ctx, target, single) for _ in range(min(n_workers, len(jobs)))]
     for w in workers:
         w.give(pending.popleft())
     try:
@@ -156,7 +174,7 @@ def run_processes(jobs: list[Job], n_workers: int, timeout: float | None = None,
                     continue
                 w.job = None
                 if replace:
-                    workers[i] = w = _Worker(ctx, target)
+                    workers[i] = w = _Worker(ctx, target, single)
                 if pending:
                     w.give(pending.popleft())
                 yield record

@@ -57,7 +57,7 @@ def _filter(ctx, param, value):
                    "with the PNG as fallback (needs uvtool[ktx2]).")
 @click.option("--transform", help="KHR_texture_transform to show the texture with: 'scale=SX,SY offset=OX,OY rotate=DEG'; "
                                   "the bake is done in texture space so the asset looks the same.")
-@click.option("--frequency", type=float, default=4.0, show_default=True,
+@click.option("--frequency", type=click.FloatRange(0, 1e9, min_open=True), default=4.0, show_default=True,
               help="Pattern frequency per unit of the mesh's bounding-box diagonal.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Noise seed.")
 @click.option("--octaves", type=click.IntRange(1, 12), default=4, show_default=True, help="Turbulence octaves.")

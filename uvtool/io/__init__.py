@@ -219,7 +219,7 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
     for k, uvs in enumerate(mesh.uv_sets):
         bad = int(np.count_nonzero(~uvs.finite_faces()))
         if bad:
-            raise MeshWriteError(f"UV set {k} has {bad} face(s) with NaN or infinite UVs; recompute them "
+            raise MeshWriteError(f"UV set {k} has {bad} face(s) with NaN, infinite or out-of-range UVs; recompute them "
                                  "(`uvtool project` or `uvtool unwrap`) before writing")
     folder = os.path.dirname(path) if not stdout else "."  # as the caller gave it: reports name the same paths
     if not os.path.isdir(folder or "."):

@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import MeshReadError, UVToolWarning
 from ..mesh import REPEAT, Material, Mesh, Sampler, TextureTransform, UVSet
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
+from ..geometry import usable_uvs
 from .images import image_from_bytes
 
 __all__ = ["parse_gltf", "GLB_MAGIC"]
@@ -302,8 +303,8 @@ class _Reader:
                 k = 0
                 while f"TEXCOORD_{k}" in attrs:
                     uv = self.accessor(attrs[f"TEXCOORD_{k}"])[:, :2]
-                    if not np.isfinite(uv).all():
-                        warnings.warn(f"{self.name}: TEXCOORD_{k} holds NaN or infinite values", UVToolWarning,
+                    if not usable_uvs(uv).all():
+                        warnings.warn(f"{self.name}: TEXCOORD_{k} holds NaN, infinite or out-of-range values", UVToolWarning,
                                       stacklevel=3)
                     sets.append(np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]))
                     k += 1

@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import MeshReadError, UVToolWarning
 from ..mesh import Material, Mesh, UVSet
 from ..files import read_bytes, resolve_reference
+from ..geometry import UV_LIMIT, usable_uvs
 from .images import read_image
 
 __all__ = ["parse_obj", "format_obj"]
@@ -51,9 +52,10 @@ def parse_obj(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Me
 
     V = _floats(v_lines, 3, "v", name)
     VT = _floats(vt_lines, 2, "vt", name, fill=0.0, finite=False) if vt_lines else np.zeros((0, 2))
-    if not np.isfinite(VT).all():
-        bad = int(np.count_nonzero(~np.isfinite(VT).all(axis=1)))
-        warnings.warn(f"{name}: {bad} texture coordinate(s) are NaN or infinite", UVToolWarning, stacklevel=2)
+    if not usable_uvs(VT).all():
+        bad = int(np.count_nonzero(~usable_uvs(VT)))
+        warnings.warn(f"{name}: {bad} texture coordinate(s) are NaN, infinite or beyond ±{UV_LIMIT:g}",
+                      UVToolWarning, stacklevel=2)
     VN = _floats(vn_lines, 3, "vn", name) if vn_lines else np.zeros((0, 3))
 
     sizes_a = np.asarray(sizes, dtype=np.int64)
@@ -196,6 +198,8 @@ def _corner_indices(corners: list[str], name: str) -> np.ndarray:
         for k in range(3):
             col = [p[k] if len(p) > k and p[k] else "0" for p in parts]
             out[:, k] = np.array(col, dtype=np.int64)
+    except OverflowError:
+        raise MeshReadError(f"{name}: a face corner index is larger than any mesh can have") from None
     except ValueError:
         bad = next(c for c in corners if not all(t.lstrip("-").isdigit() for t in c.split("/") if t))
         raise MeshReadError(f"{name}: cannot read face corner '{bad}'") from None
@@ -225,7 +229,7 @@ def _uniform_corners(corners: list[str]) -> np.ndarray | None:
         return None
     try:
         vals = np.array(tokens, dtype=np.int64).reshape(n, parts)
-    except ValueError:
+    except (ValueError, OverflowError):
         return None
     out = np.zeros((n, 3), dtype=np.int64)
     out[:, :parts] = vals

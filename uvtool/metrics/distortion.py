@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import DEGENERATE_AREA, bbox_diagonal, face_areas, stretch_l2
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, face_areas, stretch_l2, usable_uvs
 
 __all__ = ["FaceDistortion", "face_distortion", "weighted_quantile", "distortion_summary"]
 
@@ -87,7 +87,7 @@ def face_distortion(
     FaceDistortion
     """
     area_3d = face_areas(V, F)
-    finite_uv = np.isfinite(UV[:, 0]) & np.isfinite(UV[:, 1])
+    finite_uv = usable_uvs(UV)
     finite = finite_uv[FUV[:, 0]] & finite_uv[FUV[:, 1]] & finite_uv[FUV[:, 2]]
     UVf = np.where(finite_uv[:, None], UV, 0.0)
     p0 = UVf[FUV[:, 0]]

@@ -34,14 +34,15 @@ def _raster(T, chart, valid, R, out):
         x1, y1 = T[f, 1, 0] * R, T[f, 1, 1] * R
         x2, y2 = T[f, 2, 0] * R, T[f, 2, 1] * R
         area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
-        if area == 0.0:
+        if area == 0.0 or not np.isfinite(area):
             continue
         s = 1.0 if area > 0 else -1.0
         tol = eps * abs(area)
-        i0 = max(int(np.floor(min(x0, x1, x2) - 0.5)), 0)
-        i1 = min(int(np.ceil(max(x0, x1, x2) - 0.5)), R - 1)
-        j0 = max(int(np.floor(min(y0, y1, y2) - 0.5)), 0)
-        j1 = min(int(np.ceil(max(y0, y1, y2) - 0.5)), R - 1)
+        # Clamp in floating point before converting: a UV of 1e20 must not overflow the integers.
+        i0 = int(max(np.floor(min(x0, x1, x2) - 0.5), 0.0))
+        i1 = int(min(np.ceil(max(x0, x1, x2) - 0.5), R - 1.0))
+        j0 = int(max(np.floor(min(y0, y1, y2) - 0.5), 0.0))
+        j1 = int(min(np.ceil(max(y0, y1, y2) - 0.5), R - 1.0))
         c = chart[f]
         for j in range(j0, j1 + 1):
             py = j + 0.5

@@ -76,10 +76,11 @@ def _raster(T, W, H, s, face, bary):
         area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
         if area == 0.0 or not np.isfinite(area):
             continue
-        i0 = max(int(np.floor(min(x0, x1, x2))), 0)
-        i1 = min(int(np.floor(max(x0, x1, x2))), W - 1)
-        j0 = max(int(np.floor(min(y0, y1, y2))), 0)
-        j1 = min(int(np.floor(max(y0, y1, y2))), H - 1)
+        # Clamp in floating point before converting: a UV of 1e20 must not overflow the integers.
+        i0 = int(max(np.floor(min(x0, x1, x2)), 0.0))
+        i1 = int(min(np.floor(max(x0, x1, x2)), W - 1.0))
+        j0 = int(max(np.floor(min(y0, y1, y2)), 0.0))
+        j1 = int(min(np.floor(max(y0, y1, y2)), H - 1.0))
         tol = -1e-12 * abs(area)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import MeshDataError
 from ..io.images import read_image
 from ..mesh import CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, MIPMAP_FILTERS, Image, Material, Mesh, Sampler
 from ..transforms import as_texture_transform
@@ -92,6 +93,10 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     Baked
     """
     src = parse_source(source) if isinstance(source, str) else source
+    bad = int(np.count_nonzero(~mesh.uv(uv_set).finite_faces()))
+    if bad:
+        raise MeshDataError(f"UV set {uv_set} has {bad} face(s) with NaN, infinite or out-of-range UVs: nothing can be baked "
+                            "into them; recompute the UVs (`uvtool unwrap`)")
     if mipmaps not in ("runtime", "ktx2"):
         raise ValueError(f"mipmaps is 'runtime' or 'ktx2', not {mipmaps!r}")
     mipmapped = min_filter in MIPMAP_FILTERS

@@ -137,7 +137,7 @@ def repack(mesh: Mesh, uv_set: int = 0, options: UnwrapOptions = UnwrapOptions()
 
     uv = mesh.uv(uv_set)
     if not uv.finite_faces().all():
-        raise MeshDataError("the UVs hold NaN or infinite values; recompute them with `uvtool unwrap`")
+        raise MeshDataError("the UVs hold NaN, infinite or out-of-range values; recompute them with `uvtool unwrap`")
     topo = topo or topology(mesh)
     c = uv_charts(topo, uv)
     order = np.argsort(c.labels, kind="stable")
