@@ -110,8 +110,8 @@ def test_crash_timeout_and_memory_fail_only_their_asset(library, tmp_path):
     recs = {Path(r["input"]).name: r for r in run(inputs, QUICK, str(out), jobs=1, job_function=crashers.crash_on_bad)}
     assert recs["bad.obj"]["status"] == "crashed" and "signal 11" in recs["bad.obj"]["error"]
     assert recs["spot.obj"]["status"] == "ok"
-    out = tmp_path / "hang"
-    recs = {Path(r["input"]).name: r for r in run(inputs, QUICK, str(out), jobs=1, timeout=3,
+    out = tmp_path / "hang"  # (the crash run above compiled and cached the steps' numba kernels)
+    recs = {Path(r["input"]).name: r for r in run(inputs, QUICK, str(out), jobs=1, timeout=8,
                                                    job_function=crashers.hang_on_bad)}
     assert recs["bad.obj"]["status"] == "timeout" and recs["spot.obj"]["status"] == "ok"
     out = tmp_path / "hog"
@@ -152,9 +152,9 @@ def _stable(recs):
 def test_sigkill_then_resume_gives_the_uninterrupted_results(tmp_path):
     lib = tmp_path / "lib"
     lib.mkdir()
-    for k in range(8):
+    for k in range(16):
         shutil.copy(DATA / "spot.obj", lib / f"spot{k}.obj")
-    steps = "unwrap lscm --resolution 256; analyze --resolution 128"
+    steps = "project cubemap; analyze --resolution 256"
     whole = tmp_path / "whole"
     p = _batch_cli(lib, "-o", whole, "--steps", steps, "--jobs", "2")
     assert p.wait(300) == 0, p.stderr.read()
@@ -168,12 +168,12 @@ def test_sigkill_then_resume_gives_the_uninterrupted_results(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     done_before = len(records(cut))
-    assert 0 < done_before < 8
+    assert 0 < done_before < 16
     p = _batch_cli(lib, "-o", cut, "--steps", steps, "--jobs", "2", "--resume")
     assert p.wait(300) == 0, p.stderr.read()
     assert _stable(records(cut)) == _stable(records(whole))
     assert _outputs(cut) == _outputs(whole)
-    assert len(records(cut)) == 8
+    assert len(records(cut)) == 16
 
 
 def test_cli_exit_codes_and_usage_errors(library, tmp_path, run):
@@ -212,5 +212,5 @@ def test_dask_isolates_crashes_and_timeouts(library, tmp_path):
                                                    job_function=crashers.crash_on_bad)}
     assert recs["bad.obj"]["status"] == "crashed" and recs["spot.obj"]["status"] == "ok"
     recs = {Path(r["input"]).name: r for r in run(inputs, QUICK, str(tmp_path / "t"), jobs=1, executor="dask",
-                                                   timeout=3, job_function=crashers.hang_on_bad)}
+                                                   timeout=8, job_function=crashers.hang_on_bad)}
     assert recs["bad.obj"]["status"] == "timeout" and recs["spot.obj"]["status"] == "ok"

@@ -62,7 +62,7 @@ def test_refuses_to_overwrite_input(tmp_path, run):
     src = tmp_path / "spot.obj"
     src.write_bytes((DATA / "spot.obj").read_bytes())
     r = run("convert", src, src)
-    assert r.exit_code == 1 and "refusing to overwrite input" in r.stderr
+    assert r.exit_code == 1 and "refusing to overwrite an input" in r.stderr
     assert src.read_bytes() == (DATA / "spot.obj").read_bytes()
 
 

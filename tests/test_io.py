@@ -72,7 +72,7 @@ def test_writes_are_atomic_and_never_overwrite_inputs(tmp_path, square):
     write_mesh(square, str(src))
     m = read_mesh(str(src))
     before = src.read_bytes()
-    with pytest.raises(MeshWriteError, match="refusing to overwrite input"):
+    with pytest.raises(MeshWriteError, match="refusing to overwrite an input"):
         write_mesh(m, str(src))
     assert src.read_bytes() == before
     write_mesh(m, str(tmp_path / "out.glb"))

@@ -130,7 +130,7 @@ def atomic_write(path: str, data: bytes) -> None:
         For an input, a directory, a missing folder, or a failed write.
     """
     if was_read(path):
-        raise MeshWriteError(f"{path}: refusing to overwrite a file this command reads")
+        raise MeshWriteError(f"{path}: refusing to overwrite an input (a file this command reads)")
     try:
         info = os.stat(path)
     except FileNotFoundError:

@@ -233,7 +233,7 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
     guard = _protected(mesh, protect)
     for out in outputs:  # every file checked before any is written
         if os.path.realpath(out.path) in guard or was_read(out.path):
-            raise MeshWriteError(f"{out.path}: refusing to overwrite a file this command reads")
+            raise MeshWriteError(f"{out.path}: refusing to overwrite an input (a file this command reads)")
     done = []
     try:
         for out in outputs:  # the main file last, so it never points at missing companions
