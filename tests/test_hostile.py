@@ -152,3 +152,25 @@ def test_streams_never_share_stdout(tmp_path, run):
     assert r.exit_code == 0 and r.stdout_bytes[:4] == b"glTF"
     r = run("project", "planar", DATA / "spot.obj", "-o", "-")
     assert r.exit_code == 2 and "--to" in r.stderr
+
+
+def _png_header(w, h):
+    import zlib
+
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) + chunk(b"IEND", b"")
+
+
+def test_uvtools_pixel_limit_is_the_one_that_applies():
+    from uvtool.io.images import image_from_bytes
+
+    bomb = _png_header(20000, 20000)  # 400M pixels: over uvtool's default and over Pillow's own limit
+    with pytest.raises(MeshReadError, match="over the limit of 268435456 pixels"):
+        image_from_bytes(bomb, "bomb")
+    with pytest.raises(MeshReadError, match="over the limit of 1000 pixels"):
+        image_from_bytes(_png_header(40, 40), "small", max_pixels=1000)
+    with pytest.raises(MeshReadError) as info:  # raised past Pillow's 179M: only the missing data stops it
+        image_from_bytes(bomb, "bomb", max_pixels=500_000_000)
+    assert "over the limit" not in str(info.value) and "ecompression" not in str(info.value)

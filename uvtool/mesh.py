@@ -73,10 +73,13 @@ class Image:
     ktx2: bytes | None = None  # the same picture and its mip chain as KTX2 (KHR_texture_basisu); ``data`` is the fallback
 
     def pixels(self) -> np.ndarray:
-        """Decode to an (h, w, c) uint8 array, row 0 at the top."""
+        """Decode to an (h, w, c) uint8 array, row 0 at the top (the size was checked when
+        the image was read, against uvtool's pixel limit, which replaces Pillow's)."""
         from PIL import Image as PILImage
 
-        with PILImage.open(io.BytesIO(self.data)) as im:
+        from .io.images import pillow_limit_off
+
+        with pillow_limit_off(), PILImage.open(io.BytesIO(self.data)) as im:
             return np.asarray(im.convert("RGBA" if "A" in im.getbands() else "RGB"))
 
     @property

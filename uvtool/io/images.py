@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
 import os
@@ -28,6 +29,20 @@ def sniff_mime(data: bytes) -> str | None:
 MAX_PIXELS = 16384 * 16384
 
 
+@contextlib.contextmanager
+def pillow_limit_off():
+    """Pillow's own decompression-bomb limit off: uvtool checks ``max_pixels`` from the
+    header itself, so its limit is the one that applies (raised or lowered)."""
+    from PIL import Image as PILImage
+
+    saved = PILImage.MAX_IMAGE_PIXELS
+    PILImage.MAX_IMAGE_PIXELS = None
+    try:
+        yield
+    finally:
+        PILImage.MAX_IMAGE_PIXELS = saved
+
+
 def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixels: int = MAX_PIXELS) -> Image:
     """Wrap encoded image bytes; formats other than PNG/JPEG are re-encoded as PNG.
 
@@ -43,7 +58,7 @@ def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixe
     try:
         from PIL import Image as PILImage
 
-        with PILImage.open(io.BytesIO(data)) as im:
+        with pillow_limit_off(), PILImage.open(io.BytesIO(data)) as im:
             w, h = im.size
             if w * h > max_pixels:
                 raise MeshReadError(
@@ -52,7 +67,7 @@ def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixe
                 )
             im.verify()
         if mime is None:
-            with PILImage.open(io.BytesIO(data)) as im:
+            with pillow_limit_off(), PILImage.open(io.BytesIO(data)) as im:
                 buf = io.BytesIO()
                 im.save(buf, format="PNG")
             data, mime = buf.getvalue(), "image/png"

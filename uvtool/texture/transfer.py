@@ -36,15 +36,28 @@ def sample_bilinear(image: np.ndarray, UV: np.ndarray, wrap=(REPEAT, REPEAT), sr
     returns (n, c) float64 in [0, 1] (c = 3 with ``srgb``).
     """
     h, w = image.shape[:2]
-    values = image.astype(np.float64) / 255.0 if image.dtype == np.uint8 else np.asarray(image, dtype=np.float64)
-    lin = srgb_to_linear(values[..., :3]) if srgb else values
+    if image.dtype == np.uint8:
+        # Decode only the texels fetched, through a 256-entry table: no float copy of the whole
+        # picture (a 12000^2 RGBA image is 4.6 GB as float64).
+        table = np.arange(256) / 255.0
+        table = srgb_to_linear(table) if srgb else table
+        pixels = image[..., :3] if srgb else image
+
+        def fetch(j, i):
+            return table[pixels[j, i]]
+    else:
+        values = np.asarray(image, dtype=np.float64)
+        lin = srgb_to_linear(values[..., :3]) if srgb else values
+
+        def fetch(j, i):
+            return lin[j, i]
     x = UV[:, 0] * w - 0.5
     y = (1.0 - UV[:, 1]) * h - 0.5
     x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
     fx, fy = (x - x0)[:, None], (y - y0)[:, None]
     xa, xb = _wrap(x0, w, wrap[0]), _wrap(x0 + 1, w, wrap[0])
     ya, yb = _wrap(y0, h, wrap[1]), _wrap(y0 + 1, h, wrap[1])
-    top = lin[ya, xa] * (1 - fx) + lin[ya, xb] * fx
-    bottom = lin[yb, xa] * (1 - fx) + lin[yb, xb] * fx
+    top = fetch(ya, xa) * (1 - fx) + fetch(ya, xb) * fx
+    bottom = fetch(yb, xa) * (1 - fx) + fetch(yb, xb) * fx
     out = top * (1 - fy) + bottom * fy
     return linear_to_srgb(out) if srgb else out

@@ -1,0 +1,122 @@
+"""Speed at scale: seconds and peak memory of whole uvtool commands on a scaling
+series, with xatlas (and Blender, when its bpy venv exists) beside `unwrap auto`.
+
+Meshes: icospheres subdivided 6, 7 and 8 times (81,920, 327,680 and 1,310,720
+faces; --max-subdivisions 9 adds 5.2M), each smooth and with 2% radial noise.
+Every command runs as its own process (so peak memory is the process's, from
+wait4); xatlas runs with --xatlas-limit seconds and is reported as given up past
+it. Prints one JSON object. Goals (issue 11): unwrap auto at 1.3M faces under
+5 s, time per face from 100k to 5M growing at most 1.3x, peak memory under 2 GB
+at 5M; convert under 1.5 s, project within 1.5x of convert, analyze under 3 s at
+1.3M faces.
+
+Usage: python benchmarks/bench_scale.py [--max-subdivisions 8] [--commands convert,project,analyze,unwrap]
+       [--xatlas-limit 120] [--skip-noisy]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+UVTOOL = [sys.executable, "-c", "import sys; from uvtool.cli.main import main; sys.argv[0] = 'uvtool'; main()"]
+BPY = Path(os.environ.get("UVTOOL_BPY_PYTHON", Path.home() / ".cache/uvtool-bench/bpy-venv/bin/python"))
+
+
+def timed(cmd: list[str], timeout: float | None = None) -> dict:
+    """Seconds, peak resident MB and exit code of one process (killed past ``timeout``)."""
+    t = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = None if timeout is None else t + timeout
+    while True:
+        pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+        if pid:
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            proc.kill()
+            os.wait4(proc.pid, 0)
+            return {"seconds": None, "gave_up_after": timeout}
+        time.sleep(0.02)
+    seconds = time.perf_counter() - t
+    code = os.waitstatus_to_exitcode(status)
+    out = {"seconds": round(seconds, 3), "peak_mb": round(usage.ru_maxrss / 1024, 1), "exit": code}
+    if code != 0:
+        out["error"] = proc.stderr.read().decode(errors="replace").strip().splitlines()[-1:]
+    return out
+
+
+def sphere(subdivisions: int, noisy: bool, folder: Path) -> Path:
+    import trimesh
+
+    from uvtool import Mesh
+    from uvtool.io import write_mesh
+
+    s = trimesh.creation.icosphere(subdivisions=subdivisions)
+    V = np.asarray(s.vertices)
+    if noisy:
+        V = V * (1 + 0.02 * np.random.default_rng(0).standard_normal((len(V), 1)))
+    path = folder / f"ico{subdivisions}{'_noisy' if noisy else ''}.glb"
+    write_mesh(Mesh(V, np.asarray(s.faces, dtype=np.int64), name=path.stem), str(path))
+    np.savez(path.with_suffix(".npz"), V=V, F=np.asarray(s.faces, dtype=np.int64))  # for Blender's script
+    return path
+
+
+XATLAS = """
+import sys, numpy as np, trimesh, xatlas
+m = trimesh.load(sys.argv[1], force="mesh", process=False)
+atlas = xatlas.Atlas(); atlas.add_mesh(np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32))
+po = xatlas.PackOptions(); po.resolution = 1024; po.padding = 2
+atlas.generate(pack_options=po)
+"""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--max-subdivisions", type=int, default=8)
+    ap.add_argument("--commands", default="convert,project,analyze,unwrap")
+    ap.add_argument("--xatlas-limit", type=float, default=120.0)
+    ap.add_argument("--skip-noisy", action="store_true")
+    args = ap.parse_args()
+    commands = args.commands.split(",")
+    work = Path(tempfile.mkdtemp(prefix="uvtool-bench-scale-"))
+    rows = []
+    for sub in range(6, args.max_subdivisions + 1):
+        for noisy in (False,) if args.skip_noisy else (False, True):
+            mesh = sphere(sub, noisy, work)
+            faces = 20 * 4**sub
+            row = {"mesh": mesh.stem, "faces": faces}
+            out = str(work / "out.glb")
+            if "convert" in commands:
+                row["convert"] = timed([*UVTOOL, "convert", str(mesh), out, "--quiet"])
+            if "project" in commands:
+                row["project spherical"] = timed([*UVTOOL, "project", "spherical", str(mesh), "-o", out,
+                                                  "--report", str(work / "p.json")])
+            if "analyze" in commands:
+                row["analyze"] = timed([*UVTOOL, "analyze", out, "-o", str(work / "a.json")])
+            if "unwrap" in commands:
+                row["unwrap auto"] = timed([*UVTOOL, "unwrap", "auto", str(mesh), "-o", out, "--report",
+                                            str(work / "u.json"), "--quiet"])
+                if row["unwrap auto"].get("seconds"):
+                    row["unwrap auto"]["seconds_per_million_faces"] = round(row["unwrap auto"]["seconds"] / faces * 1e6, 3)
+                row["xatlas"] = timed([sys.executable, "-c", XATLAS, str(mesh)], args.xatlas_limit)
+                if BPY.exists():
+                    row["blender"] = timed([str(BPY), str(ROOT / "benchmarks" / "blender_unwrap.py"),
+                                            str(mesh.with_suffix(".npz")), str(work / "b.npz"), "--repeat", "1"],
+                                           args.xatlas_limit)
+            rows.append(row)
+            print(json.dumps(row), file=sys.stderr)
+    json.dump({"benchmark": "scale", "cpus": os.cpu_count(), "rows": rows}, sys.stdout, indent=2)
+    print()
+
+
+if __name__ == "__main__":
+    main()
