@@ -102,6 +102,7 @@ def test_a_bad_asset_fails_alone_and_outputs_mirror_the_inputs(library, tmp_path
     assert not (out / ".uvtool-scratch").exists()
 
 
+@pytest.mark.slow
 def test_crash_timeout_and_memory_fail_only_their_asset(library, tmp_path):
     bad = library / "b" / "bad.obj"
     shutil.copy(DATA / "spot.obj", bad)

@@ -103,8 +103,11 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
 
     # One task per worker thread at a time (worker-saturation 1.0): when a worker dies, only the asset
     # it was running is involved; with allowed-failures 0 that asset fails at once and no other does.
+    # The worker's statistical profiler samples the running task's stack every 10 ms: off, it costs
+    # time on pure-Python-heavy assets and nobody reads it here.
     with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
-                          "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h"}):
+                          "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h",
+                          "distributed.worker.profile.enabled": False}):
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
