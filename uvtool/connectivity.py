@@ -302,7 +302,7 @@ class Topology:
     @cached_property
     def counts(self) -> TopologyCounts:
         """:class:`TopologyCounts` of the surface."""
-        return _counts(self.V, self.F, self.Fw)
+        return _counts(self.V, self.F, self.Fw, self.edges)
 
     def describes(self, V: np.ndarray, F: np.ndarray) -> bool:
         """Whether this topology was built for these very arrays (or equal ones)."""
@@ -331,8 +331,8 @@ def topology(mesh_or_V, F: np.ndarray | None = None) -> Topology:
     return Topology(V, F, first, weld, Fw, edge_topology(Fw))
 
 
-def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray) -> TopologyCounts:
-    """:class:`TopologyCounts` of ``(V, F)`` with welded faces ``Fw``.
+def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray, edges: EdgeTopology | None = None) -> TopologyCounts:
+    """:class:`TopologyCounts` of ``(V, F)`` with welded faces ``Fw`` (and their edges, if built).
 
     A face is degenerate if it repeats a (welded) vertex or its area is at most
     ``DEGENERATE_AREA * diag**2`` (``diag``: bounding-box diagonal). Faces
@@ -350,7 +350,7 @@ def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray) -> TopologyCounts:
     m = len(Fs)
     dup_faces = m - len(unique_rows(np.sort(Fs, axis=1))[0]) if m else 0
 
-    et = edge_topology(Fs)
+    et = edges if edges is not None and m == len(Fw) else edge_topology(Fs)  # Fs is Fw when no face repeats a vertex
     n_used = len(np.unique(Fs)) if m else 0
     n_comp, _ = face_components(m, et)
     chi = n_used - len(et.edges) + m
