@@ -7,6 +7,7 @@ Exit codes (documented in README.md, "Exit codes"):
 1     bad input or a failed operation (any :class:`UVToolError`)
 2     bad usage: unknown option, missing argument (click)
 3     a quality gate (``--fail-if``) was violated
+141   standard output was closed early (SIGPIPE convention)
 ====  ==========================================================
 """
 

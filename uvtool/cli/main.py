@@ -17,7 +17,7 @@ from ..files import guarding_inputs
 
 EPILOG = """\b
 Exit codes: 0 ok, 1 error (bad input, failed operation), 2 bad usage,
-3 a --fail-if quality gate was violated.
+3 a --fail-if quality gate was violated, 141 standard output closed early.
 Run `uvtool COMMAND --help` for a command's options and examples."""
 
 
