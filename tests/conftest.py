@@ -48,7 +48,8 @@ def run_cli(*args, input=None):
     argv = [str(a) for a in args]
     result = CliRunner().invoke(uvtool_cli, argv, input=input)
     schema_name = COMMAND_SCHEMA.get(argv[0]) if argv else None
-    if schema_name is None or result.exit_code not in (0, 3) and argv[0] != "batch":
+    # Reports exist on success and after a gate (3); batch also prints its summary when assets failed (1).
+    if schema_name is None or (result.exit_code not in (0, 3) and argv[0] != "batch"):
         return result
     validator = jsonschema.Draft202012Validator(load_schema(schema_name))
     texts = []

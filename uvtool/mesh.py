@@ -16,6 +16,7 @@ objects (``dataclasses.replace``) instead of mutating.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
 from dataclasses import dataclass
@@ -25,7 +26,7 @@ import numpy as np
 from .errors import MeshDataError
 from .geometry import usable_uvs
 
-__all__ = ["Image", "Sampler", "TextureTransform", "Material", "UVSet", "Mesh", "frozen_array"]
+__all__ = ["Image", "Sampler", "TextureTransform", "Material", "UVSet", "Mesh", "frozen_array", "pillow_limit_off"]
 
 
 def frozen_array(a, dtype, shape_tail: tuple[int, ...], what: str) -> np.ndarray:
@@ -58,6 +59,20 @@ def frozen_array(a, dtype, shape_tail: tuple[int, ...], what: str) -> np.ndarray
     return view
 
 
+@contextlib.contextmanager
+def pillow_limit_off():
+    """Pillow's own decompression-bomb limit off: uvtool checks ``max_pixels`` from the
+    header itself, so its limit is the one that applies (raised or lowered)."""
+    from PIL import Image as PILImage
+
+    saved = PILImage.MAX_IMAGE_PIXELS
+    PILImage.MAX_IMAGE_PIXELS = None
+    try:
+        yield
+    finally:
+        PILImage.MAX_IMAGE_PIXELS = saved
+
+
 @dataclass(frozen=True)
 class Image:
     """An encoded image (PNG or JPEG bytes) as stored in a file.
@@ -76,8 +91,6 @@ class Image:
         """Decode to an (h, w, c) uint8 array, row 0 at the top (the size was checked when
         the image was read, against uvtool's pixel limit, which replaces Pillow's)."""
         from PIL import Image as PILImage
-
-        from .io.images import pillow_limit_off
 
         with pillow_limit_off(), PILImage.open(io.BytesIO(self.data)) as im:
             return np.asarray(im.convert("RGBA" if "A" in im.getbands() else "RGB"))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 
@@ -25,8 +26,6 @@ def _size(ctx, param, value):
 def _default_memory(jobs: int) -> int | None:
     """Three quarters of physical memory, shared among the workers."""
     try:
-        import os
-
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 0.75 / max(jobs, 1))
     except (ValueError, OSError, AttributeError):
         return None
@@ -79,8 +78,6 @@ def command(inputs, outdir, steps, recipe, jobs, executor, scheduler, timeout, m
             import distributed  # noqa: F401
         except ImportError:
             raise click.UsageError("--executor dask needs Dask: pip install 'uvtool[dask]'") from None
-    import os
-
     n = jobs or os.cpu_count() or 1
     if max_memory is None:
         max_memory = _default_memory(n)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import io
 import os
 
 from ..errors import MeshReadError
-from ..mesh import Image
+from ..mesh import Image, pillow_limit_off
 from ..files import read_bytes
 
 __all__ = ["sniff_mime", "image_from_bytes", "read_image", "strip_colour_profile"]
@@ -27,20 +26,6 @@ def sniff_mime(data: bytes) -> str | None:
 
 
 MAX_PIXELS = 16384 * 16384
-
-
-@contextlib.contextmanager
-def pillow_limit_off():
-    """Pillow's own decompression-bomb limit off: uvtool checks ``max_pixels`` from the
-    header itself, so its limit is the one that applies (raised or lowered)."""
-    from PIL import Image as PILImage
-
-    saved = PILImage.MAX_IMAGE_PIXELS
-    PILImage.MAX_IMAGE_PIXELS = None
-    try:
-        yield
-    finally:
-        PILImage.MAX_IMAGE_PIXELS = saved
 
 
 def image_from_bytes(data: bytes, name: str, source: str | None = None, max_pixels: int = MAX_PIXELS) -> Image:
