@@ -1,25 +1,31 @@
 """Parametrising one chart: planar (in its normal cone), and libigl's LSCM,
 harmonic, ARAP and SLIM, with the checks that decide whether a chart passes.
 
-All functions take a chart as ``V`` (p, 3), ``F`` (q, 3) local arrays and
-return ``UV`` (p, 2) float64, or raise :class:`ChartFailed` when the method
-cannot handle the chart (not a disk, solver breakdown); the caller splits
-the chart and tries again.
+A chart is a :class:`Chart` (local ``V`` (p, 3), ``F`` (q, 3), its cone's
+normal and face areas, with its projection and boundary loop computed once);
+every method returns ``UV`` (p, 2) float64 or raises :class:`ChartFailed` when
+it cannot handle the chart (not a disk, solver breakdown), and the caller
+splits the chart and tries again. :func:`candidates` wraps each map in a
+:class:`Candidate` whose checks (signed areas, flips, stretch, overlaps) are
+computed once however many decisions read them.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
 
 import igl
 import numpy as np
 
 from ..projection.frames import frame
-from ..metrics.distortion import face_distortion
 from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
 from ..connectivity import topology
-from ..geometry import double_areas, stretch_l2
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, double_areas, face_areas
+from .lscm import lscm
 
-__all__ = ["METHODS", "ChartFailed", "parametrize", "chart_ok", "is_disk"]
+__all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk"]
 
 METHODS = ("lscm", "harmonic", "arap", "slim", "planar")
 
@@ -54,11 +60,11 @@ def _orient(UV: np.ndarray, F: np.ndarray) -> np.ndarray:
     return UV
 
 
-def _lscm(V, F, normal):
-    bnd = igl.boundary_loop(F)
+def _lscm(chart: "Chart") -> np.ndarray:
+    bnd = chart.loop
     if len(bnd) < 2:
         raise ChartFailed("no boundary")
-    P = planar_chart(V, normal)
+    P = chart.projection
     # Pin the two boundary vertices farthest apart along the chart's main direction.
     d = P[bnd] - P[bnd].mean(axis=0)
     _, _, vt = np.linalg.svd(d, full_matrices=False)
@@ -66,8 +72,7 @@ def _lscm(V, F, normal):
     b = np.array([bnd[np.argmin(t)], bnd[np.argmax(t)]], dtype=np.int64)
     if b[0] == b[1]:
         raise ChartFailed("degenerate boundary")
-    UV, _ = igl.lscm(V, F, b, P[b])
-    return UV[:, :2]
+    return lscm(chart.V, chart.F, b, P[b], P, bnd)
 
 
 def _harmonic(V, F):
@@ -105,21 +110,107 @@ SLIM_SKIP_STRETCH_SMALL = 1.002  # charts of at most SLIM_SMALL_FACES faces: SLI
 SLIM_SMALL_FACES = 1000
 
 
-def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
-    """L2 stretch of one chart (normalised within the chart; 1 for an isometry up to scale)."""
-    fd = face_distortion(V, F, UV, F)
-    w = fd.area_3d[fd.measured]
+@dataclass(eq=False)
+class Chart:
+    """One chart's geometry and what every candidate map of it reuses.
+
+    Attributes
+    ----------
+    V : (p, 3) float64
+    F : (q, 3) int64
+    normal : (3,) float64
+        Unit normal of the chart's cone (the in-cone projection's direction).
+    area_3d : (q,) float64
+        Surface area of every face.
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    normal: np.ndarray
+    area_3d: np.ndarray
+
+    @cached_property
+    def projection(self) -> np.ndarray:
+        """(p, 2) orthographic projection along ``normal``."""
+        return planar_chart(self.V, self.normal)
+
+    @cached_property
+    def loop(self) -> np.ndarray:
+        """libigl's (longest) boundary loop, vertex ids."""
+        return np.asarray(igl.boundary_loop(self.F), dtype=np.int64)
+
+
+@dataclass(eq=False)
+class Candidate:
+    """A map ``UV`` (p, 2) of ``chart`` by ``method``, counter-clockwise by
+    majority of area, with its checks computed once."""
+
+    method: str
+    UV: np.ndarray
+    chart: Chart
+
+    @cached_property
+    def double_areas(self) -> np.ndarray:
+        """(q,) twice the signed UV area of every face."""
+        return double_areas(self.UV, self.chart.F)
+
+    @cached_property
+    def flip_free(self) -> bool:
+        return bool(np.isfinite(self.UV).all() and (self.double_areas > 0).all())
+
+    @cached_property
+    def stretch(self) -> float:
+        """L2 stretch (normalised within the chart; 1 for an isometry up to scale)."""
+        return chart_stretch(self.chart.V, self.chart.F, self.UV, self.chart.area_3d, self.double_areas)
+
+    @cached_property
+    def overlap_free(self) -> bool:
+        """No two faces overlap: certified by one simple boundary loop when
+        every face is counter-clockwise, else by the all-pairs test."""
+        if (self.double_areas > 0).all() and simple_boundary_loop(self.UV, self.chart.F):
+            return True
+        return find_overlaps(self.UV[self.chart.F], np.ones(len(self.chart.F), dtype=bool)).pairs == 0
+
+
+def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray, area_3d: np.ndarray | None = None,
+                  double_uv: np.ndarray | None = None) -> float:
+    """L2 stretch of one chart, normalised within it (1 for an isometry up to scale).
+
+    The measure of :mod:`uvtool.metrics.distortion` (faces whose 3D or UV area
+    is at most ``DEGENERATE_AREA`` of the squared bounding-box diagonal are not
+    measured), from ``s1^2 + s2^2 = |dX/du|^2 + |dX/dv|^2`` (Sander et al.
+    2001) rather than the singular values themselves.
+
+    Parameters
+    ----------
+    V : (p, 3) float64
+    F : (q, 3) int64
+    UV : (p, 2) float64
+    area_3d, double_uv : (q,) float64, optional
+        Face areas and twice the signed UV areas, when known.
+    """
+    area_3d = face_areas(V, F) if area_3d is None else area_3d
+    d = double_areas(UV, F) if double_uv is None else double_uv
+    if not np.isfinite(UV).all():
+        return float("inf")
+    measured = (area_3d > DEGENERATE_AREA * bbox_diagonal(V) ** 2) & (
+        np.abs(d) > 2 * DEGENERATE_AREA * bbox_diagonal(UV) ** 2)
+    w = area_3d[measured]
     if not w.sum() > 0:
         return 1.0
-    return stretch_l2(fd.s1[fd.measured], fd.s2[fd.measured], w)
+    Fm = F[measured]
+    q0, q1, q2 = V[Fm[:, 0]], V[Fm[:, 1]], V[Fm[:, 2]]
+    t0, t1, t2 = UV[Fm[:, 0]], UV[Fm[:, 1]], UV[Fm[:, 2]]
+    du = q0 * (t1[:, 1:] - t2[:, 1:]) + q1 * (t2[:, 1:] - t0[:, 1:]) + q2 * (t0[:, 1:] - t1[:, 1:])
+    dv = q0 * (t2[:, :1] - t1[:, :1]) + q1 * (t0[:, :1] - t2[:, :1]) + q2 * (t1[:, :1] - t0[:, :1])
+    dm = d[measured]
+    frobenius = (np.einsum("ij,ij->i", du, du) + np.einsum("ij,ij->i", dv, dv)) / dm**2  # s1^2 + s2^2, unscaled
+    scale2 = np.abs(dm).sum() / 2 / w.sum()  # the density normalisation, squared
+    return float(np.sqrt(np.sum(w * frobenius) / 2 * scale2 / w.sum()))
 
 
-def _flip_free(UV, F) -> bool:
-    return bool(np.isfinite(UV).all() and (double_areas(UV, F) > 0).all())
-
-
-def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, skip_isometric: bool = False):
-    """Yield ``(method, UV)`` for ``methods`` in order, each computed at most once.
+def candidates(chart: Chart, methods, skip_isometric: bool = False):
+    """Yield a :class:`Candidate` for each of ``methods`` in order, each map computed at most once.
 
     ``flat`` is the in-cone projection, offered only when it is already within
     L2 1.01 of an isometry (small, nearly flat charts; single faces exactly).
@@ -130,58 +221,63 @@ def candidates(V: np.ndarray, F: np.ndarray, methods, normal: np.ndarray, skip_i
     start already within L2 1.01 of an isometry (1.002 for charts of at most
     1000 faces, where SLIM is cheap) is offered as is, without SLIM.
     """
-    cache: dict[str, np.ndarray | None] = {}
+    cache: dict[str, Candidate | None] = {}
 
     def get(m):
         if m not in cache:
             try:
-                cache[m] = _finish(_BASIC[m](V, F, normal), F)
+                cache[m] = _finish(m, _BASIC[m](chart), chart)
             except (ChartFailed, RuntimeError):  # libigl raises RuntimeError when a solve breaks down
                 cache[m] = None
         return cache[m]
 
     for m in methods:
         if m == "flat":  # the in-cone projection, only where it is already nearly isometric
-            UV = get("planar")
-            if UV is not None and _flip_free(UV, F) and chart_stretch(V, F, UV) <= SLIM_SKIP_STRETCH:
-                yield "planar", UV
+            c = get("planar")
+            if c is not None and c.flip_free and c.stretch <= SLIM_SKIP_STRETCH:
+                yield c
             continue
         if m == "slim":
             starts = (get(name) for name in ("lscm", "harmonic", "planar"))  # lazily, in order
-            start = next((UV for UV in starts if UV is not None and _flip_free(UV, F)), None)
-            if start is None or find_overlaps(start[F], np.ones(len(F), dtype=bool)).pairs:
+            start = next((c for c in starts if c is not None and c.flip_free), None)
+            if start is None or not start.overlap_free:
                 continue
-            skip = SLIM_SKIP_STRETCH_SMALL if len(F) <= SLIM_SMALL_FACES else SLIM_SKIP_STRETCH
-            if skip_isometric and chart_stretch(V, F, start) <= skip:
-                yield m, start  # already nearly isometric: SLIM would change next to nothing
+            skip = SLIM_SKIP_STRETCH_SMALL if len(chart.F) <= SLIM_SMALL_FACES else SLIM_SKIP_STRETCH
+            if skip_isometric and start.stretch <= skip:
+                yield Candidate(m, start.UV, chart)  # already nearly isometric: SLIM would change next to nothing
                 continue
             try:
-                UV = _finish(_slim(V, F, start), F)
+                c = _finish(m, _slim(chart.V, chart.F, start.UV), chart)
             except (ChartFailed, RuntimeError):
                 continue
         else:
-            UV = get(m)
-        if UV is not None:
-            yield m, UV
+            c = get(m)
+        if c is not None:
+            yield c
 
 
-def _finish(UV, F):
+def _finish(method: str, UV: np.ndarray, chart: Chart) -> Candidate:
     UV = np.asarray(UV, dtype=np.float64)
     if not np.isfinite(UV).all():
         raise ChartFailed("solver produced non-finite UVs")
-    return _orient(UV, F)
+    c = Candidate(method, UV, chart)
+    if c.double_areas.sum() < 0:  # mirrored but valid: mirror u back
+        c = Candidate(method, UV * [-1.0, 1.0], chart)
+        c.double_areas = -double_areas(UV, chart.F)
+    return c
 
 
 _BASIC = {
-    "planar": lambda V, F, normal: planar_chart(V, normal),
+    "planar": lambda chart: chart.projection,
     "lscm": _lscm,
-    "harmonic": lambda V, F, normal: _harmonic(V, F),
-    "arap": lambda V, F, normal: _arap(V, F),
+    "harmonic": lambda chart: _harmonic(chart.V, chart.F),
+    "arap": lambda chart: _arap(chart.V, chart.F),
 }
 
 
 def parametrize(V: np.ndarray, F: np.ndarray, method: str, normal: np.ndarray) -> np.ndarray:
-    """UVs of one chart by ``method`` (one of :data:`METHODS`), counter-clockwise.
+    """UVs (p, 2) of one chart ``V`` (p, 3), ``F`` (q, 3) by ``method`` (one
+    of :data:`METHODS`), counter-clockwise.
 
     Raises
     ------
@@ -190,21 +286,22 @@ def parametrize(V: np.ndarray, F: np.ndarray, method: str, normal: np.ndarray) -
     """
     if method not in METHODS:
         raise ValueError(f"unknown chart method {method!r}")
-    for _, UV in candidates(V, F, [method], normal):
-        return UV
+    for c in candidates(Chart(V, F, np.asarray(normal, dtype=np.float64), face_areas(V, F)), [method]):
+        return c.UV
     raise ChartFailed(f"{method} cannot parametrise this chart")
 
 
 MAX_COMPRESSION = 1e4
 
 
-def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray, min_area: float = 0.0) -> bool:
-    """A chart passes when no face with 3D area is flipped, or compressed more
-    than :data:`MAX_COMPRESSION` times below the chart's mean UV/3D area ratio,
-    or smaller than ``min_area`` once the chart is scaled to UV area = 3D area
-    (packing would collapse it), and no two of its faces overlap (certified by
-    its one simple boundary loop when it has one, else by the all-pairs test)."""
-    a = double_areas(UV, F) / 2
+def chart_ok(candidate: Candidate, min_area: float = 0.0) -> bool:
+    """A chart's map passes when no face with 3D area is flipped, or compressed
+    more than :data:`MAX_COMPRESSION` times below the chart's mean UV/3D area
+    ratio, or smaller than ``min_area`` once the chart is scaled to UV area =
+    3D area (packing would collapse it), and no two of its faces overlap
+    (:attr:`Candidate.overlap_free`)."""
+    a = candidate.double_areas / 2
+    area_3d = candidate.chart.area_3d
     real = area_3d > 0
     if (a[real] <= 0).any():
         return False
@@ -213,6 +310,4 @@ def chart_ok(UV: np.ndarray, F: np.ndarray, area_3d: np.ndarray, min_area: float
         return False
     if (a[real] / mean_ratio < min_area).any():
         return False
-    if (a > 0).all() and simple_boundary_loop(UV, F):
-        return True  # every face counter-clockwise inside one simple boundary loop: injective
-    return find_overlaps(UV[F], np.ones(len(F), dtype=bool)).pairs == 0
+    return candidate.overlap_free

@@ -24,7 +24,7 @@ from ..connectivity import topology
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
 from .options import UnwrapOptions
 from .pack import pack_charts
-from .param import candidates, chart_ok, chart_stretch, parametrize
+from .param import Chart, candidates, chart_ok, parametrize
 
 __all__ = ["UnwrapResult", "unwrap_charts", "normalise"]
 
@@ -123,14 +123,14 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         chart, normal = queue.pop()
         a3 = area[chart.faces]
         result = None
-        for m, UV in candidates(chart.V, chart.F, (*prefix, method, *fallbacks), normal, skip_isometric=True):
-            if (a3 <= DEGENERATE_AREA).all() or chart_ok(UV, chart.F, a3, min_area=min_area):
+        for c in candidates(Chart(chart.V, chart.F, normal, a3), (*prefix, method, *fallbacks), skip_isometric=True):
+            if (a3 <= DEGENERATE_AREA).all() or chart_ok(c, min_area=min_area):
                 limit = options.max_chart_stretch
-                stretched = limit is not None and len(chart.F) > 1 and chart_stretch(chart.V, chart.F, UV) > limit
-                if m != method and stretched:
+                stretched = limit is not None and len(chart.F) > 1 and c.stretch > limit
+                if c.method != method and stretched:
                     break  # a valid but stretched fallback: splitting does better
-                result = UV
-                used[m] += 1
+                result = c.UV
+                used[c.method] += 1
                 break
         if result is None:
             if len(chart.F) == 1:  # a single face always passes planar; reaching here means it is degenerate

@@ -1,0 +1,96 @@
+"""The reduced (Galerkin) LSCM of large charts against libigl's exact solve."""
+
+import igl
+import numpy as np
+import pytest
+import trimesh
+
+from uvtool.unwrapping import lscm as L
+from uvtool.unwrapping.param import Chart, candidates, chart_stretch
+from uvtool.geometry import double_areas, face_areas
+
+
+def _grid(k: int):
+    x, y = np.meshgrid(np.linspace(0, 1, k + 1), np.linspace(0, 2, k + 1))
+    V = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    i = np.arange(k)[:, None] * (k + 1) + np.arange(k)[None, :]
+    a, b, c, d = i.ravel(), i.ravel() + 1, i.ravel() + k + 1, i.ravel() + k + 2
+    return V, np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+
+
+def _cap(cos_limit: float, subdivisions: int = 7):
+    s = trimesh.creation.icosphere(subdivisions=subdivisions)
+    V, F = np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64)
+    keep = V[F].mean(axis=1)[:, 2] / np.linalg.norm(V[F].mean(axis=1), axis=1) > cos_limit
+    used = np.unique(F[keep])
+    local = np.full(len(V), -1)
+    local[used] = np.arange(len(used))
+    return V[used], local[F[keep]]
+
+
+def _pins(V, F, P):
+    loop = np.asarray(igl.boundary_loop(F), dtype=np.int64)
+    pins = np.array([loop[np.argmin(P[loop, 0])], loop[np.argmax(P[loop, 0])]])
+    return pins, P[pins], loop
+
+
+def test_a_plane_is_reproduced_exactly():
+    """The coarse space holds every affine map of the projection, so a flat
+    chart (where LSCM is the identity up to the pins' similarity) comes out
+    exact: stretch 1 and the pinned similarity of the positions."""
+    V, F = _grid(120)  # 28,800 faces: above REDUCED_FACES
+    assert len(F) > L.REDUCED_FACES
+    P = V[:, :2]
+    pins, pinned, loop = _pins(V, F, P)
+    pinned = pinned * 3.0 + [5.0, -1.0]  # a similarity: scale 3, then a shift
+    UV = L.reduced_lscm(V, F, pins, pinned, P, loop)
+    assert UV is not None
+    np.testing.assert_allclose(UV, P * 3.0 + [5.0, -1.0], atol=1e-9)
+    assert chart_stretch(V, F, UV) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_spherical_cap_matches_the_exact_solve():
+    V, F = _cap(0.8)  # about 33k faces, 37 degrees around the pole
+    P = V[:, :2]
+    pins, pinned, loop = _pins(V, F, P)
+    UV = L.reduced_lscm(V, F, pins, pinned, P, loop)
+    exact = igl.lscm(V, F, pins, pinned)[0][:, :2]
+    assert UV is not None and (double_areas(UV, F) > 0).all()
+    assert chart_stretch(V, F, UV) == pytest.approx(chart_stretch(V, F, exact), abs=2e-3)
+    np.testing.assert_array_equal(UV[pins], pinned)
+
+
+def test_a_chart_that_folds_over_its_projection_is_solved_exactly():
+    """Past 90 degrees from the pole the projection folds: the reduced map
+    would flip faces, so ``lscm`` falls back to libigl's solve."""
+    V, F = _cap(-0.3, subdivisions=6)  # 107 degrees around the pole, ~46k faces
+    P = V[:, :2]
+    pins, pinned, loop = _pins(V, F, P)
+    assert L.reduced_lscm(V, F, pins, pinned, P, loop) is None
+    UV = L.lscm(V, F, pins, pinned, P, loop)
+    np.testing.assert_allclose(UV, igl.lscm(V, F, pins, pinned)[0][:, :2])
+
+
+def test_candidates_compute_each_check_once():
+    V, F = _cap(0.95, subdivisions=5)
+    chart = Chart(V, F, np.array([0.0, 0.0, 1.0]), face_areas(V, F))
+    (c,) = candidates(chart, ["lscm"])
+    assert c.flip_free and c.overlap_free
+    assert c.stretch == chart_stretch(V, F, c.UV)
+    assert c.double_areas is c.double_areas  # cached, not recomputed
+
+
+def test_chart_stretch_by_hand_and_against_the_singular_values():
+    """u = 2x, v = y: singular values 1/2 and 1 of UV -> surface, normalised
+    by sqrt(area ratio 2) to 1/sqrt(2) and sqrt(2): L2 = sqrt((1/2 + 2) / 2)."""
+    from uvtool.geometry import stretch_l2
+    from uvtool.metrics.distortion import face_distortion
+
+    V, F = _grid(6)
+    UV = V[:, :2] * [2.0, 1.0]
+    assert chart_stretch(V, F, UV) == pytest.approx(np.sqrt(1.25), rel=1e-12)
+    rng = np.random.default_rng(1)
+    UV = V[:, :2] + 0.02 * rng.standard_normal((len(V), 2))
+    fd = face_distortion(V, F, UV, F)
+    m = fd.measured
+    assert chart_stretch(V, F, UV) == pytest.approx(stretch_l2(fd.s1[m], fd.s2[m], fd.area_3d[m]), rel=1e-12)

@@ -1,0 +1,159 @@
+"""Least-squares conformal maps (Lévy et al. 2002): libigl's exact solve for
+small charts, a reduced (Galerkin) solve for large ones.
+
+The exact solve factors a sparse system of two unknowns per vertex; its cost
+grows faster than the chart (measured here with libigl: 8 µs per face at 6.5k
+faces, 23 at 52k, 85 at 264k). Charts of smooth, dense meshes are smooth maps
+of their in-cone projection ``P``, so the reduced solve looks for the UVs in
+the space of piecewise-linear functions of ``P`` over a coarse Delaunay
+triangulation of about :data:`COARSE_VERTICES` of the chart's own vertices
+(Ray & Lévy 2003 solve the same energy on a hierarchy instead): every vertex's
+UV is the barycentric blend ``B c`` of the coarse values ``c``, and ``c``
+minimises the LSCM energy ``x^T Q x`` restricted to that space,
+``(B^T Q B) c = ...``, a system of a few thousand unknowns whatever the size of
+the chart; a quarter of the samples lie on the boundary, so that no coarse
+triangle spans a concave stretch of it. A few conjugate-gradient steps on the
+full system then remove what the coarse space cannot represent (the error
+within its triangles). Assembly, blend and steps are linear in the chart.
+
+On the charts of a 327k-face icosphere (38k-48k faces each) this takes 0.2 s a
+chart against libigl's 0.6-1.1 s, L2 stretch within 0.0015 of the exact map's. The result is checked like every
+candidate; a reduced map with a flipped face (the projection is not a height
+field, or the coarse space cannot follow the surface) is replaced by the exact
+solve.
+"""
+
+from __future__ import annotations
+
+import igl
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import LinearOperator, cg, splu
+from scipy.spatial import ConvexHull, Delaunay, QhullError
+
+from ..geometry import double_areas
+
+__all__ = ["lscm", "reduced_lscm", "REDUCED_FACES", "COARSE_VERTICES"]
+
+REDUCED_FACES = 20_000  # charts with more faces get the reduced solve
+COARSE_VERTICES = 1_000  # interior samples of the coarse space (plus the projection's hull and the pins)
+SMOOTHING_ITERATIONS = 20
+
+
+def lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: np.ndarray,
+         loop: np.ndarray) -> np.ndarray:
+    """UVs of the chart ``V`` (p, 3), ``F`` (q, 3) minimising the LSCM energy
+    with vertices ``pins`` (2,) at ``pinned`` (2, 2).
+
+    ``P`` (p, 2) is the chart's in-cone projection, the domain of the reduced
+    solve used above :data:`REDUCED_FACES` faces, and ``loop`` its boundary
+    (vertex ids in order). Returns (p, 2) float64.
+    """
+    if len(F) > REDUCED_FACES:
+        UV = reduced_lscm(V, F, pins, pinned, P, loop)
+        if UV is not None:
+            return UV
+    UV, _ = igl.lscm(V, F, pins, pinned)
+    return UV[:, :2]
+
+
+def _area_matrix(p: int, loop: np.ndarray) -> sp.csr_matrix:
+    """The antisymmetric (p, p) matrix ``A`` with ``u^T A v`` = the signed area
+    enclosed by the boundary ``loop`` (the area term of the LSCM energy)."""
+    i, j = loop, np.roll(loop, -1)
+    E = sp.coo_matrix((np.full(len(i), 0.5), (i, j)), shape=(p, p)).tocsr()
+    return (E - E.T).tocsr()
+
+
+def _spread(P: np.ndarray, samples: int) -> np.ndarray:
+    """About ``samples`` indices into ``P`` (p, 2), evenly spread: the first
+    point in each occupied cell of a square grid sized to the points' area."""
+    lo = P.min(axis=0)
+    extent = np.ptp(P, axis=0)
+    h = max(float(np.sqrt(extent[0] * extent[1] / samples)), float(extent.max()) / samples, 1e-300)
+    cell = np.floor((P - lo) / h).astype(np.int64)
+    key = cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1]
+    return np.unique(key, return_index=True)[1]
+
+
+def _coarse_space(P: np.ndarray, loop: np.ndarray, pins: np.ndarray, samples: int
+                  ) -> tuple[sp.csr_matrix, np.ndarray] | None:
+    """The (p, c) blend ``B`` from coarse values to every vertex, and the pins'
+    coarse indices; None when the projection cannot carry a triangulation."""
+    p = len(P)
+    try:
+        hull = ConvexHull(P).vertices
+        border = loop[:: max(1, len(loop) * 4 // samples)]  # a quarter of the samples on the boundary, so that
+        # no long Delaunay edge spans a concave stretch of it
+        pick = np.unique(np.concatenate([pins, hull, border, _spread(P, samples)]))
+        tri = Delaunay(P[pick])
+    except QhullError:
+        return None
+    simplex = tri.find_simplex(P)
+    if (simplex < 0).any():  # on the hull within rounding: look again with a tolerance
+        bad = np.flatnonzero(simplex < 0)
+        simplex[bad] = tri.find_simplex(P[bad], tol=1e-9 * float(np.ptp(P, axis=0).max()))
+        if (simplex < 0).any():
+            return None
+    T = tri.transform[simplex]
+    w = np.einsum("nij,nj->ni", T[:, :2], P - T[:, 2])
+    weights = np.column_stack([w, 1.0 - w.sum(axis=1)])
+    used = np.unique(tri.simplices)  # Qhull may leave out a point it merged with another
+    index = np.full(len(pick), -1, dtype=np.int64)
+    index[used] = np.arange(len(used))
+    where = np.searchsorted(pick, pins)
+    if (index[where] < 0).any():
+        return None
+    B = sp.csr_matrix((weights.ravel(), (np.repeat(np.arange(p), 3), index[tri.simplices[simplex]].ravel())),
+                      shape=(p, len(used)))
+    return B, index[where]
+
+
+def _smooth(Q: sp.csr_matrix, x: np.ndarray, pins: np.ndarray, iterations: int = SMOOTHING_ITERATIONS) -> np.ndarray:
+    """A few Jacobi-preconditioned conjugate-gradient steps on the full system
+    ``Q`` (2p, 2p) from ``x`` (2p,), the pins held: they remove the error the
+    coarse space cannot represent, which lies within its triangles (on a
+    40k-face cap 10 steps take the mean conformal distortion from 1.0144 to
+    1.0021, the exact solve's being 1.0012). Returns (p, 2)."""
+    p = len(x) // 2
+    held = np.zeros(2 * p, dtype=bool)
+    held[np.concatenate([pins, pins + p])] = True
+    keep = sp.diags((~held).astype(np.float64))
+    system = (keep @ Q @ keep + sp.diags(held.astype(np.float64))).tocsr()
+    rhs = np.where(held, x, -(Q @ np.where(held, x, 0.0)))
+    inverse_diagonal = 1.0 / system.diagonal()
+    x, _ = cg(system, rhs, x0=x, rtol=1e-12, maxiter=iterations,
+              M=LinearOperator(system.shape, matvec=lambda r: inverse_diagonal * r))
+    return x.reshape(2, p).T
+
+
+def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: np.ndarray,
+                 loop: np.ndarray, samples: int = COARSE_VERTICES) -> np.ndarray | None:
+    """The LSCM energy minimised over piecewise-linear functions of ``P`` on a
+    coarse triangulation (module docstring); (p, 2) float64, or None when the
+    coarse space cannot be built or the map flips a face."""
+    space = _coarse_space(P, loop, pins, samples)
+    if space is None:
+        return None
+    B, coarse_pins = space
+    c = B.shape[1]
+    L = -igl.cotmatrix(V, F)
+    A = _area_matrix(len(V), loop)
+    Lc = (B.T @ L @ B).tocsr()
+    Ac = (B.T @ A @ B).tocsr()
+    Q = sp.bmat([[Lc, -Ac], [Ac, Lc]], format="csc")
+    fixed = np.concatenate([coarse_pins, coarse_pins + c])
+    free = np.ones(2 * c, dtype=bool)
+    free[fixed] = False
+    values = np.concatenate([pinned[:, 0], pinned[:, 1]])
+    x = np.zeros(2 * c)
+    x[fixed] = values
+    try:
+        x[free] = splu(Q[free][:, free], permc_spec="COLAMD").solve(-(Q[:, fixed][free] @ values))
+    except RuntimeError:  # singular: the coarse space is degenerate
+        return None
+    UV = _smooth(sp.bmat([[L, -A], [A, L]], format="csr"), np.concatenate([B @ x[:c], B @ x[c:]]), pins)
+    a = double_areas(UV, F)
+    if not np.isfinite(UV).all() or not ((a > 0).all() or (a < 0).all()):  # mirrored is fine, mixed is a flip
+        return None
+    return UV
