@@ -5,13 +5,13 @@ Meshes: icospheres subdivided 6, 7 and 8 times (81,920, 327,680 and 1,310,720
 faces; --max-subdivisions 9 adds 5.2M), each smooth and with 2% radial noise.
 Every command runs as its own process (so peak memory is the process's, from
 wait4); xatlas runs with --xatlas-limit seconds and is reported as given up past
-it. Prints one JSON object. Goals (issue 11): unwrap auto at 1.3M faces under
+it, and unwrap auto past --unwrap-limit. Prints one JSON object. Goals (issue 11): unwrap auto at 1.3M faces under
 5 s, time per face from 100k to 5M growing at most 1.3x, peak memory under 2 GB
 at 5M; convert under 1.5 s, project within 1.5x of convert, analyze under 3 s at
 1.3M faces.
 
 Usage: python benchmarks/bench_scale.py [--max-subdivisions 8] [--commands convert,project,analyze,unwrap]
-       [--xatlas-limit 120] [--skip-noisy]
+       [--xatlas-limit 120] [--unwrap-limit 900] [--skip-noisy]
 """
 
 from __future__ import annotations
@@ -54,6 +54,15 @@ def timed(cmd: list[str], timeout: float | None = None) -> dict:
     return out
 
 
+def quality(report: dict) -> dict:
+    """The figures a layout is judged by, from an analyze report."""
+    inj = report["injectivity"]
+    return {"charts": report["charts"]["count"], "stretch_l2": round(report["distortion"]["stretch_l2"], 4),
+            "flips": inj["flipped_faces"], "overlaps": inj["overlapping_face_pairs"],
+            "zero_area": inj["zero_area_uv_faces"], "utilization": round(report["texels"]["utilization"], 3),
+            "seam_length": round(report["seams"]["length_normalized"], 1)}
+
+
 def sphere(subdivisions: int, noisy: bool, folder: Path) -> Path:
     import trimesh
 
@@ -70,6 +79,26 @@ def sphere(subdivisions: int, noisy: bool, folder: Path) -> Path:
     return path
 
 
+IN_PROCESS = """
+import sys, time
+import uvtool
+from uvtool.io import read_mesh
+mesh = read_mesh(sys.argv[1])
+t = time.perf_counter()
+uvtool.unwrap(mesh, "auto", measure=False)
+print(time.perf_counter() - t)
+"""
+
+
+def seconds_printed(cmd: list[str], timeout: float) -> float | None:
+    """The last line a process prints, as seconds (None past ``timeout`` or on failure)."""
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True).stdout
+        return round(float(out.strip().splitlines()[-1]), 3)
+    except (subprocess.SubprocessError, ValueError, IndexError):
+        return None
+
+
 XATLAS = """
 import sys, numpy as np, trimesh, xatlas
 m = trimesh.load(sys.argv[1], force="mesh", process=False)
@@ -84,6 +113,7 @@ def main() -> None:
     ap.add_argument("--max-subdivisions", type=int, default=8)
     ap.add_argument("--commands", default="convert,project,analyze,unwrap")
     ap.add_argument("--xatlas-limit", type=float, default=120.0)
+    ap.add_argument("--unwrap-limit", type=float, default=900.0, help="seconds before unwrap auto is given up")
     ap.add_argument("--skip-noisy", action="store_true")
     args = ap.parse_args()
     commands = args.commands.split(",")
@@ -103,15 +133,22 @@ def main() -> None:
             if "analyze" in commands:
                 row["analyze"] = timed([*UVTOOL, "analyze", out, "-o", str(work / "a.json")])
             if "unwrap" in commands:
+                report = work / "u.json"
+                report.unlink(missing_ok=True)
                 row["unwrap auto"] = timed([*UVTOOL, "unwrap", "auto", str(mesh), "-o", out, "--report",
-                                            str(work / "u.json"), "--quiet"])
+                                            str(report), "--quiet"], args.unwrap_limit)
                 if row["unwrap auto"].get("seconds"):
                     row["unwrap auto"]["seconds_per_million_faces"] = round(row["unwrap auto"]["seconds"] / faces * 1e6, 3)
+                    row["unwrap auto"]["quality"] = quality(json.loads(report.read_text()))
+                    row["unwrap auto"]["in_process_seconds"] = seconds_printed(
+                        [sys.executable, "-c", IN_PROCESS, str(mesh)], args.unwrap_limit)
                 row["xatlas"] = timed([sys.executable, "-c", XATLAS, str(mesh)], args.xatlas_limit)
                 if BPY.exists():
                     row["blender"] = timed([str(BPY), str(ROOT / "benchmarks" / "blender_unwrap.py"),
                                             str(mesh.with_suffix(".npz")), str(work / "b.npz"), "--repeat", "1"],
                                            args.xatlas_limit)
+                    if row["blender"].get("exit") == 0:  # the UV operations alone, as the script times them
+                        row["blender"]["uv_seconds"] = round(float(np.load(work / "b.npz")["seconds"]), 3)
             rows.append(row)
             print(json.dumps(row), file=sys.stderr)
     json.dump({"benchmark": "scale", "cpus": os.cpu_count(), "rows": rows}, sys.stdout, indent=2)

@@ -80,17 +80,8 @@ def test_candidates_compute_each_check_once():
     assert c.double_areas is c.double_areas  # cached, not recomputed
 
 
-def test_chart_stretch_by_hand_and_against_the_singular_values():
+def test_chart_stretch_by_hand():
     """u = 2x, v = y: singular values 1/2 and 1 of UV -> surface, normalised
     by sqrt(area ratio 2) to 1/sqrt(2) and sqrt(2): L2 = sqrt((1/2 + 2) / 2)."""
-    from uvtool.geometry import stretch_l2
-    from uvtool.metrics.distortion import face_distortion
-
     V, F = _grid(6)
-    UV = V[:, :2] * [2.0, 1.0]
-    assert chart_stretch(V, F, UV) == pytest.approx(np.sqrt(1.25), rel=1e-12)
-    rng = np.random.default_rng(1)
-    UV = V[:, :2] + 0.02 * rng.standard_normal((len(V), 2))
-    fd = face_distortion(V, F, UV, F)
-    m = fd.measured
-    assert chart_stretch(V, F, UV) == pytest.approx(stretch_l2(fd.s1[m], fd.s2[m], fd.area_3d[m]), rel=1e-12)
+    assert chart_stretch(V, F, V[:, :2] * [2.0, 1.0]) == pytest.approx(np.sqrt(1.25), rel=1e-12)

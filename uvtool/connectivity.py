@@ -95,9 +95,10 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     first : (u,) int64
-        Index of one representative of each distinct row.
+        Index of the first occurrence of each distinct row, ascending.
     inverse : (n,) int64
-        Welded index of every row: ``X[first][inverse] == X``.
+        Welded index of every row: ``X[first][inverse] == X``; distinct rows
+        are numbered in order of first occurrence.
 
     Notes
     -----
@@ -116,11 +117,17 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             h ^= h >> np.uint64(29)
     _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
     inverse = inverse.astype(np.int64).ravel()
-    if np.array_equal(bits[first][inverse], bits):
-        return first.astype(np.int64), inverse
-    rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
-    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    return first.astype(np.int64), inverse.astype(np.int64).ravel()
+    if not np.array_equal(bits[first][inverse], bits):
+        rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
+        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        inverse = inverse.astype(np.int64).ravel()
+    # Number the welded vertices in order of first occurrence, so that the numbering depends on
+    # the partition only: two position arrays that weld alike (a mesh and its normalised copy) get
+    # the same arrays.
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[order] = np.arange(len(first))
+    return first[order].astype(np.int64), rank[inverse]
 
 
 @dataclass(frozen=True)

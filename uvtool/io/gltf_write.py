@@ -24,7 +24,7 @@ from .._version import __version__
 from ..errors import MeshDataError
 from ..mesh import Image, Material, Mesh
 from ..seams import split_vertices
-from ..geometry import unit
+from ..geometry import bounds, unit
 from ..texture.tangents import mikktspace, vertex_normals
 from ..geometry import cross_normals
 from .images import strip_colour_profile
@@ -61,8 +61,9 @@ class _Buffer:
         view = self.view(arr.tobytes(), target)
         acc = {"bufferView": view, "componentType": component, "count": int(arr.shape[0]), "type": type_}
         if minmax:
-            acc["min"] = [float(x) for x in arr.min(axis=0)]
-            acc["max"] = [float(x) for x in arr.max(axis=0)]
+            lo, hi = bounds(arr)
+            acc["min"] = [float(x) for x in lo]
+            acc["max"] = [float(x) for x in hi]
         self.accessors.append(acc)
         return len(self.accessors) - 1
 

@@ -16,9 +16,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from ..geometry import DEGENERATE_AREA, bbox_diagonal, face_areas, stretch_l2, usable_uvs
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, stretch_l2, usable_uvs
 
 __all__ = ["FaceDistortion", "face_distortion", "weighted_quantile", "distortion_summary"]
 
@@ -86,45 +87,67 @@ def face_distortion(
     -------
     FaceDistortion
     """
-    area_3d = face_areas(V, F)
     finite_uv = usable_uvs(UV)
     finite = finite_uv[FUV[:, 0]] & finite_uv[FUV[:, 1]] & finite_uv[FUV[:, 2]]
-    UVf = np.where(finite_uv[:, None], UV, 0.0)
-    p0 = UVf[FUV[:, 0]]
-    u1, u2 = UVf[FUV[:, 1]] - p0, UVf[FUV[:, 2]] - p0
-    det = u1[:, 0] * u2[:, 1] - u1[:, 1] * u2[:, 0]
-    area_uv = 0.5 * det
-    diag3 = bbox_diagonal(V)
+    area_3d, area_uv, s1, s2 = _jacobians(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F),
+                                          np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(FUV),
+                                          finite)
     used = np.zeros(len(UV), dtype=bool)
     used[FUV[finite].ravel()] = True
-    fin_uv = UV[used]
-    diag_uv = bbox_diagonal(fin_uv)
-    measured = finite & (area_3d > rel_tol * diag3**2) & (np.abs(area_uv) > rel_tol * diag_uv**2)
-
-    # In the face's own frame (x along b - a, y in the plane) the 3D edges are
-    # X = [[|e1|, e2.x], [0, 2 A_3d / |e1|]] and J = X U^-1 with U = [u1 u2].
-    e1 = V[F[:, 1]] - V[F[:, 0]]
-    e2 = V[F[:, 2]] - V[F[:, 0]]
-    len1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
-    safe_len = np.where(measured, len1, 1.0)
-    e2x = np.einsum("ij,ij->i", e1, e2) / safe_len
-    e2y = 2.0 * area_3d / safe_len
-    inv = 1.0 / np.where(measured, det, 1.0)
-    m00 = (len1 * u2[:, 1] - e2x * u1[:, 1]) * inv
-    m01 = (e2x * u1[:, 0] - len1 * u2[:, 0]) * inv
-    m10 = -e2y * u1[:, 1] * inv
-    m11 = e2y * u1[:, 0] * inv
-    # Stable 2x2 singular values: s1 = |rotation part| + |reflection part|, s2 = |det| / s1.
-    q = np.hypot((m00 + m11) / 2, (m10 - m01) / 2)
-    r = np.hypot((m00 - m11) / 2, (m10 + m01) / 2)
-    s1 = q + r
-    s2 = np.divide(np.abs(m00 * m11 - m01 * m10), s1, out=np.zeros_like(s1), where=s1 > 0)
+    diag_uv = bbox_diagonal(UV[used])
+    measured = finite & (area_3d > rel_tol * bbox_diagonal(V) ** 2) & (np.abs(area_uv) > rel_tol * diag_uv**2)
     total3 = area_3d[measured].sum()
     total_uv = np.abs(area_uv[measured]).sum()
     scale = np.sqrt(total_uv / total3) if total3 > 0 and total_uv > 0 else 1.0
     s1 = np.where(measured, s1 * scale, 0.0)
     s2 = np.where(measured, s2 * scale, 0.0)
     return FaceDistortion(area_3d, area_uv, s1, s2, measured)
+
+
+@numba.njit(cache=True)
+def _jacobians(V, F, UV, FUV, finite):
+    """Per face: 3D area, signed UV area and the unscaled singular values
+    (0 for faces with non-finite UVs or a degenerate edge or UV triangle).
+
+    In the face's own frame (x along b - a, y in the plane) the 3D edges are
+    ``X = [[|e1|, e2.x], [0, 2 A_3d / |e1|]]`` and ``J = X U^-1`` with
+    ``U = [u1 u2]``; its singular values in closed form are
+    ``s1 = |rotation part| + |reflection part|`` and ``s2 = |det J| / s1``.
+    """
+    m = len(F)
+    area_3d = np.empty(m)
+    area_uv = np.zeros(m)
+    s1 = np.zeros(m)
+    s2 = np.zeros(m)
+    for f in range(m):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        e1x, e1y, e1z = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+        e2x, e2y, e2z = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
+        nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        area = 0.5 * np.sqrt(nx * nx + ny * ny + nz * nz)
+        area_3d[f] = area
+        if not finite[f]:
+            continue
+        p, q, r = FUV[f, 0], FUV[f, 1], FUV[f, 2]
+        u1x, u1y = UV[q, 0] - UV[p, 0], UV[q, 1] - UV[p, 1]
+        u2x, u2y = UV[r, 0] - UV[p, 0], UV[r, 1] - UV[p, 1]
+        det = u1x * u2y - u1y * u2x
+        area_uv[f] = 0.5 * det
+        len1 = np.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+        if det == 0.0 or len1 == 0.0:
+            continue
+        x2 = (e1x * e2x + e1y * e2y + e1z * e2z) / len1
+        y2 = 2.0 * area / len1
+        inv = 1.0 / det
+        m00 = (len1 * u2y - x2 * u1y) * inv
+        m01 = (x2 * u1x - len1 * u2x) * inv
+        m10 = -y2 * u1y * inv
+        m11 = y2 * u1x * inv
+        big = np.hypot((m00 + m11) / 2, (m10 - m01) / 2) + np.hypot((m00 - m11) / 2, (m10 + m01) / 2)
+        s1[f] = big
+        if big > 0:
+            s2[f] = abs(m00 * m11 - m01 * m10) / big
+    return area_3d, area_uv, s1, s2
 
 
 def weighted_quantile(x: np.ndarray, w: np.ndarray, q):

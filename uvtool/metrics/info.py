@@ -11,7 +11,7 @@ import io
 
 import numpy as np
 
-from ..geometry import used_uv_bounds
+from ..geometry import bounds, used_uv_bounds
 from ..mesh import Image, Mesh
 from ..seams import uv_charts
 from ..connectivity import Topology, topology
@@ -39,7 +39,7 @@ def mesh_info(mesh: Mesh, input_name: str | None = None, topo: Topology | None =
     """
     topo = topo or topology(mesh)
     counts = dataclasses.asdict(topo.counts)
-    lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
+    lo, hi = bounds(mesh.V)
     out = {
         "schema_version": INFO_SCHEMA_VERSION,
         "input": input_name or mesh.source or mesh.name,

@@ -57,10 +57,7 @@ def simple_boundary_loop(UV: np.ndarray, F: np.ndarray) -> bool:
     a = F.ravel()
     b = F[:, [1, 2, 0]].ravel()
     n = int(F.max()) + 1 if F.size else 0
-    key, twin = a * n + b, b * n + a
-    order = np.sort(key)
-    pos = np.minimum(np.searchsorted(order, twin), len(order) - 1)
-    border = order[pos] != twin
+    border = _without_twin(np.ascontiguousarray(a, dtype=np.int64), np.ascontiguousarray(b, dtype=np.int64), n)
     if not border.any():
         return False  # closed surface: not a chart with a boundary
     sa, sb = a[border], b[border]
@@ -73,6 +70,31 @@ def simple_boundary_loop(UV: np.ndarray, F: np.ndarray) -> bool:
     if _loop_length(nxt, sa[0]) != len(sa):
         return False
     return not _segments_touch(np.ascontiguousarray(UV, dtype=np.float64), sa, sb)
+
+
+@numba.njit(cache=True)
+def _without_twin(a, b, n):
+    """(h,) bool: half-edges ``a[i] -> b[i]`` with no half-edge ``b -> a``
+    (half-edges listed per source vertex; linear in the mesh)."""
+    h = len(a)
+    start = np.zeros(n + 1, np.int64)
+    for i in range(h):
+        start[a[i] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    dst = np.empty(h, np.int64)
+    for i in range(h):
+        dst[fill[a[i]]] = b[i]
+        fill[a[i]] += 1
+    out = np.ones(h, np.bool_)
+    for i in range(h):
+        v, w = b[i], a[i]
+        for k in range(start[v], start[v + 1]):
+            if dst[k] == w:
+                out[i] = False
+                break
+    return out
 
 
 @numba.njit(cache=True)

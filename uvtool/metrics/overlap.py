@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..geometry import bounds
 from .grid import bin_boxes
 
 __all__ = ["Overlaps", "find_overlaps", "triangle_overlap_area"]
@@ -180,8 +181,8 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> O
     Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
     lo = np.minimum(np.minimum(Tv[:, 0], Tv[:, 1]), Tv[:, 2])  # faster than reducing a length-3 axis
     hi = np.maximum(np.maximum(Tv[:, 0], Tv[:, 1]), Tv[:, 2])
-    origin = lo.min(axis=0)
-    extent = hi.max(axis=0) - origin
+    origin = bounds(lo)[0]
+    extent = bounds(hi)[1] - origin
     diag = float(np.hypot(*extent)) or 1.0
     size = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
     # Cells about twice the median face extent, and no more than ~4 cells per face.

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
-from ..geometry import bbox_diagonal, unit
+from ..geometry import bbox_diagonal, bounds, unit
 from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
@@ -118,7 +118,7 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     uv = mesh.uv(uv_set)
     n = next_pow2(size) if mipmaps else int(size)
 
-    lo, hi = mesh.V.min(axis=0), mesh.V.max(axis=0)
+    lo, hi = bounds(mesh.V)
     ctx = {"Vn": (mesh.V - (lo + hi) / 2) / (bbox_diagonal(mesh.V) or 1.0), "V": mesh.V, "F": mesh.F,
            "uv": uv, "params": params}
     if src.name in ("transfer", "image") or (src.bump is not None and src.bump.name == "image"):

@@ -39,7 +39,8 @@ def valid_layout(report: dict) -> tuple[bool, str]:
     return (not problems), ", ".join(problems)
 
 
-def _run(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None, progress: Progress):
+def _run(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None, topo: Topology | None,
+         progress: Progress):
     if method == "xatlas":
         pack = dataclasses.replace(options.xatlas_pack, resolution=options.resolution, padding=options.padding,
                                    rotate_charts=options.rotate)
@@ -48,9 +49,9 @@ def _run(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None, prog
     if method == "auto-charts":  # auto's own chart chain: SLIM from LSCM, else LSCM, else planar; split otherwise
         strict = dataclasses.replace(options, max_chart_stretch=options.max_chart_stretch or AUTO_CHART_STRETCH)
         r = unwrap_charts(mesh.V, mesh.F, "slim", strict, uv=uv, fallbacks=("lscm", "planar"), prefix=("flat",),
-                          progress=progress)
+                          topo=topo, progress=progress)
     else:
-        r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv, progress=progress)
+        r = unwrap_charts(mesh.V, mesh.F, method, options, uv=uv, topo=topo, progress=progress)
     return r.uv, r.info
 
 
@@ -67,7 +68,8 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
         Existing UVs whose seams ``options.respect_seams`` keeps (and xatlas's
         ``use_input_mesh_uvs`` uses).
     topo : Topology, optional
-        ``mesh``'s topology, for auto's checks.
+        ``mesh``'s topology, for auto's checks (and our charts, when
+        normalising the positions welds no further vertices).
     progress : callable, optional
         ``progress(stage, done, total)`` (:mod:`uvtool.progress`).
 
@@ -93,7 +95,7 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
     for m in plan:
         try:
             progress(f"unwrapping ({m})", 0, None)
-            result, info = _run(mesh, m, options, uv, progress)
+            result, info = _run(mesh, m, options, uv, topo, progress)
         except UnwrapFailed as exc:
             attempts.append({"method": m, "outcome": str(exc)})
             continue

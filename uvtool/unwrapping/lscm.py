@@ -31,7 +31,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg, splu
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
-from ..geometry import double_areas
+from ..geometry import bounds, double_areas
 
 __all__ = ["lscm", "reduced_lscm", "REDUCED_FACES", "COARSE_VERTICES"]
 
@@ -68,8 +68,8 @@ def _area_matrix(p: int, loop: np.ndarray) -> sp.csr_matrix:
 def _spread(P: np.ndarray, samples: int) -> np.ndarray:
     """About ``samples`` indices into ``P`` (p, 2), evenly spread: the first
     point in each occupied cell of a square grid sized to the points' area."""
-    lo = P.min(axis=0)
-    extent = np.ptp(P, axis=0)
+    lo, hi = bounds(P)
+    extent = hi - lo
     h = max(float(np.sqrt(extent[0] * extent[1] / samples)), float(extent.max()) / samples, 1e-300)
     cell = np.floor((P - lo) / h).astype(np.int64)
     key = cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1]

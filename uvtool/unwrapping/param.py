@@ -22,7 +22,8 @@ from ..projection.frames import frame
 from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
 from ..connectivity import topology
-from ..geometry import DEGENERATE_AREA, bbox_diagonal, double_areas, face_areas
+from ..geometry import double_areas, face_areas, stretch_l2
+from ..metrics.distortion import face_distortion
 from .lscm import lscm
 
 __all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk"]
@@ -161,7 +162,7 @@ class Candidate:
     @cached_property
     def stretch(self) -> float:
         """L2 stretch (normalised within the chart; 1 for an isometry up to scale)."""
-        return chart_stretch(self.chart.V, self.chart.F, self.UV, self.chart.area_3d, self.double_areas)
+        return chart_stretch(self.chart.V, self.chart.F, self.UV)
 
     @cached_property
     def overlap_free(self) -> bool:
@@ -172,41 +173,13 @@ class Candidate:
         return find_overlaps(self.UV[self.chart.F], np.ones(len(self.chart.F), dtype=bool)).pairs == 0
 
 
-def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray, area_3d: np.ndarray | None = None,
-                  double_uv: np.ndarray | None = None) -> float:
-    """L2 stretch of one chart, normalised within it (1 for an isometry up to scale).
-
-    The measure of :mod:`uvtool.metrics.distortion` (faces whose 3D or UV area
-    is at most ``DEGENERATE_AREA`` of the squared bounding-box diagonal are not
-    measured), from ``s1^2 + s2^2 = |dX/du|^2 + |dX/dv|^2`` (Sander et al.
-    2001) rather than the singular values themselves.
-
-    Parameters
-    ----------
-    V : (p, 3) float64
-    F : (q, 3) int64
-    UV : (p, 2) float64
-    area_3d, double_uv : (q,) float64, optional
-        Face areas and twice the signed UV areas, when known.
-    """
-    area_3d = face_areas(V, F) if area_3d is None else area_3d
-    d = double_areas(UV, F) if double_uv is None else double_uv
-    if not np.isfinite(UV).all():
-        return float("inf")
-    measured = (area_3d > DEGENERATE_AREA * bbox_diagonal(V) ** 2) & (
-        np.abs(d) > 2 * DEGENERATE_AREA * bbox_diagonal(UV) ** 2)
-    w = area_3d[measured]
+def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
+    """L2 stretch of one chart (normalised within the chart; 1 for an isometry up to scale)."""
+    fd = face_distortion(V, F, UV, F)
+    w = fd.area_3d[fd.measured]
     if not w.sum() > 0:
         return 1.0
-    Fm = F[measured]
-    q0, q1, q2 = V[Fm[:, 0]], V[Fm[:, 1]], V[Fm[:, 2]]
-    t0, t1, t2 = UV[Fm[:, 0]], UV[Fm[:, 1]], UV[Fm[:, 2]]
-    du = q0 * (t1[:, 1:] - t2[:, 1:]) + q1 * (t2[:, 1:] - t0[:, 1:]) + q2 * (t0[:, 1:] - t1[:, 1:])
-    dv = q0 * (t2[:, :1] - t1[:, :1]) + q1 * (t0[:, :1] - t2[:, :1]) + q2 * (t1[:, :1] - t0[:, :1])
-    dm = d[measured]
-    frobenius = (np.einsum("ij,ij->i", du, du) + np.einsum("ij,ij->i", dv, dv)) / dm**2  # s1^2 + s2^2, unscaled
-    scale2 = np.abs(dm).sum() / 2 / w.sum()  # the density normalisation, squared
-    return float(np.sqrt(np.sum(w * frobenius) / 2 * scale2 / w.sum()))
+    return stretch_l2(fd.s1[fd.measured], fd.s2[fd.measured], w)
 
 
 def candidates(chart: Chart, methods, skip_isometric: bool = False):

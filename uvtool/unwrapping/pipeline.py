@@ -9,6 +9,7 @@ sets one texel density for all charts, so UVs never depend on the mesh's units.
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -19,8 +20,8 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 from ..errors import MeshDataError
 from ..mesh import UVSet
 from ..progress import Progress, null_progress
-from ..geometry import DEGENERATE_AREA, bbox_diagonal, cross_normals, face_areas
-from ..connectivity import topology
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, cross_normals, face_areas
+from ..connectivity import Topology, topology, weld_exact
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
 from .options import UnwrapOptions
 from .pack import pack_charts
@@ -49,7 +50,7 @@ def normalise(V: np.ndarray) -> np.ndarray:
     far coarser than that makes almost every coordinate, and so every decision
     downstream, identical.
     """
-    lo, hi = V.min(axis=0), V.max(axis=0)
+    lo, hi = bounds(V)
     diag = bbox_diagonal(V)
     if not diag > 0:
         raise MeshDataError("all vertices coincide: there is nothing to unwrap")
@@ -87,18 +88,20 @@ def _split(chart: ChartMesh) -> list[ChartMesh]:
 
 
 def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOptions, uv: UVSet | None = None,
-                  fallbacks=("planar",), prefix=(), progress: Progress = null_progress) -> UnwrapResult:
+                  fallbacks=("planar",), prefix=(), topo: Topology | None = None,
+                  progress: Progress = null_progress) -> UnwrapResult:
     """Unwrap by our chart segmentation and a per-chart ``method``.
 
     Every chart is parametrised by each of ``prefix`` (shortcuts such as
     ``flat``), then ``method``, then each of ``fallbacks``,
     and split in two when none passes (:func:`uvtool.unwrapping.param.chart_ok`:
     no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
-    area) become one-face charts of their own.
+    area) become one-face charts of their own. ``topo``, the topology of
+    ``V``, ``F`` if known, is reused when normalising welds no more vertices.
     """
     progress("growing charts", 0, None)
     Vn = normalise(V)
-    topo = topology(Vn, F)  # the normalised positions' weld: what charts are grown and cut on
+    topo = _normalised_topology(V, Vn, F, topo)  # the normalised positions' weld: what charts are grown and cut on
     area = face_areas(Vn, F)
     degenerate = area <= DEGENERATE_AREA  # analyze's definition (the squared diagonal is 1 after normalising)
     cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams, topo=topo)
@@ -165,6 +168,19 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
     return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+
+
+def _normalised_topology(V: np.ndarray, Vn: np.ndarray, F: np.ndarray, known: Topology | None) -> Topology:
+    """The topology of the normalised positions: ``known`` (the original
+    positions') with ``Vn`` in it when rounding merged no two distinct
+    positions (rounding never separates equal ones, so equal counts mean equal
+    welds, and :func:`weld_exact` numbers by first occurrence, so equal
+    arrays), else built anew."""
+    if known is not None and known.describes(V, F):
+        first, _ = weld_exact(Vn)
+        if len(first) == len(known.weld_first):
+            return dataclasses.replace(known, V=Vn, _charts={})
+    return topology(Vn, F)
 
 
 def _mean_normal(chart: ChartMesh) -> np.ndarray:
