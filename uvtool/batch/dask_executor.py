@@ -63,6 +63,15 @@ def guarded_job(job: Job, timeout: float | None, max_memory: int | None, target=
         os.unlink(_status_path(job))
 
 
+def _started(job: Job) -> bool:
+    """Whether the job's worker began it (its status file has a ``started`` line)."""
+    try:
+        with open(_status_path(job)) as fh:
+            return any(line.startswith("started ") for line in fh)
+    except OSError:
+        return False
+
+
 def _dead_record(job: Job, seconds: float, timeout: float | None, max_memory: int | None, error: Exception) -> dict:
     try:
         with open(_status_path(job)) as fh:
@@ -116,13 +125,26 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
         client = Client(scheduler or cluster)
         try:
             started = time.perf_counter()
-            futures = {client.submit(guarded_job, job, timeout, max_memory, target, pure=False,
-                                     key=f"uvtool-asset-{job.index}-{job.key[:16]}"): job for job in jobs}
-            for future in as_completed(futures):
+            def submit(job, attempt=""):
+                return client.submit(guarded_job, job, timeout, max_memory, target, pure=False,
+                                     key=f"uvtool-asset-{job.index}-{job.key[:16]}{attempt}")
+
+            futures = {submit(job): job for job in jobs}
+            pending = as_completed(futures)
+            resubmitted = set()
+            for future in pending:
                 job = futures[future]
                 try:
                     yield future.result()
                 except Exception as exc:  # noqa: BLE001 (KilledWorker and the like: the worker died)
+                    if not _started(job) and job.index not in resubmitted:
+                        # Lost with a worker that died running another asset, before this one began
+                        # (a worker under load can hold a task it has not started): run it again, once.
+                        resubmitted.add(job.index)
+                        again = submit(job, "-again")
+                        futures[again] = job
+                        pending.add(again)
+                        continue
                     yield _dead_record(job, time.perf_counter() - started, timeout, max_memory, exc)
         finally:
             client.close()
