@@ -7,12 +7,22 @@ non-manifold edges, edges of orientation conflicts, and (with
 ``respect_seams``) existing UV seams and sharp edges (dihedral angle above
 ``angle_limit``). Seeds are taken in order of decreasing face area.
 
+On a rough surface of at least 2000 faces (:func:`roughness` above 7
+degrees: scans, noise; every corpus mesh measures at most 5.3) the face
+normals say little about the shape, and growing on them gives thousands of
+tiny charts (22,837 on an 82k-face icosphere with 2% radial noise, 140 s,
+utilization 0.24); charts then grow on normals smoothed by 20 rounds of
+averaging with the edge neighbours (476 charts there, 22.5 s, utilization
+0.69), and the parametrisation absorbs the roughness.
+
 Charts of fewer than 20 faces are then merged into the neighbour they share
 most edges with, if all their faces lie within ``angle_limit + 20`` degrees
 (at most 80) of its normal. Because every face of a chart lies within less
 than 90 degrees of the chart's normal, the orthographic projection of the chart onto the plane
 perpendicular to that normal reverses no face: a flip-free starting point
-(and fallback) for every parametrisation.
+(and fallback) for every parametrisation. (Grown on smoothed normals, a rough
+face may lie further from it; such a chart fails the checks and is split, down
+to single faces if need be.)
 
 The mesh is first welded (exactly equal positions are one vertex), so files
 that store split vertices segment like shared ones.
@@ -29,7 +39,7 @@ from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals
 
-__all__ = ["ChartSet", "segment", "chart_meshes", "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "segment", "roughness", "smoothed_normals", "chart_meshes", "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -42,12 +52,18 @@ class ChartSet:
         Chart of every face, 0..count-1.
     count : int
     normals : (count, 3) float64
-        Unit area-weighted mean normal of every chart.
+        Unit area-weighted mean normal of every chart (of the faces' own normals).
+    roughness : float
+        :func:`roughness` of the surface, degrees.
+    smoothing : int
+        Rounds of normal smoothing the charts grew on (0: the faces' own normals).
     """
 
     labels: np.ndarray
     count: int
     normals: np.ndarray
+    roughness: float = 0.0
+    smoothing: int = 0
 
 
 def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None,
@@ -168,12 +184,69 @@ def segment(
             n_w = int(Fw.max()) + 1
             blocked |= np.isin(et.edges[:, 0] * n_w + et.edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
     start, nbr = face_adjacency(Fw, blocked, et)
+    rough = roughness(start, nbr, unit, areas)
+    smoothing = SMOOTHING_ITERATIONS if rough > ROUGH_DEGREES and len(F) >= ROUGH_MIN_FACES else 0
+    grow_on = smoothed_normals(start, nbr, unit, areas, smoothing) if smoothing else unit
     labels = np.full(len(F), -1, dtype=np.int64)
     chart_normals = np.zeros((len(F), 3))
     seeds = np.argsort(-areas, kind="stable")
-    count = _grow(start, nbr, unit, areas, seeds, float(np.cos(np.radians(angle_limit))), labels, chart_normals)
-    labels, count = merge_fragments(labels, count, start, nbr, unit, areas, min(angle_limit + 20.0, 80.0))
-    return ChartSet(labels, count, _chart_normals(labels, count, unit, areas))
+    count = _grow(start, nbr, grow_on, areas, seeds, float(np.cos(np.radians(angle_limit))), labels, chart_normals)
+    labels, count = merge_fragments(labels, count, start, nbr, grow_on, areas, min(angle_limit + 20.0, 80.0))
+    return ChartSet(labels, count, _chart_normals(labels, count, unit, areas), round(rough, 2), smoothing)
+
+
+ROUGH_DEGREES = 7.0
+ROUGH_MIN_FACES = 2000  # below this a mesh is modelled, not scanned: its normals mean what they say
+SMOOTHING_ITERATIONS = 20
+CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
+
+
+def _neighbour_mean(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, x: np.ndarray,
+                    creases: bool = True) -> np.ndarray:
+    """(m, 3) unit: each face's ``x`` plus that of its edge neighbours (with
+    ``creases``, only those whose ``unit`` normal is within
+    :data:`CREASE_DEGREES` of its own), normalised."""
+    rows = np.repeat(np.arange(len(unit)), np.diff(start))
+    near = np.ones(len(nbr), dtype=bool)
+    if creases:
+        near = np.einsum("ij,ij->i", unit[rows], unit[nbr]) >= np.cos(np.radians(CREASE_DEGREES))
+    total = x + np.column_stack([np.bincount(rows[near], weights=x[nbr[near], k], minlength=len(unit))
+                                 for k in range(3)])
+    norm = np.sqrt(np.einsum("ij,ij->i", total, total))
+    return np.divide(total, norm[:, None], out=np.zeros_like(total), where=norm[:, None] > 0)
+
+
+def roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray) -> float:
+    """Area-weighted median angle, in degrees, between each face's normal and
+    the area-weighted mean normal of itself and its edge neighbours on the
+    same side of any crease (within :data:`CREASE_DEGREES`).
+
+    ``start``, ``nbr``: the face adjacency (:func:`face_adjacency`); ``unit``
+    (m, 3) unit normals; ``areas`` (m,). Measured here: 0 on flat and boxy
+    meshes, 0.04-0.15 on smooth icospheres, 0-5.3 on every corpus mesh (pizza
+    the highest), 2.8-10 with 0.2% radial noise, 7-12 with 0.5%, 10-12 with 2%
+    (heavy noise saturates: its neighbours fall beyond the crease angle).
+    """
+    ok = areas > 0
+    if not ok.any():
+        return 0.0
+    mean = _neighbour_mean(start, nbr, unit, unit * areas[:, None])
+    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
+    order = np.argsort(angle)
+    weight = np.cumsum(areas[ok][order])
+    return float(angle[order][min(np.searchsorted(weight, weight[-1] / 2), len(order) - 1)])
+
+
+def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,
+                     iterations: int) -> np.ndarray:
+    """(m, 3) unit face normals after ``iterations`` rounds of averaging with
+    the edge neighbours, area-weighted: what charts grow on when the surface
+    is rough. Creases do not stop it (on heavy noise most neighbours lie
+    beyond :data:`CREASE_DEGREES`, and the noise would stay)."""
+    x = unit
+    for _ in range(iterations):
+        x = _neighbour_mean(start, nbr, unit, x * areas[:, None], creases=False)
+    return x
 
 
 def _chart_normals(labels, count, unit, areas):

@@ -165,6 +165,8 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "charts": len(done),
         "chart_methods": dict(used),
         "splits": splits,
+        "roughness_degrees": cs.roughness,
+        "normal_smoothing": cs.smoothing,
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
     return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
