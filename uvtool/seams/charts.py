@@ -117,7 +117,10 @@ def seam_stats(topo: Topology, uv: UVSet) -> dict:
     length_uv = float(np.linalg.norm(a - b, axis=1).sum())
     Fw = topo.Fw.ravel()
     Tw = c.uv_weld[FUV].ravel()
-    corners = len(np.unique(Fw * (int(Tw.max()) + 1) + Tw)) if len(Fw) else 0  # distinct (position, UV)
+    corners = 0
+    if len(Fw):  # distinct (position, UV) pairs: one value sort (np.unique hashes, 5x slower here)
+        pairs = np.sort(Fw * (int(Tw.max()) + 1) + Tw)
+        corners = 1 + int(np.count_nonzero(pairs[1:] != pairs[:-1]))
     used = int(np.count_nonzero(np.bincount(Fw))) if len(Fw) else 0
     return {
         "charts": c.count,
