@@ -85,3 +85,21 @@ def test_chart_stretch_by_hand():
     by sqrt(area ratio 2) to 1/sqrt(2) and sqrt(2): L2 = sqrt((1/2 + 2) / 2)."""
     V, F = _grid(6)
     assert chart_stretch(V, F, V[:, :2] * [2.0, 1.0]) == pytest.approx(np.sqrt(1.25), rel=1e-12)
+
+
+def test_a_chart_with_a_hole_matches_the_exact_solve():
+    """The area term covers every boundary loop, as libigl's does."""
+    V, F = _cap(0.8)
+    c = V[F].mean(axis=1)
+    keep = np.hypot(c[:, 0] - 0.15, c[:, 1]) > 0.12  # a hole off the pole
+    used = np.unique(F[keep])
+    local = np.full(len(V), -1)
+    local[used] = np.arange(len(used))
+    V, F = V[used], local[F[keep]]
+    assert len(F) > L.REDUCED_FACES
+    P = V[:, :2]
+    pins, pinned, loop = _pins(V, F, P)
+    UV = L.reduced_lscm(V, F, pins, pinned, P, loop)
+    exact = igl.lscm(V, F, pins, pinned)[0][:, :2]
+    assert UV is not None
+    assert chart_stretch(V, F, UV) == pytest.approx(chart_stretch(V, F, exact), abs=2e-3)

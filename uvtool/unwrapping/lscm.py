@@ -57,14 +57,6 @@ def lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: 
     return UV[:, :2]
 
 
-def _area_matrix(p: int, loop: np.ndarray) -> sp.csr_matrix:
-    """The antisymmetric (p, p) matrix ``A`` with ``u^T A v`` = the signed area
-    enclosed by the boundary ``loop`` (the area term of the LSCM energy)."""
-    i, j = loop, np.roll(loop, -1)
-    E = sp.coo_matrix((np.full(len(i), 0.5), (i, j)), shape=(p, p)).tocsr()
-    return (E - E.T).tocsr()
-
-
 def _spread(P: np.ndarray, samples: int) -> np.ndarray:
     """About ``samples`` indices into ``P`` (p, 2), evenly spread: the first
     point in each occupied cell of a square grid sized to the points' area."""
@@ -137,11 +129,13 @@ def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndar
         return None
     B, coarse_pins = space
     c = B.shape[1]
+    # libigl's LSCM energy x^T Q x over x = (u, v): the Dirichlet energy minus twice the signed area
+    # enclosed by every boundary loop (libigl's vector area matrix), restricted to the coarse space.
     L = -igl.cotmatrix(V, F)
-    A = _area_matrix(len(V), loop)
-    Lc = (B.T @ L @ B).tocsr()
-    Ac = (B.T @ A @ B).tocsr()
-    Q = sp.bmat([[Lc, -Ac], [Ac, Lc]], format="csc")
+    Q = sp.block_diag([L, L], format="csr") - 2.0 * igl.vector_area_matrix(F)
+    Q = ((Q + Q.T) / 2).tocsr()
+    Bb = sp.block_diag([B, B], format="csr")
+    Q_fine, Q = Q, (Bb.T @ Q @ Bb).tocsc()
     fixed = np.concatenate([coarse_pins, coarse_pins + c])
     free = np.ones(2 * c, dtype=bool)
     free[fixed] = False
@@ -152,7 +146,7 @@ def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndar
         x[free] = splu(Q[free][:, free], permc_spec="COLAMD").solve(-(Q[:, fixed][free] @ values))
     except RuntimeError:  # singular: the coarse space is degenerate
         return None
-    UV = _smooth(sp.bmat([[L, -A], [A, L]], format="csr"), np.concatenate([B @ x[:c], B @ x[c:]]), pins)
+    UV = _smooth(Q_fine, np.concatenate([B @ x[:c], B @ x[c:]]), pins)
     a = double_areas(UV, F)
     if not np.isfinite(UV).all() or not ((a > 0).all() or (a < 0).all()):  # mirrored is fine, mixed is a flip
         return None
