@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from uvtool.io import read_mesh
-from uvtool.connectivity import edge_topology, face_components, topology, unique_rows, weld_exact
+from uvtool.connectivity import edge_topology, face_components, topology
+from uvtool.grouping import unique_rows, weld_exact
 
 from conftest import corpus_manifest
 

@@ -3,7 +3,7 @@
 Everything here is vectorised over half-edges. Half-edge ``h = 3 * f + j`` of
 face ``f`` runs from ``F[f, j]`` to ``F[f, (j + 1) % 3]``.
 
-Topology is computed on *welded* positions (:func:`weld_exact`): files that
+Topology is computed on *welded* positions (:func:`uvtool.grouping.weld_exact`): files that
 store a separate vertex per UV corner (glTF, STL) then describe the same
 surface as files that share vertices (OBJ), and a UV seam is an edge whose two
 faces disagree on their UV corners rather than a boundary.
@@ -17,11 +17,9 @@ from functools import cached_property
 import numpy as np
 
 from .geometry import DEGENERATE_AREA, bbox_diagonal, double_areas
+from .grouping import unique_rows, weld_exact
 
 __all__ = [
-    "argsort_keys",
-    "weld_exact",
-    "unique_rows",
     "EdgeTopology",
     "edge_topology",
     "graph_components",
@@ -30,135 +28,6 @@ __all__ = [
     "Topology",
     "topology",
 ]
-
-
-def argsort_keys(keys: np.ndarray, bound: int) -> np.ndarray:
-    """A permutation sorting non-negative int64 ``keys`` (r,), all below ``bound``.
-
-    When ``bound * r`` fits in 63 bits, each key carries its index in its low
-    bits and one value sort replaces the argsort (measured: 0.07 s against
-    0.31 s for 3.9M edge keys); equal keys come out in index order.
-    """
-    r = len(keys)
-    shift = max(r - 1, 1).bit_length()
-    if bound.bit_length() + shift <= 63:
-        mask = np.int64((1 << shift) - 1)
-        return np.sort((keys << np.int64(shift)) | np.arange(r, dtype=np.int64)) & mask
-    return np.argsort(keys, kind="stable")
-
-
-def unique_rows(keys: np.ndarray, return_order: bool = False):
-    """Unique rows of a non-negative integer array, in order of the first column.
-
-    Parameters
-    ----------
-    keys : (r, c) int64, non-negative
-
-    Returns
-    -------
-    first : (u,) int64
-        Index of one (arbitrary) representative of each unique row, sorted so
-        that the unique rows are in lexicographic order.
-    inverse : (r,) int64
-        ``keys[first][inverse] == keys``.
-    order : (r,) int64, if ``return_order``
-        A permutation that sorts the rows (equal rows adjacent, in no
-        particular order among themselves).
-    """
-    keys = np.asarray(keys, dtype=np.int64)
-    if keys.ndim == 1:
-        keys = keys[:, None]
-    r = len(keys)
-    if r == 0:
-        empty = np.zeros(0, np.int64)
-        return (empty, empty, empty) if return_order else (empty, empty)
-    span = keys.max(axis=0).astype(object) + 1
-    total = 1
-    for s in span:
-        total *= int(s)
-    if total < 2**62:
-        # Mixed-radix packing into one int64: a 1-D sort is much faster than a
-        # lexsort over columns.
-        packed = np.zeros(r, dtype=np.int64)
-        for col, s in zip(keys.T, span):
-            packed = packed * int(s) + col
-        order = argsort_keys(packed, total)
-        sorted_keys = packed[order]
-        new = np.empty(r, dtype=bool)
-        new[0] = True
-        np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
-    else:
-        order = np.lexsort(keys.T[::-1])
-        sk = keys[order]
-        new = np.empty(r, dtype=bool)
-        new[0] = True
-        new[1:] = (sk[1:] != sk[:-1]).any(axis=1)
-    group = np.cumsum(new) - 1
-    inverse = np.empty(r, dtype=np.int64)
-    inverse[order] = group
-    if return_order:
-        return order[new], inverse, order
-    return order[new], inverse
-
-
-def _groups(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Equal values of ``h`` (n,): the first index of each distinct value
-    (in order of value) and every element's group (one unstable sort and a
-    minimum per group, rather than np.unique's stable sort)."""
-    order = np.argsort(h)
-    sh = h[order]
-    new = np.empty(len(h), dtype=bool)
-    new[0] = True
-    np.not_equal(sh[1:], sh[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    first = np.minimum.reduceat(order, starts)
-    inverse = np.empty(len(h), dtype=np.int64)
-    inverse[order] = np.cumsum(new) - 1
-    return first.astype(np.int64), inverse
-
-
-def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Merge rows with exactly equal coordinates.
-
-    Parameters
-    ----------
-    X : (n, d) float64
-
-    Returns
-    -------
-    first : (u,) int64
-        Index of the first occurrence of each distinct row, ascending.
-    inverse : (n,) int64
-        Welded index of every row: ``X[first][inverse] == X``; distinct rows
-        are numbered in order of first occurrence.
-
-    Notes
-    -----
-    Rows are hashed to one 64-bit integer and the hashes made unique (one 1-D
-    sort); the result is then checked exactly, and on a hash collision the rows
-    themselves are sorted instead. ``-0.0`` welds with ``0.0``.
-    """
-    X = np.ascontiguousarray(X, dtype=np.float64) + 0.0  # fold -0.0 into 0.0
-    if len(X) == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    bits = X.view(np.uint64)
-    h = np.zeros(len(X), dtype=np.uint64)
-    with np.errstate(over="ignore"):
-        for k in range(X.shape[1]):  # FNV-style mixing of each coordinate's bit pattern
-            h = (h ^ bits[:, k]) * np.uint64(0x100000001B3)
-            h ^= h >> np.uint64(29)
-    first, inverse = _groups(h)
-    if not all(np.array_equal(col[first][inverse], col) for col in map(np.ascontiguousarray, bits.T)):
-        rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
-        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-        first, inverse = first.astype(np.int64), inverse.astype(np.int64).ravel()
-    # Number the welded vertices in order of first occurrence, so that the numbering depends on
-    # the partition only: two position arrays that weld alike (a mesh and its normalised copy) get
-    # the same arrays.
-    order = argsort_keys(first, len(X))
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[order] = np.arange(len(first))
-    return first[order].astype(np.int64), rank[inverse]
 
 
 @dataclass(frozen=True)

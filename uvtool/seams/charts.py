@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import UVSet
-from ..connectivity import Topology, face_components, weld_exact
+from ..connectivity import Topology, face_components
+from ..grouping import weld_exact
 
 __all__ = ["Charts", "uv_charts", "seam_stats", "seam_polylines"]
 

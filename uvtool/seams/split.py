@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import bbox_diagonal
-from ..connectivity import unique_rows, weld_exact
+from ..grouping import unique_rows, weld_exact
 
 __all__ = ["Split", "split_vertices", "weld_vertices"]
 

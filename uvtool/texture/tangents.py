@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import unit
-from ..connectivity import unique_rows
+from ..grouping import unique_rows
 
 __all__ = ["vertex_normals", "mikktspace"]
 

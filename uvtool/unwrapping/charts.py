@@ -201,17 +201,15 @@ SMOOTHING_ITERATIONS = 20
 CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
 
 
-def _neighbour_mean(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, x: np.ndarray,
-                    creases: bool = True) -> np.ndarray:
-    """(m, 3) unit: each face's ``x`` plus that of its edge neighbours (with
-    ``creases``, only those whose ``unit`` normal is within
-    :data:`CREASE_DEGREES` of its own), normalised."""
-    rows = np.repeat(np.arange(len(unit)), np.diff(start))
-    near = np.ones(len(nbr), dtype=bool)
-    if creases:
-        near = np.einsum("ij,ij->i", unit[rows], unit[nbr]) >= np.cos(np.radians(CREASE_DEGREES))
-    total = x + np.column_stack([np.bincount(rows[near], weights=x[nbr[near], k], minlength=len(unit))
-                                 for k in range(3)])
+def _pairs(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every (face, edge neighbour) pair of the adjacency (:func:`face_adjacency`)."""
+    return np.repeat(np.arange(len(start) - 1), np.diff(start)), nbr
+
+
+def _neighbour_mean(rows: np.ndarray, cols: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(m, 3) unit: each face's ``x`` (m, 3) plus that of its neighbours
+    ``cols`` listed against it in ``rows``, normalised."""
+    total = x + np.column_stack([np.bincount(rows, weights=x[cols, k], minlength=len(x)) for k in range(3)])
     norm = np.sqrt(np.einsum("ij,ij->i", total, total))
     return np.divide(total, norm[:, None], out=np.zeros_like(total), where=norm[:, None] > 0)
 
@@ -230,7 +228,9 @@ def roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.nd
     ok = areas > 0
     if not ok.any():
         return 0.0
-    mean = _neighbour_mean(start, nbr, unit, unit * areas[:, None])
+    rows, cols = _pairs(start, nbr)
+    near = np.einsum("ij,ij->i", unit[rows], unit[cols]) >= np.cos(np.radians(CREASE_DEGREES))
+    mean = _neighbour_mean(rows[near], cols[near], unit * areas[:, None])
     angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
     order = np.argsort(angle)
     weight = np.cumsum(areas[ok][order])
@@ -243,9 +243,10 @@ def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas
     the edge neighbours, area-weighted: what charts grow on when the surface
     is rough. Creases do not stop it (on heavy noise most neighbours lie
     beyond :data:`CREASE_DEGREES`, and the noise would stay)."""
+    rows, cols = _pairs(start, nbr)
     x = unit
     for _ in range(iterations):
-        x = _neighbour_mean(start, nbr, unit, x * areas[:, None], creases=False)
+        x = _neighbour_mean(rows, cols, x * areas[:, None])
     return x
 
 

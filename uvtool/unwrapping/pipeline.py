@@ -21,7 +21,8 @@ from ..errors import MeshDataError
 from ..mesh import UVSet
 from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, cross_normals, face_areas
-from ..connectivity import Topology, topology, weld_exact
+from ..connectivity import Topology, topology
+from ..grouping import weld_exact
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment
 from .options import UnwrapOptions
 from .pack import pack_charts
