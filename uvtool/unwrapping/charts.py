@@ -12,8 +12,8 @@ degrees: scans, noise; every corpus mesh measures at most 5.3) the face
 normals say little about the shape, and growing on them gives thousands of
 tiny charts (22,837 on an 82k-face icosphere with 2% radial noise, 140 s,
 utilization 0.24); charts then grow on normals smoothed by 20 rounds of
-averaging with the edge neighbours (476 charts there, 22.5 s, utilization
-0.69), and the parametrisation absorbs the roughness.
+averaging with the edge neighbours (508 charts there, 21.9 s, utilization
+0.70), and the parametrisation absorbs the roughness.
 
 Charts of fewer than 20 faces are then merged into the neighbour they share
 most edges with, if all their faces lie within ``angle_limit + 20`` degrees
