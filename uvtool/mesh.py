@@ -98,7 +98,11 @@ class Image:
     @property
     def extension(self) -> str:
         """File extension matching the MIME type, with the dot."""
-        return ".jpg" if self.mime_type == "image/jpeg" else ".png"
+        return _EXTENSIONS.get(self.mime_type, ".png")
+
+
+_EXTENSIONS = {"image/jpeg": ".jpg", "image/ktx2": ".ktx2", "image/webp": ".webp", "image/avif": ".avif",
+               "image/vnd-ms.dds": ".dds"}
 
 
 # glTF sampler enums (glTF 2.0 spec, 5.26 "sampler").
@@ -202,6 +206,10 @@ class Mesh:
     name : str
     source : str or None
         The file the mesh was read from.
+    document : uvtool.io.gltf_read.GltfSource or None
+        The glTF document the mesh was read from; writing glTF edits it, so
+        what a command did not change (scene graph, animations, skins, other
+        textures, extensions) is kept.
     """
 
     V: np.ndarray
@@ -213,6 +221,7 @@ class Mesh:
     FM: np.ndarray | None = None
     name: str = ""
     source: str | None = None  # file it was read from, if any
+    document: object = dataclasses.field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         set_ = object.__setattr__

@@ -1,7 +1,9 @@
 """Reading and writing meshes; the format comes from the extension.
 
 Read: OBJ (+MTL), PLY, STL, OFF, glTF, GLB. Write: GLB, glTF (+ .bin + images),
-OBJ (+ MTL + images). Every output file is written to a temporary file beside
+OBJ (+ MTL + images), PLY (per-vertex UVs). A mesh read from glTF is written
+back into its own document (:mod:`.gltf_edit`), keeping what the command did
+not change. Every output file is written to a temporary file beside
 the target and renamed into place, and no output may overwrite an input.
 """
 
@@ -24,14 +26,16 @@ from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
 from ..mesh import Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
 from ..files import atomic_write, read_bytes, was_read
+from .gltf_edit import edit_gltf, flattening_losses, same_geometry
 from .gltf_read import GLB_MAGIC, parse_gltf
 from .gltf_write import build_gltf, pack_glb
 from .obj import format_obj, parse_obj
+from .ply import format_ply
 
 __all__ = ["READ_FORMATS", "WRITE_FORMATS", "read_mesh", "write_mesh", "format_of", "atomic_write"]
 
 READ_FORMATS = ("obj", "ply", "stl", "off", "gltf", "glb")
-WRITE_FORMATS = ("glb", "gltf", "obj")
+WRITE_FORMATS = ("glb", "gltf", "obj", "ply")
 
 
 def format_of(path: str, allowed: tuple[str, ...]) -> str:
@@ -165,7 +169,7 @@ def _protected(mesh: Mesh, extra) -> set[str]:
 
 
 def _companion(stem: str, label: str, ext: str, taken: set[str]) -> str:
-    label = re.sub(r"\.(png|jpe?g)$", "", label, flags=re.IGNORECASE)
+    label = re.sub(r"\.(png|jpe?g|ktx2|webp|avif|dds)$", "", label, flags=re.IGNORECASE)
     safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_") or "texture"
     name = f"{stem}_{safe}{ext}"
     k = 1
@@ -202,7 +206,7 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
     """
     stdout = path == "-"
     if stdout and format is None:
-        raise MeshWriteError("writing to standard output needs a format (glb or obj)")
+        raise MeshWriteError("writing to standard output needs a format (glb, obj or ply)")
     if format:
         fmt = format.lower()
         if fmt not in WRITE_FORMATS:
@@ -249,18 +253,52 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
 
 def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[_Output]:
     join = lambda name: os.path.join(folder, name)  # noqa: E731
-    if fmt == "glb":
-        doc, binary, _ = build_gltf(mesh)
-        return [_Output(join(stem + ".glb"), pack_glb(doc, binary))]
-    if fmt == "gltf":
+    if fmt in ("glb", "gltf"):
+        build = _gltf_builder(mesh)
+        if fmt == "glb":
+            doc, binary, _ = build(mesh)
+            return [_Output(join(stem + ".glb"), pack_glb(doc, binary))]
         taken: set[str] = set()
-        doc, binary, images = build_gltf(mesh, image_uri=lambda i, im: _companion(stem, im.name, im.extension, taken))
+        doc, binary, images = build(mesh, image_uri=lambda i, im: _companion(stem, im.name, im.extension, taken))
         outs = [_Output(join(uri), im.data) for uri, im in images]
-        doc["buffers"][0]["uri"] = stem + ".bin"
-        outs.append(_Output(join(stem + ".bin"), binary))
+        if binary:
+            doc["buffers"][0]["uri"] = stem + ".bin"
+            outs.append(_Output(join(stem + ".bin"), binary))
         outs.append(_Output(join(stem + ".gltf"), json.dumps(doc, indent=1).encode()))
         return outs
+    if mesh.document is not None:
+        _warn_flattened(mesh, f"{fmt.upper()} holds one flattened mesh")
+    if fmt == "ply":
+        return [_Output(join(stem + ".ply"), _encode_ply(mesh))]
     return _encode_obj(mesh, stem, join, stdout)
+
+
+def _encode_ply(mesh: Mesh) -> bytes:
+    if len(mesh.uv_sets) > 1:
+        warnings.warn(f"PLY holds one UV set; {len(mesh.uv_sets) - 1} more not written", UVToolWarning, stacklevel=4)
+    textured = [m.name for m in mesh.materials if m.texture is not None or m.normal_texture is not None]
+    if textured:
+        warnings.warn(f"PLY holds no materials; the textures of {', '.join(textured)} are not written", UVToolWarning,
+                      stacklevel=4)
+    return format_ply(_bake_texture_transform(mesh))
+
+
+def _gltf_builder(mesh: Mesh):
+    """The document the mesh was read from, edited (lossless), when the command kept
+    its vertices and faces; else a new document, with a warning naming what is lost."""
+    if mesh.document is None:
+        return build_gltf
+    if same_geometry(mesh, mesh.document):
+        return edit_gltf
+    _warn_flattened(mesh, "this command changed the vertices, so the glTF is written anew")
+    return build_gltf
+
+
+def _warn_flattened(mesh: Mesh, why: str) -> None:
+    lost = flattening_losses(mesh.document)
+    if lost:
+        warnings.warn(f"{why}; not kept from {os.path.basename(mesh.source or mesh.name)}: " + "; ".join(lost),
+                      UVToolWarning, stacklevel=4)
 
 
 def _encode_obj(mesh: Mesh, stem: str, join, stdout: bool) -> list[_Output]:

@@ -16,6 +16,7 @@ import os
 import struct
 import urllib.parse
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,14 +24,79 @@ from ..errors import MeshReadError, UVToolWarning
 from ..mesh import REPEAT, Material, Mesh, Sampler, TextureTransform, UVSet
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
 from ..geometry import usable_uvs
+from .gltf_refs import check_references
 from .images import image_from_bytes
 
-__all__ = ["parse_gltf", "GLB_MAGIC"]
+__all__ = ["parse_gltf", "GLB_MAGIC", "GltfSource", "Primitive", "SUPPORTED_REQUIRED"]
 
 GLB_MAGIC = b"glTF"
 _CHUNK_JSON, _CHUNK_BIN = 0x4E4F534A, 0x004E4942
 _COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+
+
+# Extensions a file may require that leave the geometry readable as plain accessors
+# (compressed geometry, Draco or meshopt, is refused by name).
+SUPPORTED_REQUIRED = frozenset({
+    "KHR_texture_transform", "KHR_mesh_quantization", "KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif",
+    "KHR_materials_unlit", "KHR_materials_variants", "KHR_lights_punctual", "EXT_mesh_gpu_instancing",
+})
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """Where one drawn primitive landed in the flattened mesh.
+
+    ``faces`` ``[face0, face1)`` and vertices ``[vertex0, vertex0 + vertices)``
+    of :class:`~uvtool.mesh.Mesh` are primitive ``primitive`` of mesh ``mesh``,
+    drawn by node ``node`` with ``world`` (4, 4); ``flipped``: winding reversed
+    because that transform mirrors.
+    """
+
+    node: int
+    mesh: int
+    primitive: int
+    face0: int
+    face1: int
+    vertex0: int
+    vertices: int
+    flipped: bool
+    world: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class GltfSource:
+    """The glTF document a mesh was read from, for writing it back losslessly.
+
+    Attributes
+    ----------
+    doc : dict
+        The parsed JSON, never modified.
+    reader : _Reader
+        Its buffers (all of them, read with the mesh) and accessor decoding.
+    image_bytes : tuple of (bytes or None)
+        Per image, the bytes of a URI image (None: it lives in a bufferView).
+    primitives : tuple of Primitive
+        In mesh face order.
+    materials : tuple of (int or None)
+        glTF material index of each of the mesh's materials (None: the default material).
+    mesh : Mesh
+        The mesh as read: what a command left equal to this was not changed.
+    """
+
+    doc: dict
+    reader: "_Reader"
+    image_bytes: tuple
+    primitives: tuple
+    materials: tuple
+    mesh: Mesh
+
+    def image_index(self, image) -> int | None:
+        """The document's index of an image the reader made, or None."""
+        for i, im in self.reader.images.items():
+            if im is image:
+                return i
+        return None
 
 
 def parse_gltf(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Mesh:
@@ -94,6 +160,14 @@ def _json(raw: bytes, name: str) -> dict:
     version = str(doc["asset"].get("version", ""))
     if not version.startswith("2."):
         raise MeshReadError(f"{name}: glTF version {version or '?'}; only glTF 2.0 is supported")
+    required = doc.get("extensionsRequired", [])
+    if not isinstance(required, list):
+        raise MeshReadError(f"{name}: malformed glTF (extensionsRequired is not a list)")
+    unknown = sorted({str(e) for e in required if e not in SUPPORTED_REQUIRED and not str(e).startswith("KHR_materials_")})
+    if unknown:
+        hint = " (decompress it first, e.g. `gltf-transform copy`)" if {"KHR_draco_mesh_compression",
+                                                                         "EXT_meshopt_compression"} & set(unknown) else ""
+        raise MeshReadError(f"{name}: requires {', '.join(unknown)}, which uvtool cannot read{hint}")
     return doc
 
 
@@ -102,11 +176,19 @@ class _Reader:
         self.doc, self.glb_bin, self.name, self.base_dir = doc, glb_bin, name, base_dir
         self.allow_dirs = tuple(allow_dirs)
         self._buffers: dict[int, bytes] = {}
+        self._raw: dict[int, np.ndarray] = {}
+        self._uris: dict[str, bytes] = {}
+        self.images: dict[int, object] = {}
         self._materials: dict[int | None, int] = {}
         self.materials: list[Material] = []
 
     # -- resources ---------------------------------------------------------------
     def _uri_bytes(self, uri: str, what: str) -> bytes:
+        if uri not in self._uris:
+            self._uris[uri] = self._read_uri(uri, what)
+        return self._uris[uri]
+
+    def _read_uri(self, uri: str, what: str) -> bytes:
         if uri.startswith("data:"):
             head, _, payload = uri.partition(",")
             if len(payload) * 3 // 4 > MAX_FILE_BYTES:
@@ -141,8 +223,11 @@ class _Reader:
             raise MeshReadError(f"{self.name}: bufferView {i} runs past the end of its buffer")
         return data, off, bv.get("byteStride")
 
-    def accessor(self, i: int) -> np.ndarray:
-        """(count, width) float64 (or int64 for integer SCALAR) values of accessor ``i``."""
+    def raw(self, i: int) -> np.ndarray:
+        """(count, width) values of accessor ``i`` in its own component type, sparse
+        substitutions applied, not normalised (what the writer copies)."""
+        if i in self._raw:
+            return self._raw[i]
         acc = self.doc["accessors"][_index(i, "accessor")]
         dtype = np.dtype(_COMPONENT[acc["componentType"]]).newbyteorder("<")
         width, count = _WIDTH[acc["type"]], _count(acc["count"], "accessor count")
@@ -176,10 +261,17 @@ class _Reader:
             if n and (idx.min() < 0 or idx.max() >= count):
                 raise MeshReadError(f"{self.name}: accessor {i}: sparse indices fall outside its {count} elements")
             out[idx] = vals
-        if acc.get("normalized") and dtype.kind in "iu":
-            scale = float(np.iinfo(dtype).max)
+        out.setflags(write=False)
+        self._raw[i] = out
+        return out
+
+    def accessor(self, i: int) -> np.ndarray:
+        """(count, width) float64 (or int64 for integer SCALAR) values of accessor ``i``."""
+        out = self.raw(i)
+        if self.doc["accessors"][i].get("normalized") and out.dtype.kind in "iu":
+            scale = float(np.iinfo(out.dtype).max)
             return np.maximum(out.astype(np.float64) / scale, -1.0)
-        if dtype.kind in "iu":
+        if out.dtype.kind in "iu":
             return out.astype(np.int64)
         return out.astype(np.float64)
 
@@ -233,6 +325,11 @@ class _Reader:
         )
 
     def image(self, i: int):
+        if i not in self.images:
+            self.images[i] = self._image(i)
+        return self.images[i]
+
+    def _image(self, i: int):
         im = self.doc["images"][_index(i, "image")]
         label = im.get("name") or os.path.basename(urllib.parse.unquote(im.get("uri", ""))) or f"image{i}"
         if label.startswith("data:"):
@@ -249,7 +346,7 @@ class _Reader:
 
     # -- scene -------------------------------------------------------------------
     def instances(self):
-        """(mesh index, 4x4 world matrix) of every mesh the default scene shows."""
+        """(node index, mesh index, 4x4 world matrix) of every mesh the default scene shows."""
         doc = self.doc
         nodes = doc.get("nodes", [])
         if doc.get("scenes"):
@@ -270,15 +367,16 @@ class _Reader:
             node = nodes[i]
             world = parent @ _local_matrix(node)
             if "mesh" in node:
-                yield node["mesh"], world
+                yield i, node["mesh"], world
             stack.extend((c, world) for c in reversed(node.get("children", [])))
 
     def mesh(self) -> Mesh:
         Vs, Fs, Ns, FMs, UVs = [], [], [], [], []
         n_sets = 0
         offset = skipped = 0
-        for mesh_index, world in self.instances():
-            for prim in self.doc["meshes"][_index(mesh_index, "mesh")]["primitives"]:
+        records = []
+        for node_index, mesh_index, world in self.instances():
+            for prim_index, prim in enumerate(self.doc["meshes"][_index(mesh_index, "mesh")]["primitives"]):
                 mode = prim.get("mode", 4)
                 if mode not in (4, 5, 6):
                     skipped += 1
@@ -289,8 +387,12 @@ class _Reader:
                 if tri.size and (tri.min() < 0 or tri.max() >= len(P)):
                     raise MeshReadError(f"{self.name}: primitive indices fall outside its {len(P)} vertices")
                 lin = world[:3, :3]
-                if np.linalg.det(lin) < 0:
+                flipped = bool(np.linalg.det(lin) < 0)
+                if flipped:
                     tri = tri[:, ::-1]
+                face0 = sum(len(f) for f in Fs)
+                records.append(Primitive(node_index, mesh_index, prim_index, face0, face0 + len(tri), offset, len(P),
+                                         flipped, world))
                 Vs.append(P @ lin.T + world[:3, 3])
                 Fs.append(tri + offset)
                 if "NORMAL" in attrs:
@@ -336,7 +438,35 @@ class _Reader:
         if all(n is not None for n in Ns):
             N, FN = np.vstack(Ns), F
         FM = np.concatenate(FMs) if len(self.materials) > 1 else None
-        return Mesh(V, F, tuple(uv_sets), N, FN, tuple(self.materials), FM, name=os.path.splitext(os.path.basename(self.name))[0])
+        mesh = Mesh(V, F, tuple(uv_sets), N, FN, tuple(self.materials), FM, name=os.path.splitext(os.path.basename(self.name))[0])
+        try:
+            source = self.source(mesh, records)
+        except (MeshReadError, KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+            warnings.warn(f"{self.name}: the rest of the document cannot be kept when writing glTF "
+                          f"({str(exc).removeprefix(self.name + ': ')}); only its meshes will be written",
+                          UVToolWarning, stacklevel=3)
+            source = None
+        return mesh.replace(document=source)
+
+    def source(self, mesh: Mesh, records: list) -> "GltfSource":
+        """What the lossless writer needs: the document, every buffer and image's bytes
+        (read now, while the files are the ones the mesh came from), the primitives' places."""
+        check_references(self.doc)
+        for i in range(len(self.doc.get("buffers", []))):
+            self.buffer(i)
+        for i in range(len(self.doc.get("bufferViews", []))):
+            self.view_bytes(i)
+        images = []
+        for i, im in enumerate(self.doc.get("images", [])):
+            if "uri" in im and "bufferView" not in im:
+                images.append(self._uri_bytes(im["uri"], "image"))
+            elif "bufferView" in im:
+                images.append(None)
+            else:
+                raise MeshReadError(f"image {i} has neither a uri nor a bufferView")
+        by_index = {v: k for k, v in self._materials.items()}
+        return GltfSource(self.doc, self, tuple(images), tuple(records),
+                          tuple(by_index[k] for k in range(len(self.materials))), mesh)
 
 
 def _index(i, what: str) -> int:

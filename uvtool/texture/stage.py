@@ -4,11 +4,12 @@ set, put it in the material slot it belongs to, and report."""
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import MeshDataError
+from ..errors import MeshDataError, UVToolWarning
 from ..io.images import read_image
 from ..mesh import CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, MIPMAP_FILTERS, Image, Material, Mesh, Sampler
 from ..transforms import as_texture_transform
@@ -106,9 +107,9 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     if isinstance(image, str) or (image is None and src.image_path):
         path = image if isinstance(image, str) else src.image_path
         image = read_image(path, max_image_pixels) if max_image_pixels else read_image(path)
-    base = _kept_base(mesh, src.kind(space), uv_set, texture_transform)
+    kept = [x for x in mesh.materials if _keeps_base(x, src.kind(space), uv_set, texture_transform)]
     if wrap is None:
-        wrap = (base.sampler.wrap_s, base.sampler.wrap_t) if base is not None else (CLAMP_TO_EDGE, CLAMP_TO_EDGE)
+        wrap = (kept[0].sampler.wrap_s, kept[0].sampler.wrap_t) if kept else (CLAMP_TO_EDGE, CLAMP_TO_EDGE)
     result = bake_image(mesh, src, size=resolution, uv_set=uv_set, samples=samples, padding=gutter, params=params,
                         source_mesh=source_mesh, from_uv=from_uv, image=image, space=space, transform=transform,
                         wrap=wrap, mipmaps=mipmapped)
@@ -120,11 +121,15 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
         data, codec = encode_mips(result.mips, result.kind)
         png = dataclasses.replace(png, ktx2=data)
         info["ktx2"] = {"codec": codec, "bytes": len(data), "levels": len(result.mips)}
-    out = _with_material(mesh, result, png, base, uv_set, Sampler(wrap[0], wrap[1], mag_filter, min_filter),
+    out = _with_material(mesh, result, png, uv_set, Sampler(wrap[0], wrap[1], mag_filter, min_filter),
                          texture_transform)
     if result.kind == "normal":
-        info["base_colour_texture"] = "kept" if base is not None else (
-            "dropped" if mesh.materials and mesh.materials[0].texture is not None else "none")
+        dropped = [x.name for x in mesh.materials if x.texture is not None and not any(x is k for k in kept)]
+        info["base_colour_texture"] = "dropped" if dropped else "kept" if kept else "none"
+        if dropped:
+            warnings.warn(f"base-colour texture of material(s) {', '.join(dropped)} dropped: a normal map shares "
+                          f"their mapping, and they are not mapped with UV set {uv_set} without a transform",
+                          UVToolWarning, stacklevel=2)
     if result.kind == "data":
         info["note"] = "glTF has no slot for data maps: stored as the base-colour texture for viewing"
     info["filter"] = {"min": min_filter, "mag": mag_filter}
@@ -133,30 +138,34 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     return Baked(out, result, report)
 
 
-def _kept_base(m: Mesh, kind: str, to_uv: int, transform) -> Material | None:
-    """The input material whose base-colour texture a normal map goes beside: the
-    first one, when its texture is mapped with the bake's UV set and no transform."""
-    if kind != "normal" or not m.materials:
-        return None
-    base = m.materials[0]
-    ok = base.texture is not None and base.texcoord == to_uv and transform is None and base.transform is None
-    return base if ok else None
+def _keeps_base(x: Material, kind: str, to_uv: int, transform) -> bool:
+    """Whether a normal map can go beside material ``x``'s base-colour texture: it is
+    mapped with the bake's UV set and no transform (the two share one mapping)."""
+    return (kind == "normal" and x.texture is not None and x.texcoord == to_uv and transform is None
+            and x.transform is None)
 
 
-def _with_material(m: Mesh, result: BakeResult, image: Image, base: Material | None, to_uv: int, sampler: Sampler,
-                   transform) -> Mesh:
-    """The mesh with one material showing the bake: a colour or data map as base
-    colour; a tangent-space normal map as normalTexture (beside ``base``'s
-    base colour and texture, or the input's first material's colour factor),
-    with the normals the bake used."""
+def _with_material(m: Mesh, result: BakeResult, image: Image, to_uv: int, sampler: Sampler, transform) -> Mesh:
+    """The mesh with the bake in every material: a colour or data map as the base
+    colour; a tangent-space normal map as normalTexture (beside each base-colour
+    texture that shares its mapping, see :func:`_keeps_base`), with the normals
+    the bake used. Faces keep their materials; every other field is kept."""
     name = f"baked_{result.info['source'].split(':')[0]}"
     if result.kind != "normal":
-        material = Material(name=name, texture=image, texcoord=to_uv, sampler=sampler, transform=transform)
-        return dataclasses.replace(m, materials=(material,), FM=None)
-    first = base or (m.materials[0] if m.materials else Material(name=name))
-    material = dataclasses.replace(first, texture=base.texture if base is not None else None, texcoord=to_uv,
-                                   sampler=sampler, transform=transform, normal_texture=image)
-    out = dataclasses.replace(m, materials=(material,), FM=None)
+        # Every material's base-colour slot gets the bake; all else about it is kept. The
+        # texture carries the colour, so the factor goes white (alpha kept), except for a
+        # transfer, whose texture is the old one re-laid and keeps the old tint.
+        keep_tint = result.info["source"].split(":")[0] == "transfer"
+        materials = tuple(
+            dataclasses.replace(x, texture=image, texcoord=to_uv, sampler=sampler, transform=transform,
+                                base_color=x.base_color if keep_tint else (1.0, 1.0, 1.0, x.base_color[3]))
+            for x in (m.materials or (Material(name=name),)))
+        return dataclasses.replace(m, materials=materials)
+    materials = tuple(
+        dataclasses.replace(x, texture=x.texture if _keeps_base(x, "normal", to_uv, transform) else None,
+                            texcoord=to_uv, sampler=sampler, transform=transform, normal_texture=image, normal_scale=1.0)
+        for x in (m.materials or (Material(name=name),)))
+    out = dataclasses.replace(m, materials=materials)
     if result.normals is not None:
         out = dataclasses.replace(out, N=np.asarray(result.normals[0]), FN=np.asarray(result.normals[1]))
     return out

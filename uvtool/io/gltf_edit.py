@@ -1,0 +1,529 @@
+"""Lossless glTF writing: the document a mesh was read from, edited instead of rebuilt.
+
+What a command changed is written into the primitives and materials it came
+from: UV sets (``TEXCOORD_n``), normals, and the texture slots a bake filled
+(base colour or normal map, with TANGENT for a new normal map). Everything
+else is copied: nodes and their transforms, animations, skins, morph targets,
+cameras, lights, extras, other materials and texture slots, extensions.
+
+A primitive whose new corner attributes fit its vertices keeps every accessor
+and gains or swaps only the ones that changed. One that needs a vertex split
+(a UV seam through a shared vertex) is rewritten as a triangle list whose
+every vertex attribute, including JOINTS/WEIGHTS, COLOR and morph target
+deltas, is gathered through the split: output vertex ``j`` is source vertex
+``vmap[j]``. Faces keep their order and corners.
+
+A mesh drawn by several nodes stays one mesh (instancing is kept) with the UVs
+of its first instance; a warning says so when the other instances' UVs differ.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import warnings
+
+import numpy as np
+
+from ..errors import UVToolWarning
+from ..geometry import bounds, unit
+from ..mesh import Image, Material, Mesh
+from ..seams import split_vertices
+from ..texture.tangents import mikktspace, vertex_normals
+from .gltf_read import GltfSource, Primitive
+from .gltf_refs import compact, extensions_in, pack, unknown_extensions
+from .images import sniff_mime, strip_colour_profile
+
+__all__ = ["edit_gltf", "same_geometry", "flattening_losses"]
+
+_FLOAT, _USHORT, _UINT = 5126, 5123, 5125
+_ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
+_CODES = {np.dtype(np.int8): 5120, np.dtype(np.uint8): 5121, np.dtype(np.int16): 5122, np.dtype(np.uint16): 5123,
+          np.dtype(np.uint32): 5125, np.dtype(np.float32): 5126}
+_TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4", 9: "MAT3", 16: "MAT4"}
+
+
+def same_geometry(mesh: Mesh, src: GltfSource) -> bool:
+    """Whether ``mesh`` has the vertices and faces ``src`` was read as (so its
+    faces and vertices still map onto the document's primitives)."""
+    read = src.mesh
+    return (mesh.V.shape == read.V.shape and mesh.F.shape == read.F.shape and np.array_equal(mesh.F, read.F)
+            and np.array_equal(mesh.V, read.V))
+
+
+def flattening_losses(src: GltfSource) -> list[str]:
+    """What writing ``src``'s mesh as one flattened mesh leaves out, for a warning."""
+    doc = src.doc
+    lost = []
+    if len(doc.get("nodes", [])) > 1:
+        lost.append(f"{len(doc['nodes'])} nodes (the hierarchy and instancing)")
+    for key, what in (("animations", "animation"), ("skins", "skin"), ("cameras", "camera")):
+        if doc.get(key):
+            lost.append(f"{len(doc[key])} {what}(s)")
+    if any(p.get("targets") for m in doc.get("meshes", []) for p in m.get("primitives", [])):
+        lost.append("morph targets")
+    slots = ("metallicRoughnessTexture", "occlusionTexture", "emissiveTexture")
+    found = sorted({s for m in doc.get("materials", []) for s in slots if s in m or s in m.get("pbrMetallicRoughness", {})})
+    if found:
+        lost.append("texture slots " + ", ".join(found))
+    exts = sorted(extensions_in(doc) - {"KHR_texture_transform", "KHR_texture_basisu"})
+    if exts:
+        lost.append("extensions " + ", ".join(exts))
+    return lost
+
+
+def edit_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str, Image]]]:
+    """The document ``mesh.document`` with ``mesh``'s changes written in.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Read from glTF, with the vertices and faces it was read with
+        (:func:`same_geometry`).
+    image_uri : callable or None
+        ``image_uri(index, Image) -> str`` names each image written beside a
+        ``.gltf``; None stores images in the binary buffer (GLB).
+
+    Returns
+    -------
+    doc, binary, images
+        As :func:`uvtool.io.gltf_write.build_gltf`.
+    """
+    return _Editor(mesh).run(image_uri)
+
+
+class _Editor:
+    def __init__(self, mesh: Mesh):
+        self.mesh, self.src = mesh, mesh.document
+        self.read: Mesh = self.src.mesh
+        self.doc = copy.deepcopy(self.src.doc)
+        self.reader = self.src.reader
+        self.payloads = [self._view_bytes(i) for i in range(len(self.doc.get("bufferViews", [])))]
+        self.new_images: dict[int, bytes] = {}
+        self.new_normal_maps: set[int] = set()
+        self.extensions: set[str] = set()
+
+    def _view_bytes(self, i: int) -> bytes:
+        data, off, _ = self.reader.view_bytes(i)
+        return bytes(data[off : off + self.doc["bufferViews"][i]["byteLength"]])
+
+    # -- buffers ----------------------------------------------------------------
+    def view(self, data: bytes, target: int | None = None, stride: int | None = None) -> int:
+        view: dict = {"buffer": 0, "byteLength": len(data)}
+        if stride:
+            view["byteStride"] = stride
+        if target is not None:
+            view["target"] = target
+        self.doc.setdefault("bufferViews", []).append(view)
+        self.payloads.append(data)
+        return len(self.payloads) - 1
+
+    def accessor(self, values: np.ndarray, like: dict | None = None, target: int = _ARRAY_BUFFER,
+                 minmax: bool = False) -> int:
+        """A new accessor holding ``values`` (count, width) in their own dtype; ``like``
+        (a source accessor) lends normalized, name and extras, and min/max if it had them."""
+        values = np.ascontiguousarray(values)
+        width = values.shape[1]
+        stride = None
+        if target == _ARRAY_BUFFER and values.dtype.itemsize * width % 4:
+            stride = -(-values.dtype.itemsize * width // 4) * 4  # vertex attributes are 4-byte aligned
+            padded = np.zeros((len(values), stride), np.uint8)
+            padded[:, : values.dtype.itemsize * width] = values.view(np.uint8).reshape(len(values), -1)
+            data = padded.tobytes()
+        else:
+            data = values.tobytes()
+        acc = {"bufferView": self.view(data, target, stride), "componentType": _CODES[values.dtype],
+               "count": int(len(values)), "type": _TYPES[width]}
+        for key in ("normalized", "name", "extras"):
+            if like and key in like:
+                acc[key] = like[key]
+        if (minmax or (like and "min" in like)) and len(values):
+            lo, hi = bounds(values)
+            cast = float if values.dtype.kind == "f" else int
+            acc["min"], acc["max"] = [cast(x) for x in lo], [cast(x) for x in hi]
+        self.doc.setdefault("accessors", []).append(acc)
+        return len(self.doc["accessors"]) - 1
+
+    def gathered(self, index: int, vmap: np.ndarray) -> int:
+        """A copy of source accessor ``index`` with element ``j`` = element ``vmap[j]``."""
+        like = self.src.doc["accessors"][index]
+        return self.accessor(self.reader.raw(index)[vmap], like=like)
+
+    # -- the run ----------------------------------------------------------------
+    def run(self, image_uri):
+        mats = self.plan_materials()
+        groups: dict[tuple[int, int], list[Primitive]] = {}
+        for rec in self.src.primitives:
+            groups.setdefault((rec.mesh, rec.primitive), []).append(rec)
+        changed = self.changed_uv_sets()
+        normals = not _same_normals(self.mesh, self.read)
+        for (m, p), recs in groups.items():
+            prim = self.doc["meshes"][m]["primitives"][p]
+            if mats.get((m, p)) is not None:
+                prim["material"] = mats[(m, p)]
+            self.primitive(prim, recs, changed, normals)
+        for k in range(len(self.mesh.uv_sets), len(self.read.uv_sets)):
+            for prim in (self.doc["meshes"][r.mesh]["primitives"][r.primitive] for r in self.src.primitives):
+                prim["attributes"].pop(f"TEXCOORD_{k}", None)
+        external = self.place_images(image_uri)
+        renumber = not unknown_extensions(self.doc)
+        payloads = compact(self.doc, self.payloads, renumber)
+        buffers = self.src.doc.get("buffers") or [{}]
+        binary = pack(self.doc, payloads, buffers[0])
+        self.finish_extensions()
+        return self.doc, binary, external
+
+    def changed_uv_sets(self) -> list[int]:
+        out = []
+        for k, uvs in enumerate(self.mesh.uv_sets):
+            if k >= len(self.read.uv_sets):
+                out.append(k)
+                continue
+            old = self.read.uv_sets[k]
+            if uvs is not old and not (np.array_equal(uvs.FUV, old.FUV) and np.array_equal(uvs.UV, old.UV)):
+                out.append(k)
+        return out
+
+    # -- primitives -------------------------------------------------------------
+    def primitive(self, prim: dict, recs: list[Primitive], changed: list[int], normals: bool) -> None:
+        rec, mesh = recs[0], self.mesh
+        attrs = prim["attributes"]
+        write = set(changed)
+        if write:
+            write |= {k for k in range(max(write)) if f"TEXCOORD_{k}" not in attrs}
+        material = self.doc["materials"][prim["material"]] if "material" in prim else {}
+        nt = material.get("normalTexture")
+        normal_set = nt.get("texCoord", 0) if isinstance(nt, dict) else None
+        new_normal_map = prim.get("material") in self.new_normal_maps
+        tangents = normal_set is not None and normal_set < len(mesh.uv_sets) and (
+            new_normal_map or ("TANGENT" in attrs and (normal_set in write or normals)))
+        write_normals = mesh.N is not None and (normals or (tangents and "NORMAL" not in attrs))
+        if not write and not tangents and not write_normals:
+            return
+        sl = slice(rec.face0, rec.face1)
+
+        def corners(a: np.ndarray) -> np.ndarray:
+            a = a[sl]
+            return a[:, ::-1] if rec.flipped else a
+
+        Fl = corners(mesh.F) - rec.vertex0
+        keys, names = [], []
+        for k in sorted(write):
+            keys.append(corners(mesh.uv_sets[k].FUV))
+            names.append(("uv", k))
+        lin = rec.world[:3, :3]
+        N_local = FN = None
+        if write_normals or tangents:
+            if mesh.N is not None and (write_normals or "NORMAL" not in attrs):
+                N_local, FN = unit(mesh.N @ lin), corners(mesh.FN)
+            elif "NORMAL" in attrs:
+                N_local, FN = unit(self.reader.accessor(attrs["NORMAL"])[:, :3]), Fl
+            else:
+                P = self.reader.accessor(attrs["POSITION"])[:, :3]
+                N_local, FN = vertex_normals(P, Fl), Fl
+            if write_normals or "NORMAL" not in attrs:
+                keys.append(FN)
+                names.append(("normal", None))
+        if tangents:
+            P = self.reader.accessor(attrs["POSITION"])[:, :3]
+            uvs = mesh.uv_sets[normal_set]
+            T, FT = mikktspace(P, Fl, N_local, FN, uvs.UV, corners(uvs.FUV))
+            keys.append(FT)
+            names.append(("tangent", None))
+        split = split_vertices(Fl, *keys)
+        n = rec.vertices
+        in_place = len(split.vmap) == len(np.unique(split.vmap))
+        vmap = split.vmap
+        new: dict[str, np.ndarray] = {}
+        for (kind, k), amap in zip(names, split.amaps):
+            if kind == "uv":
+                uv = mesh.uv_sets[k].UV[amap]
+                new[f"TEXCOORD_{k}"] = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]).astype(np.float32)
+            elif kind == "normal":
+                new["NORMAL"] = _unit32(N_local[amap])
+            else:
+                t = T[amap].astype(np.float32)
+                t[:, :3] /= np.maximum(np.linalg.norm(t[:, :3], axis=1, keepdims=True), 1e-30)
+                new["TANGENT"] = t
+        if in_place:  # one value per source vertex: keep every accessor, add or swap the new ones
+            for name, values in new.items():
+                full = np.zeros((n, values.shape[1]), np.float32)
+                if name == "NORMAL":
+                    full[:] = (0.0, 0.0, 1.0)
+                elif name == "TANGENT":
+                    full[:] = (1.0, 0.0, 0.0, 1.0)
+                full[vmap] = values
+                attrs[name] = self.accessor(full)
+        else:
+            for name in list(attrs):
+                if name not in new:
+                    attrs[name] = self.gathered(attrs[name], vmap)
+            for name, values in new.items():
+                attrs[name] = self.accessor(values)
+            for target in prim.get("targets", []):
+                for name in list(target):
+                    target[name] = self.gathered(target[name], vmap)
+            faces = split.F2.astype(np.uint16 if len(vmap) < 65535 else np.uint32)
+            prim["indices"] = self.accessor(faces.reshape(-1, 1), target=_ELEMENT_ARRAY_BUFFER, minmax=True)
+            prim["mode"] = 4
+            ext = prim.get("extensions", {})
+            for name in [e for e in ext if e in ("KHR_draco_mesh_compression", "EXT_meshopt_compression")]:
+                del ext[name]
+                warnings.warn(f"primitive {rec.primitive} of mesh {rec.mesh}: {name} dropped (its vertices were split)",
+                              UVToolWarning, stacklevel=5)
+            if not ext:
+                prim.pop("extensions", None)
+        if len(recs) > 1 and changed:
+            self._check_instances(recs, changed)
+
+    def _check_instances(self, recs: list[Primitive], changed: list[int]) -> None:
+        first = recs[0]
+        mesh = self.mesh
+
+        def corner_uvs(rec: Primitive, k: int) -> np.ndarray:
+            a = mesh.uv_sets[k].FUV[rec.face0 : rec.face1]
+            return mesh.uv_sets[k].UV[a[:, ::-1] if rec.flipped else a]
+
+        for k in changed:
+            ref = corner_uvs(first, k)
+            differ = [r for r in recs[1:] if not np.allclose(corner_uvs(r, k), ref, atol=1e-6)]
+            if differ:
+                name = self.src.doc["meshes"][first.mesh].get("name") or f"mesh {first.mesh}"
+                warnings.warn(f"{name} is drawn by {len(recs)} nodes and stays one mesh: it keeps the UV set {k} of "
+                              f"its first instance (node {first.node}); {len(differ)} other instance(s) had different "
+                              "UVs", UVToolWarning, stacklevel=5)
+                return
+
+    # -- materials --------------------------------------------------------------
+    def plan_materials(self) -> dict[tuple[int, int], int | None]:
+        """For each read primitive whose material the command changed, the index of
+        the glTF material it gets: the source material edited in place when every
+        primitive using it changes the same way, else an edited copy."""
+        mesh, read = self.mesh, self.read
+        fm = mesh.face_materials
+        wanted: dict[tuple[int, int], tuple[int | None, Material]] = {}
+        for rec in self.src.primitives:
+            if (rec.mesh, rec.primitive) in wanted or rec.face1 == rec.face0 or not mesh.materials:
+                continue
+            k = int(fm[rec.face0])
+            if not np.all(fm[rec.face0 : rec.face1] == k):
+                warnings.warn(f"primitive {rec.primitive} of mesh {rec.mesh} has faces with different materials; "
+                              "it keeps the material of its first face", UVToolWarning, stacklevel=4)
+            new = mesh.materials[k]
+            g = self.src.doc["meshes"][rec.mesh]["primitives"][rec.primitive].get("material")
+            old = read.materials[self.src.materials.index(g)]
+            if new is not old and new != old:
+                wanted[(rec.mesh, rec.primitive)] = (g, new)
+        users: dict[int | None, int] = {}
+        for m in self.src.doc.get("meshes", []):
+            for p in m.get("primitives", []):
+                users[p.get("material")] = users.get(p.get("material"), 0) + 1
+        out: dict[tuple[int, int], int | None] = {}
+        made: dict[tuple[int | None, int], int] = {}
+        for key, (g, new) in wanted.items():
+            if (g, id(new)) not in made:
+                same = [w for w in wanted.values() if w[0] == g]
+                in_place = g is not None and len(same) == users[g] and all(w[1] is new or w[1] == new for w in same)
+                old = read.materials[self.src.materials.index(g)]
+                if in_place:
+                    gm, index = self.doc["materials"][g], g
+                else:
+                    gm = copy.deepcopy(self.src.doc["materials"][g]) if g is not None else {}
+                    self.doc.setdefault("materials", []).append(gm)
+                    index = len(self.doc["materials"]) - 1
+                if self._edit_material(gm, old, new):
+                    self.new_normal_maps.add(index)
+                made[(g, id(new))] = index
+            out[key] = made[(g, id(new))]
+        return out
+
+    def _edit_material(self, gm: dict, old: Material, new: Material) -> bool:
+        """Write into ``gm`` (a glTF material) the fields where ``new`` differs from
+        ``old``; True if that gave it a new normal map (its primitives need TANGENT)."""
+        pbr = gm.setdefault("pbrMetallicRoughness", {})
+        if new.name != old.name:
+            gm["name"] = new.name
+        if new.base_color != old.base_color:
+            pbr["baseColorFactor"] = [float(c) for c in new.base_color]
+            if new.base_color[3] < 1.0 and "alphaMode" not in gm:
+                gm["alphaMode"] = "BLEND"
+        if new.metallic != old.metallic:
+            pbr["metallicFactor"] = float(new.metallic)
+        if new.roughness != old.roughness:
+            pbr["roughnessFactor"] = float(new.roughness)
+        mapping = (new.texcoord, new.sampler, new.transform) != (old.texcoord, old.sampler, old.transform)
+        base_new = new.texture is not old.texture and new.texture != old.texture
+        normal_new = new.normal_texture is not old.normal_texture and new.normal_texture != old.normal_texture
+        if base_new or (mapping and not normal_new and new.texture is not None):
+            if new.texture is None:
+                pbr.pop("baseColorTexture", None)
+            else:
+                pbr["baseColorTexture"] = self._texture_info(pbr.get("baseColorTexture"), old, new, new.texture)
+        if normal_new or (mapping and not base_new and new.normal_texture is not None):
+            if new.normal_texture is None:
+                gm.pop("normalTexture", None)
+            else:
+                info = self._texture_info(gm.get("normalTexture"), old, new, new.normal_texture)
+                if new.normal_scale != 1.0:
+                    info["scale"] = float(new.normal_scale)
+                else:
+                    info.pop("scale", None)
+                gm["normalTexture"] = info
+        elif new.normal_scale != old.normal_scale and "normalTexture" in gm:
+            gm["normalTexture"]["scale"] = float(new.normal_scale)
+        if not pbr:
+            gm.pop("pbrMetallicRoughness")
+        return normal_new and new.normal_texture is not None
+
+    def _texture_info(self, info: dict | None, old: Material, mat: Material, image: Image) -> dict:
+        """A texture info for ``image`` mapped as ``mat`` says; ``info``'s texture is
+        reused when its image and sampler are the ones ``old`` had (kept as they were)."""
+        out = {k: v for k, v in (info or {}).items() if k not in ("index", "texCoord", "extensions")}
+        out.update({"extensions": dict((info or {}).get("extensions", {}))})
+        old_image = old.normal_texture if image is mat.normal_texture else old.texture
+        tex_index = None
+        if info is not None and (image is old_image or image == old_image) and mat.sampler == old.sampler:
+            tex_index = info["index"]
+        if tex_index is None:
+            tex: dict = {"source": self._image(image), "sampler": self._sampler(mat)}
+            if image.ktx2 is not None:
+                ktx = self._add_image(image.ktx2, "image/ktx2", image.name)
+                tex["extensions"] = {"KHR_texture_basisu": {"source": ktx}}
+                self.extensions.add("KHR_texture_basisu")
+            self.doc.setdefault("textures", []).append(tex)
+            tex_index = len(self.doc["textures"]) - 1
+        out["index"] = tex_index
+        if mat.texcoord:
+            out["texCoord"] = int(mat.texcoord)
+        out["extensions"].pop("KHR_texture_transform", None)
+        if mat.transform is not None:
+            t = mat.transform
+            out["extensions"]["KHR_texture_transform"] = {
+                "offset": [float(t.offset[0]), float(t.offset[1])], "rotation": float(t.rotation),
+                "scale": [float(t.scale[0]), float(t.scale[1])]}
+            self.extensions.add("KHR_texture_transform")
+        if not out["extensions"]:
+            del out["extensions"]
+        return out
+
+    def _sampler(self, mat: Material) -> int:
+        s = mat.sampler
+        sd = {"wrapS": s.wrap_s, "wrapT": s.wrap_t}
+        if s.mag_filter is not None:
+            sd["magFilter"] = s.mag_filter
+        if s.min_filter is not None:
+            sd["minFilter"] = s.min_filter
+        samplers = self.doc.setdefault("samplers", [])
+        for i, old in enumerate(samplers):
+            if {k: old.get(k) for k in ("wrapS", "wrapT", "magFilter", "minFilter")} == {
+                    k: sd.get(k) for k in ("wrapS", "wrapT", "magFilter", "minFilter")}:
+                return i
+        samplers.append(sd)
+        return len(samplers) - 1
+
+    # -- images -----------------------------------------------------------------
+    def _image(self, image: Image) -> int:
+        i = self.src.image_index(image)
+        if i is not None:
+            return i
+        image = strip_colour_profile(image)
+        return self._add_image(image.data, image.mime_type, image.name)
+
+    def _add_image(self, data: bytes, mime: str, name: str) -> int:
+        images = self.doc.setdefault("images", [])
+        images.append({"mimeType": mime, "name": name})
+        self.new_images[len(images) - 1] = data
+        return len(images) - 1
+
+    def image_bytes(self, i: int) -> bytes:
+        im = self.doc["images"][i]
+        if i in self.new_images:
+            return self.new_images[i]
+        if "bufferView" in im:
+            return self.payloads[im["bufferView"]]
+        return self.src.image_bytes[i]
+
+    def place_images(self, image_uri) -> list[tuple[str, Image]]:
+        """Every image once per distinct content: in a buffer view (GLB) or as a file
+        ``image_uri`` names (.gltf). Nothing is re-encoded."""
+        images = self.doc.get("images", [])
+        first: dict[bytes, int] = {}
+        placed: dict[int, dict] = {}
+        external = []
+        duplicates: dict[int, int] = {}
+        for i, im in enumerate(images):
+            # glTF says colour-space chunks MUST be ignored (and the validator warns of them):
+            # dropping them loses nothing a viewer may use; pixel data is copied byte for byte.
+            stored = self.image_bytes(i)
+            data = strip_colour_profile(Image(stored, sniff_mime(stored) or "")).data
+            digest = hashlib.sha256(data).digest()
+            mime = im.get("mimeType") or _mime(data)
+            if digest in first:
+                duplicates[i] = first[digest]
+                im.update({k: v for k, v in placed[first[digest]].items()})
+                if image_uri is None:
+                    im.pop("uri", None)
+                else:
+                    im.pop("bufferView", None)
+                continue
+            first[digest] = i
+            if image_uri is None:
+                if "bufferView" not in im or i in self.new_images or data is not stored:
+                    im["bufferView"] = self.view(data)
+                im.pop("uri", None)
+                placed[i] = {"bufferView": im["bufferView"], "mimeType": mime}
+            else:
+                label = im.get("name") or f"image{i}"
+                uri = image_uri(i, Image(data, mime, label))
+                external.append((uri, Image(data, mime, label)))
+                im.pop("bufferView", None)
+                im["uri"] = uri
+                placed[i] = {"uri": uri, "mimeType": mime}
+            im["mimeType"] = mime
+        if duplicates and not unknown_extensions(self.doc):
+            for tex in self.doc.get("textures", []):
+                if tex.get("source") in duplicates:
+                    tex["source"] = duplicates[tex["source"]]
+                for ext in tex.get("extensions", {}).values():
+                    if isinstance(ext, dict) and ext.get("source") in duplicates:
+                        ext["source"] = duplicates[ext["source"]]
+        return external
+
+    def finish_extensions(self) -> None:
+        used = extensions_in(self.doc) | self.extensions
+        if used:
+            self.doc["extensionsUsed"] = sorted(used)
+        else:
+            self.doc.pop("extensionsUsed", None)
+        required = [e for e in self.src.doc.get("extensionsRequired", []) if e in used]
+        if required:
+            self.doc["extensionsRequired"] = required
+        else:
+            self.doc.pop("extensionsRequired", None)
+
+
+def _mime(data: bytes) -> str:
+    """The MIME type of image bytes from their signature (PNG when unknown)."""
+    if data[:4] == b"RIFF" and data[8:12] == b"WEBP":
+        return "image/webp"
+    if data[:12] == b"\xabKTX 20\xbb\r\n\x1a\n":
+        return "image/ktx2"
+    return sniff_mime(data) or "image/png"
+
+
+def _same_normals(mesh: Mesh, read: Mesh) -> bool:
+    """True unless the command gave the mesh normals other than the ones read."""
+    if mesh.N is None:
+        return True
+    if read.N is None:
+        return False
+    return mesh.N.shape == read.N.shape and np.array_equal(mesh.N, read.N) and np.array_equal(mesh.FN, read.FN)
+
+
+def _unit32(N: np.ndarray) -> np.ndarray:
+    out = unit(N).astype(np.float32)
+    bad = ~(np.linalg.norm(out, axis=1) > 0.5)
+    out[bad] = (0.0, 0.0, 1.0)
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    return out
+
