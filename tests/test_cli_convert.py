@@ -69,3 +69,20 @@ def test_refuses_to_overwrite_input(tmp_path, run):
 def test_missing_texture_is_clear(tmp_path, run):
     r = run("convert", DATA / "spot.obj", tmp_path / "x.glb", "--texture", tmp_path / "none.png")
     assert r.exit_code == 1 and "none.png" in r.stderr and "cannot read image" in r.stderr
+
+
+@pytest.mark.parametrize("name", ["spot_triangulated.obj", "fuze.obj", "Duck.glb"])
+def test_ply_output_splits_corner_uvs_into_vertices(tmp_path, corpus, name, run):
+    import trimesh
+
+    src = corpus_file(name)
+    out = tmp_path / "out.ply"
+    res = run("convert", src, out)
+    assert res.exit_code == 0, res.output
+    a, b = read_mesh(str(src)), read_mesh(str(out))
+    np.testing.assert_allclose(b.V[b.F], a.V[a.F], atol=1e-5 * np.abs(a.V).max())
+    np.testing.assert_allclose(b.uv_sets[0].corners(), a.uv_sets[0].corners(), atol=1e-6)
+    t = trimesh.load(out, process=False)  # another reader sees one UV per vertex
+    assert t.visual.uv.shape == (len(t.vertices), 2)
+    if a.materials and any(m.texture is not None for m in a.materials):
+        assert "PLY holds no materials" in res.stderr
