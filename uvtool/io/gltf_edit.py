@@ -36,7 +36,7 @@ from .images import sniff_mime, strip_colour_profile
 
 __all__ = ["edit_gltf", "same_geometry", "flattening_losses"]
 
-_FLOAT, _USHORT, _UINT = 5126, 5123, 5125
+_PRIMITIVE_SAFE = frozenset({"KHR_materials_variants"})  # primitive extensions that name no vertex data
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _CODES = {np.dtype(np.int8): 5120, np.dtype(np.uint8): 5121, np.dtype(np.int16): 5122, np.dtype(np.uint16): 5123,
           np.dtype(np.uint32): 5125, np.dtype(np.float32): 5126}
@@ -147,6 +147,9 @@ class _Editor:
     def gathered(self, index: int, vmap: np.ndarray) -> int:
         """A copy of source accessor ``index`` with element ``j`` = element ``vmap[j]``."""
         like = self.src.doc["accessors"][index]
+        if like.get("extensions"):
+            warnings.warn(f"accessor {index}: {', '.join(sorted(like['extensions']))} dropped (its elements were "
+                          "re-ordered by a vertex split)", UVToolWarning, stacklevel=6)
         return self.accessor(self.reader.raw(index)[vmap], like=like)
 
     # -- the run ----------------------------------------------------------------
@@ -232,7 +235,7 @@ class _Editor:
             names.append(("tangent", None))
         split = split_vertices(Fl, *keys)
         n = rec.vertices
-        in_place = len(split.vmap) == len(np.unique(split.vmap))
+        in_place = bool(np.all(np.diff(split.vmap) > 0))  # vmap is sorted: no vertex was split
         vmap = split.vmap
         new: dict[str, np.ndarray] = {}
         for (kind, k), amap in zip(names, split.amaps):
@@ -267,10 +270,13 @@ class _Editor:
             prim["indices"] = self.accessor(faces.reshape(-1, 1), target=_ELEMENT_ARRAY_BUFFER, minmax=True)
             prim["mode"] = 4
             ext = prim.get("extensions", {})
-            for name in [e for e in ext if e in ("KHR_draco_mesh_compression", "EXT_meshopt_compression")]:
+            dropped = sorted(e for e in ext if e not in _PRIMITIVE_SAFE)  # they may describe the old vertices
+            for name in dropped:
                 del ext[name]
-                warnings.warn(f"primitive {rec.primitive} of mesh {rec.mesh}: {name} dropped (its vertices were split)",
-                              UVToolWarning, stacklevel=5)
+            if dropped:
+                warnings.warn(f"primitive {rec.primitive} of mesh {rec.mesh}: {', '.join(dropped)} dropped (its "
+                              "vertices were split, and the extension may describe the old ones)", UVToolWarning,
+                              stacklevel=5)
             if not ext:
                 prim.pop("extensions", None)
         if len(recs) > 1 and changed:
