@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from conftest import DATA, assert_valid_gltf
+from conftest import DATA, assert_valid_gltf, corpus_file
 
 from uvtool.io import read_mesh
 
@@ -65,3 +65,15 @@ def test_libigl_methods_from_the_cli(tmp_path, method, run):
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
     assert rep["injectivity"]["bijective"] is True and rep["unwrap"]["chosen"] == method
+
+
+def test_replacing_a_textured_uv_set_warns_and_says_what_to_do(tmp_path, corpus, run):
+    src = corpus_file("Duck.glb")
+    res = run("unwrap", "lscm", src, "-o", tmp_path / "a.glb", "--report", tmp_path / "a.json")
+    assert res.exit_code == 0
+    assert "UV set 0 was replaced, but the textures of" in res.stderr and "--source transfer" in res.stderr
+    res = run("unwrap", "lscm", src, "-o", tmp_path / "b.glb", "--uv-set", "1", "--report", tmp_path / "b.json")
+    assert res.exit_code == 0 and "was replaced" not in res.stderr
+    res = run("project", "spherical", src, "-o", tmp_path / "c.glb", "--texture", corpus_file("fuze_uv.jpg"),
+              "--report", tmp_path / "c.json")
+    assert res.exit_code == 0 and "was replaced" not in res.stderr  # the new texture is meant for the new UVs

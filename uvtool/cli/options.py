@@ -7,9 +7,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+import warnings
 
 import click
 
+from ..errors import UVToolWarning
 from ..io import READ_FORMATS, WRITE_FORMATS, atomic_write, read_mesh, write_mesh
 from ..io.images import read_image
 from ..mesh import (CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, LINEAR_MIPMAP_NEAREST, MIRRORED_REPEAT, NEAREST,
@@ -82,6 +84,21 @@ def write_output(mesh: Mesh, path: str, out_format: str | None) -> list[str]:
             raise click.UsageError(f"refusing to write binary {out_format.upper()} to a terminal: redirect "
                                    "standard output to a file or a pipe")
     return write_mesh(mesh, path, format=out_format)
+
+
+def warn_stale_textures(before: Mesh, after: Mesh, uv_set: int) -> None:
+    """A warning when new UVs replaced a set that textures kept from the input are
+    mapped with: those textures were painted for the old layout."""
+    if uv_set >= len(before.uv_sets):
+        return
+    old = [im for m in before.materials for im in (m.texture, m.normal_texture) if im is not None]
+    stale = sorted({m.name for m in after.materials if m.texcoord == uv_set
+                    and any(im is o for im in (m.texture, m.normal_texture) for o in old)})
+    if stale:
+        warnings.warn(f"UV set {uv_set} was replaced, but the textures of {', '.join(stale)} are mapped with it and "
+                      f"no longer fit; write the new UVs as another set (--uv-set {len(before.uv_sets)}) and move the "
+                      f"textures onto them with `uvtool bake --source transfer --from-uv {uv_set} --uv-set "
+                      f"{len(before.uv_sets)}`", UVToolWarning, stacklevel=2)
 
 
 def check_streams(output: str | None, report: str | None) -> None:

@@ -84,9 +84,11 @@ def command(method, mesh, output, report, axis, up, center, eye, target, fov, as
         "box": {},
     }[method]
     opt.check_streams(output, report)
-    m = apply_sampler_options(opt.read_input(mesh, in_format), wrap, min_filter, mag_filter, texture)
+    source = opt.read_input(mesh, in_format)
+    m = apply_sampler_options(source, wrap, min_filter, mag_filter, texture)
     result = project(m, method, uv_set=uv_set, fit=fit, transform=parse_transform(transform) if transform else None,
                      as_extension=as_extension, split=not no_split, input_name=mesh, **params)
+    opt.warn_stale_textures(source, result.mesh, uv_set)
     written = opt.write_output(result.mesh, output, out_format)
     for note in result.projection.notes:
         opt.say(f"Note: {note}", quiet)

@@ -89,7 +89,8 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
       uvtool unwrap xatlas spot.obj -o spot.glb --max-chart-area 0.1 --brute-force --timeout 60
     """
     opt.check_streams(output, report)
-    m = apply_sampler_options(opt.read_input(mesh, in_format), wrap, min_filter, mag_filter, texture)
+    source = opt.read_input(mesh, in_format)
+    m = apply_sampler_options(source, wrap, min_filter, mag_filter, texture)
     chart = ChartOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(ChartOptions))})
     pack = PackOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(PackOptions))
                           if k not in _SHARED_PACK})
@@ -98,6 +99,7 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
                             timeout=timeout)
     with StageProgress("unwrap", quiet) as progress:
         result = unwrap(m, method, options, uv_set=uv_set, progress=progress)
+    opt.warn_stale_textures(source, result.mesh, uv_set)
     written = opt.write_output(result.mesh, output, out_format)
     if report is not None or output != "-":
         emit_json({**result.report, "input": written[-1]}, report or "-")
@@ -122,8 +124,10 @@ def pack_command(mesh, output, report, uv_set, resolution, padding, rotate, mip_
       uvtool pack scan.glb -o scan.glb --mip-safe 4
     """
     opt.check_streams(output, report)
-    result = repack(opt.read_input(mesh, in_format), uv_set,
-                    UnwrapOptions(resolution=resolution, padding=padding, rotate=rotate, mip_safe=mip_safe))
+    source = opt.read_input(mesh, in_format)
+    result = repack(source, uv_set, UnwrapOptions(resolution=resolution, padding=padding, rotate=rotate,
+                                                  mip_safe=mip_safe))
+    opt.warn_stale_textures(source, result.mesh, uv_set)
     written = opt.write_output(result.mesh, output, out_format)
     if report is not None or output != "-":
         emit_json({**result.report, "input": written[-1]}, report or "-")
