@@ -245,7 +245,8 @@ def test_filters_sizes_and_png_output(tmp_path, validate_gltf):
 def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
     out = tmp_path / "t.glb"
     r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker", "--resolution", "64",
-                                 "--wrap", "repeat", "--transform", "scale=2 rotate=90"])
+                                 "--wrap", "repeat", "--transform", "scale=2 rotate=90",
+                                 "--allow-shared-texels"])  # tiled: the contested texels are the point here
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout)["face_copies"] > 5856  # faces folded in from the other periods
     assert_valid_gltf(validate_gltf(out))
@@ -255,3 +256,61 @@ def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
     r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "checker",
                                  "--transform", "1 0.5 0 0 1 0 0 0 1"])
     assert r.exit_code == 1 and "shear" in r.stderr
+
+
+@pytest.mark.parametrize("target, channels, factors", [
+    ("roughness", (None, "v", None), {"roughnessFactor": 1.0}),
+    ("metallic", (None, None, "v"), {"metallicFactor": 1.0}),
+    ("occlusion", ("v", "v", "v"), {}),
+    ("emissive", ("c", "c", "c"), {}),
+])
+def test_bake_targets_fill_their_slot_with_the_right_channels(tmp_path, target, channels, factors, validate_gltf):
+    """The checker baked as base colour gives the brightness v; each target lays it out as
+    glTF reads that slot (roughness G, metallic B, occlusion R), the other channels white."""
+    base, out = tmp_path / "base.glb", tmp_path / "t.glb"
+    args = ["--source", "checker", "--resolution", "32", "--filter", "linear"]
+    assert run_cli("bake", DATA / "spot.obj", "-o", base, *args).exit_code == 0
+    r = run_cli("bake", base, "-o", out, *args, "--target", target)
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["target"] == target
+    assert_valid_gltf(validate_gltf(out))
+    doc, _ = read_glb(out)
+    blob = _binary(out)
+    mat = doc["materials"][0]
+    key = {"roughness": "metallicRoughnessTexture", "metallic": "metallicRoughnessTexture",
+           "occlusion": "occlusionTexture", "emissive": "emissiveTexture"}[target]
+    info = mat["pbrMetallicRoughness"].get(key) or mat.get(key)
+    assert "baseColorTexture" in mat["pbrMetallicRoughness"]  # the first bake stays beside it
+    px = _image_pixels(doc, blob, doc["textures"][info["index"]]["source"])
+    colour = _image_pixels(doc, blob, doc["textures"][mat["pbrMetallicRoughness"]["baseColorTexture"]["index"]]["source"])
+    v = np.round(colour.astype(float).mean(axis=2))
+    for c, want in enumerate(channels):
+        expect = {None: 255, "v": v, "c": colour[..., c]}[want]
+        assert np.abs(px[..., c].astype(float) - expect).max() <= 1, (target, c)
+    for k, value in factors.items():
+        assert mat["pbrMetallicRoughness"][k] == value
+    if target == "emissive":
+        assert mat["emissiveFactor"] == [1.0, 1.0, 1.0]
+
+
+def test_normal_maps_go_to_the_normal_slot_only(tmp_path):
+    r = run_cli("bake", DATA / "spot.obj", "-o", tmp_path / "a.glb", "--source", "checker", "--target", "normal")
+    assert r.exit_code == 1 and "--target normal takes a tangent-space normal map" in r.stderr
+    r = run_cli("bake", DATA / "spot.obj", "-o", tmp_path / "b.glb", "--source", "normal:noise", "--target", "occlusion")
+    assert r.exit_code == 1 and "goes to --target normal" in r.stderr
+
+
+def _binary(path):
+    data = path.read_bytes()
+    n = int.from_bytes(data[12:16], "little")
+    return data[20 + n + 8 :]
+
+
+def _image_pixels(doc, blob, image_index):
+    import io
+
+    from PIL import Image as PILImage
+
+    view = doc["bufferViews"][doc["images"][image_index]["bufferView"]]
+    data = blob[view.get("byteOffset", 0) : view.get("byteOffset", 0) + view["byteLength"]]
+    return np.asarray(PILImage.open(io.BytesIO(data)).convert("RGB"))

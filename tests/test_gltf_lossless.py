@@ -129,7 +129,16 @@ def test_new_uvs_match_the_command(tmp_path, scene, run):
     assert not np.allclose(a.uv_sets[0].corners()[oa][~keep], b.uv_sets[0].corners()[ob][~keep], atol=1e-6)
 
 
-def test_bake_fills_its_slot_and_keeps_the_others(tmp_path, scene, run, validate_gltf):
+@pytest.fixture
+def unwrapped(tmp_path, scene, run):
+    """The scene after `unwrap auto` (its own layout overlaps: the cube's faces share [0,1]^2)."""
+    out = tmp_path / "unwrapped.glb"
+    assert run("unwrap", "auto", scene, "-o", out, "--report", tmp_path / "u.json").exit_code == 0
+    return out
+
+
+def test_bake_fills_its_slot_and_keeps_the_others(tmp_path, unwrapped, run, validate_gltf):
+    scene = unwrapped
     out = tmp_path / "out.glb"
     res = run("bake", scene, "-o", out, "--source", "checker", "--resolution", "32", "--report", tmp_path / "r.json")
     assert res.exit_code == 0, res.output
@@ -146,9 +155,12 @@ def test_bake_fills_its_slot_and_keeps_the_others(tmp_path, scene, run, validate
     baked = {m["pbrMetallicRoughness"]["baseColorTexture"]["image"]["sha"] for m in after["materials"]}
     assert len(baked) == 1  # one bake, one image, every material
     assert after["materials"][2]["pbrMetallicRoughness"]["baseColorFactor"] == [1.0, 1.0, 1.0, 1.0]
+    # the second box draws the first one's texels: baked once, from the first instance
+    assert json.loads((tmp_path / "r.json").read_text())["instanced_faces_skipped"] == 12
 
 
-def test_normal_map_bake_adds_tangents_beside_the_base_colour(tmp_path, scene, run, validate_gltf):
+def test_normal_map_bake_adds_tangents_beside_the_base_colour(tmp_path, unwrapped, run, validate_gltf):
+    scene = unwrapped
     out = tmp_path / "out.glb"
     res = run("bake", scene, "-o", out, "--source", "normal:noise", "--resolution", "32", "--report",
               tmp_path / "r.json")
@@ -303,3 +315,14 @@ def test_blender_plays_the_animation(edited):
     f1, f25 = r["frames"]
     assert f25["locations"]["BoxA"][2] == pytest.approx(f1["locations"]["BoxA"][2] + 0.5, abs=1e-4)  # Blender is Z-up
     assert f25["bounds"]["Strip"][0][0] < f1["bounds"]["Strip"][0][0] - 0.3  # the bend
+
+
+def test_roughness_bake_changes_only_its_slot(tmp_path, unwrapped, run, validate_gltf):
+    out = tmp_path / "out.glb"
+    res = run("bake", unwrapped, "-o", out, "--source", "turbulence", "--target", "roughness", "--resolution", "32",
+              "--report", tmp_path / "r.json")
+    assert res.exit_code == 0, res.output
+    assert_valid_gltf(validate_gltf(out))
+    changed = differences(stored_once(structure(str(unwrapped))), stored_once(structure(str(out))))
+    assert changed and all("metallicRoughnessTexture" in d or "roughnessFactor" in d or d.startswith("/images_stored")
+                           for d in changed), changed

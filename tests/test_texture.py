@@ -200,3 +200,41 @@ def test_image_limits_and_bad_images(tmp_path):
     r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(tmp_path / "o.glb"), "--source",
                                  f"image:{tmp_path / 'big.png'}", "--max-image-pixels", "1000"])
     assert r.exit_code == 1 and "over the limit" in r.stderr and "Traceback" not in r.output
+
+
+def _two_quads(second_uv_offset):
+    """Two unit quads, 3D-apart (x = 0..1 and x = 2..3); the second's UVs shifted by
+    ``second_uv_offset`` (0: both cover [0,1]^2, so every texel is claimed twice)."""
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [3, 0, 0], [3, 1, 0], [2, 1, 0]], float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]])
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    UV = np.vstack([uv, uv * [0.5, 1] + [second_uv_offset, 0]]) if second_uv_offset else np.vstack([uv, uv])
+    if second_uv_offset:
+        UV[:4] *= [0.5, 1]
+    return Mesh(V, F, (UVSet(UV, F),))
+
+
+def test_contested_texels_are_counted_and_refused():
+    from uvtool.errors import MeshDataError
+
+    # Both quads fill the texture: each of the 8 x 8 texel centres is claimed by two points whose positions
+    # differ, except the 8 on the quads' diagonal, which lie on an edge (not strictly inside): 56.
+    with pytest.raises(MeshDataError, match="56 texels are claimed by several surface points"):
+        bake(_two_quads(0), "position", size=8, samples=1, mipmaps=False)
+    r = bake(_two_quads(0), "position", size=8, samples=1, mipmaps=False, allow_shared_texels=True)
+    assert r.info["contested_texels"] == 56
+    # Side by side (u in [0, 0.5] and [0.5, 1]): the shared column edge is claimed once, nothing contested.
+    assert bake(_two_quads(0.5), "position", size=8, samples=4, mipmaps=False).info["contested_texels"] == 0
+    # The same surface points claiming a texel twice do not compete: a solid on a doubled face is fine.
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0]], float)
+    F = np.array([[0, 1, 2], [0, 1, 2]])
+    twice = Mesh(V, F, (UVSet(np.array([[0, 0], [1, 0], [1, 1]], float), F),))
+    assert bake(twice, "checker", size=8, samples=1, mipmaps=False).info["contested_texels"] == 0
+
+
+def test_tiling_transform_bake_is_refused_with_the_way_out(tmp_path):
+    out = tmp_path / "t.glb"
+    r = run_cli("bake", DATA / "spot.obj", "-o", out, "--source", "checker", "--resolution", "64", "--wrap",
+                "mirror,repeat", "--transform", "scale=4")
+    assert r.exit_code == 1 and not out.exists()
+    assert "texels are claimed by several surface points" in r.stderr and "--allow-shared-texels" in r.stderr

@@ -26,7 +26,8 @@ import numpy as np
 from .errors import MeshDataError
 from .geometry import usable_uvs
 
-__all__ = ["Image", "Sampler", "TextureTransform", "Material", "UVSet", "Mesh", "frozen_array", "pillow_limit_off"]
+__all__ = ["Image", "Sampler", "TextureTransform", "Material", "TextureSlot", "TEXTURE_SLOTS", "UVSet", "Mesh",
+           "frozen_array", "pillow_limit_off"]
 
 
 def frozen_array(a, dtype, shape_tail: tuple[int, ...], what: str) -> np.ndarray:
@@ -137,11 +138,17 @@ class TextureTransform:
 
 @dataclass(frozen=True)
 class Material:
-    """A PBR base colour (a linear RGBA factor and an optional texture) and an
-    optional tangent-space normal map.
+    """A glTF metallic-roughness material: factors and the five texture slots.
 
-    ``texcoord`` is the index of the UV set both textures are mapped with;
-    ``sampler`` and ``transform`` apply to both.
+    ``texture`` is the base colour (sRGB, times ``base_color``, a linear RGBA
+    factor); ``metallic_roughness_texture`` holds roughness in G and metallic
+    in B (linear, times ``roughness`` and ``metallic``); ``occlusion_texture``
+    ambient occlusion in R (linear, blended by ``occlusion_strength``);
+    ``emissive_texture`` emitted colour (sRGB, times ``emissive``);
+    ``normal_texture`` a tangent-space normal map (scaled by ``normal_scale``).
+    ``texcoord`` is the index of the UV set every texture is mapped with;
+    ``sampler`` and ``transform`` apply to all of them (a glTF read and written
+    back keeps each slot's own mapping where a command left the slot alone).
     """
 
     name: str = "material"
@@ -154,6 +161,41 @@ class Material:
     roughness: float = 1.0
     normal_texture: Image | None = None
     normal_scale: float = 1.0
+    metallic_roughness_texture: Image | None = None
+    occlusion_texture: Image | None = None
+    occlusion_strength: float = 1.0
+    emissive_texture: Image | None = None
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def images(self) -> list[Image]:
+        """The images in the material's texture slots (each once, slot order)."""
+        out: list[Image] = []
+        for slot in TEXTURE_SLOTS:
+            im = getattr(self, slot.field)
+            if im is not None and not any(im is o for o in out):
+                out.append(im)
+        return out
+
+
+@dataclass(frozen=True)
+class TextureSlot:
+    """Where a :class:`Material` field lives in a glTF material: ``key`` (e.g.
+    ``emissiveTexture``), under ``pbrMetallicRoughness`` when ``in_pbr``;
+    ``colour``: sRGB (base colour, emissive) rather than linear data."""
+
+    field: str
+    key: str
+    in_pbr: bool
+    colour: bool
+
+
+TEXTURE_SLOTS = (
+    TextureSlot("texture", "baseColorTexture", True, True),
+    TextureSlot("metallic_roughness_texture", "metallicRoughnessTexture", True, False),
+    TextureSlot("normal_texture", "normalTexture", False, False),
+    TextureSlot("occlusion_texture", "occlusionTexture", False, False),
+    TextureSlot("emissive_texture", "emissiveTexture", False, True),
+)
 
 
 @dataclass(frozen=True)

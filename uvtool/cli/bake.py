@@ -69,10 +69,18 @@ def _filter(ctx, param, value):
 @click.option("--from-uv", type=int, default=0, show_default=True, help="transfer / image:PATH: the source UV set.")
 @click.option("--max-image-pixels", type=click.IntRange(1), default=MAX_PIXELS, show_default=True,
               help="Refuse larger source images (decompression bombs).")
+@click.option("--target", type=click.Choice(["base-color", "metallic-roughness", "roughness", "metallic", "occlusion",
+                                             "emissive", "normal"]),
+              help="Material slot to fill [default: normal for normal:BUMP in tangent space, else base-color]; "
+                   "roughness/metallic/occlusion take the source's brightness.")
+@click.option("--allow-shared-texels", is_flag=True,
+              help="Bake even where several surface points with different values claim one texel (overlapping or "
+                   "tiled layouts; the report's contested_texels counts them).")
 @input_format
 @opt.output_format
 def command(mesh, output, src, space, bump_height, resolution, samples, gutter, wrap, filters, mipmaps, transform, frequency,
-            seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, in_format, out_format):
+            seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, target, allow_shared_texels,
+            in_format, out_format):
     """Bake a texture onto MESH's UVs and write a glTF with it.
 
     \b
@@ -98,7 +106,8 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
       uvtool bake spot.obj -o grid.glb --source uvgrid --mip-dir mips/
       uvtool bake spot_auto.glb -o spot_new.glb --source image:spot_texture.png --from spot.obj
       uvtool bake spot_auto.glb -o bumpy.glb --source normal:noise --frequency 16 --bump-height 0.005
-      uvtool bake tiles.obj -o tiles.glb --source checker --wrap repeat --transform scale=4 --mipmaps ktx2
+      uvtool bake tiles.obj -o tiles.glb --source checker --transform "rotate=90" --mipmaps ktx2
+      uvtool bake spot_auto.glb -o rough.glb --source turbulence --target roughness
     """
     if src.image_path is None and src.name != "transfer" and from_mesh:
         raise click.UsageError("--from goes with --source transfer, image:PATH or normal:image:PATH")
@@ -111,7 +120,8 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
                   transform=parse_transform(transform) if transform else None,
                   params={"frequency": frequency, "seed": seed, "octaves": octaves, "bump_height": bump_height},
                   source_mesh=opt.read_input(from_mesh, None) if from_mesh else None, from_uv=from_uv,
-                  max_image_pixels=max_image_pixels, space=space, input_name=mesh)
+                  max_image_pixels=max_image_pixels, space=space, allow_shared_texels=allow_shared_texels, target=target,
+                  input_name=mesh)
     if output.lower().endswith(".png"):
         atomic_write(output, encode_png(result.texture.image))
         written = output

@@ -91,9 +91,9 @@ def warn_stale_textures(before: Mesh, after: Mesh, uv_set: int) -> None:
     mapped with: those textures were painted for the old layout."""
     if uv_set >= len(before.uv_sets):
         return
-    old = [im for m in before.materials for im in (m.texture, m.normal_texture) if im is not None]
+    old = [im for m in before.materials for im in m.images()]
     stale = sorted({m.name for m in after.materials if m.texcoord == uv_set
-                    and any(im is o for im in (m.texture, m.normal_texture) for o in old)})
+                    and any(im is o for im in m.images() for o in old)})
     if stale:
         warnings.warn(f"UV set {uv_set} was replaced, but the textures of {', '.join(stale)} are mapped with it and "
                       f"no longer fit; write the new UVs as another set (--uv-set {len(before.uv_sets)}) and move the "

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
-from ..mesh import Mesh, UVSet
+from ..mesh import TEXTURE_SLOTS, Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
 from ..files import atomic_write, read_bytes, was_read
 from .gltf_edit import edit_gltf, flattening_losses, same_geometry
@@ -276,7 +276,7 @@ def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[
 def _encode_ply(mesh: Mesh) -> bytes:
     if len(mesh.uv_sets) > 1:
         warnings.warn(f"PLY holds one UV set; {len(mesh.uv_sets) - 1} more not written", UVToolWarning, stacklevel=4)
-    textured = [m.name for m in mesh.materials if m.texture is not None or m.normal_texture is not None]
+    textured = [m.name for m in mesh.materials if m.images()]
     if textured:
         warnings.warn(f"PLY holds no materials; the textures of {', '.join(textured)} are not written", UVToolWarning,
                       stacklevel=4)
@@ -305,6 +305,10 @@ def _encode_obj(mesh: Mesh, stem: str, join, stdout: bool) -> list[_Output]:
     if len(mesh.uv_sets) > 1:
         warnings.warn(f"OBJ holds one UV set; {len(mesh.uv_sets) - 1} more not written", UVToolWarning, stacklevel=3)
     mesh = _bake_texture_transform(mesh)
+    others = sorted({slot.key for m in mesh.materials for slot in TEXTURE_SLOTS[1:] if getattr(m, slot.field) is not None})
+    if others:
+        warnings.warn(f"OBJ/MTL holds the base-colour texture only; not written: {', '.join(others)}", UVToolWarning,
+                      stacklevel=3)
     if stdout or not mesh.materials:
         if stdout and mesh.materials:
             warnings.warn("materials and textures are not written to standard output", UVToolWarning, stacklevel=3)

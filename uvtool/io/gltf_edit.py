@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import UVToolWarning
 from ..geometry import bounds, unit
-from ..mesh import Image, Material, Mesh
+from ..mesh import TEXTURE_SLOTS, Image, Material, Mesh
 from ..seams import split_vertices
 from ..texture.tangents import mikktspace, vertex_normals
 from .gltf_read import GltfSource, Primitive
@@ -357,38 +357,41 @@ class _Editor:
             pbr["metallicFactor"] = float(new.metallic)
         if new.roughness != old.roughness:
             pbr["roughnessFactor"] = float(new.roughness)
+        if new.emissive != old.emissive:
+            gm["emissiveFactor"] = [float(c) for c in new.emissive]
+        # A slot whose image changed gets the material's mapping; when no image changed but the
+        # mapping did (a texture transform stored as an extension), every textured slot gets it.
         mapping = (new.texcoord, new.sampler, new.transform) != (old.texcoord, old.sampler, old.transform)
-        base_new = new.texture is not old.texture and new.texture != old.texture
-        normal_new = new.normal_texture is not old.normal_texture and new.normal_texture != old.normal_texture
-        if base_new or (mapping and not normal_new and new.texture is not None):
-            if new.texture is None:
-                pbr.pop("baseColorTexture", None)
-            else:
-                pbr["baseColorTexture"] = self._texture_info(pbr.get("baseColorTexture"), old, new, new.texture)
-        if normal_new or (mapping and not base_new and new.normal_texture is not None):
-            if new.normal_texture is None:
-                gm.pop("normalTexture", None)
-            else:
-                info = self._texture_info(gm.get("normalTexture"), old, new, new.normal_texture)
-                if new.normal_scale != 1.0:
-                    info["scale"] = float(new.normal_scale)
+        changed = {slot.field for slot in TEXTURE_SLOTS if _differs(getattr(new, slot.field), getattr(old, slot.field))}
+        for slot in TEXTURE_SLOTS:
+            image, where = getattr(new, slot.field), pbr if slot.in_pbr else gm
+            if slot.field in changed or (mapping and not changed and image is not None):
+                if image is None:
+                    where.pop(slot.key, None)
                 else:
-                    info.pop("scale", None)
-                gm["normalTexture"] = info
-        elif new.normal_scale != old.normal_scale and "normalTexture" in gm:
-            gm["normalTexture"]["scale"] = float(new.normal_scale)
+                    where[slot.key] = self._texture_info(where.get(slot.key), getattr(old, slot.field),
+                                                         old.sampler, new, image)
+        for field, key, attr in (("normal_scale", "normalTexture", "scale"),
+                                 ("occlusion_strength", "occlusionTexture", "strength")):
+            info, value = gm.get(key), getattr(new, field)
+            if isinstance(info, dict) and (getattr(new, field) != getattr(old, field) or key in
+                                           {s.key for s in TEXTURE_SLOTS if s.field in changed}):
+                if value != 1.0:
+                    info[attr] = float(value)
+                else:
+                    info.pop(attr, None)
         if not pbr:
             gm.pop("pbrMetallicRoughness")
-        return normal_new and new.normal_texture is not None
+        return "normal_texture" in changed and new.normal_texture is not None
 
-    def _texture_info(self, info: dict | None, old: Material, mat: Material, image: Image) -> dict:
+    def _texture_info(self, info: dict | None, old_image: Image | None, old_sampler, mat: Material,
+                      image: Image) -> dict:
         """A texture info for ``image`` mapped as ``mat`` says; ``info``'s texture is
-        reused when its image and sampler are the ones ``old`` had (kept as they were)."""
+        reused when its image and sampler are the old ones (kept as they were)."""
         out = {k: v for k, v in (info or {}).items() if k not in ("index", "texCoord", "extensions")}
         out.update({"extensions": dict((info or {}).get("extensions", {}))})
-        old_image = old.normal_texture if image is mat.normal_texture else old.texture
         tex_index = None
-        if info is not None and (image is old_image or image == old_image) and mat.sampler == old.sampler:
+        if info is not None and not _differs(image, old_image) and mat.sampler == old_sampler:
             tex_index = info["index"]
         if tex_index is None:
             tex: dict = {"source": self._image(image), "sampler": self._sampler(mat)}
@@ -506,6 +509,10 @@ class _Editor:
             self.doc["extensionsRequired"] = required
         else:
             self.doc.pop("extensionsRequired", None)
+
+
+def _differs(a: Image | None, b: Image | None) -> bool:
+    return a is not b and a != b
 
 
 def _mime(data: bytes) -> str:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
-from ..mesh import REPEAT, Material, Mesh, Sampler, TextureTransform, UVSet
+from ..mesh import REPEAT, TEXTURE_SLOTS, Material, Mesh, Sampler, TextureTransform, UVSet
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
 from ..geometry import usable_uvs
 from .gltf_refs import check_references
@@ -90,6 +90,17 @@ class GltfSource:
     primitives: tuple
     materials: tuple
     mesh: Mesh
+
+    def repeated_faces(self, faces: int) -> np.ndarray:
+        """(faces,) bool: faces of a later instance of a primitive that an earlier node
+        already draws (written once, with the first instance's UVs and textures)."""
+        out = np.zeros(faces, dtype=bool)
+        seen = set()
+        for p in self.primitives:
+            if (p.mesh, p.primitive) in seen:
+                out[p.face0 : p.face1] = True
+            seen.add((p.mesh, p.primitive))
+        return out
 
     def image_index(self, image) -> int | None:
         """The document's index of an image the reader made, or None."""
@@ -287,42 +298,48 @@ class _Reader:
             return Material(name="default", metallic=1.0)
         m = self.doc["materials"][_index(index, "material")]
         pbr = m.get("pbrMetallicRoughness", {})
-        base = tuple(float(x) for x in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0)))
-        texture, texcoord, sampler, transform = None, 0, Sampler(), None
-        info = pbr.get("baseColorTexture")
-        if info is not None:
+        fields: dict = {}
+        mapping = None  # (texcoord, sampler, transform) of the first textured slot: uvtool's one mapping
+        for slot in TEXTURE_SLOTS:
+            info = (pbr if slot.in_pbr else m).get(slot.key)
+            if info is None:
+                continue
             tex = self.doc["textures"][_index(info["index"], "texture")]
-            texcoord = info.get("texCoord", 0)
-            if "sampler" in tex:
-                s = self.doc["samplers"][tex["sampler"]]
-                sampler = Sampler(s.get("wrapS", REPEAT), s.get("wrapT", REPEAT), s.get("magFilter"), s.get("minFilter"))
-            else:
-                sampler = Sampler(mag_filter=None, min_filter=None)
             if "source" in tex:
-                texture = self.image(tex["source"])
-            tt = info.get("extensions", {}).get("KHR_texture_transform")
-            if tt:
-                transform = TextureTransform(
-                    tuple(tt.get("offset", (0.0, 0.0))), float(tt.get("rotation", 0.0)), tuple(tt.get("scale", (1.0, 1.0)))
-                )
-                texcoord = tt.get("texCoord", texcoord)
-        normal, normal_scale = None, 1.0
-        ninfo = m.get("normalTexture")
-        if ninfo is not None and "source" in self.doc["textures"][_index(ninfo["index"], "texture")]:
-            normal = self.image(self.doc["textures"][_index(ninfo["index"], "texture")]["source"])
-            normal_scale = float(ninfo.get("scale", 1.0))
+                fields[slot.field] = self.image(tex["source"])
+            if mapping is None:
+                mapping = self._mapping(info, tex)
+        texcoord, sampler, transform = mapping or (0, Sampler(), None)
+        ninfo, oinfo = m.get("normalTexture") or {}, m.get("occlusionTexture") or {}
         return Material(
             name=m.get("name") or f"material{index}",
-            base_color=base,
-            texture=texture,
+            base_color=tuple(float(x) for x in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))),
             texcoord=texcoord,
             sampler=sampler,
             transform=transform,
             metallic=float(pbr.get("metallicFactor", 1.0)),
             roughness=float(pbr.get("roughnessFactor", 1.0)),
-            normal_texture=normal,
-            normal_scale=normal_scale,
+            normal_scale=float(ninfo.get("scale", 1.0)),
+            occlusion_strength=float(oinfo.get("strength", 1.0)),
+            emissive=tuple(float(x) for x in m.get("emissiveFactor", (0.0, 0.0, 0.0))),
+            **fields,
         )
+
+    def _mapping(self, info: dict, tex: dict) -> tuple:
+        """(texcoord, Sampler, TextureTransform or None) of a texture info."""
+        texcoord, transform = info.get("texCoord", 0), None
+        if "sampler" in tex:
+            s = self.doc["samplers"][tex["sampler"]]
+            sampler = Sampler(s.get("wrapS", REPEAT), s.get("wrapT", REPEAT), s.get("magFilter"), s.get("minFilter"))
+        else:
+            sampler = Sampler(mag_filter=None, min_filter=None)
+        tt = info.get("extensions", {}).get("KHR_texture_transform")
+        if tt:
+            transform = TextureTransform(
+                tuple(tt.get("offset", (0.0, 0.0))), float(tt.get("rotation", 0.0)), tuple(tt.get("scale", (1.0, 1.0)))
+            )
+            texcoord = tt.get("texCoord", texcoord)
+        return texcoord, sampler, transform
 
     def image(self, i: int):
         if i not in self.images:

@@ -22,7 +22,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import MeshDataError
-from ..mesh import Image, Material, Mesh
+from ..mesh import TEXTURE_SLOTS, Image, Material, Mesh
 from ..seams import split_vertices
 from ..geometry import bounds, unit
 from ..texture.tangents import mikktspace, vertex_normals
@@ -193,12 +193,16 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
             "roughnessFactor": float(mat.roughness),
         }
         gm = {"name": mat.name, "pbrMetallicRoughness": pbr}
-        if mat.texture is not None and mesh.uv_sets:
-            pbr["baseColorTexture"] = texture_info(mat, mat.texture)
-        if mat.normal_texture is not None and mesh.uv_sets:
-            gm["normalTexture"] = texture_info(mat, mat.normal_texture)
-            if mat.normal_scale != 1.0:
-                gm["normalTexture"]["scale"] = float(mat.normal_scale)
+        for slot in TEXTURE_SLOTS:
+            image = getattr(mat, slot.field)
+            if image is not None and mesh.uv_sets:
+                (pbr if slot.in_pbr else gm)[slot.key] = texture_info(mat, image)
+        if "normalTexture" in gm and mat.normal_scale != 1.0:
+            gm["normalTexture"]["scale"] = float(mat.normal_scale)
+        if "occlusionTexture" in gm and mat.occlusion_strength != 1.0:
+            gm["occlusionTexture"]["strength"] = float(mat.occlusion_strength)
+        if any(mat.emissive):
+            gm["emissiveFactor"] = [float(c) for c in mat.emissive]
         if mat.base_color[3] < 1.0:
             gm["alphaMode"] = "BLEND"
         gl_materials.append(gm)

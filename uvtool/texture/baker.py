@@ -25,10 +25,10 @@ from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
 from .normalmap import FLAT, renormalise
-from .raster import Samples, rasterize, tile_copies
+from .raster import Samples, barycentric_at, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
-__all__ = ["BakeResult", "bake_image", "encode_png"]
+__all__ = ["BakeResult", "bake_image", "encode_png", "contested_texels"]
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,8 @@ def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv
 def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
          params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
          image: Image | None = None, space: str = "tangent", transform: np.ndarray | None = None,
-         wrap=(CLAMP_TO_EDGE, CLAMP_TO_EDGE), mipmaps: bool = True) -> BakeResult:
+         wrap=(CLAMP_TO_EDGE, CLAMP_TO_EDGE), mipmaps: bool = True, allow_shared_texels: bool = False,
+         kind: str | None = None) -> BakeResult:
     """Bake ``source`` onto UV set ``uv_set`` of ``mesh``.
 
     Parameters
@@ -111,10 +112,16 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         Sampler wrap modes the texture will be shown with.
     mipmaps : bool
         Build the mip chain (and round the size up to a power of two).
+    allow_shared_texels : bool
+        Bake even when texels are contested (:func:`contested_texels`);
+        by default that is a MeshDataError naming the count.
+    kind : {"colour", "data"}, optional
+        How the values are stored and filtered (sRGB, averaged in linear light;
+        or linear, averaged as they are); default the source's kind.
     """
     src = parse_source(source) if isinstance(source, str) else source
     params = dict(params or {})
-    kind = src.kind(space)
+    kind = kind or src.kind(space)
     uv = mesh.uv(uv_set)
     n = next_pow2(size) if mipmaps else int(size)
 
@@ -134,12 +141,25 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
             ctx["T"], ctx["FT"] = mikktspace(mesh.V, mesh.F, N, FN, uv.UV, uv.FUV)
 
     T = apply_matrix(uv.UV, transform) if transform is not None else uv.UV
-    UVc, FUVc, face_of = tile_copies(T, uv.FUV, wrap)
-    S = rasterize(UVc, FUVc, n, n, samples)
-    S = Samples(np.where(S.face >= 0, face_of[np.maximum(S.face, 0)], -1), S.bary)
+    # A glTF mesh drawn by several nodes holds one texture: bake its first instance only.
+    baked = np.flatnonzero(~mesh.document.repeated_faces(len(mesh.F))) if mesh.document is not None else None
+    UVc, FUVc, face_of = tile_copies(T, uv.FUV if baked is None else uv.FUV[baked], wrap)
+    tiled = len(face_of) != (len(uv.FUV) if baked is None else len(baked))
+    if baked is not None:
+        face_of = baked[face_of]
+    drawn = rasterize(UVc, FUVc, n, n, samples)
+    S = Samples(np.where(drawn.face >= 0, face_of[np.maximum(drawn.face, 0)], -1), drawn.bary)
     covered = S.face >= 0
     values = np.zeros(S.face.shape + (3,))
-    values[covered] = evaluate(src, S, Context(**ctx), space)
+    context = Context(**ctx)
+    values[covered] = evaluate(src, S, context, space)
+    contested = contested_texels(src, drawn, face_of, UVc, FUVc, values, context, space)
+    if contested and not allow_shared_texels:
+        raise MeshDataError(
+            f"{contested} texels are claimed by several surface points whose values differ (faces overlap in the "
+            f"layout{', or the transform and wrap tile them onto the same texels' if tiled else ''}"
+            "): the texture would be a scatter of fragments. Unwrap into a layout without overlaps or tiling, or "
+            "pass --allow-shared-texels to bake it anyway")
     counts = covered.sum(axis=2)
     img = np.divide(values.sum(axis=2), np.maximum(counts, 1)[..., None])
     filled = counts > 0
@@ -158,6 +178,7 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         "samples": samples,
         "gutter": padding,
         "covered_texels": int(np.count_nonzero(cov > 0)),
+        "contested_texels": contested,
         "mip_levels": len(levels),
         "background_leaks_per_mip": leaks_per_level(cov, filled, len(levels)),
         "params": {k: v for k, v in params.items() if not k.startswith("_")},
@@ -167,6 +188,29 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         info["normals"] = "computed (angle-weighted)" if computed_normals is not None else "mesh"
     if src.name == "position":
         info["position_bbox"] = {"min": lo.tolist(), "extent": float((hi - lo).max())}
-    if len(face_of) != len(uv.FUV):
+    if tiled:
         info["face_copies"] = int(len(face_of))
+    if baked is not None and len(baked) != len(mesh.F):
+        info["instanced_faces_skipped"] = int(len(mesh.F) - len(baked))
     return BakeResult(to8(levels[0]), [to8(x) for x in levels], kind, info, computed_normals)
+
+
+CONTESTED = 2.0 / 255.0  # values further apart than this (any channel, 0..1) differ visibly
+
+
+def contested_texels(src, drawn: Samples, face_of: np.ndarray, UVc: np.ndarray, FUVc: np.ndarray, values: np.ndarray,
+                     ctx, space: str) -> int:
+    """Texels with a sample that two surface points claim with values more than
+    :data:`CONTESTED` apart: faces overlapping in the layout, or folded onto the
+    same texels by a tiling transform. The drawn (last) claim's value is in
+    ``values``; the other claim (``drawn.other``) is evaluated here."""
+    where = np.argwhere(drawn.other >= 0)
+    if not len(where):
+        return 0
+    copies = drawn.other[tuple(where.T)]
+    h, w, s = drawn.face.shape
+    bary = barycentric_at(UVc, FUVc, copies, where, w, h, s)
+    theirs = evaluate(src, Samples(face_of[copies][:, None, None], bary[:, None, None, :]), ctx, space)
+    differ = np.abs(values[tuple(where.T)] - theirs).max(axis=1) > CONTESTED
+    texels = where[differ, 0] * w + where[differ, 1]
+    return int(len(np.unique(texels)))

@@ -4,7 +4,9 @@ its barycentric point, hence the 3D surface point a bake evaluates.
 Samples: ``samples = s^2`` stratified points per texel at
 ``((i + (a + 0.5) / s) / W, (j + (b + 0.5) / s) / H)``; image row 0 is the top
 (``v = 1`` edge), as images are stored. Where faces overlap in UV the last
-one drawn wins. ``rasterize`` takes UVs as they are (texels outside
+one drawn wins, and ``other`` keeps one earlier claimant of a sample that lies
+strictly inside both (samples on a shared edge are not claimed twice), so a
+bake can tell texels that several surface points compete for. ``rasterize`` takes UVs as they are (texels outside
 [0,1]^2 are not covered); ``tile_copies`` first brings faces that lie in
 other periods of a repeating or mirrored texture into [0,1]^2.
 """
@@ -19,7 +21,7 @@ import numpy as np
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
 
-__all__ = ["Samples", "rasterize", "tile_copies"]
+__all__ = ["Samples", "rasterize", "barycentric_at", "tile_copies"]
 
 
 @dataclass(frozen=True)
@@ -30,10 +32,13 @@ class Samples:
     ----------
     face : (h, w, s) int64, -1 where no face covers the sample
     bary : (h, w, s, 3) float64 barycentric coordinates in that face
+    other : (h, w, s) int64 or None
+        Another face the sample lies strictly inside (-1: none).
     """
 
     face: np.ndarray
     bary: np.ndarray
+    other: np.ndarray | None = None
 
     @property
     def coverage(self) -> np.ndarray:
@@ -67,8 +72,11 @@ def _interpolate(idx, face, bary, X, FX, out):
                          + bary[k, 2] * X[FX[f, 2], d])
 
 
+INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a second claim counts)
+
+
 @numba.njit(cache=True)
-def _raster(T, W, H, s, face, bary):
+def _raster(T, W, H, s, face, bary, other, strict):
     for f in range(T.shape[0]):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
@@ -94,6 +102,10 @@ def _raster(T, W, H, s, face, bary):
                         # Signed areas with the triangle's own orientation: inside when all three agree.
                         if w0 * abs(area) >= tol and w1 * abs(area) >= tol and w2 * abs(area) >= tol:
                             k = b * s + a
+                            inside = w0 > INSIDE and w1 > INSIDE and w2 > INSIDE
+                            if inside and strict[j, i, k]:
+                                other[j, i, k] = face[j, i, k]
+                            strict[j, i, k] = inside
                             face[j, i, k] = f
                             bary[j, i, k, 0] = w0
                             bary[j, i, k, 1] = w1
@@ -115,9 +127,33 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
     if s * s != samples or s < 1:
         raise ValueError("samples must be a square number: 1, 4, 9, 16, ...")
     face = np.full((height, width, samples), -1, dtype=np.int64)
+    other = np.full((height, width, samples), -1, dtype=np.int64)
     bary = np.zeros((height, width, samples, 3))
-    _raster(np.ascontiguousarray(UV[FUV], dtype=np.float64), width, height, s, face, bary)
-    return Samples(face, bary)
+    strict = np.zeros((height, width, samples), dtype=np.bool_)
+    _raster(np.ascontiguousarray(UV[FUV], dtype=np.float64), width, height, s, face, bary, other, strict)
+    return Samples(face, bary, other)
+
+
+def barycentric_at(UV: np.ndarray, FUV: np.ndarray, faces: np.ndarray, sample: np.ndarray, width: int, height: int,
+                   samples: int) -> np.ndarray:
+    """(n, 3) barycentric coordinates of samples in given faces.
+
+    Parameters
+    ----------
+    UV, FUV : the layout :func:`rasterize` drew
+    faces : (n,) int64
+    sample : (n, 3) int64
+        ``(j, i, k)`` indices of each sample (row, column, sample in the texel).
+    """
+    s = int(round(np.sqrt(samples)))
+    j, i, k = sample.T
+    px, py = i + (k % s + 0.5) / s, j + (k // s + 0.5) / s
+    T = UV[FUV[faces]]
+    x, y = T[..., 0] * width, (1.0 - T[..., 1]) * height
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (y[:, 1] - y[:, 0]) * (x[:, 2] - x[:, 0])
+    w0 = ((x[:, 1] - px) * (y[:, 2] - py) - (y[:, 1] - py) * (x[:, 2] - px)) / area
+    w1 = ((x[:, 2] - px) * (y[:, 0] - py) - (y[:, 2] - py) * (x[:, 0] - px)) / area
+    return np.column_stack([w0, w1, 1.0 - w0 - w1])
 
 
 MAX_TILES = 64  # periods one face may span per axis

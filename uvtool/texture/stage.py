@@ -11,7 +11,8 @@ import numpy as np
 
 from ..errors import MeshDataError, UVToolWarning
 from ..io.images import read_image
-from ..mesh import CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, MIPMAP_FILTERS, Image, Material, Mesh, Sampler
+from ..mesh import (CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, MIPMAP_FILTERS, TEXTURE_SLOTS, Image, Material, Mesh,
+                    Sampler)
 from ..transforms import as_texture_transform
 from .baker import BakeResult, bake_image
 from .sources import Source, parse_source
@@ -28,9 +29,7 @@ class Baked:
     Attributes
     ----------
     mesh : Mesh
-        The input with one material showing the bake (a colour or data map as
-        base colour; a tangent-space normal map as normalTexture beside the
-        kept base colour).
+        The input with the bake in the target slot of every material.
     texture : BakeResult
         The image (h, w, 3) uint8, its mip levels, and their kind.
     report : dict
@@ -47,7 +46,7 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
          mag_filter: int = LINEAR, mipmaps: str = "runtime", transform: np.ndarray | None = None,
          params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
          image: Image | str | None = None, max_image_pixels: int | None = None, space: str = "tangent",
-         input_name: str | None = None) -> Baked:
+         allow_shared_texels: bool = False, target: str | None = None, input_name: str | None = None) -> Baked:
     """Bake ``source`` onto UV set ``uv_set`` of ``mesh`` into its material.
 
     Parameters
@@ -86,6 +85,14 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
         Refuse larger source images.
     space : {"tangent", "object"}
         normal:BUMP: tangent-space (MikkTSpace) or object-space normals.
+    allow_shared_texels : bool
+        Bake even when surface points with different values compete for texels
+        (overlapping or tiled layouts); by default a MeshDataError.
+    target : str, optional
+        The material slot (:data:`TARGETS`): base-color, metallic-roughness
+        (the source's G and B), roughness or metallic (the source's RGB mean
+        into G or B), occlusion (into R), emissive, normal. Default: normal
+        for a tangent-space normal map, else base-color.
     input_name : str, optional
         What the report names as ``input``.
 
@@ -107,13 +114,19 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     if isinstance(image, str) or (image is None and src.image_path):
         path = image if isinstance(image, str) else src.image_path
         image = read_image(path, max_image_pixels) if max_image_pixels else read_image(path)
-    kept = [x for x in mesh.materials if _keeps_base(x, src.kind(space), uv_set, texture_transform)]
+    target = _target(target, src.kind(space))
+    slot = TARGETS[target]
+    keeps = [x for x in mesh.materials if _keeps_others(x, uv_set, texture_transform)]
     if wrap is None:
-        wrap = (kept[0].sampler.wrap_s, kept[0].sampler.wrap_t) if kept else (CLAMP_TO_EDGE, CLAMP_TO_EDGE)
+        wrap = (keeps[0].sampler.wrap_s, keeps[0].sampler.wrap_t) if keeps and any(
+            x.images() for x in keeps) else (CLAMP_TO_EDGE, CLAMP_TO_EDGE)
     result = bake_image(mesh, src, size=resolution, uv_set=uv_set, samples=samples, padding=gutter, params=params,
                         source_mesh=source_mesh, from_uv=from_uv, image=image, space=space, transform=transform,
-                        wrap=wrap, mipmaps=mipmapped)
+                        wrap=wrap, mipmaps=mipmapped, allow_shared_texels=allow_shared_texels,
+                        kind=None if slot.colour or target == "normal" else "data")
+    result = _channels(result, target)
     info = dict(result.info)
+    info["target"] = target
     png = result.png()
     if mipmaps == "ktx2":
         from ..io.ktx2 import encode_mips
@@ -121,16 +134,20 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
         data, codec = encode_mips(result.mips, result.kind)
         png = dataclasses.replace(png, ktx2=data)
         info["ktx2"] = {"codec": codec, "bytes": len(data), "levels": len(result.mips)}
-    out = _with_material(mesh, result, png, uv_set, Sampler(wrap[0], wrap[1], mag_filter, min_filter),
+    out = _with_material(mesh, result, png, target, uv_set, Sampler(wrap[0], wrap[1], mag_filter, min_filter),
                          texture_transform)
+    dropped = sorted({f"{x.name}: {s.key}" for x in mesh.materials if not any(x is k for k in keeps)
+                      for s in TEXTURE_SLOTS if s.field != slot.field and getattr(x, s.field) is not None})
+    if dropped:
+        info["dropped_textures"] = dropped
+        warnings.warn(f"texture(s) dropped ({'; '.join(dropped)}): the new {slot.key} shares one mapping with every "
+                      f"slot of its material, and they are not mapped with UV set {uv_set} without a transform",
+                      UVToolWarning, stacklevel=2)
     if result.kind == "normal":
-        dropped = [x.name for x in mesh.materials if x.texture is not None and not any(x is k for k in kept)]
-        info["base_colour_texture"] = "dropped" if dropped else "kept" if kept else "none"
-        if dropped:
-            warnings.warn(f"base-colour texture of material(s) {', '.join(dropped)} dropped: a normal map shares "
-                          f"their mapping, and they are not mapped with UV set {uv_set} without a transform",
-                          UVToolWarning, stacklevel=2)
-    if result.kind == "data":
+        had = [x for x in mesh.materials if x.texture is not None]
+        info["base_colour_texture"] = "dropped" if any(not any(x is k for k in keeps) for x in had) else (
+            "kept" if had else "none")
+    if result.kind == "data" and target == "base-color":
         info["note"] = "glTF has no slot for data maps: stored as the base-colour texture for viewing"
     info["filter"] = {"min": min_filter, "mag": mag_filter}
     info["wrap"] = {"s": wrap[0], "t": wrap[1]}
@@ -138,34 +155,83 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     return Baked(out, result, report)
 
 
-def _keeps_base(x: Material, kind: str, to_uv: int, transform) -> bool:
-    """Whether a normal map can go beside material ``x``'s base-colour texture: it is
-    mapped with the bake's UV set and no transform (the two share one mapping)."""
-    return (kind == "normal" and x.texture is not None and x.texcoord == to_uv and transform is None
-            and x.transform is None)
+# --target: the material slot a bake fills.
+TARGETS = {
+    "base-color": TEXTURE_SLOTS[0],
+    "metallic-roughness": TEXTURE_SLOTS[1],
+    "roughness": TEXTURE_SLOTS[1],
+    "metallic": TEXTURE_SLOTS[1],
+    "normal": TEXTURE_SLOTS[2],
+    "occlusion": TEXTURE_SLOTS[3],
+    "emissive": TEXTURE_SLOTS[4],
+}
 
 
-def _with_material(m: Mesh, result: BakeResult, image: Image, to_uv: int, sampler: Sampler, transform) -> Mesh:
-    """The mesh with the bake in every material: a colour or data map as the base
-    colour; a tangent-space normal map as normalTexture (beside each base-colour
-    texture that shares its mapping, see :func:`_keeps_base`), with the normals
-    the bake used. Faces keep their materials; every other field is kept."""
+def _target(target: str | None, kind: str) -> str:
+    """The slot name, defaulting by the source's kind; a tangent-space normal map
+    goes to ``normal`` and nothing else does."""
+    if target is None:
+        return "normal" if kind == "normal" else "base-color"
+    if target not in TARGETS:
+        raise ValueError(f"target is one of {', '.join(TARGETS)}, not {target!r}")
+    if target == "normal" and kind != "normal":
+        raise MeshDataError("--target normal takes a tangent-space normal map: --source normal:BUMP")
+    if kind == "normal" and target != "normal":
+        raise MeshDataError(f"a tangent-space normal map goes to --target normal, not {target} (--space object bakes "
+                            "object-space normals as data)")
+    return target
+
+
+def _channels(result: BakeResult, target: str) -> BakeResult:
+    """The baked RGB laid out as the slot reads it: glTF takes roughness from G and
+    metallic from B of metallicRoughnessTexture (the other channel white, so its
+    factor alone applies) and occlusion from R; a scalar is the RGB mean."""
+    if target not in ("roughness", "metallic", "occlusion"):
+        return result
+
+    def lay(a: np.ndarray) -> np.ndarray:
+        s = np.round(a[..., :3].astype(np.float64).mean(axis=2)).astype(np.uint8)
+        white = np.full_like(s, 255)
+        return np.stack({"roughness": (white, s, white), "metallic": (white, white, s),
+                         "occlusion": (s, s, s)}[target], axis=2)
+
+    return dataclasses.replace(result, image=lay(result.image), mips=[lay(m) for m in result.mips])
+
+
+def _keeps_others(x: Material, to_uv: int, transform) -> bool:
+    """Whether material ``x``'s other textures stay beside the new one: they are mapped
+    with the bake's UV set and no transform (uvtool's material has one mapping)."""
+    return not x.images() or (x.texcoord == to_uv and transform is None and x.transform is None)
+
+
+def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv: int, sampler: Sampler,
+                   transform) -> Mesh:
+    """The mesh with the bake in the ``target`` slot of every material, beside the
+    other textures that share its mapping (:func:`_keeps_others`; the rest are
+    dropped), with the normals a tangent-space bake used. The factor of the slot
+    becomes neutral where the texture now carries the value (white base colour
+    with alpha kept, except for a transfer, which keeps the old tint; roughness,
+    metallic, occlusion strength 1; emissive 1). Faces keep their materials;
+    every other field is kept."""
     name = f"baked_{result.info['source'].split(':')[0]}"
-    if result.kind != "normal":
-        # Every material's base-colour slot gets the bake; all else about it is kept. The
-        # texture carries the colour, so the factor goes white (alpha kept), except for a
-        # transfer, whose texture is the old one re-laid and keeps the old tint.
-        keep_tint = result.info["source"].split(":")[0] == "transfer"
-        materials = tuple(
-            dataclasses.replace(x, texture=image, texcoord=to_uv, sampler=sampler, transform=transform,
-                                base_color=x.base_color if keep_tint else (1.0, 1.0, 1.0, x.base_color[3]))
-            for x in (m.materials or (Material(name=name),)))
-        return dataclasses.replace(m, materials=materials)
-    materials = tuple(
-        dataclasses.replace(x, texture=x.texture if _keeps_base(x, "normal", to_uv, transform) else None,
-                            texcoord=to_uv, sampler=sampler, transform=transform, normal_texture=image, normal_scale=1.0)
-        for x in (m.materials or (Material(name=name),)))
-    out = dataclasses.replace(m, materials=materials)
+    field = TARGETS[target].field
+    keep_tint = result.info["source"].split(":")[0] == "transfer"
+    factors = {
+        "base-color": lambda x: {"base_color": x.base_color if keep_tint else (1.0, 1.0, 1.0, x.base_color[3])},
+        "metallic-roughness": lambda x: {"metallic": 1.0, "roughness": 1.0},
+        "roughness": lambda x: {"roughness": 1.0},
+        "metallic": lambda x: {"metallic": 1.0},
+        "normal": lambda x: {"normal_scale": 1.0},
+        "occlusion": lambda x: {"occlusion_strength": 1.0},
+        "emissive": lambda x: {"emissive": (1.0, 1.0, 1.0)},
+    }[target]
+
+    def baked(x: Material) -> Material:
+        others = {} if _keeps_others(x, to_uv, transform) else {s.field: None for s in TEXTURE_SLOTS}
+        return dataclasses.replace(x, **others, **{field: image}, texcoord=to_uv, sampler=sampler,
+                                   transform=transform, **factors(x))
+
+    out = dataclasses.replace(m, materials=tuple(baked(x) for x in (m.materials or (Material(name=name),))))
     if result.normals is not None:
         out = dataclasses.replace(out, N=np.asarray(result.normals[0]), FN=np.asarray(result.normals[1]))
     return out
