@@ -15,6 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]' --config-settings editable_mode=compat
 	@# The KTX2 encoder has wheels for CPython 3.11-3.13 on x86-64 Linux only: optional elsewhere.
 	$(BIN)/python -m pip install --quiet -e '.[ktx2]' --config-settings editable_mode=compat || echo "note: alktx2 not installable here; --mipmaps ktx2 is unavailable" >&2
+	$(BIN)/python -m pip install --quiet -e '.[ao]' --config-settings editable_mode=compat || echo "note: embreex not installable here; --source ao is unavailable" >&2
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -57,6 +57,8 @@ def _filter(ctx, param, value):
                    "with the PNG as fallback (needs uvtool[ktx2]).")
 @click.option("--transform", help="KHR_texture_transform to show the texture with: 'scale=SX,SY offset=OX,OY rotate=DEG'; "
                                   "the bake is done in texture space so the asset looks the same.")
+@click.option("--ao-distance", type=click.FloatRange(0, None, min_open=True),
+              help="ao: hits further than this (mesh units) do not occlude [default: the bounding-box diagonal].")
 @click.option("--frequency", type=click.FloatRange(0, 1e9, min_open=True), default=4.0, show_default=True,
               help="Pattern frequency per unit of the mesh's bounding-box diagonal.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Noise seed.")
@@ -78,7 +80,8 @@ def _filter(ctx, param, value):
                    "tiled layouts; the report's contested_texels counts them).")
 @input_format
 @opt.output_format
-def command(mesh, output, src, space, bump_height, resolution, samples, gutter, wrap, filters, mipmaps, transform, frequency,
+def command(mesh, output, src, space, bump_height, resolution, samples, gutter, wrap, filters, mipmaps, transform, ao_distance,
+            frequency,
             seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, target, allow_shared_texels,
             in_format, out_format):
     """Bake a texture onto MESH's UVs and write a glTF with it.
@@ -94,6 +97,8 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
                         image:PATH); tangent space writes normalTexture and
                         MikkTSpace TANGENTs, --space object a data map
       normal, position  object-space normal / position maps (data)
+      ao[:RAYS]         ambient occlusion, RAYS cosine-weighted rays per texel
+                        (default 64) against the mesh, into the occlusion slot
 
     The output is a .glb/.gltf (the texture in the material slot it belongs
     to) or a .png (the image alone). Mipmap filters (the default) round
@@ -108,6 +113,7 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
       uvtool bake spot_auto.glb -o bumpy.glb --source normal:noise --frequency 16 --bump-height 0.005
       uvtool bake tiles.obj -o tiles.glb --source checker --transform "rotate=90" --mipmaps ktx2
       uvtool bake spot_auto.glb -o rough.glb --source turbulence --target roughness
+      uvtool bake room_lightmap.glb -o room_ao.glb --source ao:128 --ao-distance 0.5 --resolution 2048
     """
     if src.image_path is None and src.name != "transfer" and from_mesh:
         raise click.UsageError("--from goes with --source transfer, image:PATH or normal:image:PATH")
@@ -118,7 +124,8 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
     result = bake(opt.read_input(mesh, in_format), src, uv_set=uv_set, resolution=resolution, samples=int(samples),
                   gutter=gutter, wrap=wrap, min_filter=min_filter, mag_filter=mag_filter, mipmaps=mipmaps,
                   transform=parse_transform(transform) if transform else None,
-                  params={"frequency": frequency, "seed": seed, "octaves": octaves, "bump_height": bump_height},
+                  params={"frequency": frequency, "seed": seed, "octaves": octaves, "bump_height": bump_height,
+                          **({"ao_distance": ao_distance} if ao_distance else {})},
                   source_mesh=opt.read_input(from_mesh, None) if from_mesh else None, from_uv=from_uv,
                   max_image_pixels=max_image_pixels, space=space, allow_shared_texels=allow_shared_texels, target=target,
                   input_name=mesh)

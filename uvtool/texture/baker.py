@@ -25,6 +25,7 @@ from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
 from .normalmap import FLAT, renormalise
+from .occlusion import Occluder
 from .raster import Samples, barycentric_at, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
@@ -131,14 +132,16 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     if src.name in ("transfer", "image") or (src.bump is not None and src.bump.name == "image"):
         ctx["src_uv"], ctx["image"], ctx["wrap"] = _source_layout(mesh, src, source_mesh, from_uv, image)
     computed_normals = None
-    if src.name == "normal":
+    if src.name in ("normal", "ao"):
         N, FN = (mesh.N, mesh.FN) if mesh.N is not None else (vertex_normals(mesh.V, mesh.F), mesh.F)
-        if mesh.N is None:
+        if mesh.N is None and src.name == "normal":
             computed_normals = (N, FN)
         N = unit(N)
         ctx["N"], ctx["FN"] = N, FN
         if kind == "normal":
             ctx["T"], ctx["FT"] = mikktspace(mesh.V, mesh.F, N, FN, uv.UV, uv.FUV)
+    if src.name == "ao":
+        ctx["occluder"] = Occluder(mesh.V, mesh.F)  # every face occludes, instances too
 
     T = apply_matrix(uv.UV, transform) if transform is not None else uv.UV
     # A glTF mesh drawn by several nodes holds one texture: bake its first instance only.
@@ -186,6 +189,9 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     if src.name == "normal":
         info["space"] = space if src.bump is not None else "object"
         info["normals"] = "computed (angle-weighted)" if computed_normals is not None else "mesh"
+    if src.name == "ao":
+        info["ao"] = {"rays_per_texel": max(1, -(-src.rays // samples)) * samples,
+                      "distance": float(params.get("ao_distance") or bbox_diagonal(mesh.V))}
     if src.name == "position":
         info["position_bbox"] = {"min": lo.tolist(), "extent": float((hi - lo).max())}
     if tiled:

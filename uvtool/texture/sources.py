@@ -13,7 +13,10 @@ A source is named by a spec string:
 * ``normal:BUMP``: the normals of the surface displaced by the height field
   BUMP (a solid texture name, its RGB mean as height, or ``image:PATH``, a
   height image in the source layout), in tangent or object space;
-* ``normal`` and ``position``: object-space normals and positions (data maps).
+* ``normal`` and ``position``: object-space normals and positions (data maps);
+* ``ao`` or ``ao:RAYS``: ambient occlusion, the unoccluded fraction of a
+  cosine-weighted hemisphere of RAYS rays per texel (default 64), traced
+  against the mesh (:mod:`uvtool.texture.occlusion`).
 
 ``kind`` says how the values are stored: ``colour`` (sRGB), ``normal``
 (tangent-space normal map, renormalised in mips), ``data`` (linear).
@@ -26,14 +29,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshDataError
+from ..geometry import cross_normals, unit
 from ..mesh import REPEAT
-from . import normalmap, procedural
+from . import normalmap, occlusion, procedural
 from .transfer import sample_bilinear
 
 __all__ = ["SOLID", "NAMES", "Source", "Context", "parse_source", "solid", "evaluate"]
 
 SOLID = ("checker", "stripes", "noise", "turbulence", "marble")
-NAMES = SOLID + ("uvgrid", "transfer", "image:PATH", "normal:BUMP", "normal", "position")
+NAMES = SOLID + ("uvgrid", "transfer", "image:PATH", "normal:BUMP", "normal", "position", "ao[:RAYS]")
+AO_RAYS = 64
 
 
 @dataclass(frozen=True)
@@ -48,22 +53,27 @@ class Source:
         The image of ``image:PATH`` (or of ``normal:image:PATH``).
     bump : Source or None
         The height field of ``normal:BUMP``.
+    rays : int
+        Rays per texel of ``ao``.
     """
 
     name: str
     path: str | None = None
     bump: Source | None = None
+    rays: int = AO_RAYS
 
     @property
     def spec(self) -> str:
         if self.bump is not None:
             return f"normal:{self.bump.spec}"
+        if self.name == "ao":
+            return f"ao:{self.rays}"
         return f"image:{self.path}" if self.name == "image" else self.name
 
     def kind(self, space: str = "tangent") -> str:
         if self.name == "normal" and self.bump is not None and space == "tangent":
             return "normal"
-        return "data" if self.name in ("normal", "position") else "colour"
+        return "data" if self.name in ("normal", "position", "ao") else "colour"
 
     @property
     def image_path(self) -> str | None:
@@ -88,6 +98,11 @@ def parse_source(spec: str) -> Source:
         if bump.name not in SOLID + ("image",):
             raise MeshDataError(f"normal:BUMP needs a height field: a solid texture ({', '.join(SOLID)}) or image:PATH")
         return Source("normal", bump=bump)
+    if spec == "ao" or spec.startswith("ao:"):
+        rays = spec[3:] or str(AO_RAYS)
+        if not rays.isdigit() or not 1 <= int(rays) <= 4096:
+            raise MeshDataError(f"ao:RAYS takes a ray count from 1 to 4096, not {spec[3:]!r}")
+        return Source("ao", rays=int(rays))
     if spec in SOLID + ("uvgrid", "transfer", "normal", "position"):
         return Source(spec)
     raise MeshDataError(f"unknown source {spec!r}: one of {', '.join(NAMES)}")
@@ -134,6 +149,7 @@ class Context:
     FN: np.ndarray | None = None
     T: np.ndarray | None = None
     FT: np.ndarray | None = None
+    occluder: object = None
 
 
 def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndarray:
@@ -149,6 +165,8 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
         return (S.interpolate(ctx.V, ctx.F) - lo) / (float((hi - lo).max()) or 1.0)
     if name in SOLID:
         return solid(name, S.interpolate(ctx.Vn, ctx.F), ctx.params)
+    if name == "ao":
+        return np.repeat(_occlusion(source, S, ctx)[:, None], 3, axis=1)
     Ni = S.interpolate(ctx.N, ctx.FN)
     if source.bump is None:
         return normalmap.encode(Ni)
@@ -157,6 +175,17 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
         return normalmap.encode(n)
     w = ctx.T[ctx.FT[S.covered_faces, 0], 3]
     return normalmap.encode(normalmap.to_tangent_space(n, S.interpolate(ctx.T[:, :3], ctx.FT), w, Ni))
+
+
+def _occlusion(source: Source, S, ctx: Context) -> np.ndarray:
+    """(k,) ambient occlusion at the samples; each of the texel's samples traces its
+    share of the texel's rays."""
+    per_sample = max(1, -(-source.rays // S.face.shape[-1]))
+    N = unit(S.interpolate(ctx.N, ctx.FN))
+    G = unit(cross_normals(ctx.V, ctx.F))[S.covered_faces]
+    G = np.where((np.einsum("ij,ij->i", G, N) < 0)[:, None], -G, G)
+    return occlusion.ambient_occlusion(ctx.occluder, ctx.V, S.interpolate(ctx.V, ctx.F), N, G, per_sample,
+                                       ctx.params.get("ao_distance"), int(ctx.params.get("seed", 0)))
 
 
 def _height_gradient(bump: Source, S, ctx: Context) -> np.ndarray:

@@ -114,7 +114,7 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     if isinstance(image, str) or (image is None and src.image_path):
         path = image if isinstance(image, str) else src.image_path
         image = read_image(path, max_image_pixels) if max_image_pixels else read_image(path)
-    target = _target(target, src.kind(space))
+    target = _target(target, src.kind(space), src.name)
     slot = TARGETS[target]
     keeps = [x for x in mesh.materials if _keeps_others(x, uv_set, texture_transform)]
     if wrap is None:
@@ -167,11 +167,11 @@ TARGETS = {
 }
 
 
-def _target(target: str | None, kind: str) -> str:
-    """The slot name, defaulting by the source's kind; a tangent-space normal map
-    goes to ``normal`` and nothing else does."""
+def _target(target: str | None, kind: str, name: str) -> str:
+    """The slot name, defaulting by the source (normal for a tangent-space normal map,
+    which goes nowhere else; occlusion for ``ao``; else base-color)."""
     if target is None:
-        return "normal" if kind == "normal" else "base-color"
+        return "normal" if kind == "normal" else "occlusion" if name == "ao" else "base-color"
     if target not in TARGETS:
         raise ValueError(f"target is one of {', '.join(TARGETS)}, not {target!r}")
     if target == "normal" and kind != "normal":
