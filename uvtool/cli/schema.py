@@ -21,6 +21,7 @@ def command(name: str):
     unwrap   uvtool unwrap --report (the analyze report plus `unwrap`)
     pack     uvtool pack --report (the analyze report plus `pack`)
     bake     uvtool bake --report
+    displace uvtool displace --report
     batch    uvtool batch: summary.json (also printed)
     batch-record  uvtool batch: one line of results.jsonl
 
