@@ -30,6 +30,7 @@ COMMANDS = {
     "unwrap": ("unwrap", "command", "Compute UVs by unwrapping into packed charts."),
     "pack": ("unwrap", "pack_command", "Repack the charts of existing UVs."),
     "analyze": ("analyze", "command", "Measure a UV layout: distortion, flips, overlaps, texel use."),
+    "plot": ("plot", "command", "Draw a UV layout: charts or a distortion heat map, PNG or SVG."),
     "bake": ("bake", "command", "Bake a texture (procedural, transferred, normal map, AO) into a material slot."),
     "displace": ("displace", "command", "Subdivide a mesh and move it along its normals by a height map."),
     "batch": ("batch", "command", "Run steps over a library of assets: parallel, resumable, crash-isolated."),

@@ -22,6 +22,7 @@ def command(name: str):
     pack     uvtool pack --report (the analyze report plus `pack`)
     bake     uvtool bake --report
     displace uvtool displace --report
+    plot     uvtool plot --report
     batch    uvtool batch: summary.json (also printed)
     batch-record  uvtool batch: one line of results.jsonl
 

@@ -1,0 +1,89 @@
+"""`uvtool plot`: UV layout pictures."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import DATA, run_cli
+
+from uvtool import Mesh, UVSet
+from uvtool.errors import MeshDataError
+from uvtool.pictures import plot_layout
+from uvtool.pictures.layout import _FLIPPED, SVG_MAX_FACES
+
+SQUARE_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+SQUARE_F = np.array([[0, 1, 2], [0, 2, 3]])
+
+
+def square(uv) -> Mesh:
+    return Mesh(SQUARE_V, SQUARE_F, (UVSet(np.asarray(uv, float), SQUARE_F),))
+
+
+def test_a_quarter_square_covers_a_quarter_of_the_frame():
+    m = square([[0, 0], [0.5, 0], [0.5, 0.5], [0, 0.5]])
+    layout = plot_layout(m, "charts", size=64)
+    assert layout.frame == (0.0, 0.0, 1.0, 1.0)
+    px = layout.image[-64:, :64].reshape(-1, 3)
+    colours, counts = np.unique(px, axis=0, return_counts=True)
+    fill = counts[np.any(colours != 255, axis=1) & np.any(colours != 150, axis=1)].max()
+    # the chart fills the bottom-left quarter: 32 x 32 pixels, less its outline (4 x 32) and grid lines
+    assert 32 * 32 - 4 * 32 - 2 * 32 <= fill <= 32 * 32
+    assert np.all(layout.image[-62:-34, 34:62] == 255)  # the top right stays empty
+
+
+def test_the_frame_grows_to_the_tiles_a_layout_reaches():
+    m = square([[0, 0], [2, 0], [2, 1], [0, 1]])
+    layout = plot_layout(m, "charts", size=128)
+    assert layout.frame == (0.0, 0.0, 2.0, 1.0)
+    m = square([[0, 0], [40, 0], [40, 1], [0, 1]])
+    with pytest.raises(MeshDataError, match="texture periods"):
+        plot_layout(m, "charts", size=64)
+
+
+def test_flipped_faces_are_outlined_in_red():
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
+    UV = V[:, :2] / 2
+    UV[5] = [0.3, 0.2]  # folds the last face over: against its chart's orientation
+    layout = plot_layout(Mesh(V, F, (UVSet(UV, F),)), "flips", size=64)
+    assert layout.figures["flipped_faces"] >= 1
+    assert np.all(layout.image == _FLIPPED, axis=2).any()
+
+
+@pytest.mark.parametrize("colour", ["stretch", "conformal", "area", "density", "overlaps"])
+def test_heat_maps_draw(colour):
+    from uvtool.io import read_mesh
+
+    layout = plot_layout(read_mesh(str(DATA / "spot.obj")), colour, size=128)
+    assert layout.image.shape[0] > 128 and layout.image.shape[1] > 128
+
+
+def test_svg_has_one_polygon_per_face_and_is_refused_for_huge_meshes():
+    m = square([[0, 0], [1, 0], [1, 1], [0, 1]])
+    svg = plot_layout(m, "area", size=64, svg=True).svg
+    assert svg.startswith("<svg") and svg.count("<polygon") == 2
+    V = np.zeros((3, 3))
+    V[1, 0] = V[2, 1] = 1
+    big = Mesh(V, np.zeros((SVG_MAX_FACES + 1, 3), int) + [0, 1, 2],
+               (UVSet(V[:, :2], np.zeros((SVG_MAX_FACES + 1, 3), int) + [0, 1, 2]),))
+    with pytest.raises(MeshDataError, match="SVG"):
+        plot_layout(big, "charts", svg=True)
+
+
+def test_cli_writes_png_svg_and_the_figures(tmp_path):
+    r = run_cli("plot", DATA / "spot.obj", "-o", tmp_path / "a.png", "--color", "stretch", "--size", "128",
+                "--report", tmp_path / "a.json")
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "a.png").read_bytes()[:4] == b"\x89PNG"
+    figures = json.loads((tmp_path / "a.json").read_text())
+    assert figures["color"] == "stretch" and figures["charts"] >= 1
+    u0, v0, u1, v1 = figures["frame"]
+    assert u0 <= 0 and v0 <= 0 and u1 >= 1 and v1 >= 1 and all(float(x).is_integer() for x in figures["frame"])
+    r = run_cli("plot", DATA / "spot.obj", "-o", tmp_path / "a.svg", "--size", "128")
+    assert r.exit_code == 0 and (tmp_path / "a.svg").read_text().startswith("<svg")
+    r = run_cli("plot", DATA / "spot.obj", "-o", tmp_path / "b.png", "--texture")
+    assert r.exit_code == 2 and "has none" in r.output
+    r = run_cli("plot", DATA / "spot.obj", "-o", tmp_path / "b.jpg")
+    assert r.exit_code == 2
