@@ -57,7 +57,8 @@ def test_heat_maps_draw(colour):
     from uvtool.io import read_mesh
 
     layout = plot_layout(read_mesh(str(DATA / "spot.obj")), colour, size=128)
-    assert layout.image.shape[0] > 128 and layout.image.shape[1] > 128
+    assert layout.frame == (-1.0, 0.0, 1.0, 1.0)  # spot's shipped UVs reach u = -0.052
+    assert layout.image.shape[1] > 128 and len(np.unique(layout.image.reshape(-1, 3), axis=0)) > 50
 
 
 def test_svg_has_one_polygon_per_face_and_is_refused_for_huge_meshes():

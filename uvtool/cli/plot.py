@@ -34,7 +34,7 @@ def command(mesh, output, colour, texture, size, report, uv_set, in_format):
     \b
     Colourings:
       charts     one colour per chart
-      stretch    L2 stretch sqrt((s1^2 + s2^2)/2) per face, 1 (ideal) to 2
+      stretch    L2 stretch sqrt((s1^2 + s2^2)/2) per face, 0.5 to 2 on a log scale (1 ideal)
       conformal  s1/s2 (angle distortion), 1 to 2
       area       log2 of the face's share of UV area over its share of 3D area, -2 to 2
       density    texels per mesh unit at 1024^2 (1st-99th percentile)

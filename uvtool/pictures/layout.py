@@ -30,7 +30,7 @@ FRAME_SLACK = 1e-3
 # name -> (label of the colour bar, what the values are, how they are mapped)
 COLOURINGS = {
     "charts": ("chart", "categorical", None),
-    "stretch": ("L2 stretch  sqrt((s1^2 + s2^2)/2)", "sequential", (1.0, 2.0)),
+    "stretch": ("L2 stretch  sqrt((s1^2 + s2^2)/2), log scale", "log", (0.5, 2.0)),
     "conformal": ("conformal distortion  s1/s2", "sequential", (1.0, 2.0)),
     "area": ("area scale  log2 of (UV area share / 3D area share)", "diverging", (-2.0, 2.0)),
     "density": ("texel density  texels per mesh unit", "sequential", None),
@@ -91,7 +91,9 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     pf, report = a.per_face, a.report
     uv = mesh.uv(uv_set)
     finite = uv.finite_faces()
-    frame = _frame(uv.UV[np.unique(uv.FUV[finite])] if finite.any() else np.zeros((1, 2)))
+    used = np.zeros(len(uv.UV), bool)
+    used[uv.FUV[finite]] = True
+    frame = _frame(uv.UV[used] if used.any() else np.zeros((1, 2)))
     u0, v0, u1, v1 = frame
     scale = size / max(u1 - u0, v1 - v0)
     W, H = max(1, round((u1 - u0) * scale)), max(1, round((v1 - v0) * scale))
@@ -174,11 +176,14 @@ def _face_colours(colour: str, pf: dict, report: dict):
         span = (float(np.percentile(vals, 1)), float(np.percentile(vals, 99))) if len(vals) else (0.0, 1.0)
         if span[1] <= span[0]:
             span = (span[0], span[0] + 1.0)
-    anchors = _DIVERGING if kind == "diverging" else _SEQUENTIAL
-    x = (np.asarray(values, float) - span[0]) / (span[1] - span[0])
+    anchors = _SEQUENTIAL if kind == "sequential" else _DIVERGING
+    if kind == "log":  # 1 in the middle: below, the texture is denser than on average; above, sparser
+        x = (np.log2(np.maximum(np.asarray(values, float), 1e-300)) - np.log2(span[0])) / np.log2(span[1] / span[0])
+    else:
+        x = (np.asarray(values, float) - span[0]) / (span[1] - span[0])
     out = _ramp(x, anchors)
     out[~measured] = grey
-    return out, ("bar", label, span[0], span[1], anchors)
+    return out, ("bar", label, span[0], span[1], anchors, kind == "log")
 
 
 def _under_texture(img, hit, texture, frame, W, H):
@@ -211,11 +216,12 @@ def _grid_lines(img, frame, scale):
 def _outline_edges(FUV: np.ndarray, chart: np.ndarray, finite: np.ndarray) -> np.ndarray:
     """(e, 2) UV index pairs of chart outlines: UV edges no other face shares
     (seams and mesh boundaries), on drawable faces."""
+    from ..grouping import unique_rows
+
     f = FUV[finite]
     e = np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    key = np.sort(e, axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    return e[counts[inverse.ravel()] == 1]
+    _, inverse = unique_rows(np.sort(e, axis=1))
+    return e[np.bincount(inverse)[inverse] == 1]
 
 
 @numba.njit(cache=True)
@@ -270,14 +276,15 @@ def _decorate(picture, colour, legend, figures, ImageDraw):
     d.text((6, 4), f"{colour}:  " + title, fill=(0, 0, 0), font=_font(fs))
     x0, y0 = w + fs, 2 * fs + 8 + fs
     if legend[0] == "bar":
-        _, label, lo, hi, anchors = legend
+        _, label, lo, hi, anchors, log = legend
         bar_h = max(h - 9 * fs - 3 * (fs + 2), 50)  # room below for the label and the outline keys
         ramp = _ramp(np.linspace(1.0, 0.0, bar_h), anchors)
         canvas.paste(PILImage.fromarray(np.repeat(ramp[:, None, :], fs, axis=1)), (x0, y0))
         for t in np.linspace(0.0, 1.0, 5):
             y = y0 + round((1.0 - t) * (bar_h - 1))
             d.line([(x0 + fs, y), (x0 + fs + 4, y)], fill=(0, 0, 0))
-            d.text((x0 + fs + 6, y - fs // 2), f"{lo + t * (hi - lo):.3g}", fill=(0, 0, 0), font=_font(fs - 2))
+            value = lo * (hi / lo) ** t if log else lo + t * (hi - lo)
+            d.text((x0 + fs + 6, y - fs // 2), f"{value:.3g}", fill=(0, 0, 0), font=_font(fs - 2))
         d.text((x0, y0 + bar_h + 4), _wrap(label, side // max(fs // 2, 1)), fill=(0, 0, 0), font=_font(fs - 4))
     else:
         for k, (text, rgb) in enumerate(legend[1]):
