@@ -29,7 +29,9 @@ from .occlusion import Occluder
 from .raster import Samples, barycentric_at, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
-__all__ = ["BakeResult", "bake_image", "encode_png", "contested_texels"]
+__all__ = ["BakeResult", "bake_image", "encode_png", "contested_texels", "BAND_SAMPLES"]
+
+BAND_SAMPLES = 1 << 21  # texel samples rasterised and evaluated at once (about 130 MB of working arrays)
 
 
 @dataclass(frozen=True)
@@ -150,29 +152,41 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     tiled = len(face_of) != (len(uv.FUV) if baked is None else len(baked))
     if baked is not None:
         face_of = baked[face_of]
-    drawn = rasterize(UVc, FUVc, n, n, samples)
-    S = Samples(np.where(drawn.face >= 0, face_of[np.maximum(drawn.face, 0)], -1), drawn.bary)
-    covered = S.face >= 0
-    values = np.zeros(S.face.shape + (3,))
-    context = Context(**ctx)
-    values[covered] = evaluate(src, S, context, space)
-    contested = contested_texels(src, drawn, face_of, UVc, FUVc, values, context, space)
+    # Band by band (rows of texels), so memory is bounded by BAND_SAMPLES, not by the resolution squared.
+    corners = np.ascontiguousarray(UVc[FUVc], dtype=np.float64)
+    img = np.zeros((n, n, 3))
+    cov = np.zeros((n, n))
+    contested = 0
+    rows = max(1, BAND_SAMPLES // (n * samples))
+    for r0 in range(0, n, rows):
+        r1 = min(n, r0 + rows)
+        drawn = rasterize(UVc, FUVc, n, n, samples, rows=(r0, r1), corners=corners)
+        sample = np.flatnonzero(drawn.face.reshape(-1) >= 0)  # covered samples, in evaluate's order
+        if not len(sample):
+            continue
+        face = drawn.face.reshape(-1)
+        face[sample] = face_of[face[sample]]  # copies -> the faces they come from
+        context = Context(**{**ctx, "params": {**params, "_offset": r0}})
+        vals = evaluate(src, Samples(drawn.face, drawn.bary), context, space)
+        contested += contested_texels(src, drawn, face_of, UVc, FUVc, sample, vals, context, space)
+        texel = sample // samples
+        counts = np.bincount(texel, minlength=(r1 - r0) * n)
+        band = np.column_stack([np.bincount(texel, weights=vals[:, c], minlength=(r1 - r0) * n) for c in range(3)])
+        img[r0:r1] = (band / np.maximum(counts, 1)[:, None]).reshape(r1 - r0, n, 3)
+        cov[r0:r1] = (counts / samples).reshape(r1 - r0, n)
     if contested and not allow_shared_texels:
         raise MeshDataError(
             f"{contested} texels are claimed by several surface points whose values differ (faces overlap in the "
             f"layout{', or the transform and wrap tile them onto the same texels' if tiled else ''}"
             "): the texture would be a scatter of fragments. Unwrap into a layout without overlaps or tiling, or "
             "pass --allow-shared-texels to bake it anyway")
-    counts = covered.sum(axis=2)
-    img = np.divide(values.sum(axis=2), np.maximum(counts, 1)[..., None])
-    filled = counts > 0
+    filled = cov > 0
     img, filled = dilate(img, filled, padding)
     if kind == "normal":
         img = np.where(filled[..., None], renormalise(img), FLAT)
     levels = mip_chain(img, kind) if mipmaps else [img]
     # Halves round up, with a margin for float noise: the flat normal 0.5 is 128 in every texel.
     to8 = lambda a: np.floor(np.clip(a, 0, 1) * 255 + (0.5 + 1e-6)).clip(0, 255).astype(np.uint8)  # noqa: E731
-    cov = S.coverage
     info = {
         "source": src.spec,
         "kind": kind,
@@ -204,19 +218,22 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
 CONTESTED = 2.0 / 255.0  # values further apart than this (any channel, 0..1) differ visibly
 
 
-def contested_texels(src, drawn: Samples, face_of: np.ndarray, UVc: np.ndarray, FUVc: np.ndarray, values: np.ndarray,
-                     ctx, space: str) -> int:
+def contested_texels(src, drawn: Samples, face_of: np.ndarray, UVc: np.ndarray, FUVc: np.ndarray,
+                     sample: np.ndarray, values: np.ndarray, ctx, space: str) -> int:
     """Texels with a sample that two surface points claim with values more than
     :data:`CONTESTED` apart: faces overlapping in the layout, or folded onto the
-    same texels by a tiling transform. The drawn (last) claim's value is in
-    ``values``; the other claim (``drawn.other``) is evaluated here."""
+    same texels by a tiling transform. The drawn (last) claim's value is
+    ``values[i]`` for flat sample index ``sample[i]``; the other claim
+    (``drawn.other``, rows counted from the band's first) is evaluated here."""
     where = np.argwhere(drawn.other >= 0)
     if not len(where):
         return 0
     copies = drawn.other[tuple(where.T)]
-    h, w, s = drawn.face.shape
-    bary = barycentric_at(UVc, FUVc, copies, where, w, h, s)
+    _, w, s = drawn.face.shape  # the band's rows of a square w x w texture
+    bary = barycentric_at(UVc, FUVc, copies, where, w, w, s, row0=int(ctx.params.get("_offset", 0)))
     theirs = evaluate(src, Samples(face_of[copies][:, None, None], bary[:, None, None, :]), ctx, space)
-    differ = np.abs(values[tuple(where.T)] - theirs).max(axis=1) > CONTESTED
+    flat = (where[:, 0] * w + where[:, 1]) * s + where[:, 2]
+    ours = values[np.searchsorted(sample, flat)]
+    differ = np.abs(ours - theirs).max(axis=1) > CONTESTED
     texels = where[differ, 0] * w + where[differ, 1]
     return int(len(np.unique(texels)))

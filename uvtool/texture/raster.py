@@ -76,7 +76,7 @@ INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a secon
 
 
 @numba.njit(cache=True)
-def _raster(T, W, H, s, face, bary, other, strict):
+def _raster(T, W, H, s, r0, r1, face, bary, other, strict):
     for f in range(T.shape[0]):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
@@ -87,10 +87,11 @@ def _raster(T, W, H, s, face, bary, other, strict):
         # Clamp in floating point before converting: a UV of 1e20 must not overflow the integers.
         i0 = int(max(np.floor(min(x0, x1, x2)), 0.0))
         i1 = int(min(np.floor(max(x0, x1, x2)), W - 1.0))
-        j0 = int(max(np.floor(min(y0, y1, y2)), 0.0))
-        j1 = int(min(np.floor(max(y0, y1, y2)), H - 1.0))
+        j0 = int(max(np.floor(min(y0, y1, y2)), float(r0)))
+        j1 = int(min(np.floor(max(y0, y1, y2)), r1 - 1.0))
         tol = -1e-12 * abs(area)
         for j in range(j0, j1 + 1):
+            r = j - r0
             for i in range(i0, i1 + 1):
                 for b in range(s):
                     for a in range(s):
@@ -103,16 +104,17 @@ def _raster(T, W, H, s, face, bary, other, strict):
                         if w0 * abs(area) >= tol and w1 * abs(area) >= tol and w2 * abs(area) >= tol:
                             k = b * s + a
                             inside = w0 > INSIDE and w1 > INSIDE and w2 > INSIDE
-                            if inside and strict[j, i, k]:
-                                other[j, i, k] = face[j, i, k]
-                            strict[j, i, k] = inside
-                            face[j, i, k] = f
-                            bary[j, i, k, 0] = w0
-                            bary[j, i, k, 1] = w1
-                            bary[j, i, k, 2] = w2
+                            if inside and strict[r, i, k]:
+                                other[r, i, k] = face[r, i, k]
+                            strict[r, i, k] = inside
+                            face[r, i, k] = f
+                            bary[r, i, k, 0] = w0
+                            bary[r, i, k, 1] = w1
+                            bary[r, i, k, 2] = w2
 
 
-def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples: int = 1) -> Samples:
+def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples: int = 1, rows=None,
+              corners: np.ndarray | None = None) -> Samples:
     """Find, for every texel sample, the face covering it and its barycentric point.
 
     Parameters
@@ -122,20 +124,27 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
     width, height : int
     samples : int
         A square number of samples per texel (1, 4, 9, 16, ...).
+    rows : (int, int), optional
+        Only texel rows ``[r0, r1)`` (row 0 at the top): the arrays returned
+        are (r1 - r0, width, samples); a bake goes band by band to bound memory.
+    corners : (m, 3, 2) float64, optional
+        ``UV[FUV]`` already gathered (reused across bands).
     """
     s = int(round(np.sqrt(samples)))
     if s * s != samples or s < 1:
         raise ValueError("samples must be a square number: 1, 4, 9, 16, ...")
-    face = np.full((height, width, samples), -1, dtype=np.int64)
-    other = np.full((height, width, samples), -1, dtype=np.int64)
-    bary = np.zeros((height, width, samples, 3))
-    strict = np.zeros((height, width, samples), dtype=np.bool_)
-    _raster(np.ascontiguousarray(UV[FUV], dtype=np.float64), width, height, s, face, bary, other, strict)
+    r0, r1 = rows if rows is not None else (0, height)
+    face = np.full((r1 - r0, width, samples), -1, dtype=np.int64)
+    other = np.full((r1 - r0, width, samples), -1, dtype=np.int64)
+    bary = np.zeros((r1 - r0, width, samples, 3))
+    strict = np.zeros((r1 - r0, width, samples), dtype=np.bool_)
+    T = corners if corners is not None else np.ascontiguousarray(UV[FUV], dtype=np.float64)
+    _raster(T, width, height, s, r0, r1, face, bary, other, strict)
     return Samples(face, bary, other)
 
 
 def barycentric_at(UV: np.ndarray, FUV: np.ndarray, faces: np.ndarray, sample: np.ndarray, width: int, height: int,
-                   samples: int) -> np.ndarray:
+                   samples: int, row0: int = 0) -> np.ndarray:
     """(n, 3) barycentric coordinates of samples in given faces.
 
     Parameters
@@ -144,9 +153,12 @@ def barycentric_at(UV: np.ndarray, FUV: np.ndarray, faces: np.ndarray, sample: n
     faces : (n,) int64
     sample : (n, 3) int64
         ``(j, i, k)`` indices of each sample (row, column, sample in the texel).
+    row0 : int
+        The texture row that row ``j = 0`` is (a band's first).
     """
     s = int(round(np.sqrt(samples)))
     j, i, k = sample.T
+    j = j + row0
     px, py = i + (k % s + 0.5) / s, j + (k // s + 0.5) / s
     T = UV[FUV[faces]]
     x, y = T[..., 0] * width, (1.0 - T[..., 1]) * height

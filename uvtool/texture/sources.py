@@ -185,7 +185,8 @@ def _occlusion(source: Source, S, ctx: Context) -> np.ndarray:
     G = unit(cross_normals(ctx.V, ctx.F))[S.covered_faces]
     G = np.where((np.einsum("ij,ij->i", G, N) < 0)[:, None], -G, G)
     return occlusion.ambient_occlusion(ctx.occluder, ctx.V, S.interpolate(ctx.V, ctx.F), N, G, per_sample,
-                                       ctx.params.get("ao_distance"), int(ctx.params.get("seed", 0)))
+                                       ctx.params.get("ao_distance"),
+                                       int(ctx.params.get("seed", 0)) * 1_000_003 + int(ctx.params.get("_offset", 0)))
 
 
 def _height_gradient(bump: Source, S, ctx: Context) -> np.ndarray:
