@@ -106,8 +106,9 @@ def test_new_uvs_change_only_texcoords(tmp_path, scene, command, run, validate_g
             len({i for i in _indices(scene, 0, 0)})
     assert [n.get("mesh") for n in doc["nodes"]] == [n.get("mesh") for n in src["nodes"]]
     assert len(doc["meshes"]) == 2
-    # the box is drawn twice; its instances were laid out apart, and the warning says which is kept
-    assert "Box is drawn by 2 nodes" in res.stderr
+    # the box is drawn twice: a world-space projection lays its instances apart, and the warning says
+    # which is kept; unwrap lays the mesh out once
+    assert ("Box is drawn by 2 nodes" in res.stderr) == (command[0] == "project")
 
 
 def test_new_uvs_match_the_command(tmp_path, scene, run):
@@ -326,3 +327,20 @@ def test_roughness_bake_changes_only_its_slot(tmp_path, unwrapped, run, validate
     changed = differences(stored_once(structure(str(unwrapped))), stored_once(structure(str(out))))
     assert changed and all("metallicRoughnessTexture" in d or "roughnessFactor" in d or d.startswith("/images_stored")
                            for d in changed), changed
+
+
+def test_instances_are_unwrapped_and_measured_once(tmp_path, scene, run):
+    out = tmp_path / "out.glb"
+    res = run("unwrap", "auto", scene, "-o", out, "--report", tmp_path / "r.json")
+    assert res.exit_code == 0, res.output
+    assert "drawn by 2 nodes" not in res.stderr  # both boxes got the first one's UVs
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["unwrap"]["instanced_faces"] == 12 and report["mesh"]["instanced_faces"] == 12
+    assert report["injectivity"]["overlapping_face_pairs"] == 0  # the two boxes' identical layouts are one
+    m = read_mesh(str(out))
+    box_a, box_b = (next(p for p in m.document.primitives if p.node == n) for n in (4, 5))
+    np.testing.assert_array_equal(m.uv_sets[0].corners()[box_a.face0 : box_a.face1],
+                                  m.uv_sets[0].corners()[box_b.face0 : box_b.face1])
+    res = run("analyze", out, "--per-face", tmp_path / "pf.csv", "-o", tmp_path / "a.json")
+    assert res.exit_code == 0
+    assert len((tmp_path / "pf.csv").read_text().splitlines()) == len(m.F) + 1  # a row for every face drawn

@@ -102,6 +102,29 @@ class GltfSource:
             seen.add((p.mesh, p.primitive))
         return out
 
+    def first_instance_faces(self, faces: int) -> np.ndarray:
+        """(faces,) int64: for each face, the same face of the primitive's first instance
+        (itself when it is one)."""
+        out = np.arange(faces)
+        first: dict = {}
+        for p in self.primitives:
+            rep = first.setdefault((p.mesh, p.primitive), p)
+            if rep is not p:
+                out[p.face0 : p.face1] = np.arange(rep.face0, rep.face1)
+        return out
+
+    def first_instances(self, mesh: Mesh) -> tuple[Mesh, np.ndarray]:
+        """``mesh`` (read from this document) without the faces of later instances:
+        the mesh of the faces ``keep`` (vertices compacted, no document), and ``keep``."""
+        keep = np.flatnonzero(~self.repeated_faces(len(mesh.F)))
+        used = np.unique(mesh.F[keep])
+        remap = np.full(len(mesh.V), -1)
+        remap[used] = np.arange(len(used))
+        sub = Mesh(mesh.V[used], remap[mesh.F[keep]], tuple(UVSet(u.UV, u.FUV[keep]) for u in mesh.uv_sets),
+                   mesh.N, mesh.FN[keep] if mesh.FN is not None else None, mesh.materials,
+                   mesh.FM[keep] if mesh.FM is not None else None, name=mesh.name, source=mesh.source)
+        return sub, keep
+
     def image_index(self, image) -> int | None:
         """The document's index of an image the reader made, or None."""
         for i, im in self.reader.images.items():

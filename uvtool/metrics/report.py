@@ -106,6 +106,10 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
             topo: Topology | None = None, known: Injectivity | None = None) -> Analysis:
     """Measure UV set ``uv_set`` of ``mesh``.
 
+    A mesh read from glTF is measured without the faces of later instances of a
+    primitive several nodes draw (the report's ``mesh.instanced_faces`` counts
+    them); in the per-face arrays they repeat their first instance's values.
+
     Parameters
     ----------
     mesh : Mesh
@@ -130,6 +134,10 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         raise ValueError("resolution must be positive")
     uv = mesh.uv(uv_set)
     V, F = mesh.V, mesh.F
+    if mesh.document is not None and mesh.document.repeated_faces(len(mesh.F)).any():
+        # A glTF mesh drawn by several nodes: measure its triangles once, not once per node.
+        sub, keep = mesh.document.first_instances(mesh)
+        return with_instances(analyze(sub, uv_set, resolution, input_name or mesh.source or mesh.name), mesh, keep)
     topo = _topology_of(mesh, topo)
     inj = known if known is not None else injectivity(mesh, uv_set, topo)
     fd, charts, finite, degenerate, zero_uv, flipped, overlaps = (
@@ -187,6 +195,17 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         "overlaps": overlaps.per_face,
     }
     return Analysis(report, per_face)
+
+
+def with_instances(a: Analysis, mesh: Mesh, keep: np.ndarray) -> Analysis:
+    """The analysis of ``mesh``'s first instances (faces ``keep``) as one of ``mesh``:
+    the report counts the faces left out, and later instances repeat their first
+    instance's per-face values."""
+    report = {**a.report, "mesh": {**a.report["mesh"], "instanced_faces": int(len(mesh.F) - len(keep))}}
+    sub_index = np.full(len(mesh.F), -1)
+    sub_index[keep] = np.arange(len(keep))
+    rows = sub_index[mesh.document.first_instance_faces(len(mesh.F))]
+    return Analysis(report, {k: np.asarray(v)[rows] for k, v in a.per_face.items()})
 
 
 def _topology_of(mesh: Mesh, topo: Topology | None) -> Topology:

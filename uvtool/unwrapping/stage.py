@@ -108,6 +108,8 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
     from ..metrics.report import analyze
     from .auto import run_method
 
+    if mesh.document is not None and mesh.document.repeated_faces(len(mesh.F)).any():
+        return _unwrap_instances(mesh, method, options, uv_set, measure, input_name, progress)
     existing = mesh.uv_sets[uv_set] if uv_set < len(mesh.uv_sets) else None
     topo = topo or topology(mesh)
     uv, info, checked = run_method(mesh, method, options, uv=existing, topo=topo, progress=progress)
@@ -160,3 +162,30 @@ def repack(mesh: Mesh, uv_set: int = 0, options: UnwrapOptions = UnwrapOptions()
     info = {"charts": c.count, "texels_per_unit": packed.texels_per_unit}
     analysis = analyze(out, uv_set, options.resolution, input_name=input_name, topo=topo) if measure else None
     return Unwrapped(out, uv_set, info, analysis, "pack")
+
+
+def _unwrap_instances(mesh: Mesh, method, options, uv_set, measure, input_name, progress) -> Unwrapped:
+    """A glTF whose meshes several nodes draw: unwrap each drawn primitive once (its
+    first instance), and give the other instances the same UVs corner for corner
+    (they are written as one mesh anyway). The report measures the unique faces."""
+    src = mesh.document
+    sub, keep = src.first_instances(mesh)
+    sub_index = np.full(len(mesh.F), -1)
+    sub_index[keep] = np.arange(len(keep))
+    res = unwrap(sub, method, options, uv_set=uv_set, measure=measure, input_name=input_name, progress=progress)
+    uv = res.mesh.uv_sets[uv_set]
+    FUV = np.empty((len(mesh.F), 3), np.int64)
+    FUV[keep] = uv.FUV
+    first: dict = {}
+    for p in src.primitives:
+        rep = first.setdefault((p.mesh, p.primitive), p)
+        if rep is p:
+            continue
+        faces = uv.FUV[sub_index[rep.face0 : rep.face1]]
+        FUV[p.face0 : p.face1] = faces[:, ::-1] if p.flipped != rep.flipped else faces
+    out = mesh.with_uv_set(UVSet(uv.UV, FUV), uv_set)
+    from ..metrics.report import with_instances
+
+    info = {**res.info, "instanced_faces": int(len(mesh.F) - len(keep))}
+    analysis = with_instances(res.analysis, mesh, keep) if res.analysis is not None else None
+    return Unwrapped(out, uv_set, info, analysis, "unwrap")
