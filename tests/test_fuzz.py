@@ -12,6 +12,7 @@ import os
 import random
 import re
 import struct
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ import pytest
 import trimesh
 
 from uvtool.errors import UVToolError
-from uvtool.io import read_mesh
+from uvtool.io import read_mesh, write_mesh
 from uvtool.metrics.info import mesh_info
 
 from conftest import VENDORED_CORPUS
@@ -126,6 +127,14 @@ def check(data: bytes, fmt: str, label: str) -> None:
         pass
     except Exception as exc:  # noqa: BLE001
         pytest.fail(f"{label}: info: {type(exc).__name__}: {exc}")
+    with tempfile.TemporaryDirectory() as tmp:  # written back (a glTF through the lossless editor), or refused
+        for ext in ("glb", "gltf"):
+            try:
+                write_mesh(mesh, os.path.join(tmp, f"out.{ext}"))
+            except UVToolError:
+                pass
+            except Exception as exc:  # noqa: BLE001
+                pytest.fail(f"{label}: write .{ext}: {type(exc).__name__}: {exc}")
 
 
 @pytest.mark.parametrize("fmt", ["obj", "ply", "stl", "off", "gltf", "glb"])

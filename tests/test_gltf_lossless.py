@@ -344,3 +344,51 @@ def test_instances_are_unwrapped_and_measured_once(tmp_path, scene, run):
     res = run("analyze", out, "--per-face", tmp_path / "pf.csv", "-o", tmp_path / "a.json")
     assert res.exit_code == 0
     assert len((tmp_path / "pf.csv").read_text().splitlines()) == len(m.F) + 1  # a row for every face drawn
+
+
+def test_mutated_scenes_are_written_back_or_refused_clearly(tmp_path):
+    """Values anywhere in the feature scene's JSON set to hostile ones (negative, huge, wrong types):
+    reading and writing back (GLB and .gltf) give a file or a UVToolError, never another exception."""
+    import copy
+    import random
+
+    from uvtool.errors import UVToolError
+    from uvtool.io.gltf_write import pack_glb
+
+    glb = rich_scene()
+    n = int.from_bytes(glb[12:16], "little")
+    doc0, binary = json.loads(glb[20 : 20 + n]), glb[20 + n + 8 :]
+
+    def leaves(o, p=()):
+        if isinstance(o, dict):
+            for k, v in o.items():
+                yield from leaves(v, p + (k,))
+        elif isinstance(o, list):
+            for i, v in enumerate(o):
+                yield from leaves(v, p + (i,))
+        else:
+            yield p
+
+    paths = list(leaves(doc0))
+    rng = random.Random(7)
+    for case in range(150):
+        doc = copy.deepcopy(doc0)
+        for _ in range(rng.randint(1, 3)):
+            *head, last = rng.choice(paths)
+            o = doc
+            for k in head:
+                o = o[k] if isinstance(o, (dict, list)) and (k in o if isinstance(o, dict) else k < len(o)) else None
+            if isinstance(o, dict) or (isinstance(o, list) and last < len(o)):
+                o[last] = rng.choice([-1, 0, 1, 2, 99, 10**9, "x", None, [], {}, 3.5, True])
+        path = tmp_path / "m.glb"
+        path.write_bytes(pack_glb(doc, binary))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                m = read_mesh(str(path))
+                for ext in ("glb", "gltf"):
+                    write_mesh(m, str(tmp_path / f"out.{ext}"))
+        except UVToolError:
+            pass
+        except Exception as exc:  # noqa: BLE001 (what the test is for)
+            pytest.fail(f"case {case}: {type(exc).__name__}: {exc}")

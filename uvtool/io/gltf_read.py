@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
-from ..mesh import REPEAT, TEXTURE_SLOTS, Material, Mesh, Sampler, TextureTransform, UVSet
+from ..mesh import (CLAMP_TO_EDGE, LINEAR, MIPMAP_FILTERS, MIRRORED_REPEAT, NEAREST, REPEAT, TEXTURE_SLOTS, Material,
+                    Mesh, Sampler, TextureTransform, UVSet)
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
 from ..geometry import usable_uvs
 from .gltf_refs import check_references
@@ -251,9 +252,9 @@ class _Reader:
 
     def view_bytes(self, i: int) -> tuple[bytes, int, int | None]:
         bv = self.doc["bufferViews"][_index(i, "bufferView")]
-        off = bv.get("byteOffset", 0)
+        off = _count(bv.get("byteOffset", 0), "byteOffset")
         data = self.buffer(bv["buffer"])
-        if off + bv["byteLength"] > len(data):
+        if off + _count(bv["byteLength"], "byteLength") > len(data):
             raise MeshReadError(f"{self.name}: bufferView {i} runs past the end of its buffer")
         return data, off, bv.get("byteStride")
 
@@ -352,8 +353,9 @@ class _Reader:
         """(texcoord, Sampler, TextureTransform or None) of a texture info."""
         texcoord, transform = info.get("texCoord", 0), None
         if "sampler" in tex:
-            s = self.doc["samplers"][tex["sampler"]]
-            sampler = Sampler(s.get("wrapS", REPEAT), s.get("wrapT", REPEAT), s.get("magFilter"), s.get("minFilter"))
+            s = self.doc["samplers"][_index(tex["sampler"], "sampler")]
+            sampler = Sampler(_enum(s.get("wrapS", REPEAT), _WRAPS, "wrapS"), _enum(s.get("wrapT", REPEAT), _WRAPS, "wrapT"),
+                              _enum(s.get("magFilter"), _MAG, "magFilter"), _enum(s.get("minFilter"), _MIN, "minFilter"))
         else:
             sampler = Sampler(mag_filter=None, min_filter=None)
         tt = info.get("extensions", {}).get("KHR_texture_transform")
@@ -514,6 +516,18 @@ def _index(i, what: str) -> int:
     if not isinstance(i, int) or isinstance(i, bool) or i < 0:
         raise ValueError(f"{what} index {i!r} is not a non-negative integer")
     return i
+
+
+_WRAPS = frozenset({REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT})
+_MAG = frozenset({None, NEAREST, LINEAR})
+_MIN = _MAG | MIPMAP_FILTERS
+
+
+def _enum(value, allowed, what: str):
+    """A sampler enum glTF defines (bools and other types refused)."""
+    if isinstance(value, bool) or value not in allowed:
+        raise ValueError(f"sampler {what} {value!r} is not a glTF value")
+    return value
 
 
 def _count(n, what: str) -> int:
