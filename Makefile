@@ -39,6 +39,7 @@ demo: $(STAMP)
 	$(BIN)/uvtool unwrap auto data/spot.obj -o out/spot_auto.glb --report out/spot_auto.unwrap.json
 	$(BIN)/uvtool analyze data/spot.obj -o out/spot.report.json
 	$(BIN)/uvtool analyze out/spot_auto.glb -o out/spot_auto.report.json
+	$(BIN)/uvtool plot out/spot_auto.glb -o out/spot_auto.layout.png --color stretch
 	$(BIN)/uvtool bake out/spot_auto.glb -o out/spot_marble.glb --source marble --resolution 1024 --frequency 6 \
 	    --report out/spot_marble.bake.json
 	$(BIN)/uvtool bake out/spot_auto.glb -o out/spot_textured.glb --source transfer --from out/spot.glb \
