@@ -238,3 +238,20 @@ def test_tiling_transform_bake_is_refused_with_the_way_out(tmp_path):
                 "mirror,repeat", "--transform", "scale=4")
     assert r.exit_code == 1 and not out.exists()
     assert "texels are claimed by several surface points" in r.stderr and "--allow-shared-texels" in r.stderr
+
+
+def test_a_huge_source_image_is_box_averaged_to_four_times_the_bake(tmp_path):
+    """A 512² source for a 32² bake is sampled as 128² (its 4x4 box averages): a checkerboard
+    of single pixels becomes flat grey, as a viewer's mips would show it, and costs 1/16 of the memory."""
+    from PIL import Image as PILImage
+
+    px = (np.indices((512, 512)).sum(axis=0) % 2 * 255).astype(np.uint8)
+    path = tmp_path / "fine.png"
+    PILImage.fromarray(np.repeat(px[..., None], 3, axis=2)).save(path)
+    V, F = grid(4)
+    mesh = Mesh(V, F, (UVSet(V[:, :2], F),))
+    from uvtool.io.images import read_image
+
+    r = bake(mesh, f"image:{path}", size=32, samples=1, padding=0, mipmaps=False, image=read_image(str(path)))
+    assert r.info["source_pixels"] == [128, 128]
+    assert np.abs(r.image.astype(float) - 128).max() <= 2  # 0/255 averaged (in sRGB, as Pillow's reduce does)

@@ -88,13 +88,23 @@ class Image:
     source: str | None = None  # file it was read from, if any
     ktx2: bytes | None = None  # the same picture and its mip chain as KTX2 (KHR_texture_basisu); ``data`` is the fallback
 
-    def pixels(self) -> np.ndarray:
+    def pixels(self, max_size: int | None = None) -> np.ndarray:
         """Decode to an (h, w, c) uint8 array, row 0 at the top (the size was checked when
-        the image was read, against uvtool's pixel limit, which replaces Pillow's)."""
+        the image was read, against uvtool's pixel limit, which replaces Pillow's).
+
+        ``max_size``: box-average the picture by the smallest whole factor that
+        brings its longer side to at most this (a 16384² source for a 1024² bake
+        needs neither its 0.8 GB nor its aliasing)."""
         from PIL import Image as PILImage
 
         with pillow_limit_off(), PILImage.open(io.BytesIO(self.data)) as im:
-            return np.asarray(im.convert("RGBA" if "A" in im.getbands() else "RGB"))
+            mode = "RGBA" if "A" in im.getbands() else "RGB"
+            if im.mode != mode:  # convert copies; an RGB(A) picture is taken as decoded
+                im = im.convert(mode)
+            factor = -(-max(im.size) // max_size) if max_size else 1
+            if factor > 1:
+                im = im.reduce(factor)
+            return np.asarray(im)
 
     @property
     def extension(self) -> str:

@@ -31,6 +31,7 @@ from .sources import Context, Source, evaluate, parse_source
 
 __all__ = ["BakeResult", "bake_image", "encode_png", "contested_texels", "BAND_SAMPLES"]
 
+SOURCE_OVERSAMPLE = 4  # source pixels kept per baked texel, per axis, at most
 BAND_SAMPLES = 1 << 21  # texel samples rasterised and evaluated at once (about 130 MB of working arrays)
 
 
@@ -60,8 +61,11 @@ def encode_png(pixels: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv: int, image: Image | None):
-    """The source UV set, image pixels and wrap for transfer / image / image bumps."""
+def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv: int, image: Image | None,
+                   size: int):
+    """The source UV set, image pixels and wrap for transfer / image / image bumps; a
+    source over :data:`SOURCE_OVERSAMPLE` times the bake's ``size`` is box-averaged
+    down to that (so a huge image costs its decode, not its pixels, and does not alias)."""
     src = source_mesh or mesh
     diag = bbox_diagonal(mesh.V) or 1.0
     # Same faces: equal corner positions face by face (vertex numbering may differ, e.g. after a GLB
@@ -78,7 +82,7 @@ def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv
         if not textured:
             raise MeshDataError("the source mesh has no base-colour texture; name an image with image:PATH")
         image, wrap = textured[0].texture, (textured[0].sampler.wrap_s, textured[0].sampler.wrap_t)
-    return src.uv(from_uv), image.pixels(), wrap
+    return src.uv(from_uv), image.pixels(max_size=SOURCE_OVERSAMPLE * size), wrap
 
 
 def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int = 0, samples: int = 1, padding: int = 4,
@@ -132,7 +136,7 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     ctx = {"Vn": (mesh.V - (lo + hi) / 2) / (bbox_diagonal(mesh.V) or 1.0), "V": mesh.V, "F": mesh.F,
            "uv": uv, "params": params}
     if src.name in ("transfer", "image") or (src.bump is not None and src.bump.name == "image"):
-        ctx["src_uv"], ctx["image"], ctx["wrap"] = _source_layout(mesh, src, source_mesh, from_uv, image)
+        ctx["src_uv"], ctx["image"], ctx["wrap"] = _source_layout(mesh, src, source_mesh, from_uv, image, n)
     computed_normals = None
     if src.name in ("normal", "ao"):
         N, FN = (mesh.N, mesh.FN) if mesh.N is not None else (vertex_normals(mesh.V, mesh.F), mesh.F)
@@ -206,6 +210,8 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     if src.name == "ao":
         info["ao"] = {"rays_per_texel": max(1, -(-src.rays // samples)) * samples,
                       "distance": float(params.get("ao_distance") or bbox_diagonal(mesh.V))}
+    if "image" in ctx:
+        info["source_pixels"] = [int(ctx["image"].shape[1]), int(ctx["image"].shape[0])]
     if src.name == "position":
         info["position_bbox"] = {"min": lo.tolist(), "extent": float((hi - lo).max())}
     if tiled:
