@@ -84,3 +84,21 @@ def test_every_corpus_file_loads_or_fails_cleanly(name, corpus, run):
         assert info["mesh"]["faces"] > 0
     else:
         assert r.exit_code == 1 and r.stderr.startswith("Error: ") and name in r.stderr
+
+
+def test_info_describes_a_gltf_document(tmp_path, run):
+    from gltf_scene import rich_scene
+
+    path = tmp_path / "scene.glb"
+    path.write_bytes(rich_scene())
+    r = run("info", path, "--json")
+    assert r.exit_code == 0
+    info = json.loads(r.stdout)
+    assert info["gltf"] == {"nodes": 8, "meshes": 2, "primitives_drawn": 4, "instanced_faces": 12, "animations": 1,
+                            "skins": 1, "morph_targets": 2, "cameras": 1, "lights": 1, "images": 4,
+                            "extensions": ["KHR_lights_punctual", "KHR_materials_emissive_strength",
+                                           "KHR_texture_transform"]}
+    lower = next(m for m in info["materials"] if m["name"] == "Lower")
+    assert lower["slots"] == ["baseColorTexture", "metallicRoughnessTexture", "occlusionTexture", "emissiveTexture"]
+    table = run("info", path).stdout
+    assert "glTF document" in table and "animations 1" in table and "12 instanced faces" in table

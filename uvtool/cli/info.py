@@ -61,7 +61,19 @@ def format_table(info: dict) -> str:
     for mat in info["materials"]:
         tex = mat["texture"]
         desc = f"{tex['width']}x{tex['height']} {tex['mime_type']}" if tex else "no texture"
-        rows.append((f"material {mat['name']}", f"{mat['faces']} faces, {desc}"))
+        others = [slot for slot in mat["slots"] if slot != "baseColorTexture"]
+        rows.append((f"material {mat['name']}", f"{mat['faces']} faces, {desc}" + (
+            f" (+ {', '.join(others)})" if others else "")))
+    if "gltf" in info:
+        g = info["gltf"]
+        parts = [f"{g['nodes']} nodes", f"{g['meshes']} meshes ({g['primitives_drawn']} primitives drawn)"]
+        parts += [f"{k.replace('_', ' ')} {g[k]}" for k in ("animations", "skins", "morph_targets", "cameras", "lights",
+                                                          "images") if g[k]]
+        if g["instanced_faces"]:
+            parts.append(f"{g['instanced_faces']} instanced faces")
+        if g["extensions"]:
+            parts.append("extensions " + ", ".join(g["extensions"]))
+        rows.append(("glTF document", "; ".join(parts)))
     if not info["uv_sets"]:
         rows.append(("UV sets", "none"))
     for uv in info["uv_sets"]:

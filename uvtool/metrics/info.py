@@ -12,7 +12,7 @@ import io
 import numpy as np
 
 from ..geometry import bounds, used_uv_bounds
-from ..mesh import Image, Mesh
+from ..mesh import TEXTURE_SLOTS, Image, Mesh
 from ..seams import uv_charts
 from ..connectivity import Topology, topology
 
@@ -56,11 +56,14 @@ def mesh_info(mesh: Mesh, input_name: str | None = None, topo: Topology | None =
                 "base_color": [float(c) for c in m.base_color],
                 "texture": _image_info(m.texture),
                 "texcoord": int(m.texcoord),
+                "slots": [slot.key for slot in TEXTURE_SLOTS if getattr(m, slot.field) is not None],
             }
             for i, m in enumerate(mesh.materials)
         ],
         "uv_sets": [],
     }
+    if mesh.document is not None:
+        out["gltf"] = _document_info(mesh)
     for k, uvs in enumerate(mesh.uv_sets):
         charts = uv_charts(topo, uvs)
         ulo, uhi, inside = used_uv_bounds(uvs.UV, uvs.FUV)
@@ -86,3 +89,25 @@ def _image_info(image: Image | None) -> dict | None:
     with PILImage.open(io.BytesIO(image.data)) as im:
         w, h = im.size
     return {"name": image.name, "mime_type": image.mime_type, "width": w, "height": h, "source": image.source}
+
+
+def _document_info(mesh: Mesh) -> dict:
+    """What the glTF holds besides the flattened mesh (all of it is kept when writing glTF)."""
+    from ..io.gltf_refs import extensions_in
+
+    src = mesh.document
+    doc = src.doc
+    lights = doc.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
+    return {
+        "nodes": len(doc.get("nodes", [])),
+        "meshes": len(doc.get("meshes", [])),
+        "primitives_drawn": len(src.primitives),
+        "instanced_faces": int(src.repeated_faces(len(mesh.F)).sum()),
+        "animations": len(doc.get("animations", [])),
+        "skins": len(doc.get("skins", [])),
+        "morph_targets": sum(len(p.get("targets", [])) for m in doc.get("meshes", []) for p in m.get("primitives", [])),
+        "cameras": len(doc.get("cameras", [])),
+        "lights": len(lights) if isinstance(lights, list) else 0,
+        "images": len(doc.get("images", [])),
+        "extensions": sorted(extensions_in(doc)),
+    }
