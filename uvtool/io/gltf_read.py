@@ -16,7 +16,6 @@ import os
 import struct
 import urllib.parse
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,9 +25,10 @@ from ..mesh import (CLAMP_TO_EDGE, LINEAR, MIPMAP_FILTERS, MIRRORED_REPEAT, NEAR
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
 from ..geometry import usable_uvs
 from .gltf_refs import check_references
+from .gltf_source import GltfSource, Primitive
 from .images import image_from_bytes
 
-__all__ = ["parse_gltf", "GLB_MAGIC", "GltfSource", "Primitive", "SUPPORTED_REQUIRED"]
+__all__ = ["parse_gltf", "GLB_MAGIC", "SUPPORTED_REQUIRED"]
 
 GLB_MAGIC = b"glTF"
 _CHUNK_JSON, _CHUNK_BIN = 0x4E4F534A, 0x004E4942
@@ -42,96 +42,6 @@ SUPPORTED_REQUIRED = frozenset({
     "KHR_texture_transform", "KHR_mesh_quantization", "KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif",
     "KHR_materials_unlit", "KHR_materials_variants", "KHR_lights_punctual", "EXT_mesh_gpu_instancing",
 })
-
-
-@dataclass(frozen=True)
-class Primitive:
-    """Where one drawn primitive landed in the flattened mesh.
-
-    ``faces`` ``[face0, face1)`` and vertices ``[vertex0, vertex0 + vertices)``
-    of :class:`~uvtool.mesh.Mesh` are primitive ``primitive`` of mesh ``mesh``,
-    drawn by node ``node`` with ``world`` (4, 4); ``flipped``: winding reversed
-    because that transform mirrors.
-    """
-
-    node: int
-    mesh: int
-    primitive: int
-    face0: int
-    face1: int
-    vertex0: int
-    vertices: int
-    flipped: bool
-    world: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
-class GltfSource:
-    """The glTF document a mesh was read from, for writing it back losslessly.
-
-    Attributes
-    ----------
-    doc : dict
-        The parsed JSON, never modified.
-    reader : _Reader
-        Its buffers (all of them, read with the mesh) and accessor decoding.
-    image_bytes : tuple of (bytes or None)
-        Per image, the bytes of a URI image (None: it lives in a bufferView).
-    primitives : tuple of Primitive
-        In mesh face order.
-    materials : tuple of (int or None)
-        glTF material index of each of the mesh's materials (None: the default material).
-    mesh : Mesh
-        The mesh as read: what a command left equal to this was not changed.
-    """
-
-    doc: dict
-    reader: "_Reader"
-    image_bytes: tuple
-    primitives: tuple
-    materials: tuple
-    mesh: Mesh
-
-    def repeated_faces(self, faces: int) -> np.ndarray:
-        """(faces,) bool: faces of a later instance of a primitive that an earlier node
-        already draws (written once, with the first instance's UVs and textures)."""
-        out = np.zeros(faces, dtype=bool)
-        seen = set()
-        for p in self.primitives:
-            if (p.mesh, p.primitive) in seen:
-                out[p.face0 : p.face1] = True
-            seen.add((p.mesh, p.primitive))
-        return out
-
-    def first_instance_faces(self, faces: int) -> np.ndarray:
-        """(faces,) int64: for each face, the same face of the primitive's first instance
-        (itself when it is one)."""
-        out = np.arange(faces)
-        first: dict = {}
-        for p in self.primitives:
-            rep = first.setdefault((p.mesh, p.primitive), p)
-            if rep is not p:
-                out[p.face0 : p.face1] = np.arange(rep.face0, rep.face1)
-        return out
-
-    def first_instances(self, mesh: Mesh) -> tuple[Mesh, np.ndarray]:
-        """``mesh`` (read from this document) without the faces of later instances:
-        the mesh of the faces ``keep`` (vertices compacted, no document), and ``keep``."""
-        keep = np.flatnonzero(~self.repeated_faces(len(mesh.F)))
-        used = np.unique(mesh.F[keep])
-        remap = np.full(len(mesh.V), -1)
-        remap[used] = np.arange(len(used))
-        sub = Mesh(mesh.V[used], remap[mesh.F[keep]], tuple(UVSet(u.UV, u.FUV[keep]) for u in mesh.uv_sets),
-                   mesh.N, mesh.FN[keep] if mesh.FN is not None else None, mesh.materials,
-                   mesh.FM[keep] if mesh.FM is not None else None, name=mesh.name, source=mesh.source)
-        return sub, keep
-
-    def image_index(self, image) -> int | None:
-        """The document's index of an image the reader made, or None."""
-        for i, im in self.reader.images.items():
-            if im is image:
-                return i
-        return None
 
 
 def parse_gltf(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Mesh:
@@ -490,7 +400,7 @@ class _Reader:
             source = None
         return mesh.replace(document=source)
 
-    def source(self, mesh: Mesh, records: list) -> "GltfSource":
+    def source(self, mesh: Mesh, records: list) -> GltfSource:
         """What the lossless writer needs: the document, every buffer and image's bytes
         (read now, while the files are the ones the mesh came from), the primitives' places."""
         check_references(self.doc)

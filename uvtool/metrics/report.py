@@ -204,7 +204,7 @@ def with_instances(a: Analysis, mesh: Mesh, keep: np.ndarray) -> Analysis:
     report = {**a.report, "mesh": {**a.report["mesh"], "instanced_faces": int(len(mesh.F) - len(keep))}}
     sub_index = np.full(len(mesh.F), -1)
     sub_index[keep] = np.arange(len(keep))
-    rows = sub_index[mesh.document.first_instance_faces(len(mesh.F))]
+    rows = sub_index[mesh.document.first_instance_faces(len(mesh.F))[0]]
     return Analysis(report, {k: np.asarray(v)[rows] for k, v in a.per_face.items()})
 
 

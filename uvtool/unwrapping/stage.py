@@ -174,15 +174,9 @@ def _unwrap_instances(mesh: Mesh, method, options, uv_set, measure, input_name, 
     sub_index[keep] = np.arange(len(keep))
     res = unwrap(sub, method, options, uv_set=uv_set, measure=measure, input_name=input_name, progress=progress)
     uv = res.mesh.uv_sets[uv_set]
-    FUV = np.empty((len(mesh.F), 3), np.int64)
-    FUV[keep] = uv.FUV
-    first: dict = {}
-    for p in src.primitives:
-        rep = first.setdefault((p.mesh, p.primitive), p)
-        if rep is p:
-            continue
-        faces = uv.FUV[sub_index[rep.face0 : rep.face1]]
-        FUV[p.face0 : p.face1] = faces[:, ::-1] if p.flipped != rep.flipped else faces
+    first, reversed_ = src.first_instance_faces(len(mesh.F))
+    FUV = uv.FUV[sub_index[first]]
+    FUV[reversed_] = FUV[reversed_][:, ::-1]
     out = mesh.with_uv_set(UVSet(uv.UV, FUV), uv_set)
     from ..metrics.report import with_instances
 
