@@ -37,7 +37,8 @@ def _need(condition: bool, reason: str):
 
 # The schema of the JSON each command prints or writes with --report (and analyze with -o).
 COMMAND_SCHEMA = {"info": "info", "analyze": "report", "project": "project", "seams": "seams", "unwrap": "unwrap",
-                  "pack": "pack", "bake": "bake", "displace": "displace", "plot": "plot", "batch": "batch"}
+                  "pack": "pack", "bake": "bake", "displace": "displace", "plot": "plot", "render": "render",
+                  "envmap": "envmap", "batch": "batch"}
 
 
 def run_cli(*args, input=None):

@@ -1,5 +1,7 @@
 // Render frames of a glTF's animations with three.js (GLTFLoader + AnimationMixer) in headless Chromium.
-// Usage: node render_frames.mjs IN.glb OUT.png [--times 0,0.5,1] [--size WxH]
+// Usage: node render_frames.mjs IN.glb OUT.png [--times 0,0.5,1] [--size WxH] [--camera EX,EY,EZ,TX,TY,TZ,FOV] [--unlit]
+// --camera: a perspective camera at E looking at T (vertical FOV degrees) instead of the framing one;
+// --unlit: every mesh's material replaced by a MeshBasicMaterial with its base colour map (texture lookups only).
 // OUT.png holds the frames side by side; stdout is JSON: the clips three.js found (name, duration,
 // tracks) and, per frame, the world position of every named node and the mesh bounding box, so a
 // test can check that the animation moves what it should. Needs THREE_DIR (or ~/.cache/render_glb,
@@ -12,10 +14,12 @@ import { spawn } from 'node:child_process';
 
 const args = process.argv.slice(2);
 let [inp, outp] = args;
-let times = [0, 1], W = 320, H = 240;
+let times = [0, 1], W = 320, H = 240, camera = null, unlit = false;
 for (let i = 2; i < args.length; i++) {
   if (args[i] === '--times') times = args[++i].split(',').map(Number);
   else if (args[i] === '--size') [W, H] = args[++i].split('x').map(Number);
+  else if (args[i] === '--camera') camera = args[++i].split(',').map(Number);
+  else if (args[i] === '--unlit') unlit = true;
 }
 if (!inp || !outp) { console.error('usage: render_frames.mjs IN.glb OUT.png [--times 0,1] [--size WxH]'); process.exit(2); }
 const threeDir = [process.env.THREE_DIR, path.join(os.homedir(), '.cache/render_glb/node_modules/three')]
@@ -31,7 +35,7 @@ import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 const post = o => fetch('/result', {method: 'POST', body: JSON.stringify(o)});
 try {
-  const W = ${W}, H = ${H}, TIMES = ${JSON.stringify(times)};
+  const W = ${W}, H = ${H}, TIMES = ${JSON.stringify(times)}, CAMERA = ${JSON.stringify(camera)}, UNLIT = ${unlit};
   const renderer = new THREE.WebGLRenderer({antialias: true, preserveDrawingBuffer: true});
   renderer.setSize(W, H); renderer.outputColorSpace = THREE.SRGBColorSpace;
   const sheet = document.createElement('canvas'); sheet.width = W * TIMES.length; sheet.height = H;
@@ -41,13 +45,19 @@ try {
   const dl = new THREE.DirectionalLight(0xffffff, 2.0); dl.position.set(3, 5, 4); scene.add(dl);
   const gltf = await new GLTFLoader().loadAsync('/model/' + ${JSON.stringify(encodeURIComponent(path.basename(model)))});
   scene.add(gltf.scene);
+  if (UNLIT) gltf.scene.traverse(o => {
+    if (o.isMesh) o.material = new THREE.MeshBasicMaterial({map: o.material.map, color: o.material.color, side: o.material.side});
+  });
   const mixer = new THREE.AnimationMixer(gltf.scene);
   for (const clip of gltf.animations) mixer.clipAction(clip).play();
   const box0 = new THREE.Box3().setFromObject(gltf.scene);
   const r = Math.max(box0.getSize(new THREE.Vector3()).length() / 2, 1e-6), ctr = box0.getCenter(new THREE.Vector3());
-  const cam = new THREE.PerspectiveCamera(35, W / H, r / 100, r * 100);
-  cam.position.copy(ctr).add(new THREE.Vector3(1, 0.8, 1.3).normalize().multiplyScalar(r / Math.sin(0.3)));
-  cam.lookAt(ctr);
+  const cam = new THREE.PerspectiveCamera(CAMERA ? CAMERA[6] : 35, W / H, r / 100, r * 100);
+  if (CAMERA) { cam.position.set(CAMERA[0], CAMERA[1], CAMERA[2]); cam.lookAt(CAMERA[3], CAMERA[4], CAMERA[5]); }
+  else {
+    cam.position.copy(ctr).add(new THREE.Vector3(1, 0.8, 1.3).normalize().multiplyScalar(r / Math.sin(0.3)));
+    cam.lookAt(ctr);
+  }
   const frames = [];
   TIMES.forEach((t, k) => {
     mixer.setTime(t);

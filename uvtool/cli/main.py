@@ -31,6 +31,8 @@ COMMANDS = {
     "pack": ("unwrap", "pack_command", "Repack the charts of existing UVs."),
     "analyze": ("analyze", "command", "Measure a UV layout: distortion, flips, overlaps, texel use."),
     "plot": ("plot", "command", "Draw a UV layout: charts or a distortion heat map, PNG or SVG."),
+    "render": ("render", "command", "Render a textured mesh with a GPU's texture lookups: views, shadows, environment."),
+    "envmap": ("envmap", "command", "Convert environment maps: equirectangular <-> cube map (OpenGL faces)."),
     "bake": ("bake", "command", "Bake a texture (procedural, transferred, normal map, AO) into a material slot."),
     "displace": ("displace", "command", "Subdivide a mesh and move it along its normals by a height map."),
     "batch": ("batch", "command", "Run steps over a library of assets: parallel, resumable, crash-isolated."),

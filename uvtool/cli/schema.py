@@ -23,6 +23,8 @@ def command(name: str):
     bake     uvtool bake --report
     displace uvtool displace --report
     plot     uvtool plot --report
+    render   uvtool render --report
+    envmap   uvtool envmap --report
     batch    uvtool batch: summary.json (also printed)
     batch-record  uvtool batch: one line of results.jsonl
 

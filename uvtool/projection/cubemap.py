@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 
-__all__ = ["FACE_NAMES", "LAYOUTS", "face_of", "face_coords", "cube_coords", "layout_uv"]
+__all__ = ["FACE_NAMES", "LAYOUTS", "face_of", "face_coords", "face_directions", "cube_coords", "layout_uv"]
 
 FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 
@@ -92,6 +92,19 @@ def face_coords(directions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     floor = 1e-12 * np.maximum(largest, 1e-300)
     ma = np.maximum(ma, floor)
     return np.column_stack([(sc / ma + 1) / 2, (tc / ma + 1) / 2])
+
+
+def face_directions(faces: np.ndarray, st: np.ndarray) -> np.ndarray:
+    """(k, 3) float64 directions (not unit) of points ``(s, t)`` (k, 2) on cube
+    faces (k,): the inverse of :func:`face_coords` (``|ma| = 1``)."""
+    f = np.asarray(faces, dtype=np.int64)
+    st = np.asarray(st, dtype=np.float64)
+    d = np.zeros((len(f), 3))
+    rows = np.arange(len(f))
+    d[rows, _MA_AXIS[f]] = np.where(f % 2 == 0, 1.0, -1.0)
+    d[rows, _SC_AXIS[f]] = _SC_SIGN[f] * (2 * st[:, 0] - 1)
+    d[rows, _TC_AXIS[f]] = _TC_SIGN[f] * (2 * st[:, 1] - 1)
+    return d
 
 
 def cube_coords(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ from importlib import resources
 
 __all__ = ["SCHEMAS", "load_schema"]
 
-SCHEMAS = ("info", "report", "project", "seams", "unwrap", "pack", "bake", "displace", "plot", "batch", "batch-record")
+SCHEMAS = ("info", "report", "project", "seams", "unwrap", "pack", "bake", "displace", "plot", "render", "envmap", "batch", "batch-record")
 _SECTIONS = {"unwrap": "unwrap_section", "pack": "pack_section"}
 
 
