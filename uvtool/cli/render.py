@@ -95,7 +95,7 @@ def command(mesh, output, view, eye, target, fov, size, texture, filter_, affine
     from ..errors import MeshDataError
     from ..io.images import read_image
     from ..pictures.camera import fit_camera
-    from ..pictures.render import contact_sheet, render
+    from ..pictures.render import TextureCache, contact_sheet, render
     from ..texture.baker import encode_png
 
     if not output.lower().endswith(".png"):
@@ -116,9 +116,10 @@ def command(mesh, output, view, eye, target, fov, size, texture, filter_, affine
     name, probes = filter_
     pictures = []
     figures = None
+    cache = TextureCache()
     for cam in cameras:
         r = render(m, cam, texture=tex, uv_set=uv_set, filter=name, probes=probes, perspective=not affine,
-                   light=light, shadows=shadows, env=env, mirror=mirror, unlit=unlit, supersample=supersample)
+                   light=light, shadows=shadows, env=env, mirror=mirror, unlit=unlit, supersample=supersample, textures=cache)
         pictures.append(r.image)
         figures = figures or r.figures
     atomic_write(output, encode_png(contact_sheet(pictures) if turntable else pictures[0]))

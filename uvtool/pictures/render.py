@@ -85,8 +85,9 @@ def uvgrid_image(size: int = 1024, cells: int = 8) -> np.ndarray:
     return np.round(rgb.reshape(size, size, 3) * 255).astype(np.uint8)
 
 
-class _Textures:
-    """Mip chains built once per image and sampler."""
+class TextureCache:
+    """Mip chains built once per image, sampler and kind (pass one to several
+    :func:`render` calls of the same mesh, e.g. the views of a turntable)."""
 
     def __init__(self):
         self._cache = {}
@@ -146,14 +147,14 @@ def _normals(mesh: Mesh, frags, mask, eye):
         N, FN = mesh.N, mesh.FN
     else:
         N, FN = fn, np.repeat(np.arange(len(F)), 3).reshape(-1, 3)
-    n, _, _ = frags.interpolate(N, FN, mask)
+    n, _, _ = frags.interpolate(N, FN, mask, derivatives=False)
     return unit_rows(n), fn[f], N, FN
 
 
 def render(mesh: Mesh, camera: Camera, *, texture: str | Image | np.ndarray | None = "own", uv_set: int | None = None,
            filter: str = "trilinear", probes: int = 8, perspective: bool = True, light=None, shadows: bool = False,
            shadow_size: int = 2048, env: EnvMap | None = None, mirror: bool = False, unlit: bool = False,
-           supersample: int = 1) -> Rendered:
+           supersample: int = 1, textures: TextureCache | None = None) -> Rendered:
     """Render ``mesh`` as seen by ``camera``.
 
     Parameters
@@ -181,6 +182,8 @@ def render(mesh: Mesh, camera: Camera, *, texture: str | Image | np.ndarray | No
         Base colour only, no lighting.
     supersample : int
         Samples per pixel along each axis.
+    textures : TextureCache or None
+        Mip chains kept from earlier calls.
 
     Raises
     ------
@@ -231,7 +234,7 @@ def render(mesh: Mesh, camera: Camera, *, texture: str | Image | np.ndarray | No
         return _finish(linear, lod_map, lit_map, frags.face, figures, k)
 
     face = frags.face[covered]
-    P, _, _ = frags.interpolate(mesh.V, mesh.F, covered)
+    P, _, _ = frags.interpolate(mesh.V, mesh.F, covered, derivatives=False)
     Vd = unit_rows(eye - P)
     N, Ng, Nc, FNc = _normals(mesh, frags, covered, eye)
     back = np.einsum("ij,ij->i", Ng, Vd) < 0
@@ -242,7 +245,7 @@ def render(mesh: Mesh, camera: Camera, *, texture: str | Image | np.ndarray | No
     metallic, roughness, occlusion = np.zeros(n), np.ones(n), np.ones(n)
     emissive = np.zeros((n, 3))
     lods = np.full(n, np.nan)
-    textures = _Textures()
+    textures = textures if textures is not None else TextureCache()
     sampled = set()
     materials = mesh.materials or (None,)
     for mi, material in enumerate(materials):
@@ -318,7 +321,7 @@ def _mapped_normals(mesh, frags, sub, material, decoded, N, Nc, FNc, back):
 
     uvs = mesh.uv(material.texcoord)
     T, FT = mikktspace(mesh.V, mesh.F, Nc, FNc, uvs.UV, uvs.FUV)
-    t, _, _ = frags.interpolate(T, FT, sub)
+    t, _, _ = frags.interpolate(T, FT, sub, derivatives=False)
     tan = unit_rows(t[:, :3] - np.einsum("ij,ij->i", t[:, :3], N)[:, None] * N)
     w = np.where(t[:, 3] < 0, -1.0, 1.0)
     tan[back] = -tan[back]  # the frame seen from behind: both N and T flip, B keeps its sense

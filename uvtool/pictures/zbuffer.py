@@ -53,22 +53,23 @@ class Fragments:
         """(h, w) bool."""
         return self.face >= 0
 
-    def interpolate(self, X: np.ndarray, FX: np.ndarray, mask: np.ndarray | None = None):
+    def interpolate(self, X: np.ndarray, FX: np.ndarray, mask: np.ndarray | None = None,
+                    derivatives: bool = True):
         """Per-corner values ``X[FX]`` at the covered pixels (row-major), with their
         screen derivatives.
 
         Returns
         -------
-        value, ddx, ddy : (n, d) float64 each
+        value, ddx, ddy : (n, d) float64 each (ddx, ddy None without ``derivatives``)
         """
         mask = self.covered if mask is None else mask
         f = self.face[mask]
         corners = np.asarray(X, dtype=np.float64)[np.asarray(FX)[f]]  # (n, 3, d)
         out = []
-        for b in (self.bary, self.dbdx, self.dbdy):
+        for b in (self.bary, self.dbdx, self.dbdy) if derivatives else (self.bary,):
             w = b[mask].astype(np.float64)
             out.append(np.einsum("nk,nkd->nd", w, corners))
-        return tuple(out)
+        return tuple(out) if derivatives else (out[0], None, None)
 
 
 _CLIP_MAX = 8  # vertices of a triangle clipped by one plane: at most 4
@@ -109,6 +110,10 @@ def _raster(C, F, W, H, near, perspective, face, depth, bary, dbdx, dbdy):
     pc = np.empty((_CLIP_MAX, 4))
     pb = np.empty((_CLIP_MAX, 3))
     tri = np.empty((3, 4))
+    xs, ys, zs, qs = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    A, B, Cc = np.empty(3), np.empty(3), np.empty(3)
+    dlx, dly = np.empty(3), np.empty(3)
+    own = np.empty(3, dtype=np.bool_)
     for f in range(F.shape[0]):
         for k in range(3):
             tri[k, :] = C[F[f, k], :]
@@ -117,10 +122,6 @@ def _raster(C, F, W, H, near, perspective, face, depth, bary, dbdx, dbdy):
         nv = _clip_near(tri, near, pc, pb)
         for s in range(1, nv - 1):
             ids = (0, s, s + 1)
-            xs = np.empty(3)
-            ys = np.empty(3)
-            zs = np.empty(3)
-            qs = np.empty(3)
             for k in range(3):
                 v = ids[k]
                 w = pc[v, 3]
@@ -133,23 +134,18 @@ def _raster(C, F, W, H, near, perspective, face, depth, bary, dbdx, dbdy):
                 continue
             sgn = 1.0 if area > 0 else -1.0
             # Screen barycentric k is (A_k x + B_k y + C_k) / area, from the edge opposite corner k.
-            A = np.empty(3)
-            B = np.empty(3)
-            Cc = np.empty(3)
-            own = np.empty(3, dtype=np.bool_)
             for k in range(3):
                 a, b = (k + 1) % 3, (k + 2) % 3
                 A[k] = ys[a] - ys[b]
                 B[k] = xs[b] - xs[a]
                 Cc[k] = xs[a] * ys[b] - xs[b] * ys[a]
                 own[k] = _owns_edge(sgn * (xs[b] - xs[a]), sgn * (ys[b] - ys[a]))
+                dlx[k] = A[k] / area
+                dly[k] = B[k] / area
             i0 = int(max(np.floor(min(xs[0], xs[1], xs[2])), 0.0))
             i1 = int(min(np.ceil(max(xs[0], xs[1], xs[2])), W - 1.0))
             j0 = int(max(np.floor(min(ys[0], ys[1], ys[2])), 0.0))
             j1 = int(min(np.ceil(max(ys[0], ys[1], ys[2])), H - 1.0))
-            # Derivatives of the screen barycentrics per pixel, and of n = sum lam q B, q = sum lam q.
-            dlx = A / area
-            dly = B / area
             for j in range(j0, j1 + 1):
                 py = j + 0.5
                 for i in range(i0, i1 + 1):
