@@ -88,3 +88,44 @@ def test_cli_writes_png_svg_and_the_figures(tmp_path):
     assert r.exit_code == 2 and "has none" in r.output
     r = run_cli("plot", DATA / "spot.obj", "-o", tmp_path / "b.jpg")
     assert r.exit_code == 2
+
+
+def two_charts(split: float) -> Mesh:
+    """Two separate quads side by side in UV: [0, split] and [split, 1] along u."""
+    V = np.array([[0, 0, 0], [split, 0, 0], [split, 1, 0], [0, 1, 0],
+                  [split, 0, 0.1], [1, 0, 0.1], [1, 1, 0.1], [split, 1, 0.1]], float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]])
+    return Mesh(V, F, (UVSet(V[:, :2], F),))
+
+
+def test_mip_clash_counts_the_blocks_that_straddle_a_chart_border():
+    # The border at u = 17/64 of a 64^2 texture: texel column 16 is chart A, 17 chart B. Level 0 never
+    # mixes; the level-1 column of blocks holding texels 16-17 does (32 blocks), level 2 (16-19) 16 blocks,
+    # level 3 (16-23) 8 blocks: one block column from top to bottom each time.
+    m = two_charts(17 / 64)
+    for level, mixed, blocks in ((0, 0, 64 * 64), (1, 32, 32 * 32), (2, 16, 16 * 16), (3, 8, 8 * 8)):
+        fig = plot_layout(m, f"mip-clash:{level}", size=128, resolution=64).figures["mip_clash"]
+        assert (fig["mixed"], fig["blocks"]) == (mixed, blocks), level
+    # A border on a level-3 block edge (u = 16/64) mixes nothing up to level 3, then a column at level 4.
+    m = two_charts(16 / 64)
+    assert plot_layout(m, "mip-clash:3", size=128, resolution=64).figures["mip_clash"]["mixed"] == 0
+    layout = plot_layout(m, "mip-clash:5", size=128, resolution=64)
+    assert layout.figures["mip_clash"]["mixed"] == 2  # 2 x 2 blocks of 32 texels: the left column mixes
+    plain = plot_layout(m, "charts", size=128, resolution=64).image
+    top = layout.image.shape[0] - 128  # the title line above the square
+    changed = np.any(layout.image[top:, :128] != plain[top:, :128], axis=2)
+    cols = np.flatnonzero(changed.any(axis=0))
+    assert len(cols) and cols.max() < 64  # painted: the left half of the square only
+    for bad in ("mip-clash", "mip-clash:x", "mip-clash:20", "charts:2"):
+        with pytest.raises(MeshDataError):
+            plot_layout(m, bad, size=64)
+
+
+def test_cli_mip_clash(tmp_path):
+    out = tmp_path / "clash.png"
+    res = run_cli("plot", DATA / "spot.obj", "-o", out, "--color", "mip-clash:3", "--report", tmp_path / "r.json")
+    assert res.exit_code == 0, res.output
+    fig = json.loads((tmp_path / "r.json").read_text())["mip_clash"]
+    assert fig["level"] == 3 and 0 < fig["mixed"] < fig["blocks"]
+    res = run_cli("plot", DATA / "spot.obj", "-o", out, "--color", "mip-clash:99")
+    assert res.exit_code == 2 and "mip level" in res.output

@@ -19,7 +19,7 @@ import numpy as np
 
 from .distortion import weighted_quantile
 
-__all__ = ["chart_map", "clashes_per_mip", "texel_summary"]
+__all__ = ["chart_map", "clash_blocks", "clash_levels", "clashes_per_mip", "covered_blocks", "texel_summary"]
 
 EMPTY, MIXED = -1, -2
 
@@ -76,8 +76,9 @@ def chart_map(T: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: i
     return out
 
 
-def clashes_per_mip(cmap: np.ndarray) -> list[int]:
-    """Texel blocks holding two or more charts, at every mip level down to 1 x 1.
+def clash_levels(cmap: np.ndarray):
+    """Yield, for mip level 0, 1, ... down to 1 x 1, the (h, w) bool map of texel
+    blocks holding two or more charts (row 0 at the bottom, as ``cmap``).
 
     Level ``L`` halves the previous level (odd sizes padded with empty texels).
     """
@@ -85,13 +86,35 @@ def clashes_per_mip(cmap: np.ndarray) -> list[int]:
     lo = np.where(cmap >= 0, cmap, big)
     hi = np.where(cmap >= 0, cmap, -1)
     mixed = cmap == MIXED
-    out = []
     while True:
-        out.append(int(np.count_nonzero(mixed | ((hi >= 0) & (lo != hi)))))
+        yield mixed | ((hi >= 0) & (lo != hi))
         if lo.shape[0] <= 1 and lo.shape[1] <= 1:
-            return out
+            return
         lo, hi, mixed = (_reduce(a, op, pad) for a, op, pad in ((lo, np.minimum, big), (hi, np.maximum, -1),
                                                                   (mixed, np.logical_or, False)))
+
+
+def clashes_per_mip(cmap: np.ndarray) -> list[int]:
+    """Texel blocks holding two or more charts, at every mip level down to 1 x 1."""
+    return [int(np.count_nonzero(m)) for m in clash_levels(cmap)]
+
+
+def clash_blocks(cmap: np.ndarray, level: int) -> np.ndarray:
+    """(h, w) bool: the blocks of mip level ``level`` (the last level beyond it) that mix charts."""
+    for k, mask in enumerate(clash_levels(cmap)):
+        if k == level:
+            return mask
+    return mask
+
+
+def covered_blocks(cmap: np.ndarray, level: int) -> np.ndarray:
+    """(h, w) bool: the blocks of mip level ``level`` holding any covered texel."""
+    covered = cmap != EMPTY
+    for _ in range(level):
+        if covered.shape[0] <= 1 and covered.shape[1] <= 1:
+            break
+        covered = _reduce(covered, np.logical_or, False)
+    return covered
 
 
 def _reduce(a: np.ndarray, op, pad):

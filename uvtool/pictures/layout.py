@@ -5,7 +5,9 @@ The frame covers the unit square and every texture period (tile) the layout
 reaches. Faces are filled by the texel rasteriser (one sample per pixel
 centre, :func:`uvtool.texture.raster.rasterize`), chart outlines (seams and
 boundaries) drawn over them, flipped faces outlined in red and overlapping
-faces in magenta whatever the colouring. A title line gives the report's key
+faces in magenta whatever the colouring. ``mip-clash:L`` paints the texel
+blocks of mip level L (2^L x 2^L texels of the analysis resolution) that mix
+two or more charts over the chart colours. A title line gives the report's key
 figures; heat maps get a colour bar with its label and units, categorical
 colourings a legend. PNG for any size; SVG (one polygon per face) for meshes
 up to :data:`SVG_MAX_FACES` faces.
@@ -36,7 +38,28 @@ COLOURINGS = {
     "density": ("texel density  texels per mesh unit", "sequential", None),
     "flips": ("flipped faces", "categorical", None),
     "overlaps": ("overlapping faces", "categorical", None),
+    "mip-clash": ("texel blocks of mip level L mixing charts", "categorical", None),
 }
+_CLASH = (255, 40, 0)
+
+
+def parse_colour(colour: str) -> tuple[str, int | None]:
+    """``"mip-clash:3"`` -> ``("mip-clash", 3)``; other colourings get None.
+
+    Raises
+    ------
+    MeshDataError
+        For an unknown colouring or a level outside 0..14.
+    """
+    name, _, level = colour.partition(":")
+    if name == "mip-clash":
+        if not level.isdigit() or not 0 <= int(level) <= 14:
+            raise MeshDataError(f"mip-clash takes a mip level 0..14, e.g. mip-clash:3, not {colour!r}")
+        return name, int(level)
+    if name not in COLOURINGS or level:
+        raise MeshDataError(f"--color is one of {', '.join(c for c in COLOURINGS if c != 'mip-clash')} or "
+                            f"mip-clash:L, not {colour!r}")
+    return name, None
 
 # Perceptually ordered ramps (anchor colours, interpolated linearly).
 _SEQUENTIAL = np.array([[48, 18, 59], [70, 107, 227], [40, 188, 235], [50, 241, 152], [165, 252, 60],
@@ -58,14 +81,14 @@ class Layout:
 
 
 def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int = 1024, texture=None,
-                svg: bool = False, analysis=None) -> Layout:
+                svg: bool = False, analysis=None, resolution: int = 1024) -> Layout:
     """Draw UV set ``uv_set`` of ``mesh``.
 
     Parameters
     ----------
     mesh : Mesh
     colour : str
-        One of :data:`COLOURINGS`.
+        One of :data:`COLOURINGS`, ``mip-clash`` with its level: ``mip-clash:L``.
     uv_set : int
     size : int
         Pixels along the frame's longer side (the unit square: ``size`` x
@@ -76,6 +99,8 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
         Also make an SVG (refused over :data:`SVG_MAX_FACES` faces).
     analysis : uvtool.metrics.Analysis, optional
         Reuse an analysis of the same mesh and UV set.
+    resolution : int
+        Texture size of the analysis (utilization, mip-clash blocks).
     """
     from PIL import Image as PILImage
     from PIL import ImageDraw
@@ -83,11 +108,10 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     from ..metrics import analyze
     from ..texture.raster import rasterize
 
-    if colour not in COLOURINGS:
-        raise MeshDataError(f"--color is one of {', '.join(COLOURINGS)}, not {colour!r}")
+    colour, level = parse_colour(colour)
     if svg and len(mesh.F) > SVG_MAX_FACES:
         raise MeshDataError(f"an SVG of {len(mesh.F):,} faces would be huge (limit {SVG_MAX_FACES:,}): write a PNG")
-    a = analysis or analyze(mesh, uv_set=uv_set)
+    a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution)
     pf, report = a.per_face, a.report
     uv = mesh.uv(uv_set)
     finite = uv.finite_faces()
@@ -107,6 +131,13 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     img[hit] = colours[faces[drawn[hit]]]
     if texture is not None:
         img = _under_texture(img, hit, texture, frame, W, H)
+    figures_extra = {}
+    if colour == "mip-clash":
+        blocks = _clash_overlay(img, uv, pf["chart"], finite & ~np.asarray(pf["zero_area_uv"], bool), frame,
+                                report["texels"]["resolution"], level)
+        figures_extra = {"mip_clash": {"level": level, "resolution": report["texels"]["resolution"], **blocks}}
+        legend = ("keys", [(f"{blocks['mixed']} of {blocks['blocks']} level-{level} blocks "
+                            f"({2 ** level}x{2 ** level} texels) mix charts", _CLASH)])
     _grid_lines(img, frame, scale)
     edges = _outline_edges(uv.FUV, pf["chart"], finite)
     _draw_edges(img, T, edges, np.array(_OUTLINE, np.uint8))
@@ -115,10 +146,30 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
         if len(marked):
             fe = uv.FUV[marked]
             _draw_edges(img, T, np.vstack([fe[:, [0, 1]], fe[:, [1, 2]], fe[:, [2, 0]]]), np.array(rgb, np.uint8))
-    figures = _figures(report)
+    figures = {**_figures(report), **figures_extra}
     picture = _decorate(PILImage.fromarray(img), colour, legend, figures, ImageDraw)
     out_svg = _svg(uv, finite, colours, frame, figures, colour, legend) if svg else None
     return Layout(np.asarray(picture), frame, figures, out_svg)
+
+
+def _clash_overlay(img, uv, chart, valid, frame, resolution: int, level: int) -> dict:
+    """Paint the blocks of mip ``level`` (of a ``resolution``² texture over [0,1]²)
+    that mix charts, at 55% over the picture; returns the block counts."""
+    from ..metrics.texels import chart_map, clash_blocks, covered_blocks
+
+    cmap = chart_map(uv.corners(), chart, valid, resolution)
+    mask = clash_blocks(cmap, level)
+    n_v, n_u = mask.shape
+    H, W = img.shape[:2]
+    u0, v0, u1, v1 = frame
+    us = u0 + (np.arange(W) + 0.5) / W * (u1 - u0)
+    vs = v1 - (np.arange(H) + 0.5) / H * (v1 - v0)
+    inside_u, inside_v = (us >= 0) & (us < 1), (vs >= 0) & (vs < 1)
+    bi = np.clip(np.floor(us * n_u).astype(np.int64), 0, n_u - 1)
+    bj = np.clip(np.floor(vs * n_v).astype(np.int64), 0, n_v - 1)
+    paint = mask[bj[:, None], bi[None, :]] & inside_v[:, None] & inside_u[None, :]
+    img[paint] = (0.45 * img[paint] + 0.55 * np.array(_CLASH)).astype(np.uint8)
+    return {"mixed": int(mask.sum()), "blocks": int(covered_blocks(cmap, level).sum())}
 
 
 def _frame(UV: np.ndarray) -> tuple[float, float, float, float]:
@@ -155,7 +206,7 @@ def _face_colours(colour: str, pf: dict, report: dict):
     m = len(pf["chart"])
     measured = np.asarray(pf["measured"], bool)
     grey = np.array([200, 200, 200], np.uint8)
-    if colour == "charts":
+    if colour in ("charts", "mip-clash"):
         return _chart_colours(int(pf["chart"].max()) + 1 if m else 0)[pf["chart"]], ("keys", [
             (f"{report['charts']['count']} charts", (160, 200, 240))])
     if colour in ("flips", "overlaps"):
@@ -287,10 +338,12 @@ def _decorate(picture, colour, legend, figures, ImageDraw):
             d.text((x0 + fs + 6, y - fs // 2), f"{value:.3g}", fill=(0, 0, 0), font=_font(fs - 2))
         d.text((x0, y0 + bar_h + 4), _wrap(label, side // max(fs // 2, 1)), fill=(0, 0, 0), font=_font(fs - 4))
     else:
-        for k, (text, rgb) in enumerate(legend[1]):
-            y = y0 + k * (fs + 6)
+        y = y0
+        for text, rgb in legend[1]:
+            lines = _wrap(text, max((side - 2 * fs - 6) // max((fs - 2) // 2, 1), 8))
             d.rectangle([x0, y, x0 + fs, y + fs], fill=tuple(rgb), outline=(0, 0, 0))
-            d.text((x0 + fs + 6, y), text, fill=(0, 0, 0), font=_font(fs - 2))
+            d.text((x0 + fs + 6, y), lines, fill=(0, 0, 0), font=_font(fs - 2))
+            y += (lines.count("\n") + 1) * (fs + 2) + 4
     y = canvas.size[1] - 3 * (fs + 2)
     for k, (text, rgb) in enumerate([("flipped", _FLIPPED), ("overlapping", _OVERLAP), ("chart outline", _OUTLINE)]):
         d.line([(x0, y + k * (fs + 2) + fs // 2), (x0 + fs, y + k * (fs + 2) + fs // 2)], fill=rgb, width=2)
