@@ -46,6 +46,9 @@ demo: $(STAMP)
 	    --report out/spot_textured.bake.json
 	$(BIN)/uvtool bake out/spot_textured.glb -o out/spot_bumps.glb --source normal:turbulence --frequency 16 \
 	    --bump-height 0.03 --report out/spot_bumps.bake.json
+	$(BIN)/uvtool render out/spot_bumps.glb -o out/spot_bumps.render.png --shadows --size 800x600 \
+	    --report out/spot_bumps.render.json
+	$(BIN)/uvtool plot out/spot_auto.glb -o out/spot_auto.mipclash.png --color mip-clash:4
 	$(BIN)/uvtool analyze out/spot_spherical.glb -o out/spot_spherical.report.json
 	$(BIN)/uvtool analyze out/spot_cubemap.glb -o out/spot_cubemap.report.json
 	$(BIN)/uvtool batch data tests/data -o out/batch --steps "unwrap auto; analyze --resolution 512" --jobs 2 \

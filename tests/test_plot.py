@@ -129,3 +129,12 @@ def test_cli_mip_clash(tmp_path):
     assert fig["level"] == 3 and 0 < fig["mixed"] < fig["blocks"]
     res = run_cli("plot", DATA / "spot.obj", "-o", out, "--color", "mip-clash:99")
     assert res.exit_code == 2 and "mip level" in res.output
+
+
+def test_a_layout_stored_per_corner_is_outlined_at_its_border_only():
+    from uvtool.pictures.layout import _outline_edges
+
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    shared = _outline_edges(uv, SQUARE_F, np.ones(2, bool))
+    per_corner = _outline_edges(uv[SQUARE_F.ravel()], np.arange(6).reshape(2, 3), np.ones(2, bool))
+    assert len(shared) == len(per_corner) == 4  # the diagonal both triangles share is no outline

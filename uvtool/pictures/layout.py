@@ -139,7 +139,7 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
         legend = ("keys", [(f"{blocks['mixed']} of {blocks['blocks']} level-{level} blocks "
                             f"({2 ** level}x{2 ** level} texels) mix charts", _CLASH)])
     _grid_lines(img, frame, scale)
-    edges = _outline_edges(uv.FUV, pf["chart"], finite)
+    edges = _outline_edges(uv.UV, uv.FUV, finite)
     _draw_edges(img, T, edges, np.array(_OUTLINE, np.uint8))
     for flag, rgb in (("flipped", _FLIPPED), ("overlaps", _OVERLAP)):
         marked = np.flatnonzero(np.asarray(pf[flag]) > 0)
@@ -264,14 +264,17 @@ def _grid_lines(img, frame, scale):
         img[y, :] = np.minimum(img[y, :], 150)
 
 
-def _outline_edges(FUV: np.ndarray, chart: np.ndarray, finite: np.ndarray) -> np.ndarray:
+def _outline_edges(UV: np.ndarray, FUV: np.ndarray, finite: np.ndarray) -> np.ndarray:
     """(e, 2) UV index pairs of chart outlines: UV edges no other face shares
-    (seams and mesh boundaries), on drawable faces."""
-    from ..grouping import unique_rows
+    (seams and mesh boundaries), on drawable faces. UVs are welded by exact
+    value first, so a layout stored per corner (no shared UV indices, as
+    Blender exports) is outlined at its seams, not along every edge."""
+    from ..grouping import unique_rows, weld_exact
 
+    _, welded = weld_exact(np.where(np.isfinite(UV), UV, 0.0))
     f = FUV[finite]
     e = np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    _, inverse = unique_rows(np.sort(e, axis=1))
+    _, inverse = unique_rows(np.sort(welded[e], axis=1))
     return e[np.bincount(inverse)[inverse] == 1]
 
 
