@@ -3,6 +3,7 @@ formulas, box geometry, round trips) and against three.js."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -347,3 +348,26 @@ def test_render_agrees_with_threejs(tmp_path, run):
     # Measured: mean difference 0.2% of full scale inside the silhouette, 0.3% of pixels off by > 32/255.
     assert diff < 0.015, diff
     assert off < 0.01, off
+
+
+def test_a_ktx2_images_own_mip_levels_are_the_ones_looked_up():
+    pytest.importorskip("alktx2")
+    from uvtool.io.images import image_from_bytes
+    from uvtool.io.ktx2 import encode_mips
+    from uvtool.texture.baker import encode_png
+
+    colours = [(255, 255, 255), (255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 0), (0, 255, 255), (255, 0, 255)]
+    levels = [np.full((64 >> k, 64 >> k, 3), colours[k], np.uint8) for k in range(7)]
+    ktx, _ = encode_mips(levels, "data")
+    plain = image_from_bytes(encode_png(levels[0]), name="white")
+    own = dataclasses.replace(plain, ktx2=ktx)
+    px, fov = 257, 40.0
+    f = (px / 2) / math.tan(math.radians(fov) / 2)
+    distance = 4 * f / 64  # the footprint at the centre: 4 texels, level 2 exactly
+    mesh = quad([(-0.5, -0.5, 0), (0.5, -0.5, 0), (0.5, 0.5, 0), (-0.5, 0.5, 0)])
+    cam = Camera((0.0, 0.0, distance), (0.0, 0.0, 0.0), fov=fov, width=px, height=px, near=0.01, far=100)
+    r = render(mesh.replace(materials=(Material(texture=own),)), cam, unlit=True)
+    assert r.lod[px // 2, px // 2] == pytest.approx(2.0, abs=1e-3)
+    assert tuple(r.image[px // 2, px // 2]) == pytest.approx((0, 255, 0), abs=6)  # the file's level 2: green
+    r = render(mesh.replace(materials=(Material(texture=plain),)), cam, unlit=True)
+    assert tuple(r.image[px // 2, px // 2]) == (255, 255, 255)  # built from level 0: white all the way down

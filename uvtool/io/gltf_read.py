@@ -11,6 +11,7 @@ bottom-left).
 from __future__ import annotations
 
 import base64
+import dataclasses
 import json
 import os
 import struct
@@ -241,6 +242,10 @@ class _Reader:
             tex = self.doc["textures"][_index(info["index"], "texture")]
             if "source" in tex:
                 fields[slot.field] = self.image(tex["source"])
+                basisu = (tex.get("extensions") or {}).get("KHR_texture_basisu") or {}
+                if "source" in basisu:  # the same picture as KTX2 (its own mip chain), PNG/JPEG the fallback
+                    ktx = self.image_bytes(basisu["source"])
+                    fields[slot.field] = dataclasses.replace(fields[slot.field], ktx2=ktx)
             if mapping is None:
                 mapping = self._mapping(info, tex)
         texcoord, sampler, transform = mapping or (0, Sampler(), None)
@@ -281,19 +286,23 @@ class _Reader:
             self.images[i] = self._image(i)
         return self.images[i]
 
+    def image_bytes(self, i: int) -> bytes:
+        """The stored bytes of image ``i`` (a buffer view or a URI)."""
+        im = self.doc["images"][_index(i, "image")]
+        if "bufferView" in im:
+            d, o, _ = self.view_bytes(im["bufferView"])
+            return bytes(d[o : o + self.doc["bufferViews"][im["bufferView"]]["byteLength"]])
+        return self._uri_bytes(im["uri"], "image")
+
     def _image(self, i: int):
         im = self.doc["images"][_index(i, "image")]
         label = im.get("name") or os.path.basename(urllib.parse.unquote(im.get("uri", ""))) or f"image{i}"
         if label.startswith("data:"):
             label = f"image{i}"
         source = None
-        if "bufferView" in im:
-            d, o, _ = self.view_bytes(im["bufferView"])
-            data = d[o : o + self.doc["bufferViews"][im["bufferView"]]["byteLength"]]
-        else:
-            data = self._uri_bytes(im["uri"], "image")
-            if not im["uri"].startswith("data:") and self.base_dir is not None:
-                source = self._path(im["uri"], "image")
+        data = self.image_bytes(i)
+        if "bufferView" not in im and not im["uri"].startswith("data:") and self.base_dir is not None:
+            source = self._path(im["uri"], "image")
         return image_from_bytes(data, name=label, source=source)
 
     # -- scene -------------------------------------------------------------------
