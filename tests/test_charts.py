@@ -63,3 +63,52 @@ def test_the_unwrap_of_a_rough_surface_is_valid_and_says_it_smoothed():
     assert r.info["roughness_degrees"] > charts.ROUGH_DEGREES
     inj = r.report["injectivity"]
     assert inj["flipped_faces"] == inj["overlapping_face_pairs"] == inj["zero_area_uv_faces"] == 0
+
+
+def test_smoothed_positions_by_hand():
+    # A path 0 - 1 - 2 at x = 0, 3, 6: one round moves each vertex halfway to its neighbours' mean.
+    V = np.array([[0.0, 0, 0], [3.0, 0, 0], [6.0, 0, 0]])
+    edges = np.array([[0, 1], [1, 2]])
+    np.testing.assert_allclose(charts.smoothed_positions(V, edges, 1)[:, 0], [1.5, 3.0, 4.5])
+    np.testing.assert_allclose(charts.smoothed_positions(V, edges, 0), V)
+
+
+def test_rough_charts_are_mapped_on_the_smoothed_surface_first(monkeypatch):
+    # Mapped on the rough positions, LSCM folds and the charts split far more often.
+    import uvtool.unwrapping.pipeline as pipeline
+
+    V, F = _sphere(5, 0.02)  # 20,480 faces
+    smooth = unwrap(Mesh(V, F), "auto")
+    monkeypatch.setattr(pipeline, "smoothed_positions", lambda Vw, edges, iterations: Vw)
+    raw = unwrap(Mesh(V, F), "auto")
+    for r in (smooth, raw):
+        inj = r.report["injectivity"]
+        assert inj["flipped_faces"] == inj["overlapping_face_pairs"] == inj["zero_area_uv_faces"] == 0
+    # Measured: 11 charts, 0 splits against 75 charts, 64 splits; L2 1.044 against 1.067.
+    assert smooth.info["splits"] * 3 < raw.info["splits"] and smooth.info["charts"] * 3 < raw.info["charts"]
+    assert smooth.report["distortion"]["stretch_l2"] < raw.report["distortion"]["stretch_l2"]
+
+
+@pytest.mark.parametrize("case,disk", [("fan", True), ("bowtie", False), ("tetrahedron", False), ("annulus", False),
+                                       ("flipped", False), ("fin", False)])
+def test_is_disk(case, disk):
+    from uvtool.unwrapping.param import is_disk
+
+    ring = np.array([[np.cos(a), np.sin(a), 0.0] for a in np.linspace(0, 2 * np.pi, 7)[:-1]])
+    if case == "fan":  # a hexagon around a centre vertex
+        V, F = np.vstack([[0, 0, 0], ring]), np.array([[0, i, i % 6 + 1] for i in range(1, 7)])
+    elif case == "bowtie":  # two triangles sharing one vertex only: a pinched boundary
+        V, F = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [-1, 0, 0], [-1, -1, 0]]), np.array([[0, 1, 2], [0, 3, 4]])
+    elif case == "tetrahedron":  # closed: no boundary
+        V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+        F = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    elif case == "annulus":  # two boundary loops
+        V = np.vstack([ring, 2 * ring])
+        F = np.array([f for i in range(6) for f in ([i, (i + 1) % 6, 6 + i], [(i + 1) % 6, 6 + (i + 1) % 6, 6 + i])])
+    elif case == "flipped":  # the fan with one face turned over
+        V, F = np.vstack([[0, 0, 0], ring]), np.array([[0, i, i % 6 + 1] for i in range(1, 7)])
+        F[0] = F[0, ::-1]
+    else:  # three triangles on one edge
+        V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
+        F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    assert is_disk(V, F) is disk

@@ -12,8 +12,12 @@ degrees: scans, noise; every corpus mesh measures at most 5.3) the face
 normals say little about the shape, and growing on them gives thousands of
 tiny charts (22,837 on an 82k-face icosphere with 2% radial noise, 140 s,
 utilization 0.24); charts then grow on normals smoothed by 20 rounds of
-averaging with the edge neighbours (508 charts there, 21.9 s, utilization
-0.70), and the parametrisation absorbs the roughness.
+averaging with the edge neighbours, and every chart is first mapped on the
+smooth shape under the noise (positions smoothed by as many rounds,
+:func:`smoothed_positions`), where LSCM does not fold, then relaxed by SLIM
+on the real positions from that flip-free start. There: 130 charts, L2 1.23,
+11.7 s, utilization 0.69 (mapping the rough positions directly made LSCM
+fold and split the charts down to 508: L2 1.39, 18.8 s).
 
 Charts of fewer than 20 faces are then merged into the neighbour they share
 most edges with, if all their faces lie within ``angle_limit + 20`` degrees
@@ -39,7 +43,7 @@ from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals
 
-__all__ = ["ChartSet", "segment", "roughness", "smoothed_normals", "chart_meshes", "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "segment", "roughness", "smoothed_normals", "smoothed_positions", "chart_meshes", "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -248,6 +252,27 @@ def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas
     for _ in range(iterations):
         x = _neighbour_mean(rows, cols, x * areas[:, None])
     return x
+
+
+def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np.ndarray:
+    """(n, 3) welded positions after ``iterations`` rounds of moving every vertex
+    halfway to the mean of its edge neighbours (uniform Laplacian, λ = 1/2).
+
+    On a rough surface this is the smooth shape under the noise: charts are
+    first mapped on it, where LSCM does not fold, and that flip-free map is
+    SLIM's start on the real positions (a UV layout's flips depend on the UVs
+    alone, so the start stays valid whatever the real surface is)."""
+    a, b = edges[:, 0], edges[:, 1]
+    degree = np.bincount(a, minlength=len(Vw)) + np.bincount(b, minlength=len(Vw))
+    lonely = degree == 0
+    degree = np.maximum(degree, 1)[:, None]
+    X = np.asarray(Vw, dtype=np.float64)
+    for _ in range(iterations):
+        total = np.column_stack([np.bincount(a, weights=X[b, k], minlength=len(X))
+                                 + np.bincount(b, weights=X[a, k], minlength=len(X)) for k in range(3)])
+        mean = np.where(lonely[:, None], X, total / degree)
+        X = 0.5 * (X + mean)
+    return X
 
 
 def _chart_normals(labels, count, unit, areas):

@@ -21,7 +21,6 @@ import numpy as np
 from ..projection.frames import frame
 from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
-from ..connectivity import topology
 from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
 from .lscm import lscm
@@ -36,16 +35,38 @@ class ChartFailed(Exception):
 
 
 def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
-    """True for a connected manifold chart with one boundary loop and Euler characteristic 1."""
-    t = topology(V, F).counts
-    return (
-        t.components == 1
-        and t.boundary_loops == 1
-        and t.euler_characteristic == 1
-        and t.non_manifold_edges == 0
-        and t.non_manifold_vertices == 0
-        and t.orientation_conflicts == 0
-    )
+    """True for an edge-connected chart that is a topological disk: every
+    half-edge once (consistent orientation), every edge in at most two faces,
+    the boundary one simple loop (each boundary vertex on exactly two boundary
+    edges, all of them on one cycle), and ``V - E + F = 1`` over the vertices
+    used. Charts reaching here are edge-connected (grown or split along edges);
+    a pinched vertex changes ``V - E + F`` or repeats a boundary vertex, so the
+    counts catch it. A lean test (the full topology counts cost 6 ms a chart);
+    every map is checked for flips and overlaps afterwards anyway.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    if len(F) == 0:
+        return False
+    n = int(F.max()) + 1
+    a, b = F.ravel(), F[:, [1, 2, 0]].ravel()
+    directed = np.unique(a * n + b)
+    if len(directed) != len(a):
+        return False  # a half-edge twice: inconsistent orientation or a non-manifold edge
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keys, counts = np.unique(lo * n + hi, return_counts=True)
+    if counts.max() > 2:
+        return False
+    boundary = keys[counts == 1]
+    if not len(boundary):
+        return False
+    ends = np.concatenate([boundary // n, boundary % n])
+    degree = np.bincount(ends)
+    if (degree[degree > 0] != 2).any():
+        return False
+    used = np.unique(F).size
+    if used - len(keys) + len(F) != 1:
+        return False
+    return len(igl.boundary_loop(F)) == len(boundary)  # one loop holds every boundary edge
 
 
 def planar_chart(V: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -73,7 +94,7 @@ def _lscm(chart: "Chart") -> np.ndarray:
     b = np.array([bnd[np.argmin(t)], bnd[np.argmax(t)]], dtype=np.int64)
     if b[0] == b[1]:
         raise ChartFailed("degenerate boundary")
-    return lscm(chart.V, chart.F, b, P[b], P, bnd)
+    return lscm(chart.flat_V, chart.F, b, P[b], P, bnd)
 
 
 def _harmonic(V, F):
@@ -123,17 +144,27 @@ class Chart:
         Unit normal of the chart's cone (the in-cone projection's direction).
     area_3d : (q,) float64
         Surface area of every face.
+    start_V : (p, 3) float64, optional
+        Smoothed positions for the starting maps (see :attr:`flat_V`).
     """
 
     V: np.ndarray
     F: np.ndarray
     normal: np.ndarray
     area_3d: np.ndarray
+    start_V: np.ndarray | None = None
+
+    @property
+    def flat_V(self) -> np.ndarray:
+        """Positions the starting maps (projection, LSCM, harmonic) are computed on:
+        ``start_V`` (the smoothed surface of a rough mesh) when given, else ``V``.
+        SLIM and every measure use ``V``."""
+        return self.V if self.start_V is None else self.start_V
 
     @cached_property
     def projection(self) -> np.ndarray:
-        """(p, 2) orthographic projection along ``normal``."""
-        return planar_chart(self.V, self.normal)
+        """(p, 2) orthographic projection of :attr:`flat_V` along ``normal``."""
+        return planar_chart(self.flat_V, self.normal)
 
     @cached_property
     def loop(self) -> np.ndarray:
@@ -243,7 +274,7 @@ def _finish(method: str, UV: np.ndarray, chart: Chart) -> Candidate:
 _BASIC = {
     "planar": lambda chart: chart.projection,
     "lscm": _lscm,
-    "harmonic": lambda chart: _harmonic(chart.V, chart.F),
+    "harmonic": lambda chart: _harmonic(chart.flat_V, chart.F),
     "arap": lambda chart: _arap(chart.V, chart.F),
 }
 

@@ -13,9 +13,8 @@ import dataclasses
 from collections import Counter
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, shortest_path
 
 from ..errors import MeshDataError
 from ..mesh import UVSet
@@ -23,7 +22,7 @@ from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, cross_normals, face_areas
 from ..connectivity import Topology, topology
 from ..grouping import weld_exact
-from .charts import ChartMesh, chart_meshes, face_adjacency, segment
+from .charts import ChartMesh, chart_meshes, face_adjacency, segment, smoothed_positions
 from .options import UnwrapOptions
 from .pack import pack_charts
 from .param import Chart, candidates, chart_ok, parametrize
@@ -58,23 +57,65 @@ def normalise(V: np.ndarray) -> np.ndarray:
     return np.round((V - (lo + hi) / 2) / diag / QUANTUM) * QUANTUM
 
 
+@numba.njit(cache=True)
+def _bfs(start, nbr, source):
+    """Hop distance of every face from ``source`` over the CSR adjacency (-1: unreachable)."""
+    q = len(start) - 1
+    dist = np.full(q, -1, dtype=np.int64)
+    queue = np.empty(q, dtype=np.int64)
+    dist[source] = 0
+    queue[0] = source
+    head, tail = 0, 1
+    while head < tail:
+        f = queue[head]
+        head += 1
+        for k in range(start[f], start[f + 1]):
+            g = nbr[k]
+            if dist[g] < 0:
+                dist[g] = dist[f] + 1
+                queue[tail] = g
+                tail += 1
+    return dist
+
+
+@numba.njit(cache=True)
+def _side_components(start, nbr, side):
+    """Label the edge-connected parts of each side (faces joined only within their side)."""
+    q = len(start) - 1
+    labels = np.full(q, -1, dtype=np.int64)
+    queue = np.empty(q, dtype=np.int64)
+    n = 0
+    for seed in range(q):
+        if labels[seed] >= 0:
+            continue
+        labels[seed] = n
+        queue[0] = seed
+        head, tail = 0, 1
+        while head < tail:
+            f = queue[head]
+            head += 1
+            for k in range(start[f], start[f + 1]):
+                g = nbr[k]
+                if labels[g] < 0 and side[g] == side[f]:
+                    labels[g] = n
+                    queue[tail] = g
+                    tail += 1
+        n += 1
+    return n, labels
+
+
 def _split(chart: ChartMesh) -> list[ChartMesh]:
     """Two (or more, if disconnected) pieces: faces go to the nearer of two far-apart seeds."""
     F = chart.F
     q = len(F)
     start, nbr = face_adjacency(F)
-    rows = np.repeat(np.arange(q), np.diff(start))
-    g = coo_matrix((np.ones(len(nbr)), (rows, nbr)), shape=(q, q)).tocsr()
     c = chart.V[F].mean(axis=1)
     a = int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))
     b = int(np.argmax(np.linalg.norm(c - c[a], axis=1)))
-    d = shortest_path(g, unweighted=True, indices=[a, b], directed=False)
-    side = (d[1] < d[0]).astype(np.int64)
-    side[~np.isfinite(d).any(axis=0)] = 0
+    da, db = _bfs(start, nbr, a), _bfs(start, nbr, b)
+    side = ((db >= 0) & ((da < 0) | (db < da))).astype(np.int64)
     # Keep pieces edge-connected: every connected part of each side is its own chart.
-    keep = side[rows] == side[nbr]
-    n, labels = connected_components(coo_matrix((np.ones(keep.sum()), (rows[keep], nbr[keep])), shape=(q, q)),
-                                     directed=False)
+    n, labels = _side_components(start, nbr, side)
     if n < 2:  # the adjacency did not separate them (e.g. faces joined only at vertices)
         labels = np.arange(q) % 2
         n = 2
@@ -115,6 +156,8 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     uniq, labels = np.unique(labels, return_inverse=True)
     normals = [normals[u] for u in uniq]
     queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq), topo))]
+    # A rough surface: starting maps on the smooth shape under the noise, SLIM on the real one.
+    smooth = (smoothed_positions(Vn[topo.weld_first], topo.edges.edges, cs.smoothing) if cs.smoothing else None)
     # Packing gives every chart one density, so a face ends with about (its area at that density) /
     # (total area) of the atlas: keep that 50 times above analyze's zero-area threshold (1e-12 diag^2).
     min_area = 1e-10 * float(area[~degenerate].sum())
@@ -127,7 +170,9 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         chart, normal = queue.pop()
         a3 = area[chart.faces]
         result = None
-        for c in candidates(Chart(chart.V, chart.F, normal, a3), (*prefix, method, *fallbacks), skip_isometric=True):
+        start_V = smooth[chart.vertices] if smooth is not None else None
+        for c in candidates(Chart(chart.V, chart.F, normal, a3, start_V), (*prefix, method, *fallbacks),
+                            skip_isometric=True):
             if (a3 <= DEGENERATE_AREA).all() or chart_ok(c, min_area=min_area):
                 limit = options.max_chart_stretch
                 stretched = limit is not None and len(chart.F) > 1 and c.stretch > limit
