@@ -84,7 +84,7 @@ def test_rough_charts_are_mapped_on_the_smoothed_surface_first(monkeypatch):
     for r in (smooth, raw):
         inj = r.report["injectivity"]
         assert inj["flipped_faces"] == inj["overlapping_face_pairs"] == inj["zero_area_uv_faces"] == 0
-    # Measured: 11 charts, 0 splits against 75 charts, 64 splits; L2 1.044 against 1.067.
+    # Measured: 11 charts, 0 splits against 68 charts, 57 splits; L2 1.044 against 1.112.
     assert smooth.info["splits"] * 3 < raw.info["splits"] and smooth.info["charts"] * 3 < raw.info["charts"]
     assert smooth.report["distortion"]["stretch_l2"] < raw.report["distortion"]["stretch_l2"]
 
@@ -112,3 +112,18 @@ def test_is_disk(case, disk):
         V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
         F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
     assert is_disk(V, F) is disk
+
+
+def test_slim_steps_back_where_it_overlaps_a_rough_chart(monkeypatch):
+    # On heavy noise SLIM's map of a whole chart crosses its own boundary; part of the way
+    # from the valid start there, it does not, and the chart need not be split.
+    import uvtool.unwrapping.param as param
+
+    V, F = _sphere(5, 0.05)
+    stepped = unwrap(Mesh(V, F), "auto")
+    monkeypatch.setattr(param, "SLIM_STEPS_BACK", ())
+    split = unwrap(Mesh(V, F), "auto")
+    for r in (stepped, split):
+        assert r.report["injectivity"]["overlapping_face_pairs"] == r.report["injectivity"]["flipped_faces"] == 0
+    # Measured: 20 charts, 0 splits against 82 charts, 62 splits (L2 1.351 against 1.328).
+    assert stepped.info["splits"] * 5 < split.info["splits"]

@@ -254,10 +254,29 @@ def candidates(chart: Chart, methods, skip_isometric: bool = False):
                 c = _finish(m, _slim(chart.V, chart.F, start.UV), chart)
             except (ChartFailed, RuntimeError):
                 continue
+            c = _relaxed_part(c, start)
         else:
             c = get(m)
         if c is not None:
             yield c
+
+
+SLIM_STEPS_BACK = (0.5, 0.25)
+
+
+def _relaxed_part(c: Candidate, start: Candidate) -> Candidate:
+    """SLIM's map, or, when it folds or overlaps (its energy keeps faces from
+    flipping but not the boundary from crossing itself, which it does on rough
+    charts), the furthest of :data:`SLIM_STEPS_BACK` along the way from the
+    valid start that is still valid; SLIM's own map if none is (it fails the
+    checks and the chart is split)."""
+    if c.flip_free and c.overlap_free:
+        return c
+    for t in SLIM_STEPS_BACK:
+        part = _finish(c.method, start.UV + t * (c.UV - start.UV), c.chart)
+        if part.flip_free and part.overlap_free:
+            return part
+    return c
 
 
 def _finish(method: str, UV: np.ndarray, chart: Chart) -> Candidate:
