@@ -66,7 +66,38 @@ def _material(mat) -> dict:
         return {}
     images = sorted({n.image.name for n in mat.node_tree.nodes if n.type == "TEX_IMAGE" and n.image} if mat.use_nodes
                     else [])
-    return {"name": mat.name, "images": images}
+    return {"name": mat.name, "images": images, "slots": _slots(mat) if mat.use_nodes else {}}
+
+
+def _slots(mat) -> dict:
+    """Which image (and channel) feeds each shading input: the Principled BSDF's
+    Base Color, Metallic, Roughness, Normal, Emission Color, and the glTF
+    output group's Occlusion, traced back through Separate Color / Normal Map nodes."""
+    def source(socket, channel=None):
+        if not socket.is_linked:
+            return None
+        link = socket.links[0]
+        node = link.from_node
+        if node.type == "TEX_IMAGE":
+            return [node.image.name if node.image else None, channel or "RGB"]
+        if node.type in ("SEPARATE_COLOR", "SEPRGB"):
+            name = link.from_socket.name  # Red / Green / Blue
+            return source(node.inputs[0], name[0])
+        for inp in node.inputs:  # Normal Map, Mix, ...: follow the colour input
+            if inp.is_linked and inp.type in ("RGBA", "VECTOR"):
+                return source(inp, channel)
+        return None
+
+    out = {}
+    for node in mat.node_tree.nodes:
+        if node.type == "BSDF_PRINCIPLED":
+            for name in ("Base Color", "Metallic", "Roughness", "Normal", "Emission Color"):
+                if name in node.inputs and (src := source(node.inputs[name])) is not None:
+                    out[name] = src
+        elif node.type == "GROUP" and "Occlusion" in node.inputs:
+            if (src := source(node.inputs["Occlusion"])) is not None:
+                out["Occlusion"] = src
+    return out
 
 
 def _render(scene, frames: list[int], path: str) -> str:

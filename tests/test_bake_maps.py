@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -295,9 +298,9 @@ def test_bake_targets_fill_their_slot_with_the_right_channels(tmp_path, target, 
 
 def test_normal_maps_go_to_the_normal_slot_only(tmp_path):
     r = run_cli("bake", DATA / "spot.obj", "-o", tmp_path / "a.glb", "--source", "checker", "--target", "normal")
-    assert r.exit_code == 1 and "--target normal takes a tangent-space normal map" in r.stderr
+    assert r.exit_code == 2 and "--target normal takes a tangent-space normal map" in r.output  # before any work
     r = run_cli("bake", DATA / "spot.obj", "-o", tmp_path / "b.glb", "--source", "normal:noise", "--target", "occlusion")
-    assert r.exit_code == 1 and "goes to --target normal" in r.stderr
+    assert r.exit_code == 2 and "goes to --target normal" in r.output
 
 
 def _binary(path):
@@ -314,3 +317,80 @@ def _image_pixels(doc, blob, image_index):
     view = doc["bufferViews"][doc["images"][image_index]["bufferView"]]
     data = blob[view.get("byteOffset", 0) : view.get("byteOffset", 0) + view["byteLength"]]
     return np.asarray(PILImage.open(io.BytesIO(data)).convert("RGB"))
+
+
+def _slot_pixels(doc, blob, mat, key):
+    info = mat["pbrMetallicRoughness"].get(key) or mat.get(key)
+    return info, _image_pixels(doc, blob, doc["textures"][info["index"]]["source"])
+
+
+def test_several_targets_in_one_run_and_orm_packing(tmp_path, validate_gltf):
+    """checker -> base colour, stripes -> roughness, checker -> metallic in one run: the
+    roughness survives the metallic bake (one image, G and B); with --orm occlusion joins
+    them in R and both slots use that one image."""
+    base = tmp_path / "base.glb"
+    common = ["--resolution", "32", "--filter", "linear"]
+    assert run_cli("bake", DATA / "spot.obj", "-o", base, "--source", "checker", *common).exit_code == 0
+    doc, _ = read_glb(base)
+    colour = _image_pixels(doc, _binary(base), 0)
+    v = np.round(colour.astype(float).mean(axis=2))  # the checker's brightness
+    out = tmp_path / "three.glb"
+    r = run_cli("bake", base, "-o", out, *common, "--source", "stripes", "--target", "roughness",
+                "--source", "checker", "--target", "metallic")
+    assert r.exit_code == 0, r.output
+    report = json.loads(r.stdout)
+    assert [b["target"] for b in report["bakes"]] == ["roughness", "metallic"]
+    assert_valid_gltf(validate_gltf(out))
+    doc, _ = read_glb(out)
+    blob, mat = _binary(out), doc["materials"][0]
+    _, mr = _slot_pixels(doc, blob, mat, "metallicRoughnessTexture")
+    assert np.abs(mr[..., 2].astype(float) - v).max() <= 1  # metallic: the checker
+    assert mr[..., 1].std() > 20 and np.abs(mr[..., 1].astype(float) - v).mean() > 20  # roughness: the stripes
+    assert "baseColorTexture" in mat["pbrMetallicRoughness"]
+    # --orm: occlusion from the checker joins them; one image, both slots.
+    orm = tmp_path / "orm.glb"
+    r = run_cli("bake", out, "-o", orm, *common, "--source", "checker", "--target", "occlusion", "--orm")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["packing"] == "orm"
+    assert_valid_gltf(validate_gltf(orm))
+    doc, _ = read_glb(orm)
+    blob, mat = _binary(orm), doc["materials"][0]
+    occ_info, occ = _slot_pixels(doc, blob, mat, "occlusionTexture")
+    mr_info, packed = _slot_pixels(doc, blob, mat, "metallicRoughnessTexture")
+    assert doc["textures"][occ_info["index"]]["source"] == doc["textures"][mr_info["index"]]["source"]
+    assert np.abs(packed[..., 0].astype(float) - v).max() <= 1
+    assert np.array_equal(packed[..., 1:], mr[..., 1:])  # roughness and metallic kept as they were
+    # usage errors before any work
+    for args, words in ((["--source", "checker", "--source", "noise", "--target", "roughness"], "as many --target"),
+                        (["--source", "checker", "--target", "emissive", "--orm"], "--orm packs"),
+                        (["--source", "checker", "--target", "roughness", "--source", "noise", "--target",
+                          "roughness"], "each slot once")):
+        r = run_cli("bake", base, "-o", tmp_path / "x.glb", *args)
+        assert r.exit_code == 2 and words in r.output, (args, r.output)
+
+
+BPY = Path(os.environ.get("UVTOOL_BPY", Path.home() / ".cache/uvtool-bench/bpy-venv/bin/python"))
+
+
+def test_blender_reads_every_slot_of_one_run(tmp_path, validate_gltf):
+    """Six bakes in one run fill all five slots (ORM packed); Blender's importer wires each
+    image channel to the input glTF means (tests/blender_check.py traces the node tree)."""
+    if not BPY.exists():
+        pytest.skip(f"no Python with bpy at {BPY} (set UVTOOL_BPY)")
+    out = tmp_path / "all.glb"
+    r = run_cli("bake", DATA / "spot.obj", "-o", out, "--resolution", "64", "--orm",
+                "--source", "checker", "--target", "base-color", "--source", "normal:noise", "--target", "normal",
+                "--source", "stripes", "--target", "emissive", "--source", "turbulence", "--target", "roughness",
+                "--source", "checker", "--target", "metallic", "--source", "ao:8", "--target", "occlusion")
+    assert r.exit_code == 0, r.output
+    assert_valid_gltf(validate_gltf(out))
+    res = subprocess.run([str(BPY), str(Path(__file__).parent / "blender_check.py"), str(out), "--frames", "1"],
+                         capture_output=True, text=True, timeout=300, check=False)
+    (obj,) = [o for o in json.loads(res.stdout.strip().splitlines()[-1])["objects"].values() if o["type"] == "MESH"]
+    slots = obj["materials"][0]["slots"]
+    orm = slots["Occlusion"][0]
+    assert orm == "baked_orm" and slots["Base Color"][0] == "baked_checker"  # the image names are written
+    assert slots["Occlusion"] == [orm, "R"] and slots["Roughness"] == [orm, "G"] and slots["Metallic"] == [orm, "B"]
+    assert slots["Base Color"][1] == slots["Emission Color"][1] == "RGB"
+    images = {slots[k][0] for k in ("Base Color", "Emission Color", "Normal")}
+    assert len(images) == 3 and orm not in images  # four images: colour, emission, normal map, ORM

@@ -11,6 +11,7 @@ from ..io import atomic_write
 from ..io.images import MAX_PIXELS
 from ..mesh import MIPMAP_FILTERS
 from ..texture import bake
+from ..texture.stage import ORM_TARGETS, resolve_target
 from ..texture.baker import encode_png
 from ..texture.sources import NAMES, parse_source
 from ..transforms import parse_transform
@@ -18,9 +19,9 @@ from . import options as opt
 from .options import MAG_FILTER, MIN_FILTER, emit_json, input_format, parse_wrap
 
 
-def _source(ctx, param, value):
+def _sources(ctx, param, value):
     try:
-        return parse_source(value)
+        return tuple(parse_source(v) for v in value)
     except UVToolError as e:
         raise click.BadParameter(str(e)) from None
 
@@ -36,8 +37,9 @@ def _filter(ctx, param, value):
 @click.command("bake")
 @click.argument("mesh", type=click.Path(allow_dash=True))
 @opt.output()
-@click.option("--source", "src", required=True, callback=_source, metavar="SPEC",
-              help=f"What to bake: {', '.join(NAMES)}.")
+@click.option("--source", "src", required=True, multiple=True, callback=_sources, metavar="SPEC",
+              help=f"What to bake: {', '.join(NAMES)}. Repeat it, with one --target each, to fill several "
+                   "slots in one run.")
 @click.option("--space", type=click.Choice(["tangent", "object"]), default="tangent", show_default=True,
               help="normal:BUMP: tangent-space (MikkTSpace, glTF normalTexture) or object-space normals.")
 @click.option("--bump-height", type=float, default=0.01, show_default=True,
@@ -71,10 +73,15 @@ def _filter(ctx, param, value):
 @click.option("--from-uv", type=int, default=0, show_default=True, help="transfer / image:PATH: the source UV set.")
 @click.option("--max-image-pixels", type=click.IntRange(1), default=MAX_PIXELS, show_default=True,
               help="Refuse larger source images (decompression bombs).")
-@click.option("--target", type=click.Choice(["base-color", "metallic-roughness", "roughness", "metallic", "occlusion",
-                                             "emissive", "normal"]),
-              help="Material slot to fill [default: normal for normal:BUMP in tangent space, else base-color]; "
-                   "roughness/metallic/occlusion take the source's brightness.")
+@click.option("--target", multiple=True,
+              type=click.Choice(["base-color", "metallic-roughness", "roughness", "metallic", "occlusion", "emissive",
+                                 "normal"]),
+              help="Material slot to fill [default: normal for normal:BUMP in tangent space, occlusion for ao, else "
+                   "base-color]; roughness/metallic/occlusion take the source's brightness. With several --source, "
+                   "one --target each, in the same order.")
+@click.option("--orm", is_flag=True,
+              help="Pack occlusion (R), roughness (G) and metallic (B) into one image both slots use; the channels "
+                   "not baked come from the material's own textures.")
 @click.option("--allow-shared-texels", is_flag=True,
               help="Bake even where several surface points with different values claim one texel (overlapping or "
                    "tiled layouts; the report's contested_texels counts them).")
@@ -82,7 +89,7 @@ def _filter(ctx, param, value):
 @opt.output_format
 def command(mesh, output, src, space, bump_height, resolution, samples, gutter, wrap, filters, mipmaps, transform, ao_distance,
             frequency,
-            seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, target, allow_shared_texels,
+            seed, octaves, mip_dir, report, uv_set, from_mesh, from_uv, max_image_pixels, target, orm, allow_shared_texels,
             in_format, out_format):
     """Bake a texture onto MESH's UVs and write a glTF with it.
 
@@ -115,28 +122,55 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
       uvtool bake spot_auto.glb -o rough.glb --source turbulence --target roughness
       uvtool bake room_lightmap.glb -o room_ao.glb --source ao:128 --ao-distance 0.5 --resolution 2048
     """
-    if src.image_path is None and src.name != "transfer" and from_mesh:
+    several = len(src) > 1
+    if several and len(target) != len(src):
+        raise click.UsageError(f"{len(src)} --source need as many --target, one each in the same order "
+                               f"(got {len(target)})")
+    if len(target) > len(src):
+        raise click.UsageError("one --target per --source")
+    if several and (output.lower().endswith(".png") or mip_dir):
+        raise click.UsageError("several bakes write a glTF: -o x.png and --mip-dir take one --source")
+    if from_mesh and all(s.image_path is None and s.name != "transfer" for s in src):
         raise click.UsageError("--from goes with --source transfer, image:PATH or normal:image:PATH")
     opt.check_streams(output, report)
     min_filter, mag_filter = filters
     if mipmaps == "ktx2" and min_filter not in MIPMAP_FILTERS:
         raise click.UsageError("--mipmaps ktx2 stores a mip chain: use a mipmap --filter")
-    result = bake(opt.read_input(mesh, in_format), src, uv_set=uv_set, resolution=resolution, samples=int(samples),
-                  gutter=gutter, wrap=wrap, min_filter=min_filter, mag_filter=mag_filter, mipmaps=mipmaps,
-                  transform=parse_transform(transform) if transform else None,
-                  params={"frequency": frequency, "seed": seed, "octaves": octaves, "bump_height": bump_height,
-                          **({"ao_distance": ao_distance} if ao_distance else {})},
-                  source_mesh=opt.read_input(from_mesh, None) if from_mesh else None, from_uv=from_uv,
-                  max_image_pixels=max_image_pixels, space=space, allow_shared_texels=allow_shared_texels, target=target,
-                  input_name=mesh)
+    try:
+        slot = [resolve_target(target[k] if target else None, spec, space) for k, spec in enumerate(src)]
+    except UVToolError as exc:
+        raise click.UsageError(str(exc)) from None
+    if orm and not any(t in ORM_TARGETS for t in slot):
+        raise click.UsageError("--orm packs occlusion, roughness and metallic: bake one of them")
+    if len(set(slot)) < len(slot):
+        raise click.UsageError(f"each slot once: --target {', '.join(slot)}")
+    current = opt.read_input(mesh, in_format)
+    source_mesh = opt.read_input(from_mesh, None) if from_mesh else None
+    results = []
+    for k, spec in enumerate(src):
+        result = bake(current, spec, uv_set=uv_set, resolution=resolution, samples=int(samples),
+                      gutter=gutter, wrap=wrap, min_filter=min_filter, mag_filter=mag_filter, mipmaps=mipmaps,
+                      transform=parse_transform(transform) if transform else None,
+                      params={"frequency": frequency, "seed": seed, "octaves": octaves, "bump_height": bump_height,
+                              **({"ao_distance": ao_distance} if ao_distance else {})},
+                      source_mesh=source_mesh, from_uv=from_uv, max_image_pixels=max_image_pixels, space=space,
+                      allow_shared_texels=allow_shared_texels, target=slot[k],
+                      orm=orm and slot[k] in ORM_TARGETS, input_name=mesh)
+        results.append(result)
+        current = result.mesh
     if output.lower().endswith(".png"):
         atomic_write(output, encode_png(result.texture.image))
         written = output
     else:
-        written = opt.write_output(result.mesh, output, out_format)[-1]
+        written = opt.write_output(current, output, out_format)[-1]
     if mip_dir:
         os.makedirs(mip_dir, exist_ok=True)
         for k, level in enumerate(result.texture.mips):
             atomic_write(os.path.join(mip_dir, f"level{k:02d}.png"), encode_png(level))
     if report is not None or output != "-":
-        emit_json(opt.with_output(result.report, written), report or "-")
+        if several:
+            out = {"schema_version": "1.0", "input": mesh, "output": written,
+                   "bakes": [opt.with_output(r.report, written) for r in results]}
+        else:
+            out = opt.with_output(result.report, written)
+        emit_json(out, report or "-")

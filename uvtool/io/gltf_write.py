@@ -130,11 +130,12 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
     extensions: set[str] = set()
 
     def add_image(image: Image) -> int:
+        named = {"name": image.name} if image.name else {}
         if image_uri is None:
-            images.append({"bufferView": buf.view(image.data), "mimeType": image.mime_type})
+            images.append({"bufferView": buf.view(image.data), "mimeType": image.mime_type, **named})
         else:
             uri = image_uri(len(images), image)
-            images.append({"uri": uri, "mimeType": image.mime_type})
+            images.append({"uri": uri, "mimeType": image.mime_type, **named})
             external.append((uri, image))
         return len(images) - 1
 

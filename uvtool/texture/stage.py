@@ -17,7 +17,7 @@ from ..transforms import as_texture_transform
 from .baker import BakeResult, bake_image
 from .sources import Source, parse_source
 
-__all__ = ["BAKE_SCHEMA_VERSION", "Baked", "bake"]
+__all__ = ["BAKE_SCHEMA_VERSION", "ORM_TARGETS", "Baked", "bake", "resolve_target"]
 
 BAKE_SCHEMA_VERSION = "1.0"
 
@@ -46,7 +46,8 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
          mag_filter: int = LINEAR, mipmaps: str = "runtime", transform: np.ndarray | None = None,
          params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
          image: Image | str | None = None, max_image_pixels: int | None = None, space: str = "tangent",
-         allow_shared_texels: bool = False, target: str | None = None, input_name: str | None = None) -> Baked:
+         allow_shared_texels: bool = False, target: str | None = None, orm: bool = False,
+         input_name: str | None = None) -> Baked:
     """Bake ``source`` onto UV set ``uv_set`` of ``mesh`` into its material.
 
     Parameters
@@ -92,7 +93,13 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
         The material slot (:data:`TARGETS`): base-color, metallic-roughness
         (the source's G and B), roughness or metallic (the source's RGB mean
         into G or B), occlusion (into R), emissive, normal. Default: normal
-        for a tangent-space normal map, else base-color.
+        for a tangent-space normal map, else base-color. A roughness or
+        metallic bake keeps the other channel of the material's existing
+        metallic-roughness texture.
+    orm : bool
+        Occlusion, roughness and metallic in one image (R, G, B) referenced by
+        both slots; the channels not baked now come from the material's own
+        occlusion and metallic-roughness textures (white without).
     input_name : str, optional
         What the report names as ``input``.
 
@@ -134,8 +141,12 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
         data, codec = encode_mips(result.mips, result.kind)
         png = dataclasses.replace(png, ktx2=data)
         info["ktx2"] = {"codec": codec, "bytes": len(data), "levels": len(result.mips)}
+    if orm and target not in ORM_TARGETS:
+        raise MeshDataError(f"ORM packing holds occlusion, roughness and metallic; --target {target} is none of them")
     out = _with_material(mesh, result, png, target, uv_set, Sampler(wrap[0], wrap[1], mag_filter, min_filter),
-                         texture_transform)
+                         texture_transform, orm=orm, ktx2=mipmaps == "ktx2")
+    if orm:
+        info["packing"] = "orm"
     dropped = sorted({f"{x.name}: {s.key}" for x in mesh.materials if not any(x is k for k in keeps)
                       for s in TEXTURE_SLOTS if s.field != slot.field and getattr(x, s.field) is not None})
     if dropped:
@@ -165,6 +176,11 @@ TARGETS = {
     "occlusion": TEXTURE_SLOTS[3],
     "emissive": TEXTURE_SLOTS[4],
 }
+
+
+def resolve_target(target: str | None, source: Source, space: str = "tangent") -> str:
+    """The slot a bake of ``source`` fills: ``target``, checked, or the default."""
+    return _target(target, source.kind(space), source.name)
 
 
 def _target(target: str | None, kind: str, name: str) -> str:
@@ -205,14 +221,20 @@ def _keeps_others(x: Material, to_uv: int, transform) -> bool:
 
 
 def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv: int, sampler: Sampler,
-                   transform) -> Mesh:
+                   transform, orm: bool = False, ktx2: bool = False) -> Mesh:
     """The mesh with the bake in the ``target`` slot of every material, beside the
     other textures that share its mapping (:func:`_keeps_others`; the rest are
     dropped), with the normals a tangent-space bake used. The factor of the slot
     becomes neutral where the texture now carries the value (white base colour
     with alpha kept, except for a transfer, which keeps the old tint; roughness,
     metallic, occlusion strength 1; emissive 1). Faces keep their materials;
-    every other field is kept."""
+    every other field is kept.
+
+    Roughness and metallic share one image: baking one keeps the other's channel
+    of a metallic-roughness texture the material already has (:func:`_packed`),
+    so two runs (or two targets of one run) build it up. With ``orm`` the
+    occlusion and metallic-roughness slots get one image: occlusion in R,
+    roughness in G, metallic in B."""
     name = f"baked_{result.info['source'].split(':')[0]}"
     field = TARGETS[target].field
     keep_tint = result.info["source"].split(":")[0] == "transfer"
@@ -227,11 +249,79 @@ def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv
     }[target]
 
     def baked(x: Material) -> Material:
-        others = {} if _keeps_others(x, to_uv, transform) else {s.field: None for s in TEXTURE_SLOTS}
-        return dataclasses.replace(x, **others, **{field: image}, texcoord=to_uv, sampler=sampler,
+        keep = _keeps_others(x, to_uv, transform)
+        others = {} if keep else {s.field: None for s in TEXTURE_SLOTS}
+        slots = {field: image}
+        if target in ORM_TARGETS:
+            slots = _packed(x if keep else Material(), result.image, target, orm, ktx2, image.name)
+        return dataclasses.replace(x, **others, **slots, texcoord=to_uv, sampler=sampler,
                                    transform=transform, **factors(x))
 
     out = dataclasses.replace(m, materials=tuple(baked(x) for x in (m.materials or (Material(name=name),))))
     if result.normals is not None:
         out = dataclasses.replace(out, N=np.asarray(result.normals[0]), FN=np.asarray(result.normals[1]))
     return out
+
+
+ORM_TARGETS = ("metallic-roughness", "roughness", "metallic", "occlusion")
+
+
+def _channel(image: Image | None, channel: int, shape: tuple[int, int]) -> np.ndarray | None:
+    """Channel ``channel`` of ``image`` as (h, w) uint8 at ``shape`` (resampled
+    bilinearly if its size differs), or None without an image."""
+    if image is None:
+        return None
+    from PIL import Image as PILImage
+
+    px = image.pixels()
+    c = px[..., min(channel, px.shape[2] - 1)]
+    if c.shape != shape:
+        c = np.asarray(PILImage.fromarray(c).resize((shape[1], shape[0]), PILImage.BILINEAR))
+    return c
+
+
+def _packed(x: Material, new: np.ndarray, target: str, orm: bool, ktx2: bool, name: str) -> dict:
+    """The occlusion / metallic-roughness slots of ``x`` after baking ``new``
+    ((h, w, 3) uint8, laid out by :func:`_channels`) into ``target``: the channels
+    the bake did not write come from ``x``'s own textures (white where it has
+    none); ``orm`` puts occlusion (R), roughness (G) and metallic (B) in one image
+    for both slots."""
+    shape = new.shape[:2]
+    white = np.full(shape, 255, np.uint8)
+    mr, occ = x.metallic_roughness_texture, x.occlusion_texture
+
+    def old(image, channel):
+        c = _channel(image, channel, shape)
+        return white if c is None else c
+
+    if target == "occlusion":
+        r, g, b = new[..., 0], old(mr, 1), old(mr, 2)
+    elif target == "roughness":
+        r, g, b = old(occ, 0), new[..., 1], old(mr, 2)
+    elif target == "metallic":
+        r, g, b = old(occ, 0), old(mr, 1), new[..., 2]
+    else:
+        r, g, b = old(occ, 0), new[..., 1], new[..., 2]
+    slots = {}
+    if orm:
+        packed = _data_image(np.stack([r, g, b], axis=2), "baked_orm", ktx2)
+        return {"occlusion_texture": packed, "metallic_roughness_texture": packed}
+    if target == "occlusion":
+        slots["occlusion_texture"] = _data_image(np.stack([r, r, r], axis=2), name, ktx2)
+    else:
+        slots["metallic_roughness_texture"] = _data_image(np.stack([white, g, b], axis=2), name, ktx2)
+    return slots
+
+
+def _data_image(pixels: np.ndarray, name: str, ktx2: bool) -> Image:
+    """A linear data image (PNG; with its mip chain as KTX2 when asked)."""
+    from .baker import encode_png
+    from .mips import mip_chain
+
+    image = Image(encode_png(pixels), "image/png", name)
+    if ktx2:
+        from ..io.ktx2 import encode_mips
+
+        levels = [np.round(level * 255).astype(np.uint8) for level in mip_chain(pixels / 255.0, "data")]
+        image = dataclasses.replace(image, ktx2=encode_mips(levels, "data")[0])
+    return image
