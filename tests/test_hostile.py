@@ -12,7 +12,7 @@ import pytest
 from uvtool.errors import MeshReadError
 from uvtool.io import read_mesh
 
-from conftest import DATA, VENDORED_CORPUS
+from conftest import DATA, VENDORED_CORPUS, run_cli
 
 TRIANGLE = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
 
@@ -174,3 +174,22 @@ def test_uvtools_pixel_limit_is_the_one_that_applies():
     with pytest.raises(MeshReadError) as info:  # raised past Pillow's 179M: only the missing data stops it
         image_from_bytes(bomb, "bomb", max_pixels=500_000_000)
     assert "over the limit" not in str(info.value) and "ecompression" not in str(info.value)
+
+
+def test_max_memory_turns_a_runaway_allocation_into_a_clear_error(tmp_path):
+    import resource
+
+    def data_kb():
+        return next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmData"))
+
+    before = resource.getrlimit(resource.RLIMIT_DATA)
+    limit = f"{data_kb() // 1024 + 600}M"  # this process's data plus 600 MB: an 8192^2 bake needs several GB
+    r = run_cli("--max-memory", limit, "bake", DATA / "spot.obj", "-o", tmp_path / "big.glb", "--source", "marble",
+                "--resolution", "8192")
+    assert r.exit_code == 1 and "out of memory" in r.output and "--max-memory" in r.output
+    assert "Traceback" not in r.output
+    assert resource.getrlimit(resource.RLIMIT_DATA) == before  # restored: the CLI also runs in-process
+    r = run_cli("--max-memory", limit, "bake", DATA / "spot.obj", "-o", tmp_path / "small.glb", "--source", "marble",
+                "--resolution", "64")
+    assert r.exit_code == 0, r.output
+    assert run_cli("--max-memory", "lots", "info", DATA / "spot.obj").exit_code == 2

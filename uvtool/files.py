@@ -63,7 +63,8 @@ def read_bytes(path: str, what: str = "file", limit: int = MAX_FILE_BYTES) -> by
                 raise MeshReadError(f"{path}: is not a regular file (a device or pipe); uvtool reads only files")
             if info.st_size > limit:
                 raise MeshReadError(f"{path}: {info.st_size} bytes, more than the {limit}-byte limit for a {what}")
-            data = fh.read(limit + 1)
+            # read(n) allocates n bytes up front: ask for the file's size (+1 to see it grow), not the limit
+            data = fh.read(min(limit, info.st_size) + 1)
     except IsADirectoryError:
         raise MeshReadError(f"{path}: is a directory, not a {what}") from None
     except OSError as exc:

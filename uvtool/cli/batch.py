@@ -11,24 +11,8 @@ import click
 
 from ..errors import EXIT_ERROR, EXIT_GATE
 from . import options as opt
+from .limits import memory_share, size_option
 from .progress import BatchProgress
-
-
-def _size(ctx, param, value):
-    if value is None:
-        return None
-    m = re.fullmatch(r"\s*(\d+(?:\.\d*)?)\s*([kKmMgGtT]?)i?[bB]?\s*", value)
-    if not m:
-        raise click.BadParameter("give a size such as 4G, 512M or 1.5GB")
-    return int(float(m.group(1)) * 1024 ** " KMGT".index(m.group(2).upper() or " "))
-
-
-def _default_memory(jobs: int) -> int | None:
-    """Three quarters of physical memory, shared among the workers."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 0.75 / max(jobs, 1))
-    except (ValueError, OSError, AttributeError):
-        return None
 
 
 @click.command("batch")
@@ -42,7 +26,7 @@ def _default_memory(jobs: int) -> int | None:
               help="process: long-lived local worker processes; dask: a Dask cluster (needs uvtool[dask]).")
 @click.option("--scheduler", metavar="ADDR", help="dask: an existing scheduler (tcp://HOST:PORT) instead of a local cluster.")
 @click.option("--timeout", type=click.FloatRange(0, min_open=True), help="Seconds one asset may take.")
-@click.option("--max-memory", callback=_size, metavar="SIZE",
+@click.option("--max-memory", callback=size_option, metavar="SIZE",
               help="Resident memory one worker may use (e.g. 4G) [default: 3/4 of physical memory / --jobs].")
 @click.option("--resume", is_flag=True, help="Skip assets already done with the same input bytes, steps and uvtool version.")
 @click.option("--fail-if", "fail_if", multiple=True, metavar="EXPR",
@@ -80,7 +64,7 @@ def command(inputs, outdir, steps, recipe, jobs, executor, scheduler, timeout, m
             raise click.UsageError("--executor dask needs Dask: pip install 'uvtool[dask]'") from None
     n = jobs or os.cpu_count() or 1
     if max_memory is None:
-        max_memory = _default_memory(n)
+        max_memory = memory_share(n)
     progress = BatchProgress(quiet)
     statuses = []
     try:

@@ -14,6 +14,7 @@ import click
 from .._version import __version__
 from ..errors import EXIT_ERROR, UVToolError
 from ..files import guarding_inputs
+from .limits import format_size, memory_limit, memory_share, size_option
 
 EPILOG = """\b
 Exit codes: 0 ok, 1 error (bad input, failed operation), 2 bad usage,
@@ -62,12 +63,22 @@ class UVToolGroup(click.Group):
 
     def invoke(self, ctx: click.Context):
         debug = bool(ctx.params.get("debug"))
+        limit = ctx.params.get("max_memory")
         with warnings.catch_warnings():
             warnings.simplefilter("default")
             warnings.showwarning = _show_warning
             try:
-                with guarding_inputs():
+                with guarding_inputs(), memory_limit(limit):
                     return super().invoke(ctx)
+            except MemoryError:
+                if debug:
+                    traceback.print_exc()
+                given = ctx.meta.get("uvtool.max_memory_given")
+                click.echo(f"Error: out of memory: the command needed more than {format_size(limit) if limit else 'the machine has'}"
+                           f"{'' if given else ' (the default --max-memory, 3/4 of physical memory)'}; "
+                           "raise it (uvtool --max-memory 16G COMMAND ...) or lower the work (--resolution, "
+                           "fewer faces)", err=True)
+                ctx.exit(EXIT_ERROR)
             except UVToolError as exc:
                 if debug:
                     traceback.print_exc()
@@ -91,6 +102,11 @@ class UVToolGroup(click.Group):
                 ctx.exit(EXIT_ERROR)
 
 
+def _max_memory(ctx, param, value):
+    ctx.meta["uvtool.max_memory_given"] = value is not None
+    return size_option(ctx, param, value) if value is not None else memory_share()
+
+
 def _silence_stdout() -> None:
     """Point stdout at /dev/null, so the interpreter's final flush does not fail again."""
     import os
@@ -110,8 +126,11 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 @click.group(cls=UVToolGroup, epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="uvtool")
 @click.option("--debug", is_flag=True, help="Show tracebacks for errors.")
+@click.option("--max-memory", callback=_max_memory, metavar="SIZE", is_eager=True,
+              help="Refuse to use more memory than this (e.g. 4G): an allocation beyond it is an error, not swap "
+                   "[default: 3/4 of physical memory].")
 @click.pass_context
-def cli(ctx: click.Context, debug: bool):
+def cli(ctx: click.Context, debug: bool, max_memory: int | None):
     """uvtool: texture coordinates from the command line.
 
     Read meshes (OBJ, PLY, STL, OFF, glTF, GLB), compute UVs, split seams,
