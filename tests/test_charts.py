@@ -127,3 +127,32 @@ def test_slim_steps_back_where_it_overlaps_a_rough_chart(monkeypatch):
         assert r.report["injectivity"]["overlapping_face_pairs"] == r.report["injectivity"]["flipped_faces"] == 0
     # Measured: 20 charts, 0 splits against 82 charts, 62 splits (L2 1.351 against 1.328).
     assert stepped.info["splits"] * 5 < split.info["splits"]
+
+
+def test_border_smoothing_moves_a_tooth_back_and_keeps_straight_borders():
+    # A 4 x 4 grid of quads (two triangles each) split into left and right halves at x = 2.
+    n = 4
+    V = np.array([[x, y, 0.0] for y in range(n + 1) for x in range(n + 1)])
+    F = []
+    for y in range(n):
+        for x in range(n):
+            a, b, c, d = y * (n + 1) + x, y * (n + 1) + x + 1, (y + 1) * (n + 1) + x + 1, (y + 1) * (n + 1) + x
+            F += [[a, b, c], [a, c, d]]
+    F = np.array(F)
+    start, nbr = charts.face_adjacency(F)
+    centre_x = V[F].mean(axis=1)[:, 0]
+    straight = (centre_x > 2).astype(np.int64)
+    normals, areas = np.tile([0.0, 0.0, 1.0], (len(F), 1)), np.ones(len(F))
+    labels = straight.copy()
+    assert charts._smooth_borders(start, nbr, normals, areas, labels, 2, 0.5, 10) == 0  # nothing sticks out
+    # A tooth: a triangle just right of the border given to the left chart (two of its sides touch the right one).
+    tooth = int(np.flatnonzero((centre_x > 2) & (centre_x < 2.5))[0])
+    labels[tooth] = 0
+    assert charts._smooth_borders(start, nbr, normals, areas, labels, 2, 0.5, 10) == 1
+    assert np.array_equal(labels, straight)
+    # ... but not into a chart whose normal is beyond the limit
+    labels[tooth] = 0
+    tilted = normals.copy()
+    tilted[straight == 1] = (0.0, np.sin(1.2), np.cos(1.2))  # the right half 69 degrees away from the tooth
+    tilted[tooth] = (0.0, 0.0, 1.0)
+    assert charts._smooth_borders(start, nbr, tilted, areas, labels, 2, np.cos(np.radians(45)), 10) == 0
