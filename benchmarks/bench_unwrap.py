@@ -10,7 +10,7 @@ own process so a crash costs one row:
                        is found (--bpy-python, $UVTOOL_BPY_PYTHON, or ~/.cache/uvtool-bench/bpy-venv)
 Every result is measured by `uvtool.metrics.analyze` at 1024 texels: charts, L2 and
 L-infinity stretch, conformal mean, area distortion, flips, overlapping pairs,
-zero-area UV faces, utilization.
+zero-area UV faces, utilization, seam length (over sqrt(area / pi)).
 
 Usage: python benchmarks/bench_unwrap.py [--repeat 3] [--meshes spot_triangulated.obj,bunny.off]
 """
@@ -89,6 +89,7 @@ def measure(V, F, corners) -> dict:
         "overlapping_face_pairs": i["overlapping_face_pairs"],
         "zero_area_uv_faces": i["zero_area_uv_faces"],
         "utilization": r["texels"]["utilization"],
+        "seam_length_normalized": r["seams"]["length_normalized"],
         "inside_unit_square": r["uv_bounds"]["inside_unit_square"],
     }
 
