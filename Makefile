@@ -62,9 +62,11 @@ test: $(STAMP) node-tools
 test-fast: $(STAMP) node-tools
 	$(BIN)/python -m pytest -q -m "not slow"
 
-# The reader fuzzer with 5,000 mutated files per format (the test suite runs 60 per format).
+# The reader fuzzer with 5,000 mutated files per format and 500 random meshes per stage property
+# (the test suite runs 60 and 25).
 fuzz: $(STAMP)
-	UVTOOL_FUZZ_CASES=5000 $(BIN)/python -m pytest -q tests/test_fuzz.py -p no:cacheprovider
+	UVTOOL_FUZZ_CASES=5000 UVTOOL_PROPERTY_EXAMPLES=500 $(BIN)/python -m pytest -q tests/test_fuzz.py \
+	    tests/test_properties.py -p no:cacheprovider
 
 bench: $(STAMP)
 	@for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

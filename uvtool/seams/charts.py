@@ -9,6 +9,7 @@ import numpy as np
 
 from ..mesh import UVSet
 from ..connectivity import Topology, face_components
+from ..geometry import usable_uvs
 from ..grouping import weld_exact
 
 __all__ = ["Charts", "uv_charts", "seam_stats", "seam_polylines"]
@@ -115,7 +116,8 @@ def seam_stats(topo: Topology, uv: UVSet) -> dict:
     he = np.flatnonzero(c.seam_halfedges)
     f, j = he // 3, he % 3
     a, b = UV[FUV[f, j]], UV[FUV[f, (j + 1) % 3]]
-    length_uv = float(np.linalg.norm(a - b, axis=1).sum())
+    usable = usable_uvs(a) & usable_uvs(b)  # NaN/infinite/out-of-range UVs have no length (analyze counts them)
+    length_uv = float(np.linalg.norm(a[usable] - b[usable], axis=1).sum())
     Fw = topo.Fw.ravel()
     Tw = c.uv_weld[FUV].ravel()
     corners = 0
