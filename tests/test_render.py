@@ -222,13 +222,19 @@ def smooth_colour(D):
     return 0.5 + 0.4 * D
 
 
-def test_equirect_to_cube_faces_point_the_opengl_way_and_round_trip():
-    w = 512
+def smooth_equirect(w: int):
+    """The directions of a w x w/2 equirectangular picture's texel centres and the picture of
+    :func:`smooth_colour` (sRGB uint8)."""
     u = (np.arange(w) + 0.5) / w
     v = 1 - (np.arange(w // 2) + 0.5) / (w // 2)
     uu, vv = np.meshgrid(u, v)
     D = equirect_directions(np.column_stack([uu.ravel(), vv.ravel()]))
-    picture = np.round(linear_to_srgb(smooth_colour(D)) * 255).astype(np.uint8).reshape(w // 2, w, 3)
+    return D, np.round(linear_to_srgb(smooth_colour(D)) * 255).astype(np.uint8).reshape(w // 2, w, 3)
+
+
+def test_equirect_to_cube_faces_point_the_opengl_way_and_round_trip():
+    w = 512
+    D, picture = smooth_equirect(w)
     env = envmap_from_pixels(picture)
     faces = to_cube(env, 64)
     axes = np.array([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)], float)
@@ -245,12 +251,7 @@ def test_equirect_to_cube_faces_point_the_opengl_way_and_round_trip():
 
 
 def test_environment_background_and_mirror():
-    w = 256
-    u = (np.arange(w) + 0.5) / w
-    v = 1 - (np.arange(w // 2) + 0.5) / (w // 2)
-    uu, vv = np.meshgrid(u, v)
-    D = equirect_directions(np.column_stack([uu.ravel(), vv.ravel()]))
-    env = envmap_from_pixels(np.round(linear_to_srgb(smooth_colour(D)) * 255).astype(np.uint8).reshape(w // 2, w, 3))
+    env = envmap_from_pixels(smooth_equirect(256)[1])
     # A mirror facing the camera shows what is behind the camera: the environment along +Z.
     mesh = quad([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)])
     cam = Camera((0.0, 0.0, 3.0), (0.0, 0.0, 0.0), fov=60, width=65, height=65, near=0.01, far=10)

@@ -58,23 +58,32 @@ def normalise(V: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _bfs(start, nbr, source):
-    """Hop distance of every face from ``source`` over the CSR adjacency (-1: unreachable)."""
-    q = len(start) - 1
-    dist = np.full(q, -1, dtype=np.int64)
-    queue = np.empty(q, dtype=np.int64)
-    dist[source] = 0
-    queue[0] = source
+def _flood(start, nbr, seed, side, labels, label, dist, queue):
+    """Breadth-first from ``seed`` over the CSR face adjacency, through faces of
+    ``seed``'s side only: each reached face gets ``label`` and its hop distance."""
+    labels[seed] = label
+    dist[seed] = 0
+    queue[0] = seed
     head, tail = 0, 1
     while head < tail:
         f = queue[head]
         head += 1
         for k in range(start[f], start[f + 1]):
             g = nbr[k]
-            if dist[g] < 0:
+            if labels[g] < 0 and side[g] == side[f]:
+                labels[g] = label
                 dist[g] = dist[f] + 1
                 queue[tail] = g
                 tail += 1
+
+
+@numba.njit(cache=True)
+def _bfs(start, nbr, source):
+    """Hop distance of every face from ``source`` (-1: unreachable)."""
+    q = len(start) - 1
+    dist = np.full(q, -1, dtype=np.int64)
+    _flood(start, nbr, source, np.zeros(q, dtype=np.int64), np.full(q, -1, dtype=np.int64), 0, dist,
+           np.empty(q, dtype=np.int64))
     return dist
 
 
@@ -83,24 +92,13 @@ def _side_components(start, nbr, side):
     """Label the edge-connected parts of each side (faces joined only within their side)."""
     q = len(start) - 1
     labels = np.full(q, -1, dtype=np.int64)
+    dist = np.empty(q, dtype=np.int64)
     queue = np.empty(q, dtype=np.int64)
     n = 0
     for seed in range(q):
-        if labels[seed] >= 0:
-            continue
-        labels[seed] = n
-        queue[0] = seed
-        head, tail = 0, 1
-        while head < tail:
-            f = queue[head]
-            head += 1
-            for k in range(start[f], start[f + 1]):
-                g = nbr[k]
-                if labels[g] < 0 and side[g] == side[f]:
-                    labels[g] = n
-                    queue[tail] = g
-                    tail += 1
-        n += 1
+        if labels[seed] < 0:
+            _flood(start, nbr, seed, side, labels, n, dist, queue)
+            n += 1
     return n, labels
 
 
