@@ -394,3 +394,14 @@ def test_blender_reads_every_slot_of_one_run(tmp_path, validate_gltf):
     assert slots["Base Color"][1] == slots["Emission Color"][1] == "RGB"
     images = {slots[k][0] for k in ("Base Color", "Emission Color", "Normal")}
     assert len(images) == 3 and orm not in images  # four images: colour, emission, normal map, ORM
+
+
+def test_an_orm_ktx2_bake_reads_back_as_one_image_with_its_ktx2(tmp_path):
+    pytest.importorskip("alktx2")
+    out = tmp_path / "orm.glb"
+    r = run_cli("bake", DATA / "spot.obj", "-o", out, "--resolution", "32", "--mipmaps", "ktx2", "--orm",
+                "--source", "turbulence", "--target", "roughness", "--source", "checker", "--target", "occlusion")
+    assert r.exit_code == 0, r.output
+    x = read_mesh(out).materials[0]
+    assert x.occlusion_texture is x.metallic_roughness_texture  # one image for both slots, after reading too
+    assert x.occlusion_texture.ktx2 is not None  # its KHR_texture_basisu KTX2 beside the PNG

@@ -125,6 +125,7 @@ class _Reader:
         self._raw: dict[int, np.ndarray] = {}
         self._uris: dict[str, bytes] = {}
         self.images: dict[int, object] = {}
+        self.ktx2_images: dict[tuple[int, int], object] = {}  # (fallback image, KTX2 image) -> Image with both
         self._materials: dict[int | None, int] = {}
         self.materials: list[Material] = []
 
@@ -244,8 +245,7 @@ class _Reader:
                 fields[slot.field] = self.image(tex["source"])
                 basisu = (tex.get("extensions") or {}).get("KHR_texture_basisu") or {}
                 if "source" in basisu:  # the same picture as KTX2 (its own mip chain), PNG/JPEG the fallback
-                    ktx = self.image_bytes(basisu["source"])
-                    fields[slot.field] = dataclasses.replace(fields[slot.field], ktx2=ktx)
+                    fields[slot.field] = self.image_with_ktx2(tex["source"], basisu["source"])
             if mapping is None:
                 mapping = self._mapping(info, tex)
         texcoord, sampler, transform = mapping or (0, Sampler(), None)
@@ -285,6 +285,13 @@ class _Reader:
         if i not in self.images:
             self.images[i] = self._image(i)
         return self.images[i]
+
+    def image_with_ktx2(self, i: int, k: int):
+        """Image ``i`` carrying image ``k``'s KTX2 bytes: one object per pair, so slots
+        sharing a texture (an ORM image) share it after reading too."""
+        if (i, k) not in self.ktx2_images:
+            self.ktx2_images[(i, k)] = dataclasses.replace(self.image(i), ktx2=self.image_bytes(k))
+        return self.ktx2_images[(i, k)]
 
     def image_bytes(self, i: int) -> bytes:
         """The stored bytes of image ``i`` (a buffer view or a URI)."""

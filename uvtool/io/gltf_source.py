@@ -97,4 +97,7 @@ class GltfSource:
         for i, im in self.reader.images.items():
             if im is image:
                 return i
+        for (i, _), im in self.reader.ktx2_images.items():  # a KHR_texture_basisu texture: its fallback's index
+            if im is image:
+                return i
         return None
