@@ -11,7 +11,6 @@ bottom-left).
 from __future__ import annotations
 
 import base64
-import dataclasses
 import json
 import os
 import struct
@@ -21,13 +20,12 @@ import warnings
 import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
-from ..mesh import (CLAMP_TO_EDGE, LINEAR, MIPMAP_FILTERS, MIRRORED_REPEAT, NEAREST, REPEAT, TEXTURE_SLOTS, Material,
-                    Mesh, Sampler, TextureTransform, UVSet)
+from ..mesh import Material, Mesh, UVSet
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
 from ..geometry import usable_uvs
+from .gltf_read_materials import MaterialReading, gltf_index
 from .gltf_refs import check_references
 from .gltf_source import GltfSource, Primitive
-from .images import image_from_bytes
 
 __all__ = ["parse_gltf", "GLB_MAGIC", "SUPPORTED_REQUIRED"]
 
@@ -117,7 +115,7 @@ def _json(raw: bytes, name: str) -> dict:
     return doc
 
 
-class _Reader:
+class _Reader(MaterialReading):
     def __init__(self, doc: dict, glb_bin: bytes | None, name: str, base_dir: str | None, allow_dirs=()):
         self.doc, self.glb_bin, self.name, self.base_dir = doc, glb_bin, name, base_dir
         self.allow_dirs = tuple(allow_dirs)
@@ -150,7 +148,7 @@ class _Reader:
 
     def buffer(self, i: int) -> bytes:
         if i not in self._buffers:
-            b = self.doc["buffers"][_index(i, "buffer")]
+            b = self.doc["buffers"][gltf_index(i, "buffer")]
             if "uri" in b:
                 data = self._uri_bytes(b["uri"], "buffer")
             elif i == 0 and self.glb_bin is not None:
@@ -163,7 +161,7 @@ class _Reader:
         return self._buffers[i]
 
     def view_bytes(self, i: int) -> tuple[bytes, int, int | None]:
-        bv = self.doc["bufferViews"][_index(i, "bufferView")]
+        bv = self.doc["bufferViews"][gltf_index(i, "bufferView")]
         off = _count(bv.get("byteOffset", 0), "byteOffset")
         data = self.buffer(bv["buffer"])
         if off + _count(bv["byteLength"], "byteLength") > len(data):
@@ -175,14 +173,14 @@ class _Reader:
         substitutions applied, not normalised (what the writer copies)."""
         if i in self._raw:
             return self._raw[i]
-        acc = self.doc["accessors"][_index(i, "accessor")]
+        acc = self.doc["accessors"][gltf_index(i, "accessor")]
         dtype = np.dtype(_COMPONENT[acc["componentType"]]).newbyteorder("<")
         width, count = _WIDTH[acc["type"]], _count(acc["count"], "accessor count")
         item = dtype.itemsize * width
         if count * item > MAX_FILE_BYTES:
             raise MeshReadError(f"{self.name}: accessor {i} declares {count} elements, more than any file can hold")
         if "bufferView" in acc:
-            data, off, stride = self.view_bytes(_index(acc["bufferView"], "bufferView"))
+            data, off, stride = self.view_bytes(gltf_index(acc["bufferView"], "bufferView"))
             off += _count(acc.get("byteOffset", 0), "byteOffset")
             if stride is not None and (_count(stride, "byteStride") < item or stride % dtype.itemsize):
                 raise MeshReadError(f"{self.name}: accessor {i}: byteStride {stride} does not fit its "
@@ -222,103 +220,13 @@ class _Reader:
             return out.astype(np.int64)
         return out.astype(np.float64)
 
-    # -- materials ---------------------------------------------------------------
-    def material(self, index: int | None) -> int:
-        if index not in self._materials:
-            self._materials[index] = len(self.materials)
-            self.materials.append(self._material(index))
-        return self._materials[index]
-
-    def _material(self, index: int | None) -> Material:
-        if index is None:
-            return Material(name="default", metallic=1.0)
-        m = self.doc["materials"][_index(index, "material")]
-        pbr = m.get("pbrMetallicRoughness", {})
-        fields: dict = {}
-        mapping = None  # (texcoord, sampler, transform) of the first textured slot: uvtool's one mapping
-        for slot in TEXTURE_SLOTS:
-            info = (pbr if slot.in_pbr else m).get(slot.key)
-            if info is None:
-                continue
-            tex = self.doc["textures"][_index(info["index"], "texture")]
-            if "source" in tex:
-                fields[slot.field] = self.image(tex["source"])
-                basisu = (tex.get("extensions") or {}).get("KHR_texture_basisu") or {}
-                if "source" in basisu:  # the same picture as KTX2 (its own mip chain), PNG/JPEG the fallback
-                    fields[slot.field] = self.image_with_ktx2(tex["source"], basisu["source"])
-            if mapping is None:
-                mapping = self._mapping(info, tex)
-        texcoord, sampler, transform = mapping or (0, Sampler(), None)
-        ninfo, oinfo = m.get("normalTexture") or {}, m.get("occlusionTexture") or {}
-        return Material(
-            name=m.get("name") or f"material{index}",
-            base_color=tuple(float(x) for x in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))),
-            texcoord=texcoord,
-            sampler=sampler,
-            transform=transform,
-            metallic=float(pbr.get("metallicFactor", 1.0)),
-            roughness=float(pbr.get("roughnessFactor", 1.0)),
-            normal_scale=float(ninfo.get("scale", 1.0)),
-            occlusion_strength=float(oinfo.get("strength", 1.0)),
-            emissive=tuple(float(x) for x in m.get("emissiveFactor", (0.0, 0.0, 0.0))),
-            **fields,
-        )
-
-    def _mapping(self, info: dict, tex: dict) -> tuple:
-        """(texcoord, Sampler, TextureTransform or None) of a texture info."""
-        texcoord, transform = info.get("texCoord", 0), None
-        if "sampler" in tex:
-            s = self.doc["samplers"][_index(tex["sampler"], "sampler")]
-            sampler = Sampler(_enum(s.get("wrapS", REPEAT), _WRAPS, "wrapS"), _enum(s.get("wrapT", REPEAT), _WRAPS, "wrapT"),
-                              _enum(s.get("magFilter"), _MAG, "magFilter"), _enum(s.get("minFilter"), _MIN, "minFilter"))
-        else:
-            sampler = Sampler(mag_filter=None, min_filter=None)
-        tt = info.get("extensions", {}).get("KHR_texture_transform")
-        if tt:
-            transform = TextureTransform(
-                tuple(tt.get("offset", (0.0, 0.0))), float(tt.get("rotation", 0.0)), tuple(tt.get("scale", (1.0, 1.0)))
-            )
-            texcoord = tt.get("texCoord", texcoord)
-        return texcoord, sampler, transform
-
-    def image(self, i: int):
-        if i not in self.images:
-            self.images[i] = self._image(i)
-        return self.images[i]
-
-    def image_with_ktx2(self, i: int, k: int):
-        """Image ``i`` carrying image ``k``'s KTX2 bytes: one object per pair, so slots
-        sharing a texture (an ORM image) share it after reading too."""
-        if (i, k) not in self.ktx2_images:
-            self.ktx2_images[(i, k)] = dataclasses.replace(self.image(i), ktx2=self.image_bytes(k))
-        return self.ktx2_images[(i, k)]
-
-    def image_bytes(self, i: int) -> bytes:
-        """The stored bytes of image ``i`` (a buffer view or a URI)."""
-        im = self.doc["images"][_index(i, "image")]
-        if "bufferView" in im:
-            d, o, _ = self.view_bytes(im["bufferView"])
-            return bytes(d[o : o + self.doc["bufferViews"][im["bufferView"]]["byteLength"]])
-        return self._uri_bytes(im["uri"], "image")
-
-    def _image(self, i: int):
-        im = self.doc["images"][_index(i, "image")]
-        label = im.get("name") or os.path.basename(urllib.parse.unquote(im.get("uri", ""))) or f"image{i}"
-        if label.startswith("data:"):
-            label = f"image{i}"
-        source = None
-        data = self.image_bytes(i)
-        if "bufferView" not in im and not im["uri"].startswith("data:") and self.base_dir is not None:
-            source = self._path(im["uri"], "image")
-        return image_from_bytes(data, name=label, source=source)
-
     # -- scene -------------------------------------------------------------------
     def instances(self):
         """(node index, mesh index, 4x4 world matrix) of every mesh the default scene shows."""
         doc = self.doc
         nodes = doc.get("nodes", [])
         if doc.get("scenes"):
-            roots = doc["scenes"][_index(doc.get("scene", 0), "scene")].get("nodes", [])
+            roots = doc["scenes"][gltf_index(doc.get("scene", 0), "scene")].get("nodes", [])
         else:
             children = {c for n in nodes for c in n.get("children", [])}
             roots = [i for i in range(len(nodes)) if i not in children]
@@ -344,7 +252,7 @@ class _Reader:
         offset = skipped = 0
         records = []
         for node_index, mesh_index, world in self.instances():
-            for prim_index, prim in enumerate(self.doc["meshes"][_index(mesh_index, "mesh")]["primitives"]):
+            for prim_index, prim in enumerate(self.doc["meshes"][gltf_index(mesh_index, "mesh")]["primitives"]):
                 mode = prim.get("mode", 4)
                 if mode not in (4, 5, 6):
                     skipped += 1
@@ -435,25 +343,6 @@ class _Reader:
         by_index = {v: k for k, v in self._materials.items()}
         return GltfSource(self.doc, self, tuple(images), tuple(records),
                           tuple(by_index[k] for k in range(len(self.materials))), mesh)
-
-
-def _index(i, what: str) -> int:
-    """A glTF index: a non-negative integer (Python's negative indexing must never apply)."""
-    if not isinstance(i, int) or isinstance(i, bool) or i < 0:
-        raise ValueError(f"{what} index {i!r} is not a non-negative integer")
-    return i
-
-
-_WRAPS = frozenset({REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT})
-_MAG = frozenset({None, NEAREST, LINEAR})
-_MIN = _MAG | MIPMAP_FILTERS
-
-
-def _enum(value, allowed, what: str):
-    """A sampler enum glTF defines (bools and other types refused)."""
-    if isinstance(value, bool) or value not in allowed:
-        raise ValueError(f"sampler {what} {value!r} is not a glTF value")
-    return value
 
 
 def _count(n, what: str) -> int:
