@@ -80,12 +80,11 @@ class EnvMap:
     def levels(self) -> int:
         return len(self.textures[0].widths)
 
-    def sample(self, D: np.ndarray, J: np.ndarray | None = None, lod: np.ndarray | None = None) -> np.ndarray:
+    def sample(self, D: np.ndarray, lod: np.ndarray | None = None) -> np.ndarray:
         """(n, 3) linear colour seen along directions ``D`` (n, 3).
 
-        ``J`` (n, 4) gives the footprint in the map's coordinates; ``lod``
-        instead asks for a level directly (an output texel's size, a blurred
-        reflection on a rough surface). Neither: level 0 bilinear.
+        ``lod`` (n,) asks for a level (an output texel's size, a blurred
+        reflection on a rough surface); without it, level 0 bilinear.
         """
         D = np.asarray(D, dtype=np.float64)
         out = np.zeros((len(D), 3))
@@ -100,15 +99,11 @@ class EnvMap:
                     st = face_coords(D[rows], np.full(len(rows), k))
                     parts.append((rows, self.textures[k], np.column_stack([st[:, 0], 1 - st[:, 1]])))
         for rows, tex, uv in parts:
+            J = np.zeros((len(rows), 4))  # a footprint of 2^lod texels along u and v
             if lod is not None:
                 scale = np.exp2(np.asarray(lod, dtype=np.float64)[rows])
-                Jr = np.zeros((len(rows), 4))
-                Jr[:, 0], Jr[:, 3] = scale / tex.widths[0], scale / tex.heights[0]
-            elif J is not None:
-                Jr = J[rows]
-            else:
-                Jr = np.zeros((len(rows), 4))
-            values, _ = lookup(tex, uv, Jr, "trilinear")
+                J[:, 0], J[:, 3] = scale / tex.widths[0], scale / tex.heights[0]
+            values, _ = lookup(tex, uv, J, "trilinear")
             out[rows] = values[:, :3]
         return out
 

@@ -122,6 +122,8 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
         path = image if isinstance(image, str) else src.image_path
         image = read_image(path, max_image_pixels) if max_image_pixels else read_image(path)
     target = _target(target, src.kind(space), src.name)
+    if orm and target not in ORM_TARGETS:
+        raise MeshDataError(f"ORM packing holds occlusion, roughness and metallic; --target {target} is none of them")
     slot = TARGETS[target]
     keeps = [x for x in mesh.materials if _keeps_others(x, uv_set, texture_transform)]
     if wrap is None:
@@ -134,17 +136,20 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     result = _channels(result, target)
     info = dict(result.info)
     info["target"] = target
-    png = result.png()
-    if mipmaps == "ktx2":
-        from ..io.ktx2 import encode_mips
+    png = None  # occlusion/roughness/metallic images are composed per material (_packed), with their KTX2
+    if target not in ORM_TARGETS:
+        png = result.png()
+        if mipmaps == "ktx2":
+            from ..io.ktx2 import encode_mips
 
-        data, codec = encode_mips(result.mips, result.kind)
-        png = dataclasses.replace(png, ktx2=data)
-        info["ktx2"] = {"codec": codec, "bytes": len(data), "levels": len(result.mips)}
-    if orm and target not in ORM_TARGETS:
-        raise MeshDataError(f"ORM packing holds occlusion, roughness and metallic; --target {target} is none of them")
+            data, codec = encode_mips(result.mips, result.kind)
+            png = dataclasses.replace(png, ktx2=data)
+            info["ktx2"] = {"codec": codec, "bytes": len(data), "levels": len(result.mips)}
     out = _with_material(mesh, result, png, target, uv_set, Sampler(wrap[0], wrap[1], mag_filter, min_filter),
                          texture_transform, orm=orm, ktx2=mipmaps == "ktx2")
+    if png is None and mipmaps == "ktx2":
+        stored = getattr(out.materials[0], slot.field)
+        info["ktx2"] = {"codec": "uastc", "bytes": len(stored.ktx2), "levels": len(result.mips)}
     if orm:
         info["packing"] = "orm"
     dropped = sorted({f"{x.name}: {s.key}" for x in mesh.materials if not any(x is k for k in keeps)
@@ -220,7 +225,7 @@ def _keeps_others(x: Material, to_uv: int, transform) -> bool:
     return not x.images() or (x.texcoord == to_uv and transform is None and x.transform is None)
 
 
-def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv: int, sampler: Sampler,
+def _with_material(m: Mesh, result: BakeResult, image: Image | None, target: str, to_uv: int, sampler: Sampler,
                    transform, orm: bool = False, ktx2: bool = False) -> Mesh:
     """The mesh with the bake in the ``target`` slot of every material, beside the
     other textures that share its mapping (:func:`_keeps_others`; the rest are
@@ -228,7 +233,8 @@ def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv
     becomes neutral where the texture now carries the value (white base colour
     with alpha kept, except for a transfer, which keeps the old tint; roughness,
     metallic, occlusion strength 1; emissive 1). Faces keep their materials;
-    every other field is kept.
+    every other field is kept. ``image`` is the encoded bake, None for the
+    :data:`ORM_TARGETS`, whose images are composed per material here.
 
     Roughness and metallic share one image: baking one keeps the other's channel
     of a metallic-roughness texture the material already has (:func:`_packed`),
@@ -236,6 +242,7 @@ def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv
     occlusion and metallic-roughness slots get one image: occlusion in R,
     roughness in G, metallic in B."""
     name = f"baked_{result.info['source'].split(':')[0]}"
+    image_name = f"baked_{result.info['source']}"  # as BakeResult.png() names the image
     field = TARGETS[target].field
     keep_tint = result.info["source"].split(":")[0] == "transfer"
     factors = {
@@ -253,7 +260,7 @@ def _with_material(m: Mesh, result: BakeResult, image: Image, target: str, to_uv
         others = {} if keep else {s.field: None for s in TEXTURE_SLOTS}
         slots = {field: image}
         if target in ORM_TARGETS:
-            slots = _packed(x if keep else Material(), result.image, target, orm, ktx2, image.name)
+            slots = _packed(x if keep else Material(), result.image, target, orm, ktx2, image_name)
         return dataclasses.replace(x, **others, **slots, texcoord=to_uv, sampler=sampler,
                                    transform=transform, **factors(x))
 
