@@ -137,7 +137,7 @@ def _uv_at(mesh: Mesh, frags, mask, index: int, material, k: float):
     return uv, np.column_stack([dx, dy])
 
 
-def _normals(mesh: Mesh, frags, mask, eye):
+def _normals(mesh: Mesh, frags, mask):
     """Unit shading normals (n, 3) facing the eye, the geometric face normals, and
     (N, FN) of the corners (flat when the mesh has none)."""
     V, F = mesh.V, mesh.F
@@ -236,7 +236,7 @@ def render(mesh: Mesh, camera: Camera, *, texture: str | Image | np.ndarray | No
     face = frags.face[covered]
     P, _, _ = frags.interpolate(mesh.V, mesh.F, covered, derivatives=False)
     Vd = unit_rows(eye - P)
-    N, Ng, Nc, FNc = _normals(mesh, frags, covered, eye)
+    N, Ng, Nc, FNc = _normals(mesh, frags, covered)
     back = np.einsum("ij,ij->i", Ng, Vd) < 0
     N[back], Ng[back] = -N[back], -Ng[back]
     fm = mesh.face_materials[face]
