@@ -42,8 +42,8 @@ def test_per_face_output(tmp_path, ext, run):
     r = run("analyze", DATA / "spot.obj", "-o", tmp_path / "r.json", "--per-face", pf, "--resolution", "64")
     assert r.exit_code == 0, r.output
     if ext == "npz":
-        data = np.load(pf)
-        assert data["s1"].shape == (5856,) and data["flipped"].dtype == bool
+        with np.load(pf) as data:
+            assert data["s1"].shape == (5856,) and data["flipped"].dtype == bool
     else:
         lines = pf.read_text().splitlines()
         assert lines[0].startswith("face,area_3d,area_uv,s1,s2") and len(lines) == 5857

@@ -132,9 +132,12 @@ def test_cli_mip_clash(tmp_path):
 
 
 def test_a_layout_stored_per_corner_is_outlined_at_its_border_only():
+    from uvtool import topology
     from uvtool.pictures.layout import _outline_edges
 
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
-    shared = _outline_edges(uv, SQUARE_F, np.ones(2, bool))
-    per_corner = _outline_edges(uv[SQUARE_F.ravel()], np.arange(6).reshape(2, 3), np.ones(2, bool))
+    V = np.column_stack([uv, np.zeros(4)])
+    shared = _outline_edges(topology(V, SQUARE_F), UVSet(uv, SQUARE_F), np.ones(2, bool))
+    F6 = np.arange(6).reshape(2, 3)  # a vertex per corner, as glTF stores a layout
+    per_corner = _outline_edges(topology(V[SQUARE_F.ravel()], F6), UVSet(uv[SQUARE_F.ravel()], F6), np.ones(2, bool))
     assert len(shared) == len(per_corner) == 4  # the diagonal both triangles share is no outline

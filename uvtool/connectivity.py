@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from .geometry import DEGENERATE_AREA, bbox_diagonal, double_areas
-from .grouping import unique_rows, weld_exact
+from .grouping import unique_keys, unique_rows, weld_exact
 
 __all__ = [
     "EdgeTopology",
@@ -67,13 +67,15 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     """
     F = np.asarray(F, dtype=np.int64)
     src = F.ravel()
-    dst = np.roll(F, -1, axis=1).ravel()
-    pairs = np.stack([np.minimum(src, dst), np.maximum(src, dst)], axis=1)
-    first, he_edge, he_order = unique_rows(pairs, return_order=True)
-    edges = pairs[first]
-    count = np.bincount(he_edge, minlength=len(edges)).astype(np.int64)
-    start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
-    return EdgeTopology(edges, he_edge, he_order, start, count, he_order[start[he_edge]])
+    dst = F[:, [1, 2, 0]].ravel()
+    lo = np.minimum(src, dst)
+    n = int(F.max()) + 1 if F.size else 1
+    keys, he_edge, he_order, start = unique_keys(lo * n + (src + dst - lo), n * n)
+    edges = np.stack(np.divmod(keys, n), axis=1) if len(keys) else np.zeros((0, 2), np.int64)
+    count = np.diff(start, append=len(src)).astype(np.int64)
+    he_first = np.empty(len(src), dtype=np.int64)
+    he_first[he_order] = np.repeat(he_order[start], count)
+    return EdgeTopology(edges, he_edge, he_order, start, count, he_first)
 
 
 def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["argsort_keys", "unique_rows", "weld_exact"]
+__all__ = ["argsort_keys", "sort_keys", "unique_keys", "unique_rows", "weld_exact"]
 
 
 def argsort_keys(keys: np.ndarray, bound: int) -> np.ndarray:
@@ -17,12 +17,48 @@ def argsort_keys(keys: np.ndarray, bound: int) -> np.ndarray:
     bits and one value sort replaces the argsort (measured: 0.07 s against
     0.31 s for 3.9M edge keys); equal keys come out in index order.
     """
+    return sort_keys(keys, bound)[1]
+
+
+def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``keys`` sorted and the permutation that sorts them (equal keys in index
+    order), as :func:`argsort_keys`: ``(keys[order], order)``."""
     r = len(keys)
     shift = max(r - 1, 1).bit_length()
     if bound.bit_length() + shift <= 63:
         mask = np.int64((1 << shift) - 1)
-        return np.sort((keys << np.int64(shift)) | np.arange(r, dtype=np.int64)) & mask
-    return np.argsort(keys, kind="stable")
+        packed = np.sort((keys << np.int64(shift)) | np.arange(r, dtype=np.int64))
+        return packed >> np.int64(shift), packed & mask
+    order = np.argsort(keys, kind="stable")
+    return keys[order], order
+
+
+def unique_keys(keys: np.ndarray, bound: int):
+    """Unique values of non-negative int64 ``keys`` (r,), all below ``bound``.
+
+    Returns
+    -------
+    values : (u,) int64
+        The distinct keys, ascending.
+    inverse : (r,) int64
+        ``values[inverse] == keys``.
+    order : (r,) int64
+        A permutation sorting ``keys`` (equal keys in index order).
+    starts : (u,) int64
+        Where each distinct key's run begins in ``order``.
+    """
+    r = len(keys)
+    if r == 0:
+        empty = np.zeros(0, np.int64)
+        return empty, empty, empty, empty
+    sorted_keys, order = sort_keys(keys, bound)
+    new = np.empty(r, dtype=bool)
+    new[0] = True
+    np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
+    inverse = np.empty(r, dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    starts = np.flatnonzero(new)
+    return sorted_keys[starts], inverse, order, starts
 
 
 def unique_rows(keys: np.ndarray, return_order: bool = False):
@@ -60,17 +96,14 @@ def unique_rows(keys: np.ndarray, return_order: bool = False):
         packed = np.zeros(r, dtype=np.int64)
         for col, s in zip(keys.T, span):
             packed = packed * int(s) + col
-        order = argsort_keys(packed, total)
-        sorted_keys = packed[order]
-        new = np.empty(r, dtype=bool)
-        new[0] = True
-        np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
-    else:
-        order = np.lexsort(keys.T[::-1])
-        sk = keys[order]
-        new = np.empty(r, dtype=bool)
-        new[0] = True
-        new[1:] = (sk[1:] != sk[:-1]).any(axis=1)
+        _, inverse, order, starts = unique_keys(packed, total)
+        first = order[starts]
+        return (first, inverse, order) if return_order else (first, inverse)
+    order = np.lexsort(keys.T[::-1])
+    sk = keys[order]
+    new = np.empty(r, dtype=bool)
+    new[0] = True
+    new[1:] = (sk[1:] != sk[:-1]).any(axis=1)
     group = np.cumsum(new) - 1
     inverse = np.empty(r, dtype=np.int64)
     inverse[order] = group

@@ -1,12 +1,16 @@
 """A uniform grid over boxes in the plane: the broad phase of the overlap test
-and of the chart-boundary certificate."""
+and of the injectivity certificate."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-__all__ = ["bin_boxes"]
+from ..geometry import bounds
+
+__all__ = ["bin_boxes", "FaceGrid", "face_grid"]
 
 
 @numba.njit(cache=True)
@@ -42,3 +46,82 @@ def bin_boxes(c0, c1, nx, ncells):
                 items[fill[cell]] = f
                 fill[cell] += 1
     return starts, items
+
+
+@dataclass(frozen=True)
+class FaceGrid:
+    """Triangles binned into a uniform grid over their bounding box.
+
+    Attributes
+    ----------
+    lo, hi : (k, 2) float64
+        Bounding box of every triangle.
+    origin : (2,) float64
+    h : float
+        Cell size.
+    nx, ny : int
+    c0, c1 : (k, 2) int64
+        First and last cell (x, y) of every triangle's box, inclusive.
+    starts, items : see :func:`bin_boxes`
+    diag : float
+        Diagonal of the boxes' bounding box (1 if it is a point): the scale
+        of the tolerances of the tests made on the grid.
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    origin: np.ndarray
+    h: float
+    nx: int
+    ny: int
+    c0: np.ndarray
+    c1: np.ndarray
+    starts: np.ndarray
+    items: np.ndarray
+    diag: float
+
+
+def face_grid(T: np.ndarray) -> FaceGrid:
+    """Bin triangles ``T`` (k, 3, 2) into cells about twice their median extent
+    (and no more than about four cells per triangle)."""
+    lo, hi = _boxes(np.ascontiguousarray(T, dtype=np.float64))
+    origin = bounds(lo)[0]
+    extent = bounds(hi)[1] - origin
+    diag = float(np.hypot(*extent)) or 1.0
+    size = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
+    h = max(2.0 * float(np.median(size)), float(extent.max()) / 4096, diag * 1e-9)
+    while (int(extent[0] / h) + 1) * (int(extent[1] / h) + 1) > 4 * len(T) + 1024:
+        h *= 1.5
+    nx = int(extent[0] / h) + 1
+    ny = int(extent[1] / h) + 1
+    c0, c1 = _cells(lo, hi, origin, h, nx, ny)
+    starts, items = bin_boxes(c0, c1, nx, nx * ny)
+    return FaceGrid(lo, hi, origin, h, nx, ny, c0, c1, starts, items, diag)
+
+
+@numba.njit(cache=True)
+def _boxes(T):
+    """Bounding boxes (lo, hi), each (k, 2), of triangles (k, 3, 2)."""
+    k = len(T)
+    lo = np.empty((k, 2))
+    hi = np.empty((k, 2))
+    for f in range(k):
+        for c in range(2):
+            a, b, d = T[f, 0, c], T[f, 1, c], T[f, 2, c]
+            lo[f, c] = min(a, min(b, d))
+            hi[f, c] = max(a, max(b, d))
+    return lo, hi
+
+
+@numba.njit(cache=True)
+def _cells(lo, hi, origin, h, nx, ny):
+    """First and last grid cell (x, y) of every box, clamped to the grid."""
+    k = len(lo)
+    c0 = np.empty((k, 2), np.int64)
+    c1 = np.empty((k, 2), np.int64)
+    last = (nx - 1, ny - 1)
+    for f in range(k):
+        for c in range(2):
+            c0[f, c] = min(int((lo[f, c] - origin[c]) / h), last[c])
+            c1[f, c] = min(int((hi[f, c] - origin[c]) / h), last[c])
+    return c0, c1

@@ -1,5 +1,5 @@
 """Orientation of UV faces judged per chart, as TexMetro counts folds, and a
-cheap certificate of injectivity for charts with one boundary loop.
+linear-time certificate that a layout has no overlaps, from its boundary.
 
 A chart mirrored as a whole is not flipped: within each chart the majority
 orientation (by number of faces; ties go to the larger UV area, then to
@@ -12,9 +12,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .grid import bin_boxes
+from .grid import FaceGrid, bin_boxes, face_grid
 
-__all__ = ["flipped_per_chart", "simple_boundary_loop"]
+__all__ = ["flipped_per_chart", "certify_injective"]
 
 
 def flipped_per_chart(area_uv: np.ndarray, labels: np.ndarray, measured: np.ndarray) -> np.ndarray:
@@ -37,73 +37,159 @@ def flipped_per_chart(area_uv: np.ndarray, labels: np.ndarray, measured: np.ndar
     return np.where(chart_negative[labels], pos, neg)
 
 
-def simple_boundary_loop(UV: np.ndarray, F: np.ndarray) -> bool:
-    """True when the faces' boundary is one closed loop of edges whose UV image
-    is a simple polygon (no two edges cross or touch, beyond neighbours sharing
-    their endpoint).
-
-    With every face counter-clockwise and of positive UV area this certifies
-    the map injective, without the all-pairs face test: the number of
-    preimages of a UV point is locally constant off the boundary image, 0 far
-    away, and changes by one across a simple boundary curve, so it is at most
-    1 everywhere. False means "not certified" (several loops, a pinched or
-    self-touching boundary, or a crossing), not "overlapping".
+def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None = None,
+                      eps_rel: float = 1e-12) -> bool:
+    """True when the triangles provably have no two interiors that intersect,
+    judged from their boundary instead of all candidate pairs.
 
     Parameters
     ----------
-    UV : (k, 2) float64
-    F : (m, 3) int64 corner indices into UV (shared corners join faces)
+    T : (k, 3, 2) float64
+        UV corners of every triangle, each of nonzero area.
+    corners : (k, 3) int64
+        UV vertex of every corner; triangles listing the same two vertices share
+        that edge (equal indices must hold equal UVs).
+    grid : FaceGrid, optional
+        :func:`~uvtool.metrics.grid.face_grid` of ``T``, if already built.
+    eps_rel : float
+        Tolerance relative to the bounding-box diagonal: contacts closer than
+        it count as touching.
+
+    Returns
+    -------
+    bool
+        False means "not certified", not "overlapping".
+
+    Notes
+    -----
+    Every triangle is taken counter-clockwise (a clockwise one with two
+    corners swapped). The certificate holds when (1) every edge is used by one
+    half-edge (a boundary edge) or by one in each direction, (2) every boundary
+    vertex starts one boundary edge and ends one, (3) no two boundary edges
+    cross or touch beyond neighbours sharing their endpoint, and (4) the
+    midpoint of every boundary edge lies in no triangle but its own. Then the
+    number ``c(p)`` of triangles covering a UV point ``p`` is the sum of the
+    winding numbers of the boundary loops around ``p`` (interior edges cancel
+    in pairs), so it changes by one across a loop and by nothing elsewhere;
+    (1)-(3) make the loops disjoint simple curves. Where ``c`` is largest it
+    drops across every loop bounding that region, so the region lies just
+    inside (left of) each of them, where (4) found ``c = 1``. Hence ``c <= 1``
+    everywhere. Linear in the triangles (grid-binned segment and point tests).
+    A chart mirrored as a whole, several charts, holes and charts nested in
+    the holes of others are all certified; flips, pinched vertices, touching
+    charts and faces folded over a vertex are not.
     """
-    a = F.ravel()
-    b = F[:, [1, 2, 0]].ravel()
-    n = int(F.max()) + 1 if F.size else 0
-    border = _without_twin(np.ascontiguousarray(a, dtype=np.int64), np.ascontiguousarray(b, dtype=np.int64), n)
-    if not border.any():
-        return False  # closed surface: not a chart with a boundary
-    sa, sb = a[border], b[border]
-    # One loop: every boundary vertex starts exactly one and ends exactly one boundary edge, and
-    # following the edges from one of them visits them all.
-    if len(np.unique(sa)) != len(sa) or not np.array_equal(np.sort(sa), np.sort(sb)):
+    if len(T) == 0:
+        return True
+    UV, C, border = _oriented_boundary(np.ascontiguousarray(T, dtype=np.float64),
+                                       np.ascontiguousarray(corners, dtype=np.int64))
+    if border is None:
         return False
-    nxt = np.full(n, -1, dtype=np.int64)
-    nxt[sa] = sb
-    if _loop_length(nxt, sa[0]) != len(sa):
+    sa = C.ravel()[border]
+    sb = C[:, [1, 2, 0]].ravel()[border]
+    if _segments_touch(UV, sa, sb):
         return False
-    return not _segments_touch(np.ascontiguousarray(UV, dtype=np.float64), sa, sb)
+    grid = grid if grid is not None else face_grid(T)
+    eps = eps_rel * grid.diag * grid.diag
+    return not _midpoints_covered(UV, C, border, grid.starts, grid.items, grid.origin, grid.h, grid.nx, grid.ny, eps)
 
 
 @numba.njit(cache=True)
-def _without_twin(a, b, n):
-    """(h,) bool: half-edges ``a[i] -> b[i]`` with no half-edge ``b -> a``
-    (half-edges listed per source vertex; linear in the mesh)."""
-    h = len(a)
+def _oriented_boundary(T, corners):
+    """The triangles made counter-clockwise and their boundary half-edges
+    (conditions 1 and 2 of :func:`certify_injective`), linear in the triangles.
+
+    Returns
+    -------
+    UV : (n, 2) float64
+        The UV of every vertex.
+    C : (k, 3) int64
+        ``corners`` with two corners of every clockwise triangle swapped.
+    border : (b,) int64 or None
+        Boundary half-edges ``3 * face + corner`` (from ``C[face, corner]`` to the
+        next corner); None when a triangle has no area or a condition fails.
+    """
+    k = len(T)
+    n = 0
+    for f in range(k):
+        for j in range(3):
+            n = max(n, corners[f, j] + 1)
+    UV = np.zeros((n, 2))
+    C = np.empty((k, 3), np.int64)
+    for f in range(k):
+        d = (T[f, 1, 0] - T[f, 0, 0]) * (T[f, 2, 1] - T[f, 0, 1]) - (T[f, 1, 1] - T[f, 0, 1]) * (T[f, 2, 0] - T[f, 0, 0])
+        if not d != 0.0 or not np.isfinite(d):
+            return UV, C, None
+        C[f, 0] = corners[f, 0]
+        C[f, 1] = corners[f, 1] if d > 0 else corners[f, 2]
+        C[f, 2] = corners[f, 2] if d > 0 else corners[f, 1]
+        for j in range(3):
+            UV[corners[f, j], 0] = T[f, j, 0]
+            UV[corners[f, j], 1] = T[f, j, 1]
+    # Half-edges listed per source vertex.
     start = np.zeros(n + 1, np.int64)
-    for i in range(h):
-        start[a[i] + 1] += 1
+    for f in range(k):
+        for j in range(3):
+            start[C[f, j] + 1] += 1
     for v in range(n):
         start[v + 1] += start[v]
     fill = start[:-1].copy()
-    dst = np.empty(h, np.int64)
-    for i in range(h):
-        dst[fill[a[i]]] = b[i]
-        fill[a[i]] += 1
-    out = np.ones(h, np.bool_)
-    for i in range(h):
-        v, w = b[i], a[i]
-        for k in range(start[v], start[v + 1]):
-            if dst[k] == w:
-                out[i] = False
-                break
-    return out
+    dst = np.empty(3 * k, np.int64)
+    for f in range(k):
+        for j in range(3):
+            a = C[f, j]
+            dst[fill[a]] = C[f, (j + 1) % 3]
+            fill[a] += 1
+    out_b = np.zeros(n, np.int64)
+    in_b = np.zeros(n, np.int64)
+    border = np.empty(3 * k, np.int64)
+    nb = 0
+    for f in range(k):
+        for j in range(3):
+            a, b = C[f, j], C[f, (j + 1) % 3]
+            same = 0
+            for s in range(start[a], start[a + 1]):
+                same += dst[s] == b
+            reverse = 0
+            for s in range(start[b], start[b + 1]):
+                reverse += dst[s] == a
+            if same > 1 or reverse > 1:
+                return UV, C, None  # an edge used twice one way: a fold or a non-manifold edge
+            if reverse == 0:
+                out_b[a] += 1
+                in_b[b] += 1
+                border[nb] = 3 * f + j
+                nb += 1
+    for v in range(n):
+        if out_b[v] > 1 or out_b[v] != in_b[v]:
+            return UV, C, None  # a pinched vertex: the boundary passes it twice
+    return UV, C, border[:nb]
 
 
 @numba.njit(cache=True)
-def _loop_length(nxt, start):
-    k, v = 1, nxt[start]
-    while v != start and k <= len(nxt):
-        v = nxt[v]
-        k += 1
-    return k
+def _midpoints_covered(UV, C, halfedges, starts, items, origin, h, nx, ny, eps):
+    """Whether the midpoint of a half-edge (``3 * face + corner``) lies in a
+    (closed, counter-clockwise) triangle other than its own."""
+    for i in halfedges:
+        f, j = i // 3, i % 3
+        p, q = C[f, j], C[f, (j + 1) % 3]
+        mx, my = (UV[p, 0] + UV[q, 0]) / 2, (UV[p, 1] + UV[q, 1]) / 2
+        cx = min(max(int((mx - origin[0]) / h), 0), nx - 1)
+        cy = min(max(int((my - origin[1]) / h), 0), ny - 1)
+        cell = cy * nx + cx
+        for s in range(starts[cell], starts[cell + 1]):
+            g = items[s]
+            if g == f:
+                continue
+            inside = True
+            for e in range(3):
+                u, w = C[g, e], C[g, (e + 1) % 3]
+                if _orient(UV[u, 0], UV[u, 1], UV[w, 0], UV[w, 1], mx, my) < -eps:
+                    inside = False
+                    break
+            if inside:
+                return True
+    return False
 
 
 @numba.njit(cache=True)

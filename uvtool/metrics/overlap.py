@@ -9,8 +9,10 @@ once. A candidate is confirmed by the separating-axis test on the six edge
 normals (a gap of at most ``eps`` separates), and its intersection area is
 computed exactly by clipping one triangle against the other.
 
-Time is O(m log m + c) for m faces and c candidate pairs (bounding boxes that
-overlap); memory O(m + cells). The loops are compiled with numba.
+Time is O(m + c) for m faces and c candidate pairs (bounding boxes that
+overlap); memory O(m + cells). When the faces' shared corners are given, a
+layout proved injective by its boundary (:mod:`uvtool.metrics.injectivity`)
+costs O(m) with no candidate pairs at all. The loops are compiled with numba.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..geometry import bounds
-from .grid import bin_boxes
+from .grid import face_grid
+from .injectivity import certify_injective
 
 __all__ = ["Overlaps", "find_overlaps", "triangle_overlap_area"]
 
@@ -157,7 +159,8 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
     return pairs, area
 
 
-def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> Overlaps:
+def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None = None,
+                  eps_rel: float = 1e-12) -> Overlaps:
     """Find face pairs whose UV interiors intersect.
 
     Parameters
@@ -166,6 +169,12 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> O
         UV corners of every face.
     valid : (m,) bool
         Faces to consider (finite UVs and positive UV area).
+    corners : (m, 3) int64, optional
+        UV vertex of every corner: faces that list the same two vertices share
+        that edge (equal indices must hold equal UVs, e.g. exactly welded UVs).
+        With it, a layout that :func:`~uvtool.metrics.injectivity.certify_injective`
+        proves free of overlaps skips the pairwise scan (linear instead of
+        the candidate pairs; the answer is the same).
     eps_rel : float
         Separation tolerance, relative to the UV bounding-box diagonal.
 
@@ -179,23 +188,12 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12) -> O
     if len(idx) < 2:
         return Overlaps(0, 0.0, per_face)
     Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
-    lo = np.minimum(np.minimum(Tv[:, 0], Tv[:, 1]), Tv[:, 2])  # faster than reducing a length-3 axis
-    hi = np.maximum(np.maximum(Tv[:, 0], Tv[:, 1]), Tv[:, 2])
-    origin = bounds(lo)[0]
-    extent = bounds(hi)[1] - origin
-    diag = float(np.hypot(*extent)) or 1.0
-    size = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
-    # Cells about twice the median face extent, and no more than ~4 cells per face.
-    h = max(2.0 * float(np.median(size)), float(extent.max()) / 4096, diag * 1e-9)
-    while (int(extent[0] / h) + 1) * (int(extent[1] / h) + 1) > 4 * len(idx) + 1024:
-        h *= 1.5
-    nx = int(extent[0] / h) + 1
-    ny = int(extent[1] / h) + 1
-    c0 = np.minimum(((lo - origin) / h).astype(np.int64), [nx - 1, ny - 1])
-    c1 = np.minimum(((hi - origin) / h).astype(np.int64), [nx - 1, ny - 1])
-    starts, items = bin_boxes(c0, c1, nx, nx * ny)
+    grid = face_grid(Tv)
+    if corners is not None and certify_injective(Tv, np.asarray(corners, dtype=np.int64)[idx], grid, eps_rel):
+        return Overlaps(0, 0.0, per_face)
     local = np.zeros(len(idx), dtype=np.int64)
-    pairs, area = _scan(Tv, lo, hi, c0, c1, starts, items, origin, h, nx, eps_rel * diag, local)
+    pairs, area = _scan(Tv, grid.lo, grid.hi, grid.c0, grid.c1, grid.starts, grid.items, grid.origin, grid.h,
+                        grid.nx, eps_rel * grid.diag, local)
     per_face[idx] = local
     return Overlaps(int(pairs), float(area), per_face)
 

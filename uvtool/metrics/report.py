@@ -46,7 +46,7 @@ class Injectivity:
 
     ``summary`` is the report's ``injectivity`` section; ``inside_unit_square``
     whether every used UV lies in [0,1]^2 and ``bounds`` their (min, max); the
-    rest are the pieces :func:`analyze` reuses.
+    rest are the pieces :func:`analyze` reuses (``corners``: (m, 3, 2) UVs).
     """
 
     summary: dict
@@ -59,6 +59,7 @@ class Injectivity:
     zero_uv: np.ndarray
     flipped: np.ndarray
     overlaps: object
+    corners: np.ndarray
 
 
 def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> Injectivity:
@@ -82,7 +83,8 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> In
     zero_uv = finite & ~degenerate & ~fd.measured
     charts = uv_charts(topo, uv)
     flipped = flipped_per_chart(fd.area_uv, charts.labels, fd.measured)
-    overlaps = find_overlaps(uv.corners(), finite & (np.abs(fd.area_uv) > 0) & ~zero_uv)
+    T = uv.corners()
+    overlaps = find_overlaps(T, finite & (np.abs(fd.area_uv) > 0) & ~zero_uv, charts.uv_weld[uv.FUV])
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
     summary = {
         "flipped_faces": int(flipped.sum()),
@@ -99,7 +101,7 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> In
         and overlaps.pairs == 0
     )
     lo, hi, inside = used_uv_bounds(uv.UV, uv.FUV)
-    return Injectivity(summary, inside, (lo, hi), fd, charts, finite, degenerate, zero_uv, flipped, overlaps)
+    return Injectivity(summary, inside, (lo, hi), fd, charts, finite, degenerate, zero_uv, flipped, overlaps, T)
 
 
 def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str | None = None,
@@ -142,7 +144,7 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
     inj = known if known is not None else injectivity(mesh, uv_set, topo)
     fd, charts, finite, degenerate, zero_uv, flipped, overlaps = (
         inj.fd, inj.charts, inj.finite, inj.degenerate, inj.zero_uv, inj.flipped, inj.overlaps)
-    cmap = chart_map(uv.corners(), charts.labels, finite & ~zero_uv, resolution)
+    cmap = chart_map(inj.corners, charts.labels, finite & ~zero_uv, resolution)
     seams = seam_stats(topo, uv)
     total3 = float(fd.area_3d.sum())
     total_uv = float(np.abs(fd.area_uv[finite]).sum())

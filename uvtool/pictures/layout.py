@@ -81,7 +81,7 @@ class Layout:
 
 
 def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int = 1024, texture=None,
-                svg: bool = False, analysis=None, resolution: int = 1024) -> Layout:
+                svg: bool = False, analysis=None, resolution: int = 1024, topo=None) -> Layout:
     """Draw UV set ``uv_set`` of ``mesh``.
 
     Parameters
@@ -101,17 +101,21 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
         Reuse an analysis of the same mesh and UV set.
     resolution : int
         Texture size of the analysis (utilization, mip-clash blocks).
+    topo : uvtool.Topology, optional
+        ``mesh``'s topology, if already built (the analysis's, when both are given).
     """
     from PIL import Image as PILImage
     from PIL import ImageDraw
 
+    from ..connectivity import topology
     from ..metrics import analyze
     from ..texture.raster import rasterize
 
     colour, level = parse_colour(colour)
     if svg and len(mesh.F) > SVG_MAX_FACES:
         raise MeshDataError(f"an SVG of {len(mesh.F):,} faces would be huge (limit {SVG_MAX_FACES:,}): write a PNG")
-    a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution)
+    topo = topo if topo is not None else topology(mesh)
+    a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
     pf, report = a.per_face, a.report
     uv = mesh.uv(uv_set)
     finite = uv.finite_faces()
@@ -139,7 +143,7 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
         legend = ("keys", [(f"{blocks['mixed']} of {blocks['blocks']} level-{level} blocks "
                             f"({2 ** level}x{2 ** level} texels) mix charts", _CLASH)])
     _grid_lines(img, frame, scale)
-    edges = _outline_edges(uv.UV, uv.FUV, finite)
+    edges = _outline_edges(topo, uv, finite)
     _draw_edges(img, T, edges, np.array(_OUTLINE, np.uint8))
     for flag, rgb in (("flipped", _FLIPPED), ("overlaps", _OVERLAP)):
         marked = np.flatnonzero(np.asarray(pf[flag]) > 0)
@@ -264,18 +268,19 @@ def _grid_lines(img, frame, scale):
         img[y, :] = np.minimum(img[y, :], 150)
 
 
-def _outline_edges(UV: np.ndarray, FUV: np.ndarray, finite: np.ndarray) -> np.ndarray:
-    """(e, 2) UV index pairs of chart outlines: UV edges no other face shares
-    (seams and mesh boundaries), on drawable faces. UVs are welded by exact
-    value first, so a layout stored per corner (no shared UV indices, as
-    Blender exports) is outlined at its seams, not along every edge."""
-    from ..grouping import unique_rows, weld_exact
+def _outline_edges(topo, uv, finite: np.ndarray) -> np.ndarray:
+    """(e, 2) UV index pairs of chart outlines: the seams and mesh boundaries
+    (:func:`uvtool.seams.uv_charts`, on exactly welded UVs, so a layout stored
+    per corner, as Blender exports, is outlined at its seams, not along every
+    edge), on drawable faces."""
+    from ..seams import uv_charts
 
-    _, welded = weld_exact(np.where(np.isfinite(UV), UV, 0.0))
-    f = FUV[finite]
-    e = np.vstack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    _, inverse = unique_rows(np.sort(welded[e], axis=1))
-    return e[np.bincount(inverse)[inverse] == 1]
+    charts = uv_charts(topo, uv)
+    outline = charts.seam_halfedges | (topo.edges.count[topo.edges.he_edge] == 1)
+    outline &= np.repeat(finite, 3)
+    he = np.flatnonzero(outline)
+    f, j = he // 3, he % 3
+    return np.stack([uv.FUV[f, j], uv.FUV[f, (j + 1) % 3]], axis=1)
 
 
 @numba.njit(cache=True)

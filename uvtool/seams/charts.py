@@ -80,16 +80,17 @@ def _find_charts(topo: Topology, UV: np.ndarray, FUV: np.ndarray) -> Charts:
     Fw = topo.Fw
     Tw = uv_weld[FUV]
     et = topo.edges
-    a, b = Fw.ravel(), np.roll(Fw, -1, axis=1).ravel()
-    p, q = Tw.ravel(), np.roll(Tw, -1, axis=1).ravel()
-    # UV pair in the edge's canonical vertex order (smaller vertex first).
-    swap = a > b
-    lo = np.where(swap, q, p)
-    hi = np.where(swap, p, q)
+    a, b = Fw.ravel(), Fw[:, [1, 2, 0]].ravel()
+    p, q = Tw.ravel(), Tw[:, [1, 2, 0]].ravel()
+    # The half-edge's UV pair in the edge's canonical vertex order (smaller vertex first), as one key.
+    k = np.int64(len(UV))
+    key = np.where(a > b, q * k + p, p * k + q)
     h0 = et.he_first
-    agree = (lo == lo[h0]) & (hi == hi[h0])
-    degenerate = a == b  # an edge (a, a) has no order: compare as a set
-    agree |= degenerate & (np.minimum(p, q) == np.minimum(p, q)[h0]) & (np.maximum(p, q) == np.maximum(p, q)[h0])
+    agree = key == key[h0]
+    degenerate = np.flatnonzero(a == b)
+    if len(degenerate):  # an edge (a, a) has no order: compare its UV pair as a set
+        pair = np.minimum(p, q) * k + np.maximum(p, q)
+        agree[degenerate] = pair[degenerate] == pair[h0[degenerate]]
     count, labels = face_components(len(Fw), et, joins=agree)
     seam = np.zeros(len(et.edges), dtype=bool)
     seam[et.he_edge[~agree]] = True

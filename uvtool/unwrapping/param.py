@@ -19,7 +19,6 @@ import igl
 import numpy as np
 
 from ..projection.frames import frame
-from ..metrics.injectivity import simple_boundary_loop
 from ..metrics.overlap import find_overlaps
 from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
@@ -197,11 +196,10 @@ class Candidate:
 
     @cached_property
     def overlap_free(self) -> bool:
-        """No two faces overlap: certified by one simple boundary loop when
-        every face is counter-clockwise, else by the all-pairs test."""
-        if (self.double_areas > 0).all() and simple_boundary_loop(self.UV, self.chart.F):
-            return True
-        return find_overlaps(self.UV[self.chart.F], np.ones(len(self.chart.F), dtype=bool)).pairs == 0
+        """No two faces overlap (certified from the chart's boundary when it can be,
+        else by the pairwise test)."""
+        F = self.chart.F
+        return find_overlaps(self.UV[F], np.ones(len(F), dtype=bool), corners=F).pairs == 0
 
 
 def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
