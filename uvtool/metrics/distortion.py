@@ -104,7 +104,7 @@ def face_distortion(
     return FaceDistortion(area_3d, area_uv, s1, s2, measured)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _jacobians(V, F, UV, FUV, finite):
     """Per face: 3D area, signed UV area and the unscaled singular values
     (0 for faces with non-finite UVs or a degenerate edge or UV triangle).

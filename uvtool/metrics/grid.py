@@ -13,7 +13,7 @@ from ..geometry import bounds
 __all__ = ["bin_boxes", "FaceGrid", "face_grid"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def bin_boxes(c0, c1, nx, ncells):
     """CSR lists of the boxes that cover each grid cell.
 
@@ -99,7 +99,7 @@ def face_grid(T: np.ndarray) -> FaceGrid:
     return FaceGrid(lo, hi, origin, h, nx, ny, c0, c1, starts, items, diag)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _boxes(T):
     """Bounding boxes (lo, hi), each (k, 2), of triangles (k, 3, 2)."""
     k = len(T)
@@ -113,7 +113,7 @@ def _boxes(T):
     return lo, hi
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _cells(lo, hi, origin, h, nx, ny):
     """First and last grid cell (x, y) of every box, clamped to the grid."""
     k = len(lo)

@@ -94,7 +94,7 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
     return not _midpoints_covered(UV, C, border, grid.starts, grid.items, grid.origin, grid.h, grid.nx, grid.ny, eps)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _oriented_boundary(T, corners):
     """The triangles made counter-clockwise and their boundary half-edges
     (conditions 1 and 2 of :func:`certify_injective`), linear in the triangles.
@@ -166,7 +166,7 @@ def _oriented_boundary(T, corners):
     return UV, C, border[:nb]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _midpoints_covered(UV, C, halfedges, starts, items, origin, h, nx, ny, eps):
     """Whether the midpoint of a half-edge (``3 * face + corner``) lies in a
     (closed, counter-clockwise) triangle other than its own."""
@@ -192,12 +192,12 @@ def _midpoints_covered(UV, C, halfedges, starts, items, origin, h, nx, ny, eps):
     return False
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _orient(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _segments_touch(UV, sa, sb):
     """Whether two boundary segments cross or touch (neighbours: whether they fold back
     onto each other). Near-degenerate cases within a relative 1e-12 count as touching."""

@@ -47,7 +47,7 @@ class Overlaps:
     per_face: np.ndarray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _separated(A, B, eps):
     """True if an edge normal of A or B separates the triangles (gap >= -eps)."""
     for tri in range(2):
@@ -77,7 +77,7 @@ def _separated(A, B, eps):
     return False
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _clip_area(A, B):
     """Area of the intersection of triangles A and B (Sutherland-Hodgman)."""
     poly = np.empty((12, 2))
@@ -119,7 +119,7 @@ def _clip_area(A, B):
     return abs(area) / 2.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face):
     pairs = 0
     area = 0.0

@@ -7,6 +7,7 @@ Every field is defined in README.md ("uvtool analyze"); the JSON Schema is
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +47,7 @@ class Injectivity:
 
     ``summary`` is the report's ``injectivity`` section; ``inside_unit_square``
     whether every used UV lies in [0,1]^2 and ``bounds`` their (min, max); the
-    rest are the pieces :func:`analyze` reuses (``corners``: (m, 3, 2) UVs).
+    rest are the pieces :func:`analyze` reuses.
     """
 
     summary: dict
@@ -59,10 +60,9 @@ class Injectivity:
     zero_uv: np.ndarray
     flipped: np.ndarray
     overlaps: object
-    corners: np.ndarray
 
 
-def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> Injectivity:
+def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=None) -> Injectivity:
     """Flipped (against their chart's majority orientation), collapsed,
     non-finite and overlapping faces of a UV set, and its bounds: what a
     usable layout must be free of.
@@ -73,18 +73,17 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> In
     uv_set : int
     topo : Topology, optional
         ``mesh``'s topology, if already built.
+    fd : FaceDistortion, optional
+        :func:`~uvtool.metrics.distortion.face_distortion` of this UV set, if already computed.
     """
     uv = mesh.uv(uv_set)
     V, F = mesh.V, mesh.F
     topo = _topology_of(mesh, topo)
-    fd = face_distortion(V, F, uv.UV, uv.FUV)
-    finite = uv.finite_faces()
-    degenerate = fd.area_3d <= DEGENERATE_AREA * bbox_diagonal(V) ** 2
-    zero_uv = finite & ~degenerate & ~fd.measured
+    fd = fd if fd is not None else face_distortion(V, F, uv.UV, uv.FUV)
+    finite, degenerate, zero_uv = _face_flags(V, uv, fd)
     charts = uv_charts(topo, uv)
     flipped = flipped_per_chart(fd.area_uv, charts.labels, fd.measured)
-    T = uv.corners()
-    overlaps = find_overlaps(T, finite & (np.abs(fd.area_uv) > 0) & ~zero_uv, charts.uv_weld[uv.FUV])
+    overlaps = find_overlaps(uv.corners(), finite & (np.abs(fd.area_uv) > 0) & ~zero_uv, charts.uv_weld[uv.FUV])
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
     summary = {
         "flipped_faces": int(flipped.sum()),
@@ -101,7 +100,15 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None) -> In
         and overlaps.pairs == 0
     )
     lo, hi, inside = used_uv_bounds(uv.UV, uv.FUV)
-    return Injectivity(summary, inside, (lo, hi), fd, charts, finite, degenerate, zero_uv, flipped, overlaps, T)
+    return Injectivity(summary, inside, (lo, hi), fd, charts, finite, degenerate, zero_uv, flipped, overlaps)
+
+
+def _face_flags(V: np.ndarray, uv, fd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(m,) bool each: faces with usable UVs, faces degenerate in 3D, and faces of
+    positive 3D area whose UV triangle collapsed."""
+    finite = uv.finite_faces()
+    degenerate = fd.area_3d <= DEGENERATE_AREA * bbox_diagonal(V) ** 2
+    return finite, degenerate, finite & ~degenerate & ~fd.measured
 
 
 def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str | None = None,
@@ -140,12 +147,19 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         # A glTF mesh drawn by several nodes: measure its triangles once, not once per node.
         sub, keep = mesh.document.first_instances(mesh)
         return with_instances(analyze(sub, uv_set, resolution, input_name or mesh.source or mesh.name), mesh, keep)
-    topo = _topology_of(mesh, topo)
-    inj = known if known is not None else injectivity(mesh, uv_set, topo)
-    fd, charts, finite, degenerate, zero_uv, flipped, overlaps = (
-        inj.fd, inj.charts, inj.finite, inj.degenerate, inj.zero_uv, inj.flipped, inj.overlaps)
-    cmap = chart_map(inj.corners, charts.labels, finite & ~zero_uv, resolution)
-    seams = seam_stats(topo, uv)
+    # The per-face distortion, its summary, the seams and the texel map need no overlap test, and
+    # the overlap test none of them: a second thread takes them (the kernels release the GIL).
+    with ThreadPoolExecutor(max_workers=1) as side:
+        fd_job = side.submit(face_distortion, V, F, uv.UV, uv.FUV) if known is None else None
+        topo = _topology_of(mesh, topo)
+        charts = uv_charts(topo, uv)  # kept on topo: every stage below reuses it
+        fd = known.fd if known is not None else fd_job.result()
+        finite, zero_uv = (known.finite, known.zero_uv) if known is not None else _face_flags(V, uv, fd)[::2]
+        cmap_job = side.submit(lambda: chart_map(uv.corners(), charts.labels, finite & ~zero_uv, resolution))
+        summary_job = side.submit(distortion_summary, fd)
+        seams_job = side.submit(seam_stats, topo, uv)
+        inj = known if known is not None else injectivity(mesh, uv_set, topo, fd)
+        summary, seams, cmap = summary_job.result(), seams_job.result(), cmap_job.result()
     total3 = float(fd.area_3d.sum())
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
     lo, hi = inj.bounds
@@ -161,7 +175,7 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
             "faces_median": float(np.median(faces_per_chart)) if charts.count else 0.0,
             "faces_max": int(faces_per_chart.max()) if charts.count else 0,
         },
-        "distortion": distortion_summary(fd),
+        "distortion": summary,
         "injectivity": inj.summary,
         "seams": {
             "edges": seams["seam_edges"],
@@ -190,11 +204,11 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         "texel_density": density,
         "chart": charts.labels,
         "measured": fd.measured,
-        "flipped": flipped,
+        "flipped": inj.flipped,
         "zero_area_uv": zero_uv,
-        "degenerate": degenerate,
+        "degenerate": inj.degenerate,
         "nonfinite_uv": ~finite,
-        "overlaps": overlaps.per_face,
+        "overlaps": inj.overlaps.per_face,
     }
     return Analysis(report, per_face)
 

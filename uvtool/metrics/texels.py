@@ -24,7 +24,7 @@ __all__ = ["chart_map", "clash_blocks", "clash_levels", "clashes_per_mip", "cove
 EMPTY, MIXED = -1, -2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _raster(T, chart, valid, R, out):
     eps = 1e-12
     for f in range(T.shape[0]):

@@ -104,6 +104,8 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     topo : uvtool.Topology, optional
         ``mesh``'s topology, if already built (the analysis's, when both are given).
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     from PIL import Image as PILImage
     from PIL import ImageDraw
 
@@ -114,9 +116,6 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     colour, level = parse_colour(colour)
     if svg and len(mesh.F) > SVG_MAX_FACES:
         raise MeshDataError(f"an SVG of {len(mesh.F):,} faces would be huge (limit {SVG_MAX_FACES:,}): write a PNG")
-    topo = topo if topo is not None else topology(mesh)
-    a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
-    pf, report = a.per_face, a.report
     uv = mesh.uv(uv_set)
     finite = uv.finite_faces()
     used = np.zeros(len(uv.UV), bool)
@@ -126,8 +125,12 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     scale = size / max(u1 - u0, v1 - v0)
     W, H = max(1, round((u1 - u0) * scale)), max(1, round((v1 - v0) * scale))
     T = (uv.UV - [u0, v0]) / [u1 - u0, v1 - v0]
-    F = np.where(finite[:, None], uv.FUV, 0)
-    drawn = rasterize(T, F[finite], W, H, 1).face[..., 0]
+    with ThreadPoolExecutor(max_workers=1) as side:  # the faces are drawn while the layout is measured
+        drawn_job = side.submit(lambda: rasterize(T, uv.FUV[finite], W, H, 1).face[..., 0])
+        topo = topo if topo is not None else topology(mesh)
+        a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
+        drawn = drawn_job.result()
+    pf, report = a.per_face, a.report
     faces = np.flatnonzero(finite)
     colours, legend = _face_colours(colour, pf, report)
     img = np.full((H, W, 3), _EMPTY, np.uint8)

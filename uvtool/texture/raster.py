@@ -75,7 +75,7 @@ def _interpolate(idx, face, bary, X, FX, out):
 INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a second claim counts)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _raster(T, W, H, s, r0, r1, face, bary, other, strict):
     for f in range(T.shape[0]):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
