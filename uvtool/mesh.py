@@ -20,6 +20,7 @@ import contextlib
 import dataclasses
 import io
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -238,6 +239,15 @@ class UVSet:
     def corners(self) -> np.ndarray:
         """(m, 3, 2) float64: the UV of every face corner."""
         return self.UV[self.FUV]
+
+    @cached_property
+    def weld(self) -> np.ndarray:
+        """(k,) int64: the welded index of every UV row (exactly equal UVs are one,
+        numbered in order of first occurrence; :func:`uvtool.grouping.weld_exact`),
+        computed on first use and kept."""
+        from .grouping import weld_exact
+
+        return frozen_array(weld_exact(self.UV)[1], np.int64, (), "weld")
 
 
 @dataclass(frozen=True)

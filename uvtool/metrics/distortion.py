@@ -157,18 +157,70 @@ def weighted_quantile(x: np.ndarray, w: np.ndarray, q):
     Parameters
     ----------
     x, w : (k,) float64, ``w >= 0`` with a positive sum
-    q : float in [0, 1], or a sequence of them (one sort serves all)
+    q : float in [0, 1], or a sequence of them
 
     Returns
     -------
     float, or a list of floats for a sequence ``q``.
+
+    Notes
+    -----
+    Past :data:`_SORT_ALL` values, a strided sample of about 4096 of them
+    brackets each quantile; the bracket is checked against the exact weights
+    below and within it, and only the values inside it are sorted (a few linear
+    passes instead of an argsort of everything). A bracket that fails the check
+    or holds more than a quarter of the values falls back to the full sort.
     """
-    order = np.argsort(x)
-    cw = np.cumsum(w[order])
+    x = np.asarray(x, dtype=np.float64)
+    w = np.asarray(w, dtype=np.float64)
     qs = np.atleast_1d(np.asarray(q, dtype=np.float64))
-    k = np.minimum(np.searchsorted(cw, qs * cw[-1], side="left"), len(x) - 1)
-    values = [float(v) for v in x[order][k]]
+    values = None if len(x) <= _SORT_ALL else _bracketed_quantiles(x, w, qs)
+    if values is None:
+        values = _sorted_quantiles(x, w, qs)
     return values if np.ndim(q) else values[0]
+
+
+_SORT_ALL = 1 << 16  # up to this many values, one argsort serves every quantile
+
+
+def _sorted_quantiles(x: np.ndarray, w: np.ndarray, qs: np.ndarray, below: float = 0.0,
+                      total: float | None = None) -> list[float]:
+    """The quantiles by sorting ``x``; ``below`` is weight lying under all of ``x``
+    and ``total`` the whole weight (default: ``below`` plus ``w``'s)."""
+    order = np.argsort(x)
+    cw = below + np.cumsum(w[order])
+    total = cw[-1] if total is None else total
+    k = np.minimum(np.searchsorted(cw, qs * total, side="left"), len(x) - 1)
+    return [float(v) for v in x[order][k]]
+
+
+def _bracketed_quantiles(x: np.ndarray, w: np.ndarray, qs: np.ndarray) -> list[float] | None:
+    step = max(1, len(x) // 4096)
+    sample_x, sample_w = x[::step], w[::step]
+    order = np.argsort(sample_x)
+    sx, cw = sample_x[order], np.cumsum(sample_w[order])
+    if not cw[-1] > 0:
+        return None
+    k = np.searchsorted(cw / cw[-1], np.concatenate([np.maximum(qs - 0.02, 0.0), np.minimum(qs + 0.02, 1.0)]))
+    lo = sx[np.maximum(k[:len(qs)] - 1, 0)]
+    hi = sx[np.minimum(k[len(qs):] + 1, len(sx) - 1)]
+    # One pass puts every value in a slot between the bracket ends: slot 2i + 1 holds
+    # lo_i <= x <= hi_i; the weight of each slot says what lies below each bracket.
+    edges = np.unique(np.concatenate([lo, np.nextafter(hi, np.inf)]))
+    slot = np.searchsorted(edges, x, side="right")
+    weight = np.bincount(slot, weights=w, minlength=len(edges) + 1)
+    below_slot = np.concatenate([[0.0], np.cumsum(weight)])
+    total = float(below_slot[-1])
+    out = []
+    for q, a, b in zip(qs, lo, hi):
+        s0 = int(np.searchsorted(edges, a, side="right"))  # the slot of values >= a
+        s1 = int(np.searchsorted(edges, np.nextafter(b, np.inf), side="right"))  # first slot past b
+        below, upto = float(below_slot[s0]), float(below_slot[s1])
+        inside = (slot >= s0) & (slot < s1)
+        if not (below < q * total <= upto) or np.count_nonzero(inside) > len(x) // 4:
+            return None
+        out.append(_sorted_quantiles(x[inside], w[inside], np.array([q]), below, total)[0])
+    return out
 
 
 def _stats(x: np.ndarray, w: np.ndarray, quantiles=(0.5, 0.9, 0.99)) -> dict:

@@ -34,11 +34,14 @@ class Analysis:
     ``per_face`` maps names to (m,) arrays: area_3d, area_uv (signed), s1, s2,
     conformal, area_log, symmetric_dirichlet, isometric, texel_density,
     chart, measured, flipped, zero_area_uv, degenerate, nonfinite_uv,
-    overlaps (number of faces each face overlaps).
+    overlaps (number of faces each face overlaps). ``topo`` is the
+    :class:`~uvtool.connectivity.Topology` of the mesh measured (its charts
+    kept on it), None when later glTF instances were left out.
     """
 
     report: dict
     per_face: dict
+    topo: Topology | None = None
 
 
 @dataclass(frozen=True)
@@ -150,8 +153,10 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
     # The per-face distortion, its summary, the seams and the texel map need no overlap test, and
     # the overlap test none of them: a second thread takes them (the kernels release the GIL).
     with ThreadPoolExecutor(max_workers=1) as side:
+        weld_job = side.submit(lambda: uv.weld)  # the UVs welded, for the charts
         fd_job = side.submit(face_distortion, V, F, uv.UV, uv.FUV) if known is None else None
         topo = _topology_of(mesh, topo)
+        weld_job.result()
         charts = uv_charts(topo, uv)  # kept on topo: every stage below reuses it
         fd = known.fd if known is not None else fd_job.result()
         finite, zero_uv = (known.finite, known.zero_uv) if known is not None else _face_flags(V, uv, fd)[::2]
@@ -210,7 +215,7 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         "nonfinite_uv": ~finite,
         "overlaps": inj.overlaps.per_face,
     }
-    return Analysis(report, per_face)
+    return Analysis(report, per_face, topo)
 
 
 def with_instances(a: Analysis, mesh: Mesh, keep: np.ndarray) -> Analysis:

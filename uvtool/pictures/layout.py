@@ -21,6 +21,7 @@ import numba
 import numpy as np
 
 from ..errors import MeshDataError
+from ..geometry import bounds
 from ..mesh import Mesh
 
 __all__ = ["COLOURINGS", "SVG_MAX_FACES", "Layout", "plot_layout"]
@@ -102,7 +103,7 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     resolution : int
         Texture size of the analysis (utilization, mip-clash blocks).
     topo : uvtool.Topology, optional
-        ``mesh``'s topology, if already built (the analysis's, when both are given).
+        ``mesh``'s topology, if already built (else the analysis's).
     """
     from concurrent.futures import ThreadPoolExecutor
 
@@ -126,16 +127,16 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     W, H = max(1, round((u1 - u0) * scale)), max(1, round((v1 - v0) * scale))
     T = (uv.UV - [u0, v0]) / [u1 - u0, v1 - v0]
     with ThreadPoolExecutor(max_workers=1) as side:  # the faces are drawn while the layout is measured
-        drawn_job = side.submit(lambda: rasterize(T, uv.FUV[finite], W, H, 1).face[..., 0])
-        topo = topo if topo is not None else topology(mesh)
+        drawn_job = side.submit(lambda: rasterize(T, uv.FUV[finite], W, H, 1, barycentric=False).face[..., 0])
         a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
         drawn = drawn_job.result()
+    topo = next((t for t in (topo, a.topo) if t is not None), None) or topology(mesh)
     pf, report = a.per_face, a.report
     faces = np.flatnonzero(finite)
     colours, legend = _face_colours(colour, pf, report)
-    img = np.full((H, W, 3), _EMPTY, np.uint8)
     hit = drawn >= 0
-    img[hit] = colours[faces[drawn[hit]]]
+    palette = np.vstack([colours, np.array(_EMPTY, np.uint8)])
+    img = palette[np.append(faces, len(colours))[drawn]]  # drawn == -1 (no face) picks the last entry
     if texture is not None:
         img = _under_texture(img, hit, texture, frame, W, H)
     figures_extra = {}
@@ -181,8 +182,9 @@ def _clash_overlay(img, uv, chart, valid, frame, resolution: int, level: int) ->
 
 def _frame(UV: np.ndarray) -> tuple[float, float, float, float]:
     """The unit square grown to whole texture periods covering every UV."""
-    lo = np.floor(np.minimum(UV.min(axis=0) + FRAME_SLACK, 0.0))  # float noise past an edge adds no tile
-    hi = np.ceil(np.maximum(UV.max(axis=0) - FRAME_SLACK, 1.0))
+    lo, hi = bounds(UV)
+    lo = np.floor(np.minimum(lo + FRAME_SLACK, 0.0))  # float noise past an edge adds no tile
+    hi = np.ceil(np.maximum(hi - FRAME_SLACK, 1.0))
     if np.any(hi - lo > MAX_TILES):
         raise MeshDataError(f"the layout spans more than {MAX_TILES} texture periods along an axis; "
                             "plot a layout fitted to [0,1] (`uvtool project --fit`, `uvtool pack`)")

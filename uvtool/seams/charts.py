@@ -10,7 +10,6 @@ import numpy as np
 from ..mesh import UVSet
 from ..connectivity import Topology, face_components
 from ..geometry import usable_uvs
-from ..grouping import weld_exact
 
 __all__ = ["Charts", "uv_charts", "seam_stats", "seam_polylines"]
 
@@ -70,13 +69,13 @@ def uv_charts(topo: Topology, uv: UVSet) -> Charts:
     key = id(uv)
     hit = topo._charts.get(key)
     if hit is None or hit[0] is not uv:
-        hit = (uv, _find_charts(topo, uv.UV, uv.FUV))
+        hit = (uv, _find_charts(topo, uv))
         topo._charts[key] = hit
     return hit[1]
 
 
-def _find_charts(topo: Topology, UV: np.ndarray, FUV: np.ndarray) -> Charts:
-    _, uv_weld = weld_exact(UV)
+def _find_charts(topo: Topology, uv: UVSet) -> Charts:
+    UV, FUV, uv_weld = uv.UV, uv.FUV, uv.weld
     Fw = topo.Fw
     Tw = uv_weld[FUV]
     et = topo.edges

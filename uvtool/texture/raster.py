@@ -31,13 +31,14 @@ class Samples:
     Attributes
     ----------
     face : (h, w, s) int64, -1 where no face covers the sample
-    bary : (h, w, s, 3) float64 barycentric coordinates in that face
+    bary : (h, w, s, 3) float64 barycentric coordinates in that face, or None
+        (``rasterize(..., barycentric=False)``)
     other : (h, w, s) int64 or None
         Another face the sample lies strictly inside (-1: none).
     """
 
     face: np.ndarray
-    bary: np.ndarray
+    bary: np.ndarray | None
     other: np.ndarray | None = None
 
     @property
@@ -76,7 +77,7 @@ INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a secon
 
 
 @numba.njit(cache=True, nogil=True)
-def _raster(T, W, H, s, r0, r1, face, bary, other, strict):
+def _raster(T, W, H, s, r0, r1, face, bary, other, strict, want_bary):
     for f in range(T.shape[0]):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
@@ -108,13 +109,14 @@ def _raster(T, W, H, s, r0, r1, face, bary, other, strict):
                                 other[r, i, k] = face[r, i, k]
                             strict[r, i, k] = inside
                             face[r, i, k] = f
-                            bary[r, i, k, 0] = w0
-                            bary[r, i, k, 1] = w1
-                            bary[r, i, k, 2] = w2
+                            if want_bary:
+                                bary[r, i, k, 0] = w0
+                                bary[r, i, k, 1] = w1
+                                bary[r, i, k, 2] = w2
 
 
 def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples: int = 1, rows=None,
-              corners: np.ndarray | None = None) -> Samples:
+              corners: np.ndarray | None = None, barycentric: bool = True) -> Samples:
     """Find, for every texel sample, the face covering it and its barycentric point.
 
     Parameters
@@ -129,6 +131,9 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
         are (r1 - r0, width, samples); a bake goes band by band to bound memory.
     corners : (m, 3, 2) float64, optional
         ``UV[FUV]`` already gathered (reused across bands).
+    barycentric : bool
+        False when only the faces are wanted (a picture of the layout): no
+        (h, w, s, 3) array is filled.
     """
     s = int(round(np.sqrt(samples)))
     if s * s != samples or s < 1:
@@ -136,11 +141,11 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
     r0, r1 = rows if rows is not None else (0, height)
     face = np.full((r1 - r0, width, samples), -1, dtype=np.int64)
     other = np.full((r1 - r0, width, samples), -1, dtype=np.int64)
-    bary = np.zeros((r1 - r0, width, samples, 3))
+    bary = np.zeros((r1 - r0, width, samples, 3) if barycentric else (1, 1, 1, 3))
     strict = np.zeros((r1 - r0, width, samples), dtype=np.bool_)
     T = corners if corners is not None else np.ascontiguousarray(UV[FUV], dtype=np.float64)
-    _raster(T, width, height, s, r0, r1, face, bary, other, strict)
-    return Samples(face, bary, other)
+    _raster(T, width, height, s, r0, r1, face, bary, other, strict, barycentric)
+    return Samples(face, bary if barycentric else None, other)
 
 
 def barycentric_at(UV: np.ndarray, FUV: np.ndarray, faces: np.ndarray, sample: np.ndarray, width: int, height: int,
