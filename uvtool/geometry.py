@@ -44,6 +44,7 @@ __all__ = [
 DEGENERATE_AREA = 1e-12
 ZERO_UV_AREA = 1e-12
 UV_LIMIT = 1e12
+POSITION_LIMIT = 1e100  # past it, products of coordinates (areas, their squares) overflow float64
 
 
 def usable_uvs(UV: np.ndarray) -> np.ndarray:

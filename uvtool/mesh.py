@@ -25,7 +25,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import MeshDataError
-from .geometry import usable_uvs
+from .geometry import POSITION_LIMIT, usable_uvs
 
 __all__ = ["Image", "Sampler", "TextureTransform", "Material", "TextureSlot", "TEXTURE_SLOTS", "UVSet", "Mesh",
            "frozen_array", "pillow_limit_off"]
@@ -289,7 +289,7 @@ class Mesh:
         set_ = object.__setattr__
         set_(self, "V", frozen_array(self.V, np.float64, (3,), "V"))
         set_(self, "F", frozen_array(self.F, np.int64, (3,), "F"))
-        _check_finite(self.V, "vertex positions")
+        _check_finite(self.V, "vertex positions", POSITION_LIMIT)
         _check_indices(self.F, len(self.V), "F", "V")
         m = len(self.F)
         set_(self, "uv_sets", tuple(self.uv_sets))
@@ -361,7 +361,12 @@ def _check_indices(idx: np.ndarray, n: int, what: str, into: str) -> None:
         raise MeshDataError(f"{bad} index(es) in {what} fall outside the {n} entries of {into}")
 
 
-def _check_finite(a: np.ndarray, what: str) -> None:
-    if a.size and not np.isfinite(a).all():
-        bad = int(np.count_nonzero(~np.isfinite(a).all(axis=1)))
-        raise MeshDataError(f"{bad} {what} are NaN or infinite")
+def _check_finite(a: np.ndarray, what: str, limit: float = np.inf) -> None:
+    """Refuse NaN, infinite and (given a ``limit``) coordinates beyond ``±limit``."""
+    with np.errstate(invalid="ignore"):
+        ok = np.abs(a) <= limit if np.isfinite(limit) else np.isfinite(a)
+    if a.size and not ok.all():
+        bad = int(np.count_nonzero(~ok.all(axis=1)))
+        kinds = f"NaN, infinite or beyond ±{limit:g} (their products overflow)" if np.isfinite(limit) \
+            else "NaN or infinite"
+        raise MeshDataError(f"{bad} {what} are {kinds}")

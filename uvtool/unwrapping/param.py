@@ -24,7 +24,7 @@ from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
 from .lscm import lscm
 
-__all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk"]
+__all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk", "is_manifold"]
 
 METHODS = ("lscm", "harmonic", "arap", "slim", "planar")
 
@@ -33,28 +33,45 @@ class ChartFailed(Exception):
     """This method cannot parametrise this chart as it is (internal: the chart gets split)."""
 
 
-def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
-    """True for an edge-connected chart that is a topological disk: every
-    half-edge once (consistent orientation), every edge in at most two faces,
-    the boundary one simple loop (each boundary vertex on exactly two boundary
-    edges, all of them on one cycle), and ``V - E + F = 1`` over the vertices
-    used. Charts reaching here are edge-connected (grown or split along edges);
-    a pinched vertex changes ``V - E + F`` or repeats a boundary vertex, so the
-    counts catch it. A lean test (the full topology counts cost 6 ms a chart);
-    every map is checked for flips and overlaps afterwards anyway.
-    """
+def _edges(F: np.ndarray):
+    """Undirected edge keys (sorted, unique) and how many faces use each, or None
+    when a half-edge repeats (inconsistent orientation or a non-manifold edge),
+    an edge has more than two faces, or a vertex below ``F.max()`` is unused."""
     F = np.asarray(F, dtype=np.int64)
     if len(F) == 0:
-        return False
+        return None
     n = int(F.max()) + 1
     a, b = F.ravel(), F[:, [1, 2, 0]].ravel()
-    directed = np.unique(a * n + b)
-    if len(directed) != len(a):
-        return False  # a half-edge twice: inconsistent orientation or a non-manifold edge
+    if len(np.unique(a * n + b)) != len(a) or np.unique(F).size != n:
+        return None
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     keys, counts = np.unique(lo * n + hi, return_counts=True)
     if counts.max() > 2:
+        return None
+    return n, keys, counts
+
+
+def is_manifold(F: np.ndarray) -> bool:
+    """True when every half-edge appears once, every edge has at most two faces
+    and every vertex is used: what libigl's LSCM and SLIM need (fed a
+    non-manifold edge or an unused vertex, ``igl.lscm`` was seen to crash or
+    hang: tests/test_native_guards.py)."""
+    return _edges(F) is not None
+
+
+def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
+    """True for an edge-connected chart that is a topological disk: manifold
+    (:func:`is_manifold`), the boundary one simple loop (each boundary vertex
+    on exactly two boundary edges, all of them on one cycle), and
+    ``V - E + F = 1``. Charts reaching here are edge-connected (grown or split
+    along edges); a pinched vertex changes ``V - E + F`` or repeats a boundary
+    vertex, so the counts catch it. A lean test (the full topology counts cost
+    6 ms a chart); every map is checked for flips and overlaps afterwards anyway.
+    """
+    edges = _edges(F)
+    if edges is None:
         return False
+    n, keys, counts = edges
     boundary = keys[counts == 1]
     if not len(boundary):
         return False
@@ -62,8 +79,7 @@ def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
     degree = np.bincount(ends)
     if (degree[degree > 0] != 2).any():
         return False
-    used = np.unique(F).size
-    if used - len(keys) + len(F) != 1:
+    if n - len(keys) + len(F) != 1:
         return False
     return len(igl.boundary_loop(F)) == len(boundary)  # one loop holds every boundary edge
 
@@ -82,6 +98,8 @@ def _orient(UV: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def _lscm(chart: "Chart") -> np.ndarray:
+    if not is_manifold(chart.F):
+        raise ChartFailed("not a manifold chart")
     bnd = chart.loop
     if len(bnd) < 2:
         raise ChartFailed("no boundary")
@@ -119,6 +137,8 @@ def _arap(V, F):
 
 def _slim(V, F, UV0, iterations=2):
     """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0``."""
+    if not is_manifold(F):
+        raise ChartFailed("not a manifold chart")
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
         igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32), np.zeros((0, 2), order="F"), 0.0,
