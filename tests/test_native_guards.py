@@ -16,6 +16,8 @@ numba kernels (rasterisers, overlap test,    validated: faces with NaN, infinite
 certificate, texel maps)                     geometry.UV_LIMIT) never reach them; positions beyond
                                              geometry.POSITION_LIMIT are refused when a Mesh is made
                                              (test_properties.py, test_hostile.py, and below)
+Embree ray casts (bake --source ao)          validated: the same Mesh checks (finite positions within
+                                             POSITION_LIMIT, indices in range)
 ==========================================  ==========================================================
 
 Every chart below goes through each method's guarded entry point in one spawned
