@@ -104,6 +104,12 @@ def _json(raw: bytes, name: str) -> dict:
     version = str(doc["asset"].get("version", ""))
     if not version.startswith("2."):
         raise MeshReadError(f"{name}: glTF version {version or '?'}; only glTF 2.0 is supported")
+    for key, items in doc.items():  # the strings uvtool carries into names, file names and media types
+        if isinstance(items, list):
+            for i, item in enumerate(items):
+                for member in ("name", "uri", "mimeType"):
+                    if isinstance(item, dict) and member in item and not isinstance(item[member], str):
+                        raise MeshReadError(f"{name}: malformed glTF ({key}[{i}].{member} is not a string)")
     required = doc.get("extensionsRequired", [])
     if not isinstance(required, list):
         raise MeshReadError(f"{name}: malformed glTF (extensionsRequired is not a list)")
@@ -288,7 +294,9 @@ class _Reader(MaterialReading):
                     k += 1
                 n_sets = max(n_sets, k)
                 UVs.append(sets)
-                FMs.append(np.full(len(tri), self.material(prim.get("material")), dtype=np.int64))
+                # A "material" present must be an index (null too is refused: the editor keeps the member).
+                material = gltf_index(prim["material"], "material") if "material" in prim else None
+                FMs.append(np.full(len(tri), self.material(material), dtype=np.int64))
                 offset += len(P)
         if skipped:
             warnings.warn(f"{self.name}: {skipped} point/line primitive(s) skipped", UVToolWarning, stacklevel=3)
