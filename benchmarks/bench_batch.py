@@ -7,7 +7,7 @@ Prints one JSON object with, on this machine in one run:
   in-process one asset after another (goal: <= 50 ms per asset);
 * the process executor against Dask on a LocalCluster (goal: Dask within 15%);
 * N `info` steps as a shell loop of `uvtool info` against one `uvtool batch`
-  (goal: >= 10x faster).
+  with its default --jobs (the CPU count) and with --jobs 1 (goal: >= 10x faster).
 
 Usage: python benchmarks/bench_batch.py [--steps STEPS] [--info-count 300] [--skip-dask]
 """
@@ -105,8 +105,14 @@ def main() -> None:
         subprocess.run([*UVTOOL, "info", f, "--json"], capture_output=True, check=True)
     loop = time.perf_counter() - t
     sb, _ = batch_seconds([str(small)], "info", str(work / "info"), 1)
+    jobs = os.cpu_count() or 1
+    sd, _ = batch_seconds([str(small)], "info", str(work / "info_default"), jobs)
     out["info_loop"] = {"count": args.info_count, "shell_loop_seconds": round(loop, 2),
-                        "batch_jobs1_seconds": round(sb, 2), "speedup": round(loop / sb, 1), "goal_speedup": 10}
+                        "batch_jobs1_seconds": round(sb, 2), "speedup_jobs1": round(loop / sb, 1),
+                        f"batch_default_jobs{jobs}_seconds": round(sd, 2), "speedup": round(loop / sd, 1),
+                        "goal_speedup": 10,
+                        "note": "speedup: a shell loop against `uvtool batch` as a user runs it (--jobs defaults "
+                                "to the CPU count); speedup_jobs1: with one worker"}
     shutil.rmtree(work, ignore_errors=True)
     json.dump(out, sys.stdout, indent=2)
     print()

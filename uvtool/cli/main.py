@@ -6,8 +6,13 @@ Commands are imported when they run (or show their help), not at start-up:
 
 from __future__ import annotations
 
+import os
 import traceback
 import warnings
+
+# One BLAS thread (uvtool.threads says why), set before numpy loads; an explicit setting of the user's wins.
+for _blas in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_blas, "1")
 
 import click
 

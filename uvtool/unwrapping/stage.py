@@ -18,6 +18,7 @@ from ..geometry import face_areas
 from ..mesh import Mesh, UVSet
 from ..connectivity import Topology, topology
 from ..progress import Progress, null_progress
+from ..threads import one_blas_thread
 from .options import UnwrapOptions
 
 if TYPE_CHECKING:
@@ -64,6 +65,7 @@ class Unwrapped:
         return {**base, self.section: self.info}
 
 
+@one_blas_thread
 def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOptions(), *, uv_set: int = 0,
            topo: Topology | None = None, measure: bool = True, input_name: str | None = None,
            progress: Progress = null_progress) -> Unwrapped:
@@ -120,6 +122,7 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
     return Unwrapped(out, uv_set, info, analysis, "unwrap")
 
 
+@one_blas_thread
 def repack(mesh: Mesh, uv_set: int = 0, options: UnwrapOptions = UnwrapOptions(), *, topo: Topology | None = None,
            measure: bool = True, input_name: str | None = None) -> Unwrapped:
     """Pack the charts of existing UVs anew: one texel density, ``options.padding``,
