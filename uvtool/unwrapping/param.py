@@ -36,19 +36,25 @@ class ChartFailed(Exception):
 def _edges(F: np.ndarray):
     """Undirected edge keys (sorted, unique) and how many faces use each, or None
     when a half-edge repeats (inconsistent orientation or a non-manifold edge),
-    an edge has more than two faces, or a vertex below ``F.max()`` is unused."""
+    an edge has more than two faces, or a vertex below ``F.max()`` is unused.
+    Sorts and bit masks only (np.unique hashes, several times slower here)."""
     F = np.asarray(F, dtype=np.int64)
     if len(F) == 0:
         return None
     n = int(F.max()) + 1
     a, b = F.ravel(), F[:, [1, 2, 0]].ravel()
-    if len(np.unique(a * n + b)) != len(a) or np.unique(F).size != n:
+    directed = np.sort(a * n + b)
+    used = np.zeros(n, dtype=bool)
+    used[a] = True
+    if (directed[1:] == directed[:-1]).any() or not used.all():
         return None
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    keys, counts = np.unique(lo * n + hi, return_counts=True)
+    lo = np.minimum(a, b)
+    undirected = np.sort(lo * n + (a + b - lo))
+    first = np.flatnonzero(np.concatenate([[True], undirected[1:] != undirected[:-1]]))
+    counts = np.diff(np.append(first, len(undirected)))
     if counts.max() > 2:
         return None
-    return n, keys, counts
+    return n, undirected[first], counts
 
 
 def is_manifold(F: np.ndarray) -> bool:
