@@ -46,6 +46,7 @@ _BIG = 1 << 40
 HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
 STRIDE_DIV = 16  # offsets are first tried every width/16 columns (width/4 beyond MANY_CHARTS charts)
 MANY_CHARTS = 300
+COARSE_PROBES = 256  # beyond MANY_CHARTS, the coarse pass tries at most about this many offsets per chart
 REFINE = 3  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
 SMALL = 12  # texels (dilated): charts this small try two orientations, not four
 
@@ -154,10 +155,10 @@ def _lowest_y(starts, ends, count, x, b, t, limit, ptr):
 
 
 @numba.njit(cache=True)
-def _place(starts, ends, count, b, t, width, height, stride_div, refine):
+def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_step):
     """Column offset with the lowest resulting top (then leftmost); (x, y, top). Offsets
-    are tried every ``w // stride_div`` columns first, then one by one around the
-    ``refine`` best."""
+    are tried every ``max(w // stride_div, min_step)`` columns first, then one by one
+    around the ``refine`` best."""
     w = len(b)
     tmax = -_BIG
     for c in range(w):
@@ -165,7 +166,7 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine):
             tmax = t[c]
     ptr = np.zeros(w, dtype=np.int64)
     best_x, best_y, best_top = -1, 0, _BIG
-    step = max(1, w // stride_div)
+    step = max(1, w // stride_div, min_step)
     # Coarse pass: the refine best offsets (lowest tops) among every step-th one.
     cand_x = np.full(refine, -1, dtype=np.int64)
     cand_top = np.full(refine, _BIG, dtype=np.int64)
@@ -239,7 +240,7 @@ def _occupy(starts, ends, count, col, lo, hi):
 
 
 @numba.njit(cache=True, parallel=True)
-def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, out):
+def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, out):
     """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit."""
     starts = np.zeros((width, cap), dtype=np.int64)
     ends = np.zeros((width, cap), dtype=np.int64)
@@ -259,7 +260,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
             b, t = _oriented(rot, cb, ct, rl, rr)
             base = b.min()
             x, y, top = _place(starts, ends, count, b - base, np.where(t > -_BIG, t - base, t), width, height,
-                               stride_div, refine)
+                               stride_div, refine, min_step)
             res[rot, 0], res[rot, 1], res[rot, 2], res[rot, 3] = x, y, top, base
         best_top, best = _BIG, (-1, 0, 0, 0)
         for rot in range(nrot):
@@ -341,14 +342,17 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     # longer side, up to 0.03 above it.
     order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
     out = np.zeros((len(shapes), 4), dtype=np.int64)
-    # Offsets every w/16 columns and three local searches; with many charts (boot's 643), w/4 and one.
-    stride_div, refine = (STRIDE_DIV, REFINE) if len(shapes) <= MANY_CHARTS else (STRIDE_DIV // 4, 1)
+    # Offsets every w/16 columns and three local searches; with many charts (boot's 643), w/4 (at least
+    # width/COARSE_PROBES: tiny charts no longer try every column of the texture) and one.
+    many = len(shapes) > MANY_CHARTS
+    stride_div, refine = (STRIDE_DIV // 4, 1) if many else (STRIDE_DIV, REFINE)
 
     p = -(-padding // 2)
     size = resolution - 2 * p
 
     def fits(scale):
-        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine, out)
+        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
+                     max(1, size // COARSE_PROBES) if many else 1, out)
 
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
     best = _largest_fitting(fits, out, lo, hi, scale_hi, iterations, 5e-3)
