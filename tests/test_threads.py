@@ -1,0 +1,48 @@
+"""One BLAS thread for uvtool's work (uvtool.threads): OpenBLAS's spinning threads made
+an unwrap ten times slower beside another busy process."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+
+CHECK = """
+import json
+from threadpoolctl import threadpool_info
+from uvtool.threads import one_blas_thread
+
+def blas_threads():
+    return {lib["filepath"]: lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"}
+
+@one_blas_thread
+def stage():
+    import scipy.spatial  # a stage that loads scipy only when it runs, as unwrap does
+    return blas_threads()
+
+inside = stage()
+print(json.dumps({"inside": inside, "after": blas_threads()}))
+"""
+
+
+def test_the_limit_reaches_numpys_and_scipys_blas_even_when_scipy_loads_late():
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    out = json.loads(subprocess.run([sys.executable, "-c", CHECK], env=env, capture_output=True, text=True,
+                                    check=True).stdout)
+    assert len(out["inside"]) >= 2, out  # numpy's OpenBLAS and scipy's own
+    assert set(out["inside"].values()) == {1}, out
+    assert set(out["after"]) == set(out["inside"])  # lifted after: back to the libraries' own counts
+    assert os.cpu_count() == 1 or max(out["after"].values()) > 1, out
+
+
+def test_the_cli_asks_for_one_blas_thread_unless_the_user_said_otherwise():
+    code = "import os, uvtool.cli.main; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "1"
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "3"},
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "3"
