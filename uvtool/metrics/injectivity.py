@@ -85,8 +85,8 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
                                        np.ascontiguousarray(corners, dtype=np.int64))
     if border is None:
         return False
-    sa = C.ravel()[border]
-    sb = C[:, [1, 2, 0]].ravel()[border]
+    f, j = np.divmod(border, 3)
+    sa, sb = C[f, j], C[f, (j + 1) % 3]
     if _segments_touch(UV, sa, sb):
         return False
     grid = grid if grid is not None else face_grid(T)

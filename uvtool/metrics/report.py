@@ -159,7 +159,10 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         weld_job.result()
         charts = uv_charts(topo, uv)  # kept on topo: every stage below reuses it
         fd = known.fd if known is not None else fd_job.result()
-        finite, zero_uv = (known.finite, known.zero_uv) if known is not None else _face_flags(V, uv, fd)[::2]
+        if known is not None:
+            finite, zero_uv = known.finite, known.zero_uv
+        else:
+            finite, _, zero_uv = _face_flags(V, uv, fd)
         cmap_job = side.submit(lambda: chart_map(uv.corners(), charts.labels, finite & ~zero_uv, resolution))
         summary_job = side.submit(distortion_summary, fd)
         seams_job = side.submit(seam_stats, topo, uv)

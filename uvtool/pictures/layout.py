@@ -130,7 +130,7 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
         drawn_job = side.submit(lambda: rasterize(T, uv.FUV[finite], W, H, 1, barycentric=False).face[..., 0])
         a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
         drawn = drawn_job.result()
-    topo = next((t for t in (topo, a.topo) if t is not None), None) or topology(mesh)
+    topo = topo or a.topo or topology(mesh)
     pf, report = a.per_face, a.report
     faces = np.flatnonzero(finite)
     colours, legend = _face_colours(colour, pf, report)

@@ -104,7 +104,7 @@ def _orient(UV: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def _lscm(chart: "Chart") -> np.ndarray:
-    if not is_manifold(chart.F):
+    if not chart.manifold:
         raise ChartFailed("not a manifold chart")
     bnd = chart.loop
     if len(bnd) < 2:
@@ -142,9 +142,8 @@ def _arap(V, F):
 
 
 def _slim(V, F, UV0, iterations=2):
-    """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0``."""
-    if not is_manifold(F):
-        raise ChartFailed("not a manifold chart")
+    """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0`` (the chart
+    manifold: :attr:`Chart.manifold`)."""
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
         igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32), np.zeros((0, 2), order="F"), 0.0,
@@ -190,6 +189,11 @@ class Chart:
     def projection(self) -> np.ndarray:
         """(p, 2) orthographic projection of :attr:`flat_V` along ``normal``."""
         return planar_chart(self.flat_V, self.normal)
+
+    @cached_property
+    def manifold(self) -> bool:
+        """:func:`is_manifold` of ``F``: what LSCM and SLIM need."""
+        return is_manifold(self.F)
 
     @cached_property
     def loop(self) -> np.ndarray:
@@ -268,7 +272,7 @@ def candidates(chart: Chart, methods, skip_isometric: bool = False):
         if m == "slim":
             starts = (get(name) for name in ("lscm", "harmonic", "planar"))  # lazily, in order
             start = next((c for c in starts if c is not None and c.flip_free), None)
-            if start is None or not start.overlap_free:
+            if start is None or not start.overlap_free or not chart.manifold:
                 continue
             skip = SLIM_SKIP_STRETCH_SMALL if len(chart.F) <= SLIM_SMALL_FACES else SLIM_SKIP_STRETCH
             if skip_isometric and start.stretch <= skip:
