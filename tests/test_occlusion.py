@@ -71,6 +71,70 @@ def test_bottom_of_a_hemispherical_bowl_is_one_half():
     assert centre == pytest.approx(0.5, abs=0.04)
 
 
+def _box(inward: bool = True):
+    """The unit cube's 12 triangles, facing in (or out)."""
+    import trimesh
+
+    box = trimesh.creation.box()
+    V, F = np.asarray(box.vertices, float), np.asarray(box.faces)
+    return V, (F[:, ::-1] if inward else F)
+
+
+def test_rays_inside_a_closed_box_never_leave_whatever_the_packet():
+    """Inside a closed cube every ray hits a wall; 5 and 13 rays leave packets part-filled."""
+    from uvtool.texture.occlusion import Occluder, ambient_occlusion
+
+    V, F = _box()
+    occluder = Occluder(V, F)
+    rng = np.random.default_rng(3)
+    P = rng.uniform(-0.4, 0.4, (200, 3))
+    N = rng.normal(size=(200, 3))
+    for rays in (1, 5, 13, 64):
+        assert ambient_occlusion(occluder, V, P, N, N / np.linalg.norm(N, axis=1, keepdims=True), rays).max() == 0.0
+
+
+def test_packets_of_four_and_of_eight_agree_exactly():
+    """The same rays traced four or eight at a time (CPUs without AVX get four) give the same answers, and a
+    ray counts as open exactly when it misses: points above the box see the box below them only."""
+    from uvtool.texture import embree
+    from uvtool.texture.occlusion import Occluder, ambient_occlusion
+
+    V, F = _box(inward=False)
+    occluder = Occluder(V, F)
+    rng = np.random.default_rng(4)
+    P = np.column_stack([rng.uniform(-2, 2, (500, 2)), rng.uniform(0.6, 1.5, 500)])
+    N = rng.normal(size=(500, 3))
+    N[:50] = (0.0, 0.0, 2.0)  # facing away from the box: open
+    G = N / np.linalg.norm(N, axis=1, keepdims=True)
+    eight = ambient_occlusion(occluder, V, P, N, G, 37, distance=10.0, seed=9)
+    occluder.scene.width, occluder.packet = 4, embree.packet_function(4)
+    four = ambient_occlusion(occluder, V, P, N, G, 37, distance=10.0, seed=9)
+    assert np.array_equal(eight, four)
+    assert (eight[:50] == 1.0).all() and 0.0 < eight.min() < 1.0
+
+
+def test_embree_missing_is_a_clear_error(monkeypatch):
+    import builtins
+
+    from uvtool.errors import MeshDataError
+    from uvtool.texture import embree
+
+    real = builtins.__import__
+
+    def no_embreex(name, *args, **kwargs):
+        if name.startswith("embreex"):
+            raise ImportError(name)
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_embreex)
+    embree._library.cache_clear()
+    try:
+        with pytest.raises(MeshDataError, match=r"uvtool\[ao\]"):
+            embree.Scene(*_box())
+    finally:
+        embree._library.cache_clear()
+
+
 def test_cli_bakes_ao_into_the_occlusion_slot(tmp_path, validate_gltf):
     import json
 

@@ -11,10 +11,10 @@ estimates converge faster than with independent directions; ``ξ`` come from
 a seeded generator, so a bake is reproducible.
 
 Rays start a little above the surface along its geometric normal (1e-5 of the
-bounding-box diagonal; a ray leaving below the face's plane hits the face and
-counts as occluded). They are traced by Embree (the ``embreex`` package,
-``pip install uvtool[ao]``): Intel's ray tracing kernels, far faster than a
-BVH written here could be, and what trimesh uses when it is installed.
+bounding-box diagonal); a ray leaving below the face's plane counts as
+occluded without being traced (the face itself blocks it). The rays are made,
+traced (Embree's packet queries, :mod:`uvtool.texture.embree`) and counted in
+one numba kernel, a chunk of points per thread.
 """
 
 from __future__ import annotations
@@ -22,42 +22,93 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
 
-from ..errors import MeshDataError
-from ..geometry import bbox_diagonal, unit
+from ..geometry import bbox_diagonal
+from . import embree
 
 __all__ = ["Occluder", "ambient_occlusion"]
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
-CHUNK = 1 << 20  # rays per Embree call
+CHUNK = 1 << 14  # points per kernel call: small enough that two threads share the work evenly
+_LANES = 12  # float32 / uint32 fields of Embree's RTCRay
 
 
 class Occluder:
     """An Embree scene of a mesh's triangles, answering "does this ray hit
-    anything before ``distance``?".
+    anything before ``distance``?" for rays made in :func:`ambient_occlusion`.
 
     Raises
     ------
     MeshDataError
-        If embreex is not installed.
+        If Embree (embreex) is not installed.
     """
 
     def __init__(self, V: np.ndarray, F: np.ndarray):
-        try:
-            from embreex import mesh_construction, rtcore_scene
-        except ImportError:
-            raise MeshDataError("ambient occlusion traces rays with Embree: pip install 'uvtool[ao]' (embreex)") from None
-        self.scene = rtcore_scene.EmbreeScene()
-        self._mesh = mesh_construction.TriangleMesh(self.scene, np.ascontiguousarray(V[F], dtype=np.float32))
-        self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), query="OCCLUDED")  # build now
+        self.scene = embree.Scene(V, F)
+        self.packet = embree.packet_function(self.scene.width)
 
-    def occluded(self, origins: np.ndarray, directions: np.ndarray, distance: float) -> np.ndarray:
-        """(n,) bool: whether each ray hits a triangle within ``distance``."""
-        dists = np.full(len(origins), distance, dtype=np.float32)
-        hit = self.scene.run(np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(directions, np.float32),
-                             dists=dists, query="OCCLUDED")
-        return np.asarray(hit) >= 0
+
+def _aligned(shape: tuple[int, ...], dtype, align: int = 64) -> np.ndarray:
+    """A zeroed array whose data starts on an ``align``-byte boundary (Embree's packets must be aligned)."""
+    n = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    raw = np.zeros(n + align, np.uint8)
+    start = -raw.ctypes.data % align
+    return raw[start:start + n].view(dtype).reshape(shape)
+
+
+@numba.njit(cache=True, nogil=True)
+def _trace(packet, scene, P, N, G, offset, xi, rays, distance, free, ray, valid):  # pragma: no cover - numba
+    """For each point p, ``free[p]`` = the fraction of its ``rays`` stratified
+    cosine-weighted directions about ``N[p]`` that leave ``P[p]``, lifted by
+    ``offset`` along ``G[p]`` turned to N's side, without a hit within ``distance``. ``ray`` (12, W) uint32 and ``valid`` (W,) int32 are the
+    packet's aligned buffers (W lanes, SoA as in RTCRayW)."""
+    W = valid.shape[0]
+    turn = 2.0 * np.pi * ((np.arange(rays) * GOLDEN) % 1.0)  # azimuths before each point's rotation
+    cos_turn, sin_turn = np.cos(turn), np.sin(turn)
+    f = ray.view(np.float32)
+    ray_ptr, valid_ptr = ray.ctypes.data, valid.ctypes.data
+    for p in range(P.shape[0]):
+        norm = 1.0 / np.sqrt(N[p, 0] * N[p, 0] + N[p, 1] * N[p, 1] + N[p, 2] * N[p, 2])
+        n0, n1, n2 = N[p, 0] * norm, N[p, 1] * norm, N[p, 2] * norm
+        side = offset if G[p, 0] * n0 + G[p, 1] * n1 + G[p, 2] * n2 >= 0.0 else -offset  # G on N's side
+        g0, g1, g2 = G[p, 0] * side, G[p, 1] * side, G[p, 2] * side
+        a0, a1 = (1.0, 0.0) if abs(n0) < 0.9 else (0.0, 1.0)  # T = N x a / |N x a|, B = N x T
+        t0, t1, t2 = -n2 * a1, n2 * a0, n0 * a1 - n1 * a0
+        norm = 1.0 / np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+        t0, t1, t2 = t0 * norm, t1 * norm, t2 * norm
+        b0, b1, b2 = n1 * t2 - n2 * t1, n2 * t0 - n0 * t2, n0 * t1 - n1 * t0
+        o0, o1, o2 = P[p, 0] + g0, P[p, 1] + g1, P[p, 2] + g2
+        c, s = np.cos(2.0 * np.pi * xi[p, 1]), np.sin(2.0 * np.pi * xi[p, 1])
+        open_rays = 0
+        for start in range(0, rays, W):
+            traced = 0
+            for k in range(W):
+                i = start + k
+                valid[k] = 0
+                if i >= rays:
+                    continue
+                u1 = (i + xi[p, 0]) / rays
+                r = np.sqrt(u1)  # azimuth 2π (i φ + ξ₂): the table's turned by the point's ξ₂
+                x, y, z = r * (cos_turn[i] * c - sin_turn[i] * s), r * (sin_turn[i] * c + cos_turn[i] * s), np.sqrt(max(1.0 - u1, 0.0))
+                dx = x * t0 + y * b0 + z * n0
+                dy = x * t1 + y * b1 + z * n1
+                dz = x * t2 + y * b2 + z * n2
+                if dx * g0 + dy * g1 + dz * g2 <= 0.0:
+                    continue  # into the face: occluded
+                f[0, k], f[1, k], f[2, k], f[3, k] = o0, o1, o2, 0.0
+                f[4, k], f[5, k], f[6, k], f[7, k] = dx, dy, dz, 0.0
+                f[8, k] = distance
+                ray[9, k], ray[10, k], ray[11, k] = 0xFFFFFFFF, 0, 0  # mask, id, flags
+                valid[k] = -1
+                traced += 1
+            if traced:
+                packet(valid_ptr, scene, ray_ptr, 0)
+                for k in range(W):
+                    if valid[k] and f[8, k] >= 0.0:  # a hit sets tfar to -inf
+                        open_rays += 1
+        free[p] = open_rays / rays
 
 
 def ambient_occlusion(occluder: Occluder, V: np.ndarray, P: np.ndarray, N: np.ndarray, G: np.ndarray, rays: int = 64,
@@ -73,9 +124,10 @@ def ambient_occlusion(occluder: Occluder, V: np.ndarray, P: np.ndarray, N: np.nd
     P : (k, 3) float64
         Points on the surface.
     N : (k, 3) float64
-        Unit shading normals (the hemisphere's axis).
+        Shading normals (the hemisphere's axis; any non-zero length).
     G : (k, 3) float64
-        Unit geometric normals of the faces the points lie on, on N's side.
+        Unit geometric normals of the faces the points lie on (either side:
+        turned to N's).
     rays : int
         Rays per point.
     distance : float, optional
@@ -92,23 +144,16 @@ def ambient_occlusion(occluder: Occluder, V: np.ndarray, P: np.ndarray, N: np.nd
     k = len(P)
     rng = np.random.default_rng(seed)
     xi = rng.random((k, 2))
-    T = unit(np.cross(N, np.where(np.abs(N[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])))
-    B = np.cross(N, T)
-    origins = P + G * (1e-5 * diag)
-    per_chunk = max(1, CHUNK // rays)
-    i = np.arange(rays)
+    P, N, G = (np.ascontiguousarray(a, dtype=np.float64) for a in (P, N, G))
+    free = np.zeros(k)
+    width = occluder.scene.width
 
-    def trace(start: int) -> np.ndarray:
-        sl = slice(start, min(start + per_chunk, k))
-        u1 = (i[None, :] + xi[sl, :1]) / rays  # (c, rays)
-        u2 = (i[None, :] * GOLDEN + xi[sl, 1:]) % 1.0
-        r, phi = np.sqrt(u1), 2.0 * np.pi * u2
-        x, y, z = r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(1.0 - u1, 0.0))
-        d = x[..., None] * T[sl, None] + y[..., None] * B[sl, None] + z[..., None] * N[sl, None]
-        o = np.broadcast_to(origins[sl, None], d.shape)
-        hit = occluder.occluded(o.reshape(-1, 3), d.reshape(-1, 3), distance).reshape(-1, rays)
-        return 1.0 - hit.mean(axis=1)
+    def trace(start: int) -> None:
+        sl = slice(start, min(start + CHUNK, k))
+        _trace(occluder.packet, occluder.scene.handle, P[sl], N[sl], G[sl], 1e-5 * diag, xi[sl], rays,
+               np.float32(distance), free[sl], _aligned((_LANES, width), np.uint32), _aligned((width,), np.int32))
 
-    starts = range(0, k, per_chunk)
-    with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1) or 1) as pool:  # Embree drops the GIL
-        return np.concatenate(list(pool.map(trace, starts))) if k else np.zeros(0)
+    starts = range(0, k, CHUNK)
+    with ThreadPoolExecutor(max_workers=max(1, min(len(starts), os.cpu_count() or 1))) as pool:  # the kernel drops the GIL
+        list(pool.map(trace, starts))
+    return free

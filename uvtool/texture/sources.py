@@ -181,10 +181,9 @@ def _occlusion(source: Source, S, ctx: Context) -> np.ndarray:
     """(k,) ambient occlusion at the samples; each of the texel's samples traces its
     share of the texel's rays."""
     per_sample = max(1, -(-source.rays // S.face.shape[-1]))
-    N = unit(S.interpolate(ctx.N, ctx.FN))
     G = unit(cross_normals(ctx.V, ctx.F))[S.covered_faces]
-    G = np.where((np.einsum("ij,ij->i", G, N) < 0)[:, None], -G, G)
-    return occlusion.ambient_occlusion(ctx.occluder, ctx.V, S.interpolate(ctx.V, ctx.F), N, G, per_sample,
+    return occlusion.ambient_occlusion(ctx.occluder, ctx.V, S.interpolate(ctx.V, ctx.F), S.interpolate(ctx.N, ctx.FN),
+                                       G, per_sample,
                                        ctx.params.get("ao_distance"),
                                        int(ctx.params.get("seed", 0)) * 1_000_003 + int(ctx.params.get("_offset", 0)))
 

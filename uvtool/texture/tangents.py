@@ -61,10 +61,8 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     P = V[F]
     fn = unit(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]))
     w = _corner_angles(V, F)
-    acc = np.zeros((len(V), 3))
-    for k in range(3):
-        np.add.at(acc, F[:, k], fn * w[:, k, None])
-    out = unit(acc)
+    weighted = (w[:, :, None] * fn[:, None, :]).reshape(-1, 3)  # (3m, 3) per corner
+    out = unit(np.column_stack([np.bincount(F.ravel(), weights=weighted[:, d], minlength=len(V)) for d in range(3)]))
     out[~np.any(out != 0, axis=1)] = (0.0, 0.0, 1.0)
     return out
 
