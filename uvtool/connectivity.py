@@ -27,6 +27,8 @@ __all__ = [
     "TopologyCounts",
     "Topology",
     "topology",
+    "face_layers",
+    "separate_layers",
 ]
 
 
@@ -213,6 +215,20 @@ class Topology:
         """:class:`TopologyCounts` of the surface."""
         return _counts(self.V, self.F, self.Fw, self.edges)
 
+    @cached_property
+    def reversed_faces(self) -> np.ndarray:
+        """(m,) bool: the faces to reverse for a consistent winding of every
+        manifold-connected part (:func:`uvtool.winding.consistent_winding`)."""
+        from .winding import consistent_winding
+
+        return consistent_winding(self.Fw, self.edges)
+
+    def reversing(self, faces: np.ndarray) -> "Topology":
+        """The topology of the mesh with the windings of ``faces`` ((m,) bool) reversed; same weld."""
+        F = np.where(faces[:, None], self.F[:, ::-1], self.F)
+        Fw = np.where(faces[:, None], self.Fw[:, ::-1], self.Fw)
+        return Topology(self.V, F, self.weld_first, self.weld, Fw, edge_topology(Fw))
+
     def describes(self, V: np.ndarray, F: np.ndarray) -> bool:
         """Whether this topology was built for these very arrays (or equal ones)."""
         return (V is self.V or np.array_equal(V, self.V)) and (F is self.F or np.array_equal(F, self.F))
@@ -238,6 +254,63 @@ def topology(mesh_or_V, F: np.ndarray | None = None) -> Topology:
     first, weld = weld_exact(V)
     Fw = weld[F] if len(F) else F.reshape(0, 3)
     return Topology(V, F, first, weld, Fw, edge_topology(Fw))
+
+
+def face_layers(Fw: np.ndarray) -> np.ndarray:
+    """(m,) int64: 0 for the first face on each set of three (welded) vertices,
+    1 for the next face on the same vertices, and so on (in face order).
+
+    A double-sided sheet stored as every triangle twice (corpus
+    ``chair_model.obj``) is layers 0 and 1.
+    """
+    m = len(Fw)
+    if m == 0:
+        return np.zeros(0, np.int64)
+    _, group = unique_rows(np.sort(Fw, axis=1))
+    order = np.argsort(group, kind="stable")
+    g = group[order]
+    run = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]]))
+    rank = np.arange(m) - np.repeat(run, np.diff(np.append(run, m)))
+    layer = np.empty(m, np.int64)
+    layer[order] = rank
+    return layer
+
+
+def separate_layers(topo: Topology, layer: np.ndarray) -> Topology:
+    """The topology of the mesh with every layer > 0 on vertices of its own.
+
+    Faces of different layers then share no vertex, so the copies of a
+    duplicated face are separate surfaces rather than a non-manifold edge
+    fan. Face order is kept; the new vertices (copies of those the faces of
+    layer k use, for each k > 0) follow the original ones, welded within their
+    layer as the originals are.
+
+    Parameters
+    ----------
+    topo : Topology
+    layer : (m,) int64, :func:`face_layers` of ``topo.Fw``
+
+    Returns
+    -------
+    Topology
+        Of ``(V', F')``: ``V'`` extends ``topo.V``; ``F'`` is ``topo.F`` with
+        the faces of layers > 0 renumbered.
+    """
+    V, F, weld, first = topo.V, topo.F.copy(), topo.weld, topo.weld_first
+    Vs, welds, firsts = [V], [weld], [first]
+    n, w = len(V), len(first)
+    for k in range(1, int(layer.max()) + 1 if len(layer) else 1):
+        faces = layer == k
+        used, local = np.unique(F[faces], return_inverse=True)
+        F[faces] = n + local.reshape(-1, 3)
+        kept, pos, wl = np.unique(weld[used], return_index=True, return_inverse=True)  # welded vertices it uses
+        Vs.append(V[used])
+        welds.append(w + wl)
+        firsts.append(n + pos)
+        n, w = n + len(used), w + len(kept)
+    V2, weld2, first2 = np.vstack(Vs), np.concatenate(welds), np.concatenate(firsts)
+    Fw = weld2[F]
+    return Topology(V2, F, first2, weld2, Fw, edge_topology(Fw))
 
 
 def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray, edges: EdgeTopology | None = None) -> TopologyCounts:

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import MeshDataError
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, used_uv_bounds
 from ..mesh import Mesh
-from ..seams import seam_stats, uv_charts
+from ..seams import chart_winding, seam_stats, uv_charts
 from ..connectivity import Topology, topology
 from .distortion import distortion_summary, face_distortion
 from .injectivity import flipped_per_chart
@@ -85,7 +85,8 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=No
     fd = fd if fd is not None else face_distortion(V, F, uv.UV, uv.FUV)
     finite, degenerate, zero_uv = _face_flags(V, uv, fd)
     charts = uv_charts(topo, uv)
-    flipped = flipped_per_chart(fd.area_uv, charts.labels, fd.measured)
+    against = chart_winding(topo, uv)  # faces wound against their chart: their UVs must run clockwise
+    flipped = flipped_per_chart(np.where(against, -fd.area_uv, fd.area_uv), charts.labels, fd.measured)
     overlaps = find_overlaps(uv.corners(), finite & (np.abs(fd.area_uv) > 0) & ~zero_uv, charts.uv_weld[uv.FUV])
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
     summary = {

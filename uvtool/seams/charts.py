@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import UVSet
-from ..connectivity import Topology, face_components
+from ..connectivity import Topology, graph_components
 from ..geometry import usable_uvs
 
-__all__ = ["Charts", "uv_charts", "seam_stats", "seam_polylines"]
+__all__ = ["Charts", "uv_charts", "chart_winding", "seam_stats", "seam_polylines"]
 
 
 @dataclass(frozen=True)
@@ -23,10 +23,14 @@ class Charts:
     count : int
     labels : (m,) int64
         Chart of every face. Two faces are in one chart when they are joined
-        through edges on which both carry the same UV values at both ends.
+        through edges on which both carry the same UV values at both ends
+        (on an edge of more than two faces, the faces carrying the same UV
+        pair are joined).
     seam_edges : (s, 2) int64
         Seams as pairs of welded vertices (indices into ``V[weld_first]``):
-        edges with two or more faces that disagree on the edge's UV corners.
+        edges with two or more faces where some face's UV corners on the edge
+        are shared by no other face of it (on an edge of two faces: they
+        disagree; a sheet stored twice with one layout a side has none).
     weld_first : (w,) int64
         One source vertex for every welded position.
     weld : (n,) int64
@@ -35,6 +39,10 @@ class Charts:
         Half-edges (``3 * face + corner``) that lie on a seam edge.
     uv_weld : (k,) int64
         Welded index of every UV row (exactly equal UVs are one).
+    partner : (3m,) int64
+        The half-edge of the same edge, with the same UV pair, that each
+        half-edge joins its face to (itself for none): the adjacency ``labels``
+        are components of.
     """
 
     count: int
@@ -44,6 +52,7 @@ class Charts:
     weld: np.ndarray
     seam_halfedges: np.ndarray
     uv_weld: np.ndarray
+    partner: np.ndarray
 
 
 def uv_charts(topo: Topology, uv: UVSet) -> Charts:
@@ -90,10 +99,38 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     if len(degenerate):  # an edge (a, a) has no order: compare its UV pair as a set
         pair = np.minimum(p, q) * k + np.maximum(p, q)
         agree[degenerate] = pair[degenerate] == pair[h0[degenerate]]
-    count, labels = face_components(len(Fw), et, joins=agree)
+    # Join each half-edge to the first half-edge of its edge; on an edge of more than two faces (a sheet stored
+    # twice, a fin), to the first half-edge of its edge with the same UV pair, so that every side keeps its chart.
+    # A seam edge has a half-edge that no other half-edge of the edge shares its UV pair with.
+    he = np.arange(len(key))
+    partner = np.where(agree, h0, he)
     seam = np.zeros(len(et.edges), dtype=bool)
-    seam[et.he_edge[~agree]] = True
-    return Charts(count, labels, et.edges[seam], topo.weld_first, topo.weld, seam[et.he_edge], uv_weld)
+    fan = et.count[et.he_edge] > 2
+    seam[et.he_edge[~agree & ~fan]] = True
+    if fan.any():
+        fan = np.flatnonzero(fan)
+        order = fan[np.lexsort((key[fan], et.he_edge[fan]))]
+        run = np.concatenate([[True], (et.he_edge[order[1:]] != et.he_edge[order[:-1]])
+                              | (key[order[1:]] != key[order[:-1]])])
+        starts = np.flatnonzero(run)
+        partner[order] = order[starts][np.cumsum(run) - 1]
+        alone = np.diff(np.append(starts, len(order))) == 1
+        seam[et.he_edge[order[starts[alone]]]] = True
+    joined = partner != he
+    count, labels = graph_components(len(Fw), he[joined] // 3, partner[joined] // 3)
+    return Charts(count, labels, et.edges[seam], topo.weld_first, topo.weld, seam[et.he_edge], uv_weld, partner)
+
+
+def chart_winding(topo: Topology, uv: UVSet) -> np.ndarray:
+    """(m,) bool: faces wound against their chart (the first face of it).
+
+    All False on a consistently wound mesh. Where the input winds faces at
+    random, a UV map that is right on the surface runs clockwise on the faces
+    wound the other way; analysis judges flips on windings corrected by this.
+    """
+    from ..winding import winding_parity
+
+    return winding_parity(topo.Fw, uv_charts(topo, uv).partner)
 
 
 def seam_stats(topo: Topology, uv: UVSet) -> dict:

@@ -17,14 +17,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import MeshDataError
 from ..geometry import double_areas
 from .tetris import tetris_pack
 
-__all__ = ["PackResult", "pack_charts", "min_area_rotation"]
+__all__ = ["PackResult", "pack_charts", "min_area_rotation", "min_box"]
 
 
 @dataclass(frozen=True)
@@ -42,17 +42,42 @@ class PackResult:
     texels_per_unit: float
 
 
-def min_area_rotation(P: np.ndarray) -> float:
-    """Angle (radians) that turns the points' minimal-area bounding rectangle to the axes, landscape."""
-    if len(P) < 3:
-        d = P[-1] - P[0] if len(P) > 1 else np.array([1.0, 0.0])
-        return -float(np.arctan2(d[1], d[0]))
-    try:
-        hull = P[ConvexHull(P).vertices]
-    except QhullError:  # collinear points
+@numba.njit(cache=True)
+def _hull(P):  # pragma: no cover - numba
+    """Indices of the convex hull's vertices, counter-clockwise (Andrew's monotone chain; collinear points dropped)."""
+    order = np.argsort(P[:, 1], kind="mergesort")
+    order = order[np.argsort(P[order, 0], kind="mergesort")]  # by x, then y
+    n = len(order)
+    hull = np.empty(2 * n, np.int64)
+    k, n_lower = 0, 0
+    for j in range(2 * n - 1):  # the lower chain left to right, then the upper one back
+        i = order[j] if j < n else order[2 * n - 2 - j]
+        floor = 2 if j < n else n_lower + 1
+        while k >= floor and _turn(P, hull[k - 2], hull[k - 1], i) <= 0.0:
+            k -= 1
+        hull[k] = i
+        k += 1
+        if j == n - 1:
+            n_lower = k
+    return hull[:k - 1]
+
+
+@numba.njit(cache=True, inline="always")
+def _turn(P, a, b, c):  # pragma: no cover - numba
+    return (P[b, 0] - P[a, 0]) * (P[c, 1] - P[a, 1]) - (P[b, 1] - P[a, 1]) * (P[c, 0] - P[a, 0])
+
+
+def min_box(P: np.ndarray) -> tuple[float, float]:
+    """The points' minimal-area bounding rectangle (rotating calipers on the
+    convex hull): the angle (radians) that turns it to the axes, landscape,
+    and its area."""
+    hull = P[_hull(np.ascontiguousarray(P, dtype=np.float64))] if len(P) >= 3 else P
+    if len(hull) < 3:  # fewer than three points, or all on a line
+        if len(P) < 2:
+            return 0.0, 0.0
         d = P - P.mean(axis=0)
         _, _, vt = np.linalg.svd(d, full_matrices=False)
-        return -float(np.arctan2(vt[0, 1], vt[0, 0]))
+        return -float(np.arctan2(vt[0, 1], vt[0, 0])), 0.0
     edges = np.roll(hull, -1, axis=0) - hull
     angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
     c, s = np.cos(angles), np.sin(angles)
@@ -64,7 +89,12 @@ def min_area_rotation(P: np.ndarray) -> float:
     angle = -angles[k]
     if h[k] > w[k]:
         angle -= np.pi / 2
-    return float(angle)
+    return float(angle), float(w[k] * h[k])
+
+
+def min_area_rotation(P: np.ndarray) -> float:
+    """Angle (radians) that turns the points' minimal-area bounding rectangle to the axes, landscape."""
+    return min_box(P)[0]
 
 
 def _rotate(P: np.ndarray, angle: float) -> np.ndarray:

@@ -10,21 +10,22 @@ sets one texel density for all charts, so UVs never depend on the mesh's units.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
-from ..errors import MeshDataError
+from ..errors import MeshDataError, UVToolWarning
 from ..mesh import UVSet
 from ..progress import Progress, null_progress
-from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, cross_normals, face_areas
-from ..connectivity import Topology, topology
+from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, cross_normals, double_areas, face_areas
+from ..connectivity import Topology, face_layers, separate_layers, topology
 from ..grouping import weld_exact
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment, smoothed_positions
 from .options import UnwrapOptions
-from .pack import pack_charts
+from .pack import min_box, pack_charts
 from .param import Chart, candidates, chart_ok, parametrize
 
 __all__ = ["UnwrapResult", "unwrap_charts", "normalise"]
@@ -102,8 +103,10 @@ def _side_components(start, nbr, side):
     return n, labels
 
 
-def _split(chart: ChartMesh) -> list[ChartMesh]:
-    """Two (or more, if disconnected) pieces: faces go to the nearer of two far-apart seeds."""
+def _split(chart: ChartMesh) -> list[tuple[ChartMesh, np.ndarray]]:
+    """Two (or more, if disconnected) pieces: faces go to the nearer of two
+    far-apart seeds. Each piece comes with the chart's vertices it keeps
+    (``chart.V[used]`` are its positions)."""
     F = chart.F
     q = len(F)
     start, nbr = face_adjacency(F)
@@ -117,14 +120,133 @@ def _split(chart: ChartMesh) -> list[ChartMesh]:
     if n < 2:  # the adjacency did not separate them (e.g. faces joined only at vertices)
         labels = np.arange(q) % 2
         n = 2
+    return _pieces(chart, labels, n)
+
+
+def _pieces(chart: ChartMesh, labels: np.ndarray, n: int) -> list[tuple[ChartMesh, np.ndarray]]:
+    """The chart's faces labelled ``k`` as chart ``k`` (0..n-1), each with the chart's vertices it keeps."""
     pieces = []
     for k in range(n):
         faces = np.flatnonzero(labels == k)
-        used = np.unique(F[faces])
+        used = np.unique(chart.F[faces])
         local = np.full(len(chart.V), -1, dtype=np.int64)
         local[used] = np.arange(len(used))
-        pieces.append(ChartMesh(chart.V[used], local[F[faces]], chart.faces[faces], chart.vertices[used]))
+        pieces.append((ChartMesh(chart.V[used], local[chart.F[faces]], chart.faces[faces], chart.vertices[used]), used))
     return pieces
+
+
+def _cut_across(chart: ChartMesh, UV: np.ndarray, angle: float, count: int) -> list[tuple[ChartMesh, np.ndarray]]:
+    """The chart cut across its long axis (``angle`` turns it along x) into ``count`` bands of equal
+    length; a band that falls apart is one piece per part."""
+    c, s = np.cos(angle), np.sin(angle)
+    x = (UV[chart.F].mean(axis=1) @ np.array([c, -s]))
+    band = np.minimum(((x - x.min()) / (np.ptp(x) or 1.0) * count).astype(np.int64), count - 1)
+    start, nbr = face_adjacency(chart.F)
+    n, labels = _side_components(start, nbr, band)
+    return _pieces(chart, labels, n)
+
+
+def _absorb_specks(rows: np.ndarray, nbr: np.ndarray, labels: np.ndarray, min_faces: int) -> tuple[int, np.ndarray]:
+    """Pieces of fewer than ``min_faces`` faces (a saw-tooth border's teeth left alone in a band) joined to a
+    neighbouring piece; ``rows``, ``nbr``: the face adjacency as pairs. Returns the count and labels 0..n-1."""
+    for _ in range(8):
+        small = np.bincount(labels)[labels] < min_faces
+        edge = small[rows] & ~small[nbr]
+        if not small.any() or not edge.any():
+            break
+        labels = labels.copy()
+        labels[rows[edge]] = labels[nbr[edge]]
+    uniq, labels = np.unique(labels, return_inverse=True)
+    return len(uniq), labels
+
+
+def _cut_along(chart: ChartMesh, UV: np.ndarray, box: float) -> list[tuple[ChartMesh, np.ndarray]] | None:
+    """The fewest bands of equal distance along the chart from one end (2, 3, 4, 6 or 8) whose
+    minimal rectangles total under :data:`CUT_SAVING` of ``box``, the chart's; None if none do.
+    A band may part in two (around a loop), not in more; specks a saw-tooth border leaves alone
+    in a band join a neighbour. Distance is measured between face centres in UV over the face adjacency
+    (Dijkstra), so the cuts run straight across a strip."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    start, nbr = face_adjacency(chart.F)
+    c = UV[chart.F].mean(axis=1)
+    q = len(c)
+    rows = np.repeat(np.arange(q), np.diff(start))
+    graph = csr_matrix((np.linalg.norm(c[rows] - c[nbr], axis=1) + 1e-300, (rows, nbr)), shape=(q, q))
+    end = int(np.argmax(np.linalg.norm(c - c[int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))], axis=1)))
+    dist = dijkstra(graph, indices=end)
+    far = float(dist.max())
+    if not np.isfinite(far) or far <= 0:
+        return None
+    for count in (2, 3, 4, 6, 8):
+        n, labels = _side_components(start, nbr, np.minimum((dist / far * count).astype(np.int64), count - 1))
+        n, labels = _absorb_specks(rows, nbr, labels, max(2, q // (20 * count)))
+        if n > 2 * count:  # bands fall apart in many pieces: not a strip (a loop's band may part in two)
+            continue
+        pieces = _pieces(chart, labels, n)
+        if sum(min_box(UV[used])[1] for _, used in pieces) < CUT_SAVING * box:
+            return pieces
+    return None
+
+
+FILL = 0.3  # a chart filling less of its smallest bounding rectangle is a candidate for a cut along it
+CUT_SAVING = 0.6  # the pieces' rectangles must total at most this share of the chart's
+LONG = 0.5  # a chart longer than this share of the atlas's side (all charts at one density) is cut across
+ASPECT = 4.0  # ... when it is also this many times longer than wide
+CUT_MIN_FACES = 16
+
+
+def _cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
+                     area: np.ndarray) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
+    """Cut the charts a packer cannot place well: pieces keep the chart's UVs
+    (a part of an injective layout is injective, its distortion unchanged).
+
+    * A long chart (a strip, a tube, a limb) whose length at the common texel
+      density exceeds :data:`LONG` of the side of the square all charts would
+      fill, and its width :data:`ASPECT` times, sets the atlas's size alone:
+      it is cut across its long axis into pieces no longer than that.
+    * A curved chart (a bent strip, the rim of a bent sheet, a loop) that
+      fills under :data:`FILL` of its minimal bounding rectangle is cut into
+      the fewest bands along it whose rectangles total under
+      :data:`CUT_SAVING` of its own (:func:`_cut_along`; a packer wastes the
+      space a banana encloses); pieces are cut again while that pays.
+
+    Compact charts, however shaped, stay whole, and every cut runs across a
+    thin part (a short seam).
+
+    Parameters
+    ----------
+    done : list of (ChartMesh, (p, 2) UV)
+    area : (m,) float64 3D face areas
+
+    Returns
+    -------
+    charts : the charts, cut
+    cuts : int
+    """
+    total = float(sum(area[c.faces].sum() for c, _ in done))
+    side = np.sqrt(total / 0.7)  # the atlas's side at a typical utilization
+    out, stack, cuts = [], list(done), 0
+    while stack:
+        chart, UV = stack.pop()
+        if len(chart.F) >= CUT_MIN_FACES:
+            a2 = float(np.abs(double_areas(UV, chart.F)).sum()) / 2
+            scale = np.sqrt(float(area[chart.faces].sum()) / a2) if a2 > 0 else 0.0
+            angle, box = min_box(UV)
+            c, s = np.cos(angle), np.sin(angle)
+            extent = np.ptp(UV @ np.array([[c, s], [-s, c]]), axis=0) * scale  # (length, width) at the common density
+            pieces = None
+            if extent[0] > LONG * side and extent[0] > ASPECT * extent[1]:
+                pieces = _cut_across(chart, UV, angle, int(np.ceil(extent[0] / (LONG * side))))
+            elif a2 < FILL * box:
+                pieces = _cut_along(chart, UV, box)
+            if pieces is not None and len(pieces) > 1:
+                stack.extend((piece, UV[used]) for piece, used in pieces)
+                cuts += 1
+                continue
+        out.append((chart, UV))
+    return out, cuts
 
 
 def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOptions, uv: UVSet | None = None,
@@ -136,12 +258,30 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     ``flat``), then ``method``, then each of ``fallbacks``,
     and split in two when none passes (:func:`uvtool.unwrapping.param.chart_ok`:
     no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
-    area) become one-face charts of their own. ``topo``, the topology of
+    area) become one-face charts of their own. Faces wound against their
+    neighbours are unwrapped reversed (``Topology.reversed_faces``), so charts
+    grow across them; their UVs then run clockwise, as the surface needs.
+    A face stored twice (on the same three positions) is unwrapped apart from
+    its first copy (:func:`~uvtool.connectivity.separate_layers`): a
+    double-sided sheet gets one set of charts per side, as xatlas and Blender
+    give it, rather than one chart per face. ``topo``, the topology of
     ``V``, ``F`` if known, is reused when normalising welds no more vertices.
     """
     progress("growing charts", 0, None)
     Vn = normalise(V)
     topo = _normalised_topology(V, Vn, F, topo)  # the normalised positions' weld: what charts are grown and cut on
+    layer = face_layers(topo.Fw)
+    if layer.any():  # faces stored twice (double-sided sheets): each copy a surface of its own
+        topo = separate_layers(topo, layer)
+        Vn, F = topo.V, topo.F
+    reverse = topo.reversed_faces
+    if reverse.any():  # faces wound at random (CAD soups): charts grow over a consistent winding
+        warnings.warn(f"{int(reverse.sum())} faces are wound against their neighbours: unwrapped as if reversed "
+                      "(their UVs run clockwise); their winding is kept, so viewers that cull back faces hide them",
+                      UVToolWarning, stacklevel=2)
+        topo = topo.reversing(reverse)
+        F = topo.F
+        uv = uv if uv is None else UVSet(uv.UV, np.where(reverse[:, None], uv.FUV[:, ::-1], uv.FUV))
     area = face_areas(Vn, F)
     degenerate = area <= DEGENERATE_AREA  # analyze's definition (the squared diagonal is 1 after normalising)
     cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams, topo=topo)
@@ -185,12 +325,12 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                 used["planar"] += 1
             else:
                 splits += 1
-                pieces = _split(chart)
-                queue.extend((p, _mean_normal(p)) for p in pieces)
+                queue.extend((p, _mean_normal(p)) for p, _ in _split(chart))
                 continue
         done.append((chart, result))
         faces_done += len(chart.F)
         progress("parametrising charts", faces_done, len(F))
+    done, cuts = _cut_for_packing(done, area)
     progress("packing", 0, None)
     packed = pack_charts(
         [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],
@@ -205,10 +345,14 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         UVs.append(UV)
         FUV[chart.faces] = chart.F + offset
         offset += len(UV)
+    FUV[reverse] = FUV[reverse][:, ::-1]  # corners back in the input's order (such a face's UVs run clockwise)
     info = {
         "charts": len(done),
         "chart_methods": dict(used),
         "splits": splits,
+        "cuts_for_packing": cuts,
+        "reversed_faces": int(np.count_nonzero(reverse)),
+        "duplicate_faces": int(np.count_nonzero(layer)),
         "roughness_degrees": cs.roughness,
         "normal_smoothing": cs.smoothing,
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)

@@ -1,0 +1,110 @@
+"""Winding: which faces run against their neighbours, and the reversals that
+make every part of a mesh consistently oriented.
+
+Two faces joined across an edge agree on their winding when they traverse the
+edge in opposite directions. Triangle soups exported by CAD tools (corpus
+``inverted_triangles.obj``: 23,889 of its 37,000 edges) wind faces at random;
+a chart cannot grow across such an edge and a UV map that is right on the
+surface looks flipped face by face, so unwrapping works on reversed copies of
+the faces that disagree and analysis judges flips on the corrected windings.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .connectivity import EdgeTopology, graph_components
+
+__all__ = ["winding_parity", "consistent_winding"]
+
+
+@numba.njit(cache=True)
+def _parity(m, a, b, same):  # pragma: no cover - numba
+    """Breadth-first over the undirected face graph (a[i], b[i]), flipping the
+    parity across every edge with ``same[i]``."""
+    start = np.zeros(m + 1, np.int64)
+    for i in range(len(a)):
+        start[a[i] + 1] += 1
+        start[b[i] + 1] += 1
+    for f in range(m):
+        start[f + 1] += start[f]
+    fill = start[:-1].copy()
+    nbr = np.empty(2 * len(a), np.int64)
+    odd = np.empty(2 * len(a), np.bool_)
+    for i in range(len(a)):
+        nbr[fill[a[i]]], odd[fill[a[i]]] = b[i], same[i]
+        fill[a[i]] += 1
+        nbr[fill[b[i]]], odd[fill[b[i]]] = a[i], same[i]
+        fill[b[i]] += 1
+    parity = np.zeros(m, np.bool_)
+    seen = np.zeros(m, np.bool_)
+    queue = np.empty(m, np.int64)
+    for root in range(m):
+        if seen[root]:
+            continue
+        seen[root] = True
+        queue[0] = root
+        head, tail = 0, 1
+        while head < tail:
+            f = queue[head]
+            head += 1
+            for k in range(start[f], start[f + 1]):
+                g = nbr[k]
+                if not seen[g]:
+                    seen[g] = True
+                    parity[g] = parity[f] ^ odd[k]
+                    queue[tail] = g
+                    tail += 1
+    return parity
+
+
+def winding_parity(F: np.ndarray, partner: np.ndarray) -> np.ndarray:
+    """(m,) bool: faces wound against the first face of their component.
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+        Faces over welded vertices (``Topology.Fw``).
+    partner : (3m,) int64
+        The half-edge each half-edge joins its face to (on the same edge), or
+        itself for none. Across a join whose two half-edges run the same way
+        the windings differ; where the joins disagree around a cycle (a Möbius
+        strip) the breadth-first tree decides.
+
+    Returns
+    -------
+    (m,) bool; all False, without a search, when no join runs the same way.
+    """
+    m = len(F)
+    he = np.arange(3 * m)
+    src, dst = F.ravel(), F[:, [1, 2, 0]].ravel()
+    keep = (partner != he) & (src != dst)
+    same = src == src[partner]
+    if not (keep & same).any():
+        return np.zeros(m, bool)
+    return _parity(m, he[keep] // 3, partner[keep] // 3, same[keep])
+
+
+def consistent_winding(F: np.ndarray, et: EdgeTopology) -> np.ndarray:
+    """(m,) bool: the faces to reverse so that every part joined by manifold
+    edges is consistently wound, each part keeping the winding most of its faces
+    have (ties: its first face's).
+
+    Parameters
+    ----------
+    F : (m, 3) int64
+        Faces over welded vertices.
+    et : EdgeTopology
+        ``edge_topology(F)``.
+    """
+    he = np.arange(3 * len(F))
+    manifold = (et.count[et.he_edge] == 2) & (F.ravel() != F[:, [1, 2, 0]].ravel())
+    partner = np.where(manifold, et.he_first, he)
+    parity = winding_parity(F, partner)
+    if not parity.any():
+        return parity
+    joined = partner != he
+    _, labels = graph_components(len(F), he[joined] // 3, partner[joined] // 3)  # the parts the search went through
+    against = np.bincount(labels, weights=parity)
+    return parity ^ (against > np.bincount(labels) - against)[labels]
