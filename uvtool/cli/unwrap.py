@@ -54,6 +54,10 @@ def packing_options(f):
 @click.option("--angle-limit", type=click.FloatRange(1, 89), default=45.0, show_default=True,
               help="Charts: largest angle between a face normal and its chart's normal (degrees).")
 @click.option("--respect-seams", is_flag=True, help="Keep existing UV seams and sharp edges as chart borders.")
+@click.option("--merge-effort", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+              help="Charts: merge neighbours whose union still flattens within L2 1.005, parametrising "
+                   "unions of at most this many times the mesh's faces in all (0: none; 2: seams shorter than "
+                   "xatlas's on 9 of the 10 benchmark meshes, 1-4 times the time).")
 @packing_options
 @click.option("--timeout", type=float, default=120.0, show_default=True, help="Seconds xatlas may run.")
 @opt.uv_set
@@ -62,7 +66,7 @@ def packing_options(f):
 @input_format
 @output_format
 @sampler_options
-def command(method, mesh, output, report, angle_limit, respect_seams, resolution, padding, rotate, mip_safe, timeout,
+def command(method, mesh, output, report, angle_limit, respect_seams, merge_effort, resolution, padding, rotate, mip_safe, timeout,
             uv_set, quiet, in_format, out_format, wrap, min_filter, mag_filter, texture, **xa):
     """Unwrap MESH by METHOD and write it with the new UVs to --output.
 
@@ -94,7 +98,8 @@ def command(method, mesh, output, report, angle_limit, respect_seams, resolution
     chart = ChartOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(ChartOptions))})
     pack = PackOptions(**{k: xa[f"xa_{k}"] for k in (f.name for f in dataclasses.fields(PackOptions))
                           if k not in _SHARED_PACK})
-    options = UnwrapOptions(angle_limit=angle_limit, respect_seams=respect_seams, resolution=resolution,
+    options = UnwrapOptions(angle_limit=angle_limit, respect_seams=respect_seams, merge_effort=merge_effort,
+                            resolution=resolution,
                             padding=padding, rotate=rotate, mip_safe=mip_safe, xatlas_chart=chart, xatlas_pack=pack,
                             timeout=timeout)
     with StageProgress("unwrap", quiet) as progress:

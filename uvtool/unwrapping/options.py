@@ -21,6 +21,9 @@ class UnwrapOptions:
         Our charts: largest angle (degrees) between a face normal and its chart's normal.
     respect_seams : bool
         Keep existing UV seams and sharp edges as chart borders.
+    merge_effort : float
+        Our charts: merge neighbours whose union still flattens well, parametrising
+        unions of at most this many times the mesh's faces in all (0: none).
     resolution : int
         Texture size the packing is for (texels).
     padding : int
@@ -39,6 +42,7 @@ class UnwrapOptions:
 
     angle_limit: float = 45.0
     respect_seams: bool = False
+    merge_effort: float = 0.0
     resolution: int = 1024
     padding: int = 2
     rotate: bool = True

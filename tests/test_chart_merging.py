@@ -1,0 +1,73 @@
+"""Merging neighbouring charts whose union still flattens: shorter seams at a bounded cost."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import corpus_file, grid
+
+from uvtool import topology, unwrap
+from uvtool.io import read_mesh
+from uvtool.progress import null_progress
+from uvtool.unwrapping.charts import chart_meshes
+from uvtool.unwrapping.options import UnwrapOptions
+from uvtool.unwrapping.pipeline import _chart_borders, _merge_charts
+
+
+def _halves(V, F):
+    """The mesh's faces as two charts (left and right of x = 0.5), each with its planar UVs."""
+    labels = (V[F].mean(axis=1)[:, 0] > 0.5).astype(np.int64)
+    topo = topology(V, F)
+    return topo, [(c, c.V[:, :2].copy()) for c in chart_meshes(V, F, labels, 2, topo)]
+
+
+def test_chart_borders_of_two_halves_of_a_square():
+    V, F = grid(4)  # the unit square, 4 x 4 cells
+    topo, done = _halves(V, F)
+    labels = np.zeros(len(F), np.int64)
+    labels[done[1][0].faces] = 1
+    pairs, shared, border = _chart_borders(topo, V, labels)
+    assert pairs.tolist() == [[0, 1]] and shared[0] == pytest.approx(1.0)  # the line x = 0.5
+    assert border == pytest.approx([3.0, 3.0])  # each half: its three outer sides and the shared one, 0.5+1+0.5+1
+
+
+def test_two_halves_of_a_plane_merge_into_one_flat_chart():
+    V, F = grid(6)
+    topo, done = _halves(V, F)
+    area = np.full(len(F), 1.0 / len(F))
+    merged, merges = _merge_charts(done, topo, V, area, "slim", 1.0, 0.0, None, null_progress)
+    assert merges == 1 and len(merged) == 1 and len(merged[0][0].faces) == len(F)
+
+
+def test_no_effort_no_merging():
+    V, F = grid(6)
+    topo, done = _halves(V, F)
+    merged, merges = _merge_charts(done, topo, V, np.ones(len(F)), "slim", 0.0, 0.0, None, null_progress)
+    assert merges == 0 and len(merged) == 2
+
+
+def test_a_union_that_cannot_flatten_stays_apart():
+    """A hemisphere flattens no better than L2 1.068 by LSCM (1.021 by SLIM): the union of its two
+    halves is rejected (a 60-degree cap, 1.004 by SLIM, would merge)."""
+    import trimesh
+
+    s = trimesh.creation.icosphere(subdivisions=4)
+    V, F = np.asarray(s.vertices), np.asarray(s.faces)
+    F = F[V[F][:, :, 2].min(axis=1) > 0.0]  # the upper hemisphere
+    topo, done = _halves(V, F)
+    area = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1) / 2
+    merged, merges = _merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, null_progress)
+    assert merges == 0 and len(merged) == 2
+
+
+@pytest.mark.slow
+def test_merging_shortens_the_seams_of_a_cad_part(corpus):
+    """fandisk: its strips along the creases join the faces beside them (measured: 16 charts, seams 17.6
+    without merging; 11 charts, 12.9 with effort 0.5), at no cost in flips, overlaps or stretch."""
+    mesh = read_mesh(str(corpus_file("fandisk.obj")))
+    none = unwrap(mesh, "auto").report  # the default: no merging
+    some = unwrap(mesh, "auto", UnwrapOptions(merge_effort=0.5)).report
+    assert some["unwrap"]["merges"] > 0 and none["unwrap"]["merges"] == 0
+    assert some["seams"]["length_normalized"] < 0.9 * none["seams"]["length_normalized"]
+    assert some["injectivity"]["flipped_faces"] == 0 and some["injectivity"]["overlapping_face_pairs"] == 0
+    assert some["distortion"]["stretch_l2"] < 1.005
