@@ -3,7 +3,8 @@
 Peers, each timed on its UV operations only (median of --repeat), each in its
 own process so a crash costs one row:
   uvtool-auto          uvtool.unwrap(mesh, "auto", measure=False), resolution 1024, padding 2
-                       (any uvtool-METHOD with --peers, e.g. uvtool-lscm,uvtool-slim,uvtool-xatlas)
+                       (any uvtool-METHOD with --peers, e.g. uvtool-lscm,uvtool-slim,uvtool-xatlas;
+                       uvtool-auto-merge2 is auto with --merge-effort 2)
   xatlas-default       xatlas.Atlas().generate() with default options (in-process xatlas, no normalisation)
   xatlas-1024-pad2     the same with PackOptions(resolution=1024, padding=2)
   blender-smart-pack   bpy: Smart UV Project (66 deg) + Pack Islands, when a Python with `bpy`
@@ -12,7 +13,10 @@ Every result is measured by `uvtool.metrics.analyze` at 1024 texels: charts, L2 
 L-infinity stretch, conformal mean, area distortion, flips, overlapping pairs,
 zero-area UV faces, utilization, seam length (over sqrt(area / pi)).
 
-Usage: python benchmarks/bench_unwrap.py [--repeat 3] [--meshes spot_triangulated.obj,bunny.off]
+Meshes: ten from ../shared/corpus and four generated ones (benchmarks/shapes.py: a torus knot,
+a noisy icosphere, a 5000:1 strip, a 1000:1 tube).
+
+Usage: python benchmarks/bench_unwrap.py [--repeat 3] [--meshes spot_triangulated.obj,torus_knot]
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 CORPUS = HERE.parents[1] / "shared" / "corpus"
 MESHES = ["spot_triangulated.obj", "bunny.off", "fandisk.obj", "armadillo.obj", "face.obj", "boot.obj",
-          "mountain.obj", "stanford-bunny.obj", "kitten.obj", "skull.obj"]
+          "mountain.obj", "stanford-bunny.obj", "kitten.obj", "skull.obj",
+          "torus_knot", "noisy_icosphere", "strip_5000", "tube_1000"]  # the last four: benchmarks/shapes.py
 DEFAULT_BPY = Path.home() / ".cache" / "uvtool-bench" / "bpy-venv" / "bin" / "python"
 
 
@@ -44,12 +49,13 @@ def run_peer(peer: str, mesh_npz: str, out_npz: str, repeat: int) -> None:
         from uvtool import Mesh
         from uvtool.unwrapping import UnwrapOptions, unwrap
 
-        method = peer.removeprefix("uvtool-")
+        method, _, effort = peer.removeprefix("uvtool-").partition("-merge")  # uvtool-auto-merge2: --merge-effort 2
+        options = UnwrapOptions(resolution=1024, padding=2, merge_effort=float(effort or 0))
         mesh = Mesh(V, F)
         unwrap(Mesh(np.eye(3), [[0, 1, 2]]), "lscm")  # load compiled code outside the timing
         for _ in range(repeat):
             t = time.perf_counter()
-            res = unwrap(mesh, method, UnwrapOptions(resolution=1024, padding=2), measure=False)
+            res = unwrap(mesh, method, options, measure=False)
             uv = res.uv
             times.append(time.perf_counter() - t)
         corners = uv.UV[uv.FUV].reshape(-1, 2)
@@ -110,6 +116,7 @@ def main():
         return
     import warnings
 
+    from shapes import GENERATED, generated
     from uvtool.io import read_mesh
 
     warnings.simplefilter("ignore")
@@ -121,7 +128,7 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.meshes.split(","):
-            mesh = read_mesh(str(CORPUS / name))
+            mesh = generated(name) if name in GENERATED else read_mesh(str(CORPUS / name))
             src = f"{tmp}/in.npz"
             np.savez(src, V=mesh.V, F=mesh.F)
             for peer in peers:
