@@ -14,6 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .breadth_first import flood
 from .connectivity import EdgeTopology, graph_components
 
 __all__ = ["winding_parity", "consistent_winding"]
@@ -32,30 +33,23 @@ def _parity(m, a, b, same):  # pragma: no cover - numba
     fill = start[:-1].copy()
     nbr = np.empty(2 * len(a), np.int64)
     odd = np.empty(2 * len(a), np.bool_)
+    row = np.empty(2 * len(a), np.int64)
     for i in range(len(a)):
-        nbr[fill[a[i]]], odd[fill[a[i]]] = b[i], same[i]
-        fill[a[i]] += 1
-        nbr[fill[b[i]]], odd[fill[b[i]]] = a[i], same[i]
-        fill[b[i]] += 1
+        for f, g in ((a[i], b[i]), (b[i], a[i])):
+            nbr[fill[f]], odd[fill[f]], row[fill[f]] = g, same[i], f
+            fill[f] += 1
     parity = np.zeros(m, np.bool_)
-    seen = np.zeros(m, np.bool_)
-    queue = np.empty(m, np.int64)
+    labels = np.full(m, -1, np.int64)
+    side = np.zeros(m, np.int64)
+    dist, queue, via = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64)
+    n = 0
     for root in range(m):
-        if seen[root]:
-            continue
-        seen[root] = True
-        queue[0] = root
-        head, tail = 0, 1
-        while head < tail:
-            f = queue[head]
-            head += 1
-            for k in range(start[f], start[f + 1]):
-                g = nbr[k]
-                if not seen[g]:
-                    seen[g] = True
-                    parity[g] = parity[f] ^ odd[k]
-                    queue[tail] = g
-                    tail += 1
+        if labels[root] < 0:
+            reached = flood(start, nbr, root, side, labels, n, dist, queue, via)
+            for i in range(1, reached):  # in the order reached: a face's tree parent comes first
+                g = queue[i]
+                parity[g] = parity[row[via[g]]] ^ odd[via[g]]
+            n += 1
     return parity
 
 

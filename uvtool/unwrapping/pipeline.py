@@ -14,13 +14,13 @@ import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from ..errors import MeshDataError, UVToolWarning
 from ..mesh import UVSet
 from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, cross_normals, double_areas, face_areas
+from ..breadth_first import hops, side_components
 from ..connectivity import Topology, face_layers, separate_layers, topology
 from ..grouping import weld_exact
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment, smoothed_positions
@@ -58,51 +58,6 @@ def normalise(V: np.ndarray) -> np.ndarray:
     return np.round((V - (lo + hi) / 2) / diag / QUANTUM) * QUANTUM
 
 
-@numba.njit(cache=True)
-def _flood(start, nbr, seed, side, labels, label, dist, queue):
-    """Breadth-first from ``seed`` over the CSR face adjacency, through faces of
-    ``seed``'s side only: each reached face gets ``label`` and its hop distance."""
-    labels[seed] = label
-    dist[seed] = 0
-    queue[0] = seed
-    head, tail = 0, 1
-    while head < tail:
-        f = queue[head]
-        head += 1
-        for k in range(start[f], start[f + 1]):
-            g = nbr[k]
-            if labels[g] < 0 and side[g] == side[f]:
-                labels[g] = label
-                dist[g] = dist[f] + 1
-                queue[tail] = g
-                tail += 1
-
-
-@numba.njit(cache=True)
-def _bfs(start, nbr, source):
-    """Hop distance of every face from ``source`` (-1: unreachable)."""
-    q = len(start) - 1
-    dist = np.full(q, -1, dtype=np.int64)
-    _flood(start, nbr, source, np.zeros(q, dtype=np.int64), np.full(q, -1, dtype=np.int64), 0, dist,
-           np.empty(q, dtype=np.int64))
-    return dist
-
-
-@numba.njit(cache=True)
-def _side_components(start, nbr, side):
-    """Label the edge-connected parts of each side (faces joined only within their side)."""
-    q = len(start) - 1
-    labels = np.full(q, -1, dtype=np.int64)
-    dist = np.empty(q, dtype=np.int64)
-    queue = np.empty(q, dtype=np.int64)
-    n = 0
-    for seed in range(q):
-        if labels[seed] < 0:
-            _flood(start, nbr, seed, side, labels, n, dist, queue)
-            n += 1
-    return n, labels
-
-
 def _split(chart: ChartMesh) -> list[tuple[ChartMesh, np.ndarray]]:
     """Two (or more, if disconnected) pieces: faces go to the nearer of two
     far-apart seeds. Each piece comes with the chart's vertices it keeps
@@ -113,10 +68,10 @@ def _split(chart: ChartMesh) -> list[tuple[ChartMesh, np.ndarray]]:
     c = chart.V[F].mean(axis=1)
     a = int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))
     b = int(np.argmax(np.linalg.norm(c - c[a], axis=1)))
-    da, db = _bfs(start, nbr, a), _bfs(start, nbr, b)
+    da, db = hops(start, nbr, a), hops(start, nbr, b)
     side = ((db >= 0) & ((da < 0) | (db < da))).astype(np.int64)
     # Keep pieces edge-connected: every connected part of each side is its own chart.
-    n, labels = _side_components(start, nbr, side)
+    n, labels = side_components(start, nbr, side)
     if n < 2:  # the adjacency did not separate them (e.g. faces joined only at vertices)
         labels = np.arange(q) % 2
         n = 2
@@ -142,7 +97,7 @@ def _cut_across(chart: ChartMesh, UV: np.ndarray, angle: float, count: int) -> l
     x = (UV[chart.F].mean(axis=1) @ np.array([c, -s]))
     band = np.minimum(((x - x.min()) / (np.ptp(x) or 1.0) * count).astype(np.int64), count - 1)
     start, nbr = face_adjacency(chart.F)
-    n, labels = _side_components(start, nbr, band)
+    n, labels = side_components(start, nbr, band)
     return _pieces(chart, labels, n)
 
 
@@ -180,7 +135,7 @@ def _cut_along(chart: ChartMesh, UV: np.ndarray, box: float) -> list[tuple[Chart
     if not np.isfinite(far) or far <= 0:
         return None
     for count in (2, 3, 4, 6, 8):
-        n, labels = _side_components(start, nbr, np.minimum((dist / far * count).astype(np.int64), count - 1))
+        n, labels = side_components(start, nbr, np.minimum((dist / far * count).astype(np.int64), count - 1))
         n, labels = _absorb_specks(rows, nbr, labels, max(2, q // (20 * count)))
         if n > 2 * count:  # bands fall apart in many pieces: not a strip (a loop's band may part in two)
             continue
