@@ -15,7 +15,6 @@ import time
 import warnings
 from pathlib import Path
 
-from uvtool import Mesh
 from uvtool.errors import UVToolError
 from uvtool.io import read_mesh
 from uvtool.metrics import analyze
@@ -45,9 +44,9 @@ def main():
             t = time.perf_counter()
             try:
                 res = unwrap(mesh, method, UnwrapOptions(resolution=1024))
-                uv, info = res.uv, res.info
+                info = res.info
                 row["seconds"] = round(time.perf_counter() - t, 3)
-                r = analyze(Mesh(mesh.V, mesh.F, (uv,)), resolution=1024).report
+                r = analyze(res.mesh, resolution=1024).report  # the mesh's document kept: instances share UVs
                 ok, why = valid_layout(r)
                 row.update({"valid": ok, "problems": why, "charts": r["charts"]["count"],
                             "stretch_l2": r["distortion"]["stretch_l2"], "utilization": r["texels"]["utilization"],
