@@ -24,7 +24,7 @@ from ..errors import MeshDataError
 from ..geometry import double_areas
 from .tetris import tetris_pack
 
-__all__ = ["PackResult", "pack_charts", "min_area_rotation", "min_box"]
+__all__ = ["PackResult", "pack_charts", "min_box", "turned"]
 
 
 @dataclass(frozen=True)
@@ -92,12 +92,8 @@ def min_box(P: np.ndarray) -> tuple[float, float]:
     return float(angle), float(w[k] * h[k])
 
 
-def min_area_rotation(P: np.ndarray) -> float:
-    """Angle (radians) that turns the points' minimal-area bounding rectangle to the axes, landscape."""
-    return min_box(P)[0]
-
-
-def _rotate(P: np.ndarray, angle: float) -> np.ndarray:
+def turned(P: np.ndarray, angle: float) -> np.ndarray:
+    """(p, 2) points turned counter-clockwise by ``angle`` about the origin (by :func:`min_box`'s angle: its rectangle on the axes)."""
     c, s = np.cos(angle), np.sin(angle)
     return P @ np.array([[c, s], [-s, c]])
 
@@ -141,7 +137,7 @@ def pack_charts(
     for UV, F, area3d in charts:
         P = UV - UV.min(axis=0)
         if rotate:
-            P = _rotate(P, min_area_rotation(P))
+            P = turned(P, min_box(P)[0])
         uv_area = float(np.abs(double_areas(P, F)).sum()) / 2
         density = np.sqrt(area3d / uv_area) if uv_area > 0 and area3d > 0 else 1.0
         shapes.append(((P - P.min(axis=0)) * density, np.asarray(F, dtype=np.int64)))  # UV area = 3D area

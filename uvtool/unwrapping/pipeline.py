@@ -25,7 +25,7 @@ from ..connectivity import Topology, face_layers, separate_layers, topology
 from ..grouping import weld_exact
 from .charts import ChartMesh, chart_meshes, face_adjacency, segment, smoothed_positions
 from .options import UnwrapOptions
-from .pack import min_box, pack_charts
+from .pack import min_box, pack_charts, turned
 from .param import Chart, candidates, chart_ok, parametrize
 
 __all__ = ["UnwrapResult", "unwrap_charts", "normalise"]
@@ -65,9 +65,7 @@ def _split(chart: ChartMesh) -> list[tuple[ChartMesh, np.ndarray]]:
     F = chart.F
     q = len(F)
     start, nbr = face_adjacency(F)
-    c = chart.V[F].mean(axis=1)
-    a = int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))
-    b = int(np.argmax(np.linalg.norm(c - c[a], axis=1)))
+    a, b = _far_apart(chart.V[F].mean(axis=1))
     da, db = hops(start, nbr, a), hops(start, nbr, b)
     side = ((db >= 0) & ((da < 0) | (db < da))).astype(np.int64)
     # Keep pieces edge-connected: every connected part of each side is its own chart.
@@ -76,6 +74,12 @@ def _split(chart: ChartMesh) -> list[tuple[ChartMesh, np.ndarray]]:
         labels = np.arange(q) % 2
         n = 2
     return _pieces(chart, labels, n)
+
+
+def _far_apart(c: np.ndarray) -> tuple[int, int]:
+    """Two far-apart points of ``c`` (q, d): the farthest from the mean, and the farthest from that."""
+    a = int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))
+    return a, int(np.argmax(np.linalg.norm(c - c[a], axis=1)))
 
 
 def _pieces(chart: ChartMesh, labels: np.ndarray, n: int) -> list[tuple[ChartMesh, np.ndarray]]:
@@ -93,8 +97,7 @@ def _pieces(chart: ChartMesh, labels: np.ndarray, n: int) -> list[tuple[ChartMes
 def _cut_across(chart: ChartMesh, UV: np.ndarray, angle: float, count: int) -> list[tuple[ChartMesh, np.ndarray]]:
     """The chart cut across its long axis (``angle`` turns it along x) into ``count`` bands of equal
     length; a band that falls apart is one piece per part."""
-    c, s = np.cos(angle), np.sin(angle)
-    x = (UV[chart.F].mean(axis=1) @ np.array([c, -s]))
+    x = turned(UV[chart.F].mean(axis=1), angle)[:, 0]
     band = np.minimum(((x - x.min()) / (np.ptp(x) or 1.0) * count).astype(np.int64), count - 1)
     start, nbr = face_adjacency(chart.F)
     n, labels = side_components(start, nbr, band)
@@ -129,8 +132,7 @@ def _cut_along(chart: ChartMesh, UV: np.ndarray, box: float) -> list[tuple[Chart
     q = len(c)
     rows = np.repeat(np.arange(q), np.diff(start))
     graph = csr_matrix((np.linalg.norm(c[rows] - c[nbr], axis=1) + 1e-300, (rows, nbr)), shape=(q, q))
-    end = int(np.argmax(np.linalg.norm(c - c[int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))], axis=1)))
-    dist = dijkstra(graph, indices=end)
+    dist = dijkstra(graph, indices=_far_apart(c)[1])  # from one end
     far = float(dist.max())
     if not np.isfinite(far) or far <= 0:
         return None
@@ -301,8 +303,7 @@ def _cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
             a2 = float(np.abs(double_areas(UV, chart.F)).sum()) / 2
             scale = np.sqrt(float(area[chart.faces].sum()) / a2) if a2 > 0 else 0.0
             angle, box = min_box(UV)
-            c, s = np.cos(angle), np.sin(angle)
-            extent = np.ptp(UV @ np.array([[c, s], [-s, c]]), axis=0) * scale  # (length, width) at the common density
+            extent = np.ptp(turned(UV, angle), axis=0) * scale  # (length, width) at the common density
             pieces = None
             if extent[0] > LONG * side and extent[0] > ASPECT * extent[1]:
                 pieces = _cut_across(chart, UV, angle, int(np.ceil(extent[0] / (LONG * side))))
