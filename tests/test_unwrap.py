@@ -181,3 +181,21 @@ def test_unwrap_reports_progress_by_faces(spot):
     faces = [(d, t) for s, d, t in seen if s == "parametrising charts"]
     assert faces[0] == (0, len(spot.F)) and faces[-1] == (len(spot.F), len(spot.F))
     assert all(a[0] <= b[0] for a, b in zip(faces, faces[1:]))
+
+
+def test_small_parts_beside_a_rough_surface_start_on_their_own_shape():
+    """A noisy sphere makes auto grow and map charts on smoothed positions; 40 small boxes beside it collapse
+    under that smoothing. Mapped on their collapsed shape they came back torn (L2 ~6, utilization 0.02)."""
+    rng = np.random.default_rng(7)
+    s = trimesh.creation.icosphere(subdivisions=4)
+    Vs = [np.asarray(s.vertices) * (1 + 0.03 * rng.standard_normal((len(s.vertices), 1)))]
+    Fs, n = [np.asarray(s.faces)], len(Vs[0])
+    for _ in range(40):
+        b = trimesh.creation.box(extents=rng.uniform(0.02, 0.06, 3))
+        Vs.append(np.asarray(b.vertices) + rng.uniform(-3, 3, 3))
+        Fs.append(np.asarray(b.faces) + n)
+        n += len(b.vertices)
+    r = unwrap(Mesh(np.vstack(Vs), np.vstack(Fs)), "auto", UnwrapOptions(resolution=512)).report
+    assert r["unwrap"]["normal_smoothing"] > 0  # the rough-surface path is the one under test
+    assert r["distortion"]["stretch_l2"] < 1.3 and r["texels"]["utilization"] > 0.4, (
+        r["distortion"]["stretch_l2"], r["texels"]["utilization"])

@@ -76,6 +76,25 @@ def _split(chart: ChartMesh) -> list[tuple[ChartMesh, np.ndarray]]:
     return _pieces(chart, labels, n)
 
 
+SMOOTH_EXTENT = 0.5  # smoothed positions are a chart's starting shape only while they keep this share of its size
+
+
+def _smooth_start(smooth: np.ndarray | None, vertices: np.ndarray, V: np.ndarray) -> np.ndarray | None:
+    """The smoothed positions of a chart's vertices as its starting shape, or None (start on ``V``, the real ones).
+
+    Smoothing irons out noise, but it also shrinks whatever is small beside the
+    rough part (a box of 8 vertices collapses in 20 rounds), and a chart mapped
+    on a collapsed shape comes back torn (L2 5-20, utilization 0.02, measured
+    on a noisy sphere beside 60 small boxes): a chart whose smoothed bounding
+    box keeps under :data:`SMOOTH_EXTENT` of its diagonal starts on its real
+    shape. (Noise adds area, not extent: area would misjudge rough charts.)
+    """
+    if smooth is None:
+        return None
+    P = smooth[vertices]
+    return P if bbox_diagonal(P) >= SMOOTH_EXTENT * bbox_diagonal(V) else None
+
+
 def _far_apart(c: np.ndarray) -> tuple[int, int]:
     """Two far-apart points of ``c`` (q, d): the farthest from the mean, and the farthest from that."""
     a = int(np.argmax(np.linalg.norm(c - c.mean(axis=0), axis=1)))
@@ -244,8 +263,8 @@ def _merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: 
             faces = np.concatenate([done[a][0].faces, done[b][0].faces])
             verts, local = np.unique(topo.Fw[faces], return_inverse=True)
             union = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
-            start_V = smooth[verts] if smooth is not None else None
-            chart = Chart(union.V, union.F, _mean_normal(union), area[faces], start_V)
+            chart = Chart(union.V, union.F, _mean_normal(union), area[faces],
+                          _smooth_start(smooth, verts, union.V))
             budget -= len(faces)
             c = _merged_map(chart, method)
             if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, union.F) >= MERGE_FILL * min(
@@ -376,7 +395,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         chart, normal = queue.pop()
         a3 = area[chart.faces]
         result = None
-        start_V = smooth[chart.vertices] if smooth is not None else None
+        start_V = _smooth_start(smooth, chart.vertices, chart.V)
         for c in candidates(Chart(chart.V, chart.F, normal, a3, start_V), (*prefix, method, *fallbacks),
                             skip_isometric=True):
             if (a3 <= DEGENERATE_AREA).all() or chart_ok(c, min_area=min_area):
