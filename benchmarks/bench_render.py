@@ -37,11 +37,10 @@ def main() -> None:
 
     from uvtool import unwrap
     from uvtool.io import read_mesh, write_mesh
-    from uvtool.io.images import image_from_bytes
+    from uvtool.io.images import encode_png, image_from_bytes
     from uvtool.mesh import Material
     from uvtool.pictures.camera import fit_camera
     from uvtool.pictures.render import render, uvgrid_image
-    from uvtool.texture.baker import encode_png
 
     mesh = unwrap(read_mesh(args.mesh), "auto").mesh
     image = image_from_bytes(encode_png(uvgrid_image(args.texture, 16)), name="grid")

@@ -154,8 +154,7 @@ def test_wrap_modes_and_texture_transform():
         assert v[0, 0] == pytest.approx(column * 60 / 255), (wrap, u)
     # KHR_texture_transform scale 2 repeats the picture twice: u = 0.625 reads u' = 1.25 -> column 1.
     mesh = quad([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)])
-    from uvtool.io.images import image_from_bytes
-    from uvtool.texture.baker import encode_png
+    from uvtool.io.images import encode_png, image_from_bytes
 
     image = image_from_bytes(encode_png(np.repeat(np.repeat(img, 64, 0), 64, 1)), name="columns")
     mat = Material(texture=image, transform=TextureTransform(scale=(2.0, 2.0)), sampler=Sampler())
@@ -353,9 +352,8 @@ def test_render_agrees_with_threejs(tmp_path, run):
 
 def test_a_ktx2_images_own_mip_levels_are_the_ones_looked_up():
     pytest.importorskip("alktx2")
-    from uvtool.io.images import image_from_bytes
+    from uvtool.io.images import encode_png, image_from_bytes
     from uvtool.io.ktx2 import encode_mips
-    from uvtool.texture.baker import encode_png
 
     colours = [(255, 255, 255), (255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 0), (0, 255, 255), (255, 0, 255)]
     levels = [np.full((64 >> k, 64 >> k, 3), colours[k], np.uint8) for k in range(7)]

@@ -46,3 +46,28 @@ def test_the_cli_asks_for_one_blas_thread_unless_the_user_said_otherwise():
     out = subprocess.run([sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "3"},
                          capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "3"
+
+
+def test_thread_budget_follows_numba_num_threads_and_one_thread_runs_inline(monkeypatch):
+    import threading
+
+    from uvtool.threads import side_thread, thread_budget, thread_pool
+
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "1")
+    assert thread_budget() == 1
+    with side_thread() as side:  # inline: the call has run, in this thread, when submit returns
+        job = side.submit(threading.get_ident)
+        assert job.done() and job.result() == threading.get_ident()
+        failing = side.submit(lambda: 1 / 0)
+    try:
+        failing.result()
+    except ZeroDivisionError:
+        pass
+    else:
+        raise AssertionError("the inline executor must deliver the call's exception through result()")
+    with thread_pool(8) as pool:
+        assert list(pool.map(lambda x: x * x, range(5))) == [0, 1, 4, 9, 16]
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "64")
+    assert thread_budget() == len(os.sched_getaffinity(0))  # never more than the CPUs this process may use
+    monkeypatch.delenv("NUMBA_NUM_THREADS")
+    assert thread_budget() == len(os.sched_getaffinity(0))

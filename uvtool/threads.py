@@ -1,4 +1,13 @@
-"""One BLAS thread for uvtool's own work.
+"""How many threads uvtool's own work runs on, and one BLAS thread for it.
+
+uvtool runs a few stages beside each other on threads (the analysis's side
+thread, the layout picture's rasteriser, the ray tracer's chunks). They use
+:func:`thread_budget` threads: the CPUs this process may run on (its
+affinity, so ``taskset -c 0`` means one), or fewer when
+``NUMBA_NUM_THREADS`` says so, the one setting that also sizes numba's
+parallel loops. ``uvtool batch`` sets it to 1 in its workers: ``--jobs N``
+is N cores. With a budget of one, :func:`side_thread` runs the work in the
+caller's thread instead of oversubscribing the core.
 
 uvtool's dense linear algebra is small (Delaunay barycentric transforms, 2x2
 and 3x3 systems, a chart's principal axes), so threaded BLAS gains it nothing,
@@ -15,8 +24,49 @@ the BLAS libraries numpy and scipy load for the call's duration (threadpoolctl,
 from __future__ import annotations
 
 import functools
+import os
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 
-__all__ = ["one_blas_thread"]
+__all__ = ["one_blas_thread", "thread_budget", "side_thread", "thread_pool"]
+
+
+def thread_budget() -> int:
+    """Threads uvtool may keep busy at once (at least 1): the CPUs of this
+    process's affinity, capped by ``NUMBA_NUM_THREADS`` when that is set."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        cpus = os.cpu_count() or 1
+    try:
+        cap = int(os.environ.get("NUMBA_NUM_THREADS", "0"))
+    except ValueError:
+        cap = 0
+    return max(1, min(cpus, cap) if cap > 0 else cpus)
+
+
+class _Inline(Executor):
+    """An executor that runs each call at submit time, in the caller's thread."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 (delivered by future.result(), as a thread would)
+            future.set_exception(exc)
+        return future
+
+
+def thread_pool(n: int) -> Executor:
+    """An executor of up to ``n`` threads, no more than :func:`thread_budget`;
+    with one, it runs each call inline. Use it as a context manager."""
+    n = min(n, thread_budget())
+    return ThreadPoolExecutor(max_workers=n) if n > 1 else _Inline()
+
+
+def side_thread() -> Executor:
+    """One thread for work beside the caller's: a second thread when the budget
+    has room for it, else inline."""
+    return ThreadPoolExecutor(max_workers=1) if thread_budget() > 1 else _Inline()
 
 
 def one_blas_thread(fn):

@@ -113,15 +113,24 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
     # One task per worker thread at a time (worker-saturation 1.0): when a worker dies, only the asset
     # it was running is involved; with allowed-failures 0 that asset fails at once and no other does.
     # The worker's statistical profiler samples the running task's stack every 10 ms: off, it costs
-    # time on pure-Python-heavy assets and nobody reads it here.
+    # time on pure-Python-heavy assets and nobody reads it here. Its event loop measures its own
+    # latency every 20 ms, its system monitor samples psutil every 0.5 s and the nanny the worker's
+    # memory every 0.1 s, each taking the GIL from the asset: once a second (or 5 s) is enough for
+    # tasks that run seconds (-5% of a corpus batch's summed asset time).
+    # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which turns off glibc's adaptive
+    # mmap threshold: every array over 128 KiB is then mapped fresh and faulted in page by page (a
+    # corpus batch took 8x the page faults and 1.5x the time of the process executor). The
+    # embedded cluster's workers get the process executor's environment instead.
     with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
                           "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h",
-                          "distributed.worker.profile.enabled": False}):
+                          "distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                          "distributed.admin.system-monitor.interval": "5s",
+                          "distributed.worker.memory.monitor-interval": "1s",
+                          "distributed.nanny.pre-spawn-environ": dict(SINGLE_THREADED)}):
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR,
-                                   env=SINGLE_THREADED if n_workers > 1 else {})
+                                   dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(scheduler or cluster)
         try:
             started = time.perf_counter()

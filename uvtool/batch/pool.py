@@ -70,19 +70,19 @@ def failure_record(job: Job, status: str, error: str, seconds: float, peak_mb: f
             "outputs": [], "warnings": [], "summary": None, "seconds": round(seconds, 3), "peak_rss_mb": peak_mb}
 
 
-# With several workers, each runs its numeric libraries on one thread: N workers on N cores,
-# not N x N threads fighting over them.
+# Every worker runs its numeric libraries (BLAS, OpenMP, numba's parallel loops) on one thread:
+# --jobs N is N cores, not N x N threads fighting over them, and --jobs 1 leaves the other
+# cores alone (a shared build box, a CI slot). Assets are the unit of parallelism here.
 SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                    "NUMBA_NUM_THREADS": "1"}
 
 
 class _Worker:
-    def __init__(self, ctx, target, single_threaded: bool = False):
+    def __init__(self, ctx, target):
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(target=_serve, args=(child, target), daemon=True)
         saved = {k: os.environ.get(k) for k in SINGLE_THREADED}
-        if single_threaded:  # a spawned child takes the environment as it is at start()
-            os.environ.update(SINGLE_THREADED)
+        os.environ.update(SINGLE_THREADED)  # a spawned child takes the environment as it is at start()
         try:
             self.proc.start()
         finally:
@@ -136,8 +136,7 @@ def run_processes(jobs: list[Job], n_workers: int, timeout: float | None = None,
     """
     ctx = mp.get_context("spawn")
     pending = deque(jobs)
-    single = n_workers > 1
-    workers = [_Worker(ctx, target, single) for _ in range(min(n_workers, len(jobs)))]
+    workers = [_Worker(ctx, target) for _ in range(min(n_workers, len(jobs)))]
     for w in workers:
         w.give(pending.popleft())
     try:
@@ -174,7 +173,7 @@ def run_processes(jobs: list[Job], n_workers: int, timeout: float | None = None,
                     continue
                 w.job = None
                 if replace:
-                    workers[i] = w = _Worker(ctx, target, single)
+                    workers[i] = w = _Worker(ctx, target)
                 if pending:
                     w.give(pending.popleft())
                 yield record

@@ -6,7 +6,6 @@ import click
 
 from ..errors import GateFailed, MeshWriteError
 from ..io import atomic_write
-from ..metrics import analyze
 from ..metrics.gates import failed_gates, parse_gate
 from ..metrics.per_face import encode_per_face
 from ..schemas import load_schema
@@ -44,6 +43,8 @@ def command(mesh, uv_set, output, per_face, resolution, fail_if, in_format):
         gate.check_keys(load_schema("report"))
     if per_face and not per_face.lower().endswith((".csv", ".npz")):
         raise click.BadParameter("use a .csv or .npz file", param_hint="--per-face")
+    from ..metrics import analyze  # numba kernels: loaded when the command runs, not when a batch parses it
+
     result = analyze(opt.read_input(mesh, in_format), uv_set=uv_set, resolution=resolution, input_name=mesh)
     emit_json(result.report, output)
     if per_face:

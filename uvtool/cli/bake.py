@@ -8,11 +8,10 @@ import click
 
 from ..errors import UVToolError
 from ..io import atomic_write
-from ..io.images import MAX_PIXELS
+from ..io.images import MAX_PIXELS, encode_png
 from ..mesh import MIPMAP_FILTERS
 from ..texture import bake
 from ..texture.stage import ORM_TARGETS, resolve_target
-from ..texture.baker import encode_png
 from ..texture.sources import NAMES, parse_source
 from ..transforms import parse_transform
 from . import options as opt

@@ -21,7 +21,7 @@ from .progress import BatchProgress
               help="Output folder: outputs mirror the inputs' relative paths; results.jsonl, summary.json.")
 @click.option("--steps", metavar="STEPS", help='Commands to chain, ";"-separated, e.g. "unwrap auto --padding 4; analyze".')
 @click.option("--recipe", type=click.Path(dir_okay=False), help='TOML file with steps = ["unwrap auto", "analyze"].')
-@click.option("--jobs", "-j", type=click.IntRange(1, 1024), help="Workers [default: the CPU count].")
+@click.option("--jobs", "-j", type=click.IntRange(1, 1024), help="Workers, one core each [default: the CPU count].")
 @click.option("--executor", type=click.Choice(["process", "dask"]), default="process", show_default=True,
               help="process: long-lived local worker processes; dask: a Dask cluster (needs uvtool[dask]).")
 @click.option("--scheduler", metavar="ADDR", help="dask: an existing scheduler (tcp://HOST:PORT) instead of a local cluster.")

@@ -34,6 +34,7 @@ def command(source, target, layout, size, report):
       uvtool envmap studio.png 'studio_{face}.png'
       uvtool envmap 'studio_{face}.png' back.png --layout equirect --size 2048
     """
+    from ..io.images import encode_png
     from ..pictures.envmap import (
         FACE_FILES,
         cube_sheet,
@@ -41,7 +42,6 @@ def command(source, target, layout, size, report):
         to_cube,
         to_equirect,
     )
-    from ..texture.baker import encode_png
     from ..texture.mips import linear_to_srgb
     from .render import read_envmap
 

@@ -82,7 +82,7 @@ def command(mesh, output, colour, resolution, texture, size, report, uv_set, in_
     if svg:
         atomic_write(output, layout.svg.encode())
     else:
-        from ..texture.baker import encode_png
+        from ..io.images import encode_png
 
         atomic_write(output, encode_png(layout.image))
     if report:

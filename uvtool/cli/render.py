@@ -93,10 +93,9 @@ def command(mesh, output, view, eye, target, fov, size, texture, filter_, affine
       uvtool render spot_bumps.glb -o turn.png --turntable 8 --size 320x320
     """
     from ..errors import MeshDataError
-    from ..io.images import read_image
+    from ..io.images import encode_png, read_image
     from ..pictures.camera import fit_camera
     from ..pictures.render import TextureCache, contact_sheet, render
-    from ..texture.baker import encode_png
 
     if not output.lower().endswith(".png"):
         raise click.UsageError("the picture is a .png")

@@ -10,7 +10,7 @@ from ..errors import MeshReadError
 from ..mesh import Image, pillow_limit_off
 from ..files import read_bytes
 
-__all__ = ["sniff_mime", "image_from_bytes", "read_image", "strip_colour_profile"]
+__all__ = ["sniff_mime", "image_from_bytes", "read_image", "encode_png", "strip_colour_profile"]
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 JPEG_MAGIC = b"\xff\xd8\xff"
@@ -106,3 +106,12 @@ def strip_colour_profile(image: Image) -> Image:
     else:
         return image
     return image if stripped == data else dataclasses.replace(image, data=stripped)
+
+
+def encode_png(pixels) -> bytes:
+    """PNG bytes of an (h, w, c) uint8 image (row 0 at the top)."""
+    from PIL import Image as PILImage
+
+    buf = io.BytesIO()
+    PILImage.fromarray(pixels).save(buf, format="PNG")
+    return buf.getvalue()

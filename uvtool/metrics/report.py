@@ -7,7 +7,6 @@ Every field is defined in README.md ("uvtool analyze"); the JSON Schema is
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +16,7 @@ from ..geometry import DEGENERATE_AREA, bbox_diagonal, used_uv_bounds
 from ..mesh import Mesh
 from ..seams import chart_winding, seam_stats, uv_charts
 from ..connectivity import Topology, topology
+from ..threads import side_thread
 from .distortion import distortion_summary, face_distortion
 from .injectivity import flipped_per_chart
 from .overlap import find_overlaps
@@ -153,7 +153,7 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
         return with_instances(analyze(sub, uv_set, resolution, input_name or mesh.source or mesh.name), mesh, keep)
     # The per-face distortion, its summary, the seams and the texel map need no overlap test, and
     # the overlap test none of them: a second thread takes them (the kernels release the GIL).
-    with ThreadPoolExecutor(max_workers=1) as side:
+    with side_thread() as side:
         weld_job = side.submit(lambda: uv.weld)  # the UVs welded, for the charts
         fd_job = side.submit(face_distortion, V, F, uv.UV, uv.FUV) if known is None else None
         topo = _topology_of(mesh, topo)

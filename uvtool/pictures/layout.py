@@ -105,7 +105,7 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     topo : uvtool.Topology, optional
         ``mesh``'s topology, if already built (else the analysis's).
     """
-    from concurrent.futures import ThreadPoolExecutor
+    from ..threads import side_thread
 
     from PIL import Image as PILImage
     from PIL import ImageDraw
@@ -126,7 +126,7 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     scale = size / max(u1 - u0, v1 - v0)
     W, H = max(1, round((u1 - u0) * scale)), max(1, round((v1 - v0) * scale))
     T = (uv.UV - [u0, v0]) / [u1 - u0, v1 - v0]
-    with ThreadPoolExecutor(max_workers=1) as side:  # the faces are drawn while the layout is measured
+    with side_thread() as side:  # the faces are drawn while the layout is measured
         drawn_job = side.submit(lambda: rasterize(T, uv.FUV[finite], W, H, 1, barycentric=False).face[..., 0])
         a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
         drawn = drawn_job.result()

@@ -13,7 +13,6 @@ folded into the texture (:func:`uvtool.texture.raster.tile_copies`).
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +20,7 @@ import numpy as np
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
 from ..geometry import bbox_diagonal, bounds, unit
+from ..io.images import encode_png
 from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
 from .mips import dilate, leaks_per_level, mip_chain, next_pow2
@@ -29,7 +29,7 @@ from .occlusion import Occluder
 from .raster import Samples, barycentric_at, rasterize, tile_copies
 from .sources import Context, Source, evaluate, parse_source
 
-__all__ = ["BakeResult", "bake_image", "encode_png", "contested_texels", "BAND_SAMPLES"]
+__all__ = ["BakeResult", "bake_image", "contested_texels", "BAND_SAMPLES"]
 
 SOURCE_OVERSAMPLE = 4  # source pixels kept per baked texel, per axis, at most
 BAND_SAMPLES = 1 << 21  # texel samples rasterised and evaluated at once (about 130 MB of working arrays)
@@ -50,15 +50,6 @@ class BakeResult:
 
     def png(self) -> Image:
         return Image(encode_png(self.image), "image/png", f"baked_{self.info['source']}")
-
-
-def encode_png(pixels: np.ndarray) -> bytes:
-    """PNG bytes of an (h, w, c) uint8 image (row 0 at the top)."""
-    from PIL import Image as PILImage
-
-    buf = io.BytesIO()
-    PILImage.fromarray(pixels).save(buf, format="PNG")
-    return buf.getvalue()
 
 
 def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv: int, image: Image | None,

@@ -19,13 +19,11 @@ one numba kernel, a chunk of points per thread.
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numba
 import numpy as np
 
 from ..geometry import bbox_diagonal
+from ..threads import thread_pool
 from . import embree
 
 __all__ = ["Occluder", "ambient_occlusion"]
@@ -154,6 +152,6 @@ def ambient_occlusion(occluder: Occluder, V: np.ndarray, P: np.ndarray, N: np.nd
                np.float32(distance), free[sl], _aligned((_LANES, width), np.uint32), _aligned((width,), np.int32))
 
     starts = range(0, k, CHUNK)
-    with ThreadPoolExecutor(max_workers=max(1, min(len(starts), os.cpu_count() or 1))) as pool:  # the kernel drops the GIL
+    with thread_pool(len(starts)) as pool:  # the kernel drops the GIL
         list(pool.map(trace, starts))
     return free

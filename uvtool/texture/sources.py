@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import MeshDataError
 from ..geometry import cross_normals, unit
 from ..mesh import REPEAT
-from . import normalmap, occlusion, procedural
+from . import normalmap
 from .transfer import sample_bilinear
 
 __all__ = ["SOLID", "NAMES", "Source", "Context", "parse_source", "solid", "evaluate"]
@@ -110,6 +110,8 @@ def parse_source(spec: str) -> Source:
 
 def solid(name: str, P: np.ndarray, params: dict) -> np.ndarray:
     """(n, 3) colours of a solid texture at normalised points ``P`` (n, 3)."""
+    from . import procedural  # numba-compiled: imported where evaluated, not where a spec is parsed
+
     seed = int(params.get("seed", 0))
     freq = float(params.get("frequency", 4.0))
     if name == "checker":
@@ -157,6 +159,8 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
     ``S.face >= 0``); each source interpolates only what it needs."""
     name = source.name
     if name == "uvgrid":
+        from . import procedural
+
         return procedural.uvgrid(S.interpolate(ctx.uv.UV, ctx.uv.FUV), int(ctx.params.get("cells", 8)))
     if name in ("transfer", "image"):
         return sample_bilinear(ctx.image, S.interpolate(ctx.src_uv.UV, ctx.src_uv.FUV), ctx.wrap)
@@ -182,6 +186,8 @@ def _occlusion(source: Source, S, ctx: Context) -> np.ndarray:
     share of the texel's rays."""
     per_sample = max(1, -(-source.rays // S.face.shape[-1]))
     G = unit(cross_normals(ctx.V, ctx.F))[S.covered_faces]
+    from . import occlusion
+
     return occlusion.ambient_occlusion(ctx.occluder, ctx.V, S.interpolate(ctx.V, ctx.F), S.interpolate(ctx.N, ctx.FN),
                                        G, per_sample,
                                        ctx.params.get("ao_distance"),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,8 +15,10 @@ from ..io.images import read_image
 from ..mesh import (CLAMP_TO_EDGE, LINEAR, LINEAR_MIPMAP_LINEAR, MIPMAP_FILTERS, TEXTURE_SLOTS, Image, Material, Mesh,
                     Sampler)
 from ..transforms import as_texture_transform
-from .baker import BakeResult, bake_image
 from .sources import Source, parse_source
+
+if TYPE_CHECKING:
+    from .baker import BakeResult
 
 __all__ = ["BAKE_SCHEMA_VERSION", "ORM_TARGETS", "Baked", "bake", "resolve_target"]
 
@@ -129,6 +132,8 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     if wrap is None:
         wrap = (keeps[0].sampler.wrap_s, keeps[0].sampler.wrap_t) if keeps and any(
             x.images() for x in keeps) else (CLAMP_TO_EDGE, CLAMP_TO_EDGE)
+    from .baker import bake_image  # numba kernels: imported when a bake runs, not when a step is parsed
+
     result = bake_image(mesh, src, size=resolution, uv_set=uv_set, samples=samples, padding=gutter, params=params,
                         source_mesh=source_mesh, from_uv=from_uv, image=image, space=space, transform=transform,
                         wrap=wrap, mipmaps=mipmapped, allow_shared_texels=allow_shared_texels,
@@ -322,7 +327,7 @@ def _packed(x: Material, new: np.ndarray, target: str, orm: bool, ktx2: bool, na
 
 def _data_image(pixels: np.ndarray, name: str, ktx2: bool) -> Image:
     """A linear data image (PNG; with its mip chain as KTX2 when asked)."""
-    from .baker import encode_png
+    from ..io.images import encode_png
     from .mips import mip_chain
 
     image = Image(encode_png(pixels), "image/png", name)
