@@ -9,7 +9,11 @@ Prints one JSON object with, on this machine in one run:
 * N `info` steps as a shell loop of `uvtool info` against one `uvtool batch`
   with its default --jobs (the CPU count) and with --jobs 1 (goal: >= 10x faster).
 
-Usage: python benchmarks/bench_batch.py [--steps STEPS] [--info-count 300] [--skip-dask]
+Two recipes by default: a light one (a projection and its report: the batch's own
+costs show) and the library job of the README (unwrap and report). Each corpus
+figure is the median of --repeats runs taken in turn.
+
+Usage: python benchmarks/bench_batch.py [--steps STEPS ...] [--repeats 3] [--info-count 300] [--skip-dask]
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import argparse
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -27,7 +32,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT.parent / "shared" / "corpus"
-DEFAULT_STEPS = "project cubemap; analyze --resolution 512"
+RECIPES = ("project cubemap; analyze --resolution 512", "unwrap auto; analyze")
 UVTOOL = [sys.executable, "-c", "import sys; from uvtool.cli.main import main; sys.argv[0] = 'uvtool'; main()"]
 
 
@@ -43,7 +48,11 @@ def batch_seconds(inputs: list[str], steps: str, outdir: str, jobs: int, executo
 
 
 def in_process_seconds(inputs: list[str], steps: str, outdir: str) -> float:
-    """The same steps on the same assets, one after another in this process (after a warm-up)."""
+    """The same steps on the same assets, one after another in this process (after a warm-up),
+    on one thread as a batch worker runs them."""
+    from uvtool.batch.pool import SINGLE_THREADED
+
+    os.environ.update(SINGLE_THREADED)  # before numba loads: the steps below load it
     from uvtool.batch import find_assets, parse_steps
     from uvtool.batch.asset import Job, run_job
 
@@ -60,41 +69,64 @@ def in_process_seconds(inputs: list[str], steps: str, outdir: str) -> float:
     return time.perf_counter() - t
 
 
+def corpus_runs(steps: str, work: Path, repeats: int, dask: bool) -> dict:
+    """Median seconds of `batch` over the corpus with --jobs 1, --jobs 2 and Dask (--jobs 2),
+    the three run in turn ``repeats`` times so that the machine's drift hits each alike."""
+    runs = {"jobs1": [], "jobs2": [], **({"dask2": []} if dask else {})}
+    status = None
+    for _ in range(repeats):
+        for name in runs:
+            jobs, executor = (1, "process") if name == "jobs1" else (2, "dask" if name == "dask2" else "process")
+            seconds, summary = batch_seconds([str(CORPUS)], steps, str(work / name), jobs, executor)
+            runs[name].append(seconds)
+            status = status or summary["status"]
+            assert summary["status"] == status, f"{name} gave {summary['status']}, not {status}"
+    med = {k: statistics.median(v) for k, v in runs.items()}
+    n = summary["assets"]
+    out = {"steps": steps, "assets": n, "status": status, "repeats": repeats,
+           "seconds": {k: [round(x, 2) for x in v] for k, v in runs.items()},
+           "median_seconds": {k: round(v, 2) for k, v in med.items()},
+           "assets_per_minute_jobs1": round(n / med["jobs1"] * 60, 1),
+           "assets_per_minute_jobs2": round(n / med["jobs2"] * 60, 1),
+           "speedup_jobs2": round(med["jobs1"] / med["jobs2"], 2), "goal_speedup": 1.7}
+    if dask:
+        out |= {"dask_over_process": round(med["dask2"] / med["jobs2"], 3), "goal_dask_over_process": 1.15}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", default=DEFAULT_STEPS)
+    ap.add_argument("--steps", action="append",
+                    help=f"a recipe to time over the corpus (repeatable; default: {' and '.join(map(repr, RECIPES))})")
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--info-count", type=int, default=300)
     ap.add_argument("--skip-dask", action="store_true")
     args = ap.parse_args()
     if not CORPUS.is_dir():
         raise SystemExit(f"needs the corpus at {CORPUS}")
+    recipes = args.steps or list(RECIPES)
     work = Path(tempfile.mkdtemp(prefix="uvtool-bench-batch-"))
     inputs = [str(CORPUS)]
     tiny = [str(CORPUS / "zero_area_face.obj")]  # one face: what a batch costs before any real work
-    out = {"benchmark": "batch", "steps": args.steps, "cpus": os.cpu_count()}
-    f1, _ = batch_seconds(tiny, args.steps, str(work / "t1"), 1)
-    f2, _ = batch_seconds(tiny, args.steps, str(work / "t2"), 2)
-    s1, sum1 = batch_seconds(inputs, args.steps, str(work / "j1"), 1)
-    s2, sum2 = batch_seconds(inputs, args.steps, str(work / "j2"), 2)
-    n = sum1["assets"]
-    out["corpus"] = {"assets": n, "status_jobs1": sum1["status"], "seconds_jobs1": round(s1, 2),
-                     "seconds_jobs2": round(s2, 2), "assets_per_minute_jobs1": round(n / s1 * 60, 1),
-                     "assets_per_minute_jobs2": round(n / s2 * 60, 1), "speedup_jobs2": round(s1 / s2, 2),
-                     "start_up_seconds_jobs1": round(f1, 2), "start_up_seconds_jobs2": round(f2, 2),
-                     "speedup_jobs2_after_start_up": round((s1 - f1) / (s2 - f2), 2), "goal_speedup": 1.7}
-    s_lib = in_process_seconds(inputs, args.steps, str(work / "lib"))
-    out["overhead"] = {"in_process_seconds": round(s_lib, 2), "batch_jobs1_seconds": round(s1, 2),
+    out = {"benchmark": "batch", "cpus": os.cpu_count()}
+    f1, _ = batch_seconds(tiny, recipes[0], str(work / "t1"), 1)
+    f2, _ = batch_seconds(tiny, recipes[0], str(work / "t2"), 2)
+    out["start_up_seconds"] = {"jobs1": round(f1, 2), "jobs2": round(f2, 2)}
+    if not args.skip_dask:
+        fd, _ = batch_seconds(tiny, recipes[0], str(work / "td"), 2, "dask")
+        out["start_up_seconds"]["dask2"] = round(fd, 2)
+    out["start_up_seconds"]["note"] = ("a batch of one one-face asset: process start, worker start, imports, "
+                                       "numba's first load")
+    out["corpus"] = [corpus_runs(steps, work, args.repeats, not args.skip_dask) for steps in recipes]
+    light = out["corpus"][0]
+    s1 = light["median_seconds"]["jobs1"]
+    s_lib = in_process_seconds(inputs, recipes[0], str(work / "lib"))
+    n = light["assets"]
+    out["overhead"] = {"steps": recipes[0], "in_process_seconds": round(s_lib, 2), "batch_jobs1_seconds": s1,
                        "batch_start_up_seconds": round(f1, 2),
                        "per_asset_ms": round((s1 - f1 - s_lib) / n * 1000, 1),
                        "per_asset_ms_with_start_up": round((s1 - s_lib) / n * 1000, 1), "goal_ms": 50,
-                       "note": "start-up: a batch of one one-face asset (process start, worker import, numba "
-                               "cache loads); the in-process run is timed after a warm-up asset"}
-    if not args.skip_dask:
-        fd, _ = batch_seconds(tiny, args.steps, str(work / "td"), 2, "dask")
-        sd, _ = batch_seconds(inputs, args.steps, str(work / "dask"), 2, "dask")
-        out["dask"] = {"process_jobs2_seconds": round(s2, 2), "dask_jobs2_seconds": round(sd, 2),
-                       "dask_over_process": round(sd / s2, 3), "dask_start_up_seconds": round(fd, 2),
-                       "dask_over_process_after_start_up": round((sd - fd) / (s2 - f2), 3), "goal": 1.15}
+                       "note": "the in-process run is timed after a warm-up asset, on one thread like a worker"}
     small = work / "small"
     small.mkdir()
     for k in range(args.info_count):
