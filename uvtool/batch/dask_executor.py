@@ -31,9 +31,28 @@ def _status_path(job: Job) -> str:
     return os.path.join(job.outdir, SCRATCH, f"{job.index}.status")
 
 
+def _adaptive_malloc() -> None:
+    """glibc: the mmap and trim thresholds a plain process grows to by itself
+    (32 MiB and twice that). A Dask nanny starts its workers with
+    ``MALLOC_TRIM_THRESHOLD_=65536``, which freezes them at 128 KiB and 64 KiB:
+    then every array over 128 KiB is mapped afresh and faulted in page by page
+    (a corpus batch: 8x the page faults, 1.5x the time of the process executor).
+    Set here, on the worker, it holds on clusters uvtool did not start too."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-3, 32 << 20)  # M_MMAP_THRESHOLD
+        libc.mallopt(-1, 64 << 20)  # M_TRIM_THRESHOLD
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
 def guarded_job(job: Job, timeout: float | None, max_memory: int | None, target=None) -> dict:
     """:func:`run_job` with a time limit and a memory limit that end this process."""
     import faulthandler
+
+    _adaptive_malloc()
 
     os.makedirs(os.path.join(job.outdir, SCRATCH), exist_ok=True)
     status = open(_status_path(job), "w")  # noqa: SIM115 (faulthandler needs the file open until cancelled)
@@ -117,10 +136,8 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
     # latency every 20 ms, its system monitor samples psutil every 0.5 s and the nanny the worker's
     # memory every 0.1 s, each taking the GIL from the asset: once a second (or 5 s) is enough for
     # tasks that run seconds (-5% of a corpus batch's summed asset time).
-    # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which turns off glibc's adaptive
-    # mmap threshold: every array over 128 KiB is then mapped fresh and faulted in page by page (a
-    # corpus batch took 8x the page faults and 1.5x the time of the process executor). The
-    # embedded cluster's workers get the process executor's environment instead.
+    # The embedded cluster's workers get the process executor's environment (one thread each), not
+    # the nanny's default, whose MALLOC_TRIM_THRESHOLD_ guarded_job would have to undo.
     with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
                           "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h",
                           "distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
