@@ -41,6 +41,42 @@ def test_roughness_by_hand():
     assert _roughness(*_hinge(90.0)) == 0.0
 
 
+def test_part_roughness_by_hand():
+    """Each part's own area-weighted median: the 30 degree hinge 15, a flat square beside it 0,
+    an empty part 0; with one part it is the whole surface's roughness."""
+    Vh, Fh = _hinge(30.0)
+    Vs = np.array([[5, 0, 0], [6, 0, 0], [5, 1, 0], [6, 1, 0]], float)
+    V, F = np.vstack([Vh, Vs]), np.vstack([Fh, np.array([[0, 1, 3], [0, 3, 2]]) + 4])
+    n = cross_normals(V, F)
+    areas = np.linalg.norm(n, axis=1)
+    start, nbr = charts.face_adjacency(topology(V, F).Fw)
+    got = charts.part_roughness(start, nbr, n / areas[:, None], areas, np.array([0, 0, 2, 2]), 3)
+    assert got == pytest.approx([15.0, 0.0, 0.0], abs=1e-9)
+    whole = charts.part_roughness(start, nbr, n / areas[:, None], areas, np.zeros(4, np.int64), 1)
+    assert whole[0] == charts.roughness(start, nbr, n / areas[:, None], areas)
+
+
+def test_a_scan_beside_large_boxes_is_rough_and_the_boxes_are_not():
+    """Judged over the whole mesh, 60 boxes with 20x the sphere's area made a noisy sphere
+    'smooth' (area-weighted median 0): it grew 5,023 charts on its raw normals."""
+    rng = np.random.default_rng(3)
+    Vsphere, Fsphere = _sphere(4, 0.02)
+    Vs, Fs, n = [Vsphere], [Fsphere], len(Vsphere)
+    for _ in range(60):
+        b = trimesh.creation.box(extents=rng.uniform(1.0, 2.0, 3))
+        Vs.append(np.asarray(b.vertices) + rng.uniform(-20, 20, 3))
+        Fs.append(np.asarray(b.faces) + n)
+        n += len(b.vertices)
+    V, F = np.vstack(Vs), np.vstack(Fs)
+    sphere = np.arange(len(F)) < len(Fs[0])
+    assert _roughness(V, F) < 1.0  # the whole mesh's median: the boxes' 0
+    cs = charts.segment(V, F)
+    assert cs.smoothing == charts.SMOOTHING_ITERATIONS and cs.roughness > charts.ROUGH_DEGREES
+    assert np.array_equal(cs.rough_faces, sphere)
+    assert len(np.unique(cs.labels[sphere])) < 100  # measured: 15 (on raw normals: thousands)
+    assert len(np.unique(cs.labels[~sphere])) == 6 * 60  # every box face its own chart, on its own normal
+
+
 def test_smooth_and_noisy_spheres():
     assert _roughness(*_sphere(5, 0.0)) < 1.0
     assert _roughness(*_sphere(5, 0.02)) > charts.ROUGH_DEGREES

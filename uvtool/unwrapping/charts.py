@@ -8,7 +8,8 @@ non-manifold edges, edges of orientation conflicts, and (with
 ``angle_limit``). Seeds are taken in order of decreasing face area.
 
 On a rough surface of at least 2000 faces (:func:`roughness` above 7
-degrees: scans, noise; every corpus mesh measures at most 5.3) the face
+degrees: scans, noise; every corpus mesh measures at most 5.3; judged for
+each connected part, so a scan beside modelled parts is rough) the face
 normals say little about the shape, and growing on them gives thousands of
 tiny charts (22,837 on an 82k-face icosphere with 2% radial noise, 140 s,
 utilization 0.24); charts then grow on normals smoothed by 20 rounds of
@@ -49,10 +50,10 @@ import numba
 import numpy as np
 
 from ..seams import uv_charts
-from ..connectivity import EdgeTopology, Topology, edge_topology, topology
+from ..connectivity import EdgeTopology, Topology, edge_topology, face_components, topology
 from ..geometry import cross_normals
 
-__all__ = ["ChartSet", "segment", "roughness", "smoothed_normals", "smoothed_positions", "chart_meshes", "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "segment", "roughness", "part_roughness", "smoothed_normals", "smoothed_positions", "chart_meshes", "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -67,9 +68,15 @@ class ChartSet:
     normals : (count, 3) float64
         Unit area-weighted mean normal of every chart (of the faces' own normals).
     roughness : float
-        :func:`roughness` of the surface, degrees.
+        :func:`roughness` of the roughest connected part of at least
+        :data:`ROUGH_MIN_FACES` faces (of the roughest part when none is that
+        large), degrees.
     smoothing : int
-        Rounds of normal smoothing the charts grew on (0: the faces' own normals).
+        Rounds of normal smoothing the rough parts' charts grew on (0: every
+        chart grew on the faces' own normals).
+    rough_faces : (m,) bool, optional
+        The faces of the parts judged rough (:func:`part_roughness` above
+        :data:`ROUGH_DEGREES`, at least :data:`ROUGH_MIN_FACES` faces).
     """
 
     labels: np.ndarray
@@ -77,6 +84,7 @@ class ChartSet:
     normals: np.ndarray
     roughness: float = 0.0
     smoothing: int = 0
+    rough_faces: np.ndarray | None = None
 
 
 def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None,
@@ -245,9 +253,15 @@ def segment(
             n_w = int(Fw.max()) + 1
             blocked |= np.isin(et.edges[:, 0] * n_w + et.edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
     start, nbr = face_adjacency(Fw, blocked, et)
-    rough = roughness(start, nbr, unit, areas)
-    smoothing = SMOOTHING_ITERATIONS if rough > ROUGH_DEGREES and len(F) >= ROUGH_MIN_FACES else 0
-    grow_on = smoothed_normals(start, nbr, unit, areas, smoothing) if smoothing else unit
+    parts, part = face_components(len(F), et)
+    rough_part = part_roughness(start, nbr, unit, areas, part, parts)
+    large = np.bincount(part, minlength=parts) >= ROUGH_MIN_FACES
+    rough_faces = ((rough_part > ROUGH_DEGREES) & large)[part]
+    smoothing = SMOOTHING_ITERATIONS if rough_faces.any() else 0
+    grow_on = unit
+    if smoothing:  # each rough part grows on its smoothed normals; the others on their own
+        grow_on = np.where(rough_faces[:, None], smoothed_normals(start, nbr, unit, areas, smoothing), unit)
+    rough = float(rough_part[large].max()) if large.any() else float(rough_part.max(initial=0.0))
     labels = np.full(len(F), -1, dtype=np.int64)
     chart_normals = np.zeros((len(F), 3))
     seeds = np.argsort(-areas, kind="stable")
@@ -257,7 +271,8 @@ def segment(
         _, labels = np.unique(labels, return_inverse=True)  # charts emptied by the moves
         count = int(labels.max()) + 1 if len(labels) else 0
     labels, count = merge_fragments(labels, count, start, nbr, grow_on, areas, min(angle_limit + 20.0, 80.0))
-    return ChartSet(labels, count, _chart_normals(labels, count, unit, areas), round(rough, 2), smoothing)
+    return ChartSet(labels, count, _chart_normals(labels, count, unit, areas), round(rough, 2), smoothing,
+                    rough_faces)
 
 
 ROUGH_DEGREES = 7.0
@@ -291,16 +306,32 @@ def roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.nd
     the highest), 2.8-10 with 0.2% radial noise, 7-12 with 0.5%, 10-12 with 2%
     (heavy noise saturates: its neighbours fall beyond the crease angle).
     """
+    return float(part_roughness(start, nbr, unit, areas, np.zeros(len(areas), np.int64), 1)[0])
+
+
+def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray, part: np.ndarray,
+                   count: int) -> np.ndarray:
+    """(count,) :func:`roughness` of each part: the area-weighted median over
+    the faces with ``part`` (m,) == k (0 for a part of no area). A scan beside
+    boxes is rough however much area the boxes have."""
     ok = areas > 0
+    out = np.zeros(count)
     if not ok.any():
-        return 0.0
+        return out
     rows, cols = _pairs(start, nbr)
     near = np.einsum("ij,ij->i", unit[rows], unit[cols]) >= np.cos(np.radians(CREASE_DEGREES))
     mean = _neighbour_mean(rows[near], cols[near], unit * areas[:, None])
     angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
-    order = np.argsort(angle)
-    weight = np.cumsum(areas[ok][order])
-    return float(angle[order][min(np.searchsorted(weight, weight[-1] / 2), len(order) - 1)])
+    group = part[ok]
+    order = np.lexsort((angle, group))
+    group, angle, cum = group[order], angle[order], np.cumsum(areas[ok][order])
+    first = np.searchsorted(group, np.arange(count))
+    last = np.searchsorted(group, np.arange(count), side="right") - 1
+    has = last >= first
+    before = np.where(first > 0, cum[np.maximum(first - 1, 0)], 0.0)[has]
+    half = before + (cum[last[has]] - before) / 2  # the median's place in the running total
+    out[has] = angle[np.clip(np.searchsorted(cum, half), first[has], last[has])]
+    return out
 
 
 def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,

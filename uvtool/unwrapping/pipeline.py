@@ -82,6 +82,9 @@ SMOOTH_EXTENT = 0.5  # smoothed positions are a chart's starting shape only whil
 def _smooth_start(smooth: np.ndarray | None, vertices: np.ndarray, V: np.ndarray) -> np.ndarray | None:
     """The smoothed positions of a chart's vertices as its starting shape, or None (start on ``V``, the real ones).
 
+    ``smooth`` (n, 3) holds the welded vertices' smoothed positions, NaN
+    outside the rough parts (a chart lies in one part: all NaN or none).
+
     Smoothing irons out noise, but it also shrinks whatever is small beside the
     rough part (a box of 8 vertices collapses in 20 rounds), and a chart mapped
     on a collapsed shape comes back torn (L2 5-20, utilization 0.02, measured
@@ -89,7 +92,7 @@ def _smooth_start(smooth: np.ndarray | None, vertices: np.ndarray, V: np.ndarray
     box keeps under :data:`SMOOTH_EXTENT` of its diagonal starts on its real
     shape. (Noise adds area, not extent: area would misjudge rough charts.)
     """
-    if smooth is None:
+    if smooth is None or np.isnan(smooth[vertices[0], 0]):
         return None
     P = smooth[vertices]
     return P if bbox_diagonal(P) >= SMOOTH_EXTENT * bbox_diagonal(V) else None
@@ -382,7 +385,12 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     normals = [normals[u] for u in uniq]
     queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq), topo))]
     # A rough surface: starting maps on the smooth shape under the noise, SLIM on the real one.
-    smooth = (smoothed_positions(Vn[topo.weld_first], topo.edges.edges, cs.smoothing) if cs.smoothing else None)
+    smooth = None
+    if cs.smoothing:
+        rough_vertex = np.zeros(len(topo.weld_first), bool)
+        rough_vertex[topo.Fw[cs.rough_faces]] = True
+        smooth = np.where(rough_vertex[:, None], smoothed_positions(Vn[topo.weld_first], topo.edges.edges,
+                                                                    cs.smoothing), np.nan)
     # Packing gives every chart one density, so a face ends with about (its area at that density) /
     # (total area) of the atlas: keep that 50 times above analyze's zero-area threshold (1e-12 diag^2).
     min_area = 1e-10 * float(area[~degenerate].sum())
@@ -444,6 +452,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "duplicate_faces": int(np.count_nonzero(layer)),
         "roughness_degrees": cs.roughness,
         "normal_smoothing": cs.smoothing,
+        "rough_faces": int(np.count_nonzero(cs.rough_faces)) if cs.smoothing else 0,
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
     return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
