@@ -94,6 +94,10 @@ def test_overlap_pairs_match_brute_force_on_random_triangles():
                 brute_pairs += 1
                 brute_area += a
     assert o.pairs == brute_pairs and o.area == pytest.approx(brute_area, rel=1e-12)
+    assert brute_pairs > 10
+    for stop in (1, 10):  # a yes/no question stops counting early
+        assert find_overlaps(T, np.ones(300, bool), stop=stop).pairs == stop
+    assert find_overlaps(T, np.ones(300, bool), stop=brute_pairs + 1).pairs == brute_pairs
 
 
 def test_shared_edges_and_vertices_do_not_overlap():

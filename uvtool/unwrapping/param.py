@@ -229,7 +229,7 @@ class Candidate:
         """No two faces overlap (certified from the chart's boundary when it can be,
         else by the pairwise test)."""
         F = self.chart.F
-        return find_overlaps(self.UV[F], np.ones(len(F), dtype=bool), corners=F).pairs == 0
+        return find_overlaps(self.UV[F], np.ones(len(F), dtype=bool), corners=F, stop=1).pairs == 0
 
 
 def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
