@@ -100,6 +100,21 @@ def test_overlap_pairs_match_brute_force_on_random_triangles():
     assert find_overlaps(T, np.ones(300, bool), stop=brute_pairs + 1).pairs == brute_pairs
 
 
+def test_few_faces_examined_pair_by_pair_agree_with_the_grid(monkeypatch):
+    import uvtool.metrics.overlap as overlap
+
+    rng = np.random.default_rng(5)
+    for k in (2, 7, overlap.FEW_FACES):
+        T = rng.random((k, 3, 2)) * 0.3 + rng.random((k, 1, 2)) * 0.7
+        few = find_overlaps(T, np.ones(k, bool))
+        monkeypatch.setattr(overlap, "FEW_FACES", 0)
+        grid = find_overlaps(T, np.ones(k, bool))
+        monkeypatch.undo()
+        assert few.pairs == grid.pairs and few.area == pytest.approx(grid.area, rel=1e-12)
+        np.testing.assert_array_equal(few.per_face, grid.per_face)
+        assert k < 7 or few.pairs > 0
+
+
 def test_shared_edges_and_vertices_do_not_overlap():
     T = np.array([[[0, 0], [1, 0], [0, 1]], [[1, 0], [1, 1], [0, 1]], [[1, 1], [2, 1], [1, 2]]], dtype=float)
     assert find_overlaps(T, np.ones(3, bool)).pairs == 0

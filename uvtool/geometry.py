@@ -120,8 +120,11 @@ def bounds(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     One column at a time: numpy reduces a narrow (k, 3) array along axis 0
     about five times slower than its columns one by one (measured: 66 ms
-    against 13 ms at k = 655k).
+    against 13 ms at k = 655k); below a few thousand rows one call per
+    reduction costs less (a chart of a few faces is measured thousands of times).
     """
+    if len(X) < 4096:
+        return X.min(axis=0), X.max(axis=0)
     return (np.array([X[:, j].min() for j in range(X.shape[1])]),
             np.array([X[:, j].max() for j in range(X.shape[1])]))
 

@@ -10,7 +10,8 @@ normals (a gap of at most ``eps`` separates), and its intersection area is
 computed exactly by clipping one triangle against the other.
 
 Time is O(m + c) for m faces and c candidate pairs (bounding boxes that
-overlap); memory O(m + cells). When the faces' shared corners are given, a
+overlap); memory O(m + cells). Up to :data:`FEW_FACES` faces every pair is
+examined instead, with the same test and no grid. When the faces' shared corners are given, a
 layout proved injective by its boundary (:mod:`uvtool.metrics.injectivity`)
 costs O(m) with no candidate pairs at all. The loops are compiled with numba.
 """
@@ -120,6 +121,24 @@ def _clip_area(A, B):
 
 
 @numba.njit(cache=True, nogil=True)
+def _pair(T, lo, hi, i, j, eps, A, B):
+    """Intersection area of faces i and j, or -1 when they do not overlap (boxes
+    apart, or an edge normal separates them); A, B (3, 2) scratch."""
+    if lo[i, 0] >= hi[j, 0] - eps or lo[j, 0] >= hi[i, 0] - eps:
+        return -1.0
+    if lo[i, 1] >= hi[j, 1] - eps or lo[j, 1] >= hi[i, 1] - eps:
+        return -1.0
+    for k in range(3):
+        A[k, 0] = T[i, k, 0]
+        A[k, 1] = T[i, k, 1]
+        B[k, 0] = T[j, k, 0]
+        B[k, 1] = T[j, k, 1]
+    if _separated(A, B, eps):
+        return -1.0
+    return _clip_area(A, B)
+
+
+@numba.njit(cache=True, nogil=True)
 def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face, stop):
     """Count the overlapping pairs, their area and each face's pairs in ``per_face``;
     with ``stop`` > 0, return once that many are found (a yes/no question)."""
@@ -135,11 +154,6 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
             i = cell_items[a]
             for b in range(a + 1, e):
                 j = cell_items[b]
-                # Bounding boxes must overlap with positive extent.
-                if lo[i, 0] >= hi[j, 0] - eps or lo[j, 0] >= hi[i, 0] - eps:
-                    continue
-                if lo[i, 1] >= hi[j, 1] - eps or lo[j, 1] >= hi[i, 1] - eps:
-                    continue
                 # Examine the pair only in the cell of the lower-left corner of the box intersection.
                 ox = min(max(int((max(lo[i, 0], lo[j, 0]) - origin[0]) / h), max(c0[i, 0], c0[j, 0])),
                          min(c1[i, 0], c1[j, 0]))
@@ -147,20 +161,52 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
                          min(c1[i, 1], c1[j, 1]))
                 if ox != cx or oy != cy:
                     continue
-                for k in range(3):
-                    A[k, 0] = T[i, k, 0]
-                    A[k, 1] = T[i, k, 1]
-                    B[k, 0] = T[j, k, 0]
-                    B[k, 1] = T[j, k, 1]
-                if _separated(A, B, eps):
+                x = _pair(T, lo, hi, i, j, eps, A, B)
+                if x < 0:
                     continue
                 pairs += 1
-                area += _clip_area(A, B)
+                area += x
                 per_face[i] += 1
                 per_face[j] += 1
                 if pairs == stop:
                     return pairs, area
     return pairs, area
+
+
+@numba.njit(cache=True, nogil=True)
+def _all_pairs(T, eps_rel, per_face, stop):
+    """:func:`_scan` without a grid, every pair examined: for a few faces (a chart's
+    validity test, thousands of times per unwrap) the grid costs more than the pairs."""
+    k = len(T)
+    lo = np.empty((k, 2))
+    hi = np.empty((k, 2))
+    for f in range(k):
+        for c in range(2):
+            lo[f, c] = min(T[f, 0, c], min(T[f, 1, c], T[f, 2, c]))
+            hi[f, c] = max(T[f, 0, c], max(T[f, 1, c], T[f, 2, c]))
+    ex = hi[:, 0].max() - lo[:, 0].min()
+    ey = hi[:, 1].max() - lo[:, 1].min()
+    diag = np.sqrt(ex * ex + ey * ey)
+    eps = eps_rel * (diag if diag > 0 else 1.0)
+    A = np.empty((3, 2))
+    B = np.empty((3, 2))
+    pairs = 0
+    area = 0.0
+    for i in range(k):
+        for j in range(i + 1, k):
+            x = _pair(T, lo, hi, i, j, eps, A, B)
+            if x < 0:
+                continue
+            pairs += 1
+            area += x
+            per_face[i] += 1
+            per_face[j] += 1
+            if pairs == stop:
+                return pairs, area
+    return pairs, area
+
+
+FEW_FACES = 48  # up to this many faces every pair is examined (1,128 pairs), without a grid
 
 
 def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None = None,
@@ -197,10 +243,14 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
     if len(idx) < 2:
         return Overlaps(0, 0.0, per_face)
     Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
+    local = np.zeros(len(idx), dtype=np.int64)
+    if len(idx) <= FEW_FACES:
+        pairs, area = _all_pairs(Tv, eps_rel, local, stop)
+        per_face[idx] = local
+        return Overlaps(int(pairs), float(area), per_face)
     grid = face_grid(Tv)
     if corners is not None and certify_injective(Tv, np.asarray(corners, dtype=np.int64)[idx], grid, eps_rel):
         return Overlaps(0, 0.0, per_face)
-    local = np.zeros(len(idx), dtype=np.int64)
     pairs, area = _scan(Tv, grid.lo, grid.hi, grid.c0, grid.c1, grid.starts, grid.items, grid.origin, grid.h,
                         grid.nx, eps_rel * grid.diag, local, stop)
     per_face[idx] = local
