@@ -195,8 +195,11 @@ def test_dask_gives_the_process_executor_results(library, tmp_path):
     pytest.importorskip("distributed")
     inputs = [str(library / "a"), str(library / "b")]
     a, b = tmp_path / "process", tmp_path / "dask"
+    numba_threads = os.environ.get("NUMBA_NUM_THREADS")
     ra = list(run(inputs, QUICK, str(a), jobs=2))
     rb = list(run(inputs, QUICK, str(b), jobs=2, executor="dask"))
+    # The workers' one-thread setting stays theirs: in this process it would clash with numba's running threads.
+    assert os.environ.get("NUMBA_NUM_THREADS") == numba_threads
     strip = lambda recs: sorted((os.path.relpath(r["input"], library), r["status"], tuple(r["outputs"])) for r in recs)  # noqa: E731
     assert strip(ra) == strip(rb)
     assert _outputs(a) == _outputs(b)

@@ -136,18 +136,18 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
     # latency every 20 ms, its system monitor samples psutil every 0.5 s and the nanny the worker's
     # memory every 0.1 s, each taking the GIL from the asset: once a second (or 5 s) is enough for
     # tasks that run seconds (-5% of a corpus batch's summed asset time).
-    # The embedded cluster's workers get the process executor's environment (one thread each), not
-    # the nanny's default, whose MALLOC_TRIM_THRESHOLD_ guarded_job would have to undo.
+    # The embedded cluster's workers get the process executor's environment (one thread each) as the
+    # nanny's `environ`, set in the worker only: its `pre-spawn-environ` is written into this process's
+    # own os.environ, where NUMBA_NUM_THREADS would clash with numba's threads if they already run.
     with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
                           "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h",
                           "distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
                           "distributed.admin.system-monitor.interval": "5s",
-                          "distributed.worker.memory.monitor-interval": "1s",
-                          "distributed.nanny.pre-spawn-environ": dict(SINGLE_THREADED)}):
+                          "distributed.worker.memory.monitor-interval": "1s"}):
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=None, silence_logs=logging.ERROR, env=dict(SINGLE_THREADED))
         client = Client(scheduler or cluster)
         try:
             started = time.perf_counter()
