@@ -55,6 +55,48 @@ def test_perlin_noise_properties():
     assert np.abs(procedural.noise(P, fade="hermite") - procedural.noise(P)).max() > 0
 
 
+@pytest.mark.parametrize("fade", ["quintic", "hermite"])
+def test_noise_gradient_is_the_derivative_of_the_noise(fade):
+    """The gradient from the same eight corners against central differences of the value (step 1e-6);
+    the value is the plain noise's, bit for bit."""
+    P = np.random.default_rng(1).random((5000, 3)) * 10 - 5
+    value, grad = procedural.noise_gradient(P, seed=2, fade=fade)
+    np.testing.assert_array_equal(value, procedural.noise(P, seed=2, fade=fade))
+    h = 1e-6
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = h
+        fd = (procedural.noise(P + d, seed=2, fade=fade) - procedural.noise(P - d, seed=2, fade=fade)) / (2 * h)
+        np.testing.assert_allclose(grad[:, k], fd, atol=1e-6)
+    assert np.abs(grad).max() > 1  # not vanishing
+    t, g = procedural.turbulence_gradient(P, octaves=3, seed=2)
+    np.testing.assert_allclose(t, procedural.turbulence(P, octaves=3, seed=2), rtol=1e-15)
+    fd = (procedural.turbulence(P + [h, 0, 0], 3, 2) - procedural.turbulence(P - [h, 0, 0], 3, 2)) / (2 * h)
+    np.testing.assert_allclose(g[:, 0], fd, atol=1e-5)
+
+
+def test_a_noise_bump_bakes_the_normals_of_its_exact_gradient():
+    """normal:noise and normal:turbulence take the analytic gradient; the central differences
+    they replace (still used for the other solids) agree with it."""
+    from uvtool.texture import normalmap
+    from uvtool.texture.sources import Context, _height_gradient, parse_source, solid
+
+    m = unit_square(8)
+    rng = np.random.default_rng(4)
+    P = rng.random((2000, 3)) - 0.5
+
+    class Samples:
+        def interpolate(self, values, corners):
+            return P
+
+    for name in ("noise", "turbulence"):
+        params = {"frequency": 3.0, "seed": 5, "octaves": 3}
+        ctx = Context(P, m.V, m.F, m.uv_sets[0], params)
+        exact = _height_gradient(parse_source(name), Samples(), ctx)
+        fd = normalmap.solid_gradient(lambda Q, name=name: solid(name, Q, params).mean(axis=1), P, step=1e-6)
+        np.testing.assert_allclose(exact, fd, atol=2e-4)
+
+
 def test_stripes_width():
     P = np.column_stack([np.linspace(0, 1, 100001), np.zeros(100001), np.zeros(100001)])
     c = procedural.stripes(P, frequency=4, width=0.25, smooth=0.0, c0=(0, 0, 0), c1=(1, 1, 1))

@@ -6,8 +6,9 @@ A height field ``h`` on the surface displaces it along the normal by
     n' = normalize(n - H * grad_s h),
 
 with ``grad_s h`` the surface gradient of ``h`` (its 3D gradient projected
-onto the tangent plane). For a solid (3D) height the gradient is taken by
-central differences; for a height image it is ``h_u grad_s u + h_v grad_s v``
+onto the tangent plane). For a solid (3D) height the gradient is exact for
+noise and turbulence (:func:`~uvtool.texture.procedural.noise_gradient`)
+and taken by central differences for the others; for a height image it is ``h_u grad_s u + h_v grad_s v``
 with the per-face gradients of the UV coordinates.
 
 Tangent space (MikkTSpace's baker convention): at each sample the
@@ -20,6 +21,7 @@ interpolated vectors gets ``n'`` back exactly. Stored as ``(x / |x| + 1) / 2``
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..geometry import unit
@@ -92,12 +94,34 @@ def bumped_normals(N: np.ndarray, grad: np.ndarray, height: float) -> np.ndarray
 def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray) -> np.ndarray:
     """(k, 3) unit coefficients of ``n`` (k, 3) in the basis ``T, w cross(N, T), N``
     of interpolated tangents ``T`` (k, 3), signs ``w`` (k,) and normals ``N`` (k, 3).
-    A singular basis (zero tangent) gives the flat normal (0, 0, 1)."""
-    B = w[:, None] * np.cross(N, T)
-    M = np.stack([T, B, N], axis=2)  # columns
-    det = np.linalg.det(M)
-    ok = np.abs(det) > 1e-12 * np.linalg.norm(T, axis=1) * np.linalg.norm(N, axis=1) ** 2
-    x = np.tile([0.0, 0.0, 1.0], (len(n), 1))
-    if ok.any():
-        x[ok] = np.linalg.solve(M[ok], n[ok][:, :, None])[:, :, 0]
-    return unit(x)
+    A singular basis (zero tangent) gives the flat normal (0, 0, 1).
+
+    By Cramer's rule, one sample at a time (numpy's batched 3x3 solves took
+    2 s of a 2048^2 normal-map bake): with ``d = T . (B x N)``, the
+    coefficients are ``(n . (B x N), n . (N x T), n . (T x B)) / d``.
+    """
+    out = np.empty((len(n), 3))
+    _tangent_space(*(np.ascontiguousarray(a, dtype=np.float64) for a in (n, T, w, N)), out)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _tangent_space(n, T, w, N, out):  # pragma: no cover - numba
+    for k in numba.prange(len(n)):
+        t0, t1, t2 = T[k, 0], T[k, 1], T[k, 2]
+        m0, m1, m2 = N[k, 0], N[k, 1], N[k, 2]
+        b0, b1, b2 = w[k] * (m1 * t2 - m2 * t1), w[k] * (m2 * t0 - m0 * t2), w[k] * (m0 * t1 - m1 * t0)
+        c0, c1, c2 = b1 * m2 - b2 * m1, b2 * m0 - b0 * m2, b0 * m1 - b1 * m0  # B x N
+        det = t0 * c0 + t1 * c1 + t2 * c2
+        tn = np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+        if not abs(det) > 1e-12 * tn * (m0 * m0 + m1 * m1 + m2 * m2):
+            out[k, 0], out[k, 1], out[k, 2] = 0.0, 0.0, 1.0
+            continue
+        p0, p1, p2 = n[k, 0], n[k, 1], n[k, 2]
+        x = (p0 * c0 + p1 * c1 + p2 * c2) / det
+        y = (p0 * (m1 * t2 - m2 * t1) + p1 * (m2 * t0 - m0 * t2) + p2 * (m0 * t1 - m1 * t0)) / det  # n . (N x T)
+        z = (p0 * (t1 * b2 - t2 * b1) + p1 * (t2 * b0 - t0 * b2) + p2 * (t0 * b1 - t1 * b0)) / det  # n . (T x B)
+        r = np.sqrt(x * x + y * y + z * z)
+        if r > 1e-300:  # as geometry.unit: a zero vector stays zero
+            x, y, z = x / r, y / r, z / r
+        out[k, 0], out[k, 1], out[k, 2] = x, y, z

@@ -8,6 +8,8 @@ All take points ``P`` (n, 3) float64 and return colours (n, 3) float64 in
   0..255, 12 gradients (the cube's edge midpoints), quintic fade
   ``6t^5 - 15t^4 + 10t^3`` (or Hermite ``3t^2 - 2t^3``); 0 at lattice points.
 * ``turbulence``: ``sum_k |noise(2^k p)| / 2^k`` over ``octaves``.
+  :func:`noise_gradient` and :func:`turbulence_gradient` also give their
+  exact gradients (what a bump map's normals need), in one pass.
 * ``stripes``: colour c1 where ``sin(2 pi f (p . d)) >= cos(pi w)``, which is a
   fraction ``w`` of every period, c0 elsewhere, with a smooth step of ``t``.
 * ``marble``: stripes whose phase is shifted by ``amount * turbulence``.
@@ -20,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["permutation", "noise", "turbulence", "stripes", "marble", "checker", "uvgrid"]
+__all__ = ["permutation", "noise", "noise_gradient", "turbulence", "turbulence_gradient", "stripes", "marble", "checker", "uvgrid"]
 
 # The 12 gradient directions of improved noise (cube edge midpoints).
 _GRAD = np.array([[1, 1, 0], [-1, 1, 0], [1, -1, 0], [-1, -1, 0], [1, 0, 1], [-1, 0, 1], [1, 0, -1], [-1, 0, -1],
@@ -34,7 +36,10 @@ def permutation(seed: int = 0) -> np.ndarray:
 
 
 @numba.njit(cache=True, parallel=True)
-def _noise(P, perm, quintic, out):
+def _noise(P, perm, quintic, out, grad):
+    """Noise at every point into ``out`` (n,); with ``grad`` (n, 3) (not (0, 3)) its
+    exact gradient too, from the same eight corners (no finite differences)."""
+    with_grad = grad.shape[0] > 0
     for n in numba.prange(P.shape[0]):
         x, y, z = P[n, 0], P[n, 1], P[n, 2]
         X, Y, Z = np.floor(x), np.floor(y), np.floor(z)
@@ -44,26 +49,49 @@ def _noise(P, perm, quintic, out):
             u = fx * fx * fx * (fx * (fx * 6 - 15) + 10)
             v = fy * fy * fy * (fy * (fy * 6 - 15) + 10)
             w = fz * fz * fz * (fz * (fz * 6 - 15) + 10)
+            du, dv, dw = 30 * fx * fx * (fx - 1) ** 2, 30 * fy * fy * (fy - 1) ** 2, 30 * fz * fz * (fz - 1) ** 2
         else:
             u, v, w = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy), fz * fz * (3 - 2 * fz)
-        total = 0.0
+            du, dv, dw = 6 * fx * (1 - fx), 6 * fy * (1 - fy), 6 * fz * (1 - fz)
+        total, gx, gy, gz = 0.0, 0.0, 0.0, 0.0
         for corner in range(8):
             ox, oy, oz = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1
             h = perm[perm[perm[ix + ox] + iy + oy] + iz + oz] % 12
             ramp = _GRAD[h, 0] * (fx - ox) + _GRAD[h, 1] * (fy - oy) + _GRAD[h, 2] * (fz - oz)
-            weight = (u if ox else 1 - u) * (v if oy else 1 - v) * (w if oz else 1 - w)
-            total += weight * ramp
+            wx, wy, wz = (u if ox else 1 - u), (v if oy else 1 - v), (w if oz else 1 - w)
+            total += wx * wy * wz * ramp
+            if with_grad:  # d(weight * ramp): the fades' slopes times the ramp, plus the weight times g
+                sx, sy, sz = (du if ox else -du), (dv if oy else -dv), (dw if oz else -dw)
+                gx += sx * wy * wz * ramp + wx * wy * wz * _GRAD[h, 0]
+                gy += wx * sy * wz * ramp + wx * wy * wz * _GRAD[h, 1]
+                gz += wx * wy * sz * ramp + wx * wy * wz * _GRAD[h, 2]
         out[n] = total
+        if with_grad:
+            grad[n, 0], grad[n, 1], grad[n, 2] = gx, gy, gz
+
+
+def _fade(fade: str) -> bool:
+    if fade not in ("quintic", "hermite"):
+        raise ValueError("fade must be 'quintic' or 'hermite'")
+    return fade == "quintic"
 
 
 def noise(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> np.ndarray:
     """(n,) Perlin noise in [-1, 1] at points (n, 3); 0 at every lattice point."""
-    if fade not in ("quintic", "hermite"):
-        raise ValueError("fade must be 'quintic' or 'hermite'")
+    quintic = _fade(fade)
     P = np.ascontiguousarray(P, dtype=np.float64)
     out = np.empty(len(P))
-    _noise(P, permutation(seed), fade == "quintic", out)
+    _noise(P, permutation(seed), quintic, out, np.empty((0, 3)))
     return out
+
+
+def noise_gradient(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> tuple[np.ndarray, np.ndarray]:
+    """:func:`noise` (n,) at points (n, 3) and its exact gradient (n, 3), in one pass."""
+    quintic = _fade(fade)
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    out, grad = np.empty(len(P)), np.empty((len(P), 3))
+    _noise(P, permutation(seed), quintic, out, grad)
+    return out, grad
 
 
 def turbulence(P: np.ndarray, octaves: int = 4, seed: int = 0) -> np.ndarray:
@@ -72,6 +100,18 @@ def turbulence(P: np.ndarray, octaves: int = 4, seed: int = 0) -> np.ndarray:
     for k in range(octaves):
         total += np.abs(noise(P * 2.0**k, seed)) / 2.0**k
     return total
+
+
+def turbulence_gradient(P: np.ndarray, octaves: int = 4, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`turbulence` (n,) and its gradient (n, 3): the sum over octaves of
+    sign(noise(2^k p)) grad noise(2^k p) (the 2^k of the chain rule cancels the
+    1/2^k weight; |x| has no slope at 0, taken as 0 there)."""
+    total, grad = np.zeros(len(P)), np.zeros((len(P), 3))
+    for k in range(octaves):
+        n, g = noise_gradient(P * 2.0**k, seed)
+        total += np.abs(n) / 2.0**k
+        grad += np.sign(n)[:, None] * g
+    return total, grad
 
 
 def _mix(c0, c1, t):

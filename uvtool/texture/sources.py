@@ -196,6 +196,15 @@ def _occlusion(source: Source, S, ctx: Context) -> np.ndarray:
 
 def _height_gradient(bump: Source, S, ctx: Context) -> np.ndarray:
     """(k, 3) 3D gradient of the height field (per unit of normalised position)."""
+    if bump.name in ("noise", "turbulence"):  # exact gradients, one evaluation per octave
+        from . import procedural
+
+        P = S.interpolate(ctx.Vn, ctx.F)
+        seed, freq = int(ctx.params.get("seed", 0)), float(ctx.params.get("frequency", 4.0))
+        if bump.name == "noise":  # height 0.5 + 0.5 noise(f p)
+            return 0.5 * freq * procedural.noise_gradient(P * freq, seed)[1]
+        t, g = procedural.turbulence_gradient(P * freq, int(ctx.params.get("octaves", 4)), seed)
+        return np.where(((t > 0) & (t < 1))[:, None], freq * g, 0.0)  # height clip(t, 0, 1): flat where clipped
     if bump.name in SOLID:
         def height(P):
             return solid(bump.name, P, ctx.params).mean(axis=1)
