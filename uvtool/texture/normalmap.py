@@ -8,8 +8,9 @@ A height field ``h`` on the surface displaces it along the normal by
 with ``grad_s h`` the surface gradient of ``h`` (its 3D gradient projected
 onto the tangent plane). For a solid (3D) height the gradient is exact for
 noise and turbulence (:func:`~uvtool.texture.procedural.noise_gradient`)
-and taken by central differences for the others; for a height image it is ``h_u grad_s u + h_v grad_s v``
-with the per-face gradients of the UV coordinates.
+and taken by central differences for the others; for a height image it is
+``h_u grad_s u + h_v grad_s v`` with the per-face gradients of the UV
+coordinates.
 
 Tangent space (MikkTSpace's baker convention): at each sample the
 interpolated, unnormalised vertex tangent ``T``, normal ``N`` and
