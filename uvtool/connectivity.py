@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .geometry import DEGENERATE_AREA, bbox_diagonal, double_areas
+from .geometry import DEGENERATE_AREA, bbox_diagonal, double_areas, used_vertices
 from .grouping import unique_keys, unique_rows, weld_exact
 
 __all__ = [
@@ -327,13 +327,13 @@ def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray, edges: EdgeTopology | 
     diag = bbox_diagonal(V)
     tiny = double_areas(V, F) <= 2 * DEGENERATE_AREA * diag**2 if len(F) else np.zeros(0, bool)
     degenerate = int(np.count_nonzero(repeated | tiny))
-    used_all = np.unique(F) if len(F) else np.zeros(0, np.int64)
+    n_used_all = int(np.count_nonzero(used_vertices(F, len(V))))
     Fs = Fw[~repeated]
     m = len(Fs)
     dup_faces = m - len(unique_rows(np.sort(Fs, axis=1))[0]) if m else 0
 
     et = edges if edges is not None and m == len(Fw) else edge_topology(Fs)  # Fs is Fw when no face repeats a vertex
-    n_used = len(np.unique(Fs)) if m else 0
+    n_used = int(np.count_nonzero(used_vertices(Fs, int(Fs.max()) + 1))) if m else 0
     n_comp, _ = face_components(m, et)
     chi = n_used - len(et.edges) + m
 
@@ -368,7 +368,7 @@ def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray, edges: EdgeTopology | 
         orientation_conflicts=conflicts,
         degenerate_faces=degenerate,
         duplicate_faces=int(dup_faces),
-        unreferenced_vertices=int(len(V) - len(used_all)),
+        unreferenced_vertices=len(V) - n_used_all,
     )
 
 

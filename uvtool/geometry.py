@@ -177,3 +177,11 @@ def stretch_l2(s1: np.ndarray, s2: np.ndarray, weights: np.ndarray) -> float:
         3D face areas.
     """
     return float(np.sqrt(np.sum(weights * (s1**2 + s2**2) / 2) / np.sum(weights)))
+
+
+def used_vertices(F: np.ndarray, n: int) -> np.ndarray:
+    """(n,) bool: vertices some face uses (O(n + m), no sort; ``np.unique`` would
+    also load ``numpy.ma``, 25 ms of ``uvtool info``'s start)."""
+    mask = np.zeros(n, dtype=bool)
+    mask[F.ravel()] = True
+    return mask

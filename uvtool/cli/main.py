@@ -7,7 +7,6 @@ Commands are imported when they run (or show their help), not at start-up:
 from __future__ import annotations
 
 import os
-import traceback
 import warnings
 
 # One BLAS thread (uvtool.threads says why), set before numpy loads; an explicit setting of the user's wins.
@@ -20,6 +19,12 @@ from .._version import __version__
 from ..errors import EXIT_ERROR, UVToolError
 from ..files import guarding_inputs
 from .limits import format_size, memory_limit, memory_share, size_option
+
+def _print_traceback() -> None:
+    import traceback  # only for --debug: 25 ms of every start otherwise
+
+    traceback.print_exc()
+
 
 EPILOG = """\b
 Exit codes: 0 ok, 1 error (bad input, failed operation), 2 bad usage,
@@ -77,7 +82,7 @@ class UVToolGroup(click.Group):
                     return super().invoke(ctx)
             except MemoryError:
                 if debug:
-                    traceback.print_exc()
+                    _print_traceback()
                 given = ctx.meta.get("uvtool.max_memory_given")
                 click.echo(f"Error: out of memory: the command needed more than {format_size(limit) if limit else 'the machine has'}"
                            f"{'' if given else ' (the default --max-memory, 3/4 of physical memory)'}; "
@@ -86,7 +91,7 @@ class UVToolGroup(click.Group):
                 ctx.exit(EXIT_ERROR)
             except UVToolError as exc:
                 if debug:
-                    traceback.print_exc()
+                    _print_traceback()
                 click.echo(f"Error: {exc}", err=True)
                 ctx.exit(exc.exit_code)
             except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
@@ -99,7 +104,7 @@ class UVToolGroup(click.Group):
                 ctx.exit(130)
             except Exception as exc:  # a bug: say so, without a traceback unless --debug
                 if debug:
-                    traceback.print_exc()
+                    _print_traceback()
                 click.echo(
                     f"Error: unexpected {type(exc).__name__}: {exc} (a bug in uvtool; --debug shows the traceback)",
                     err=True,

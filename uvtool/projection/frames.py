@@ -13,9 +13,9 @@ import math
 import numpy as np
 
 from ..errors import MeshDataError
-from ..geometry import bbox_diagonal, double_areas
+from ..geometry import bbox_diagonal, double_areas, used_vertices
 
-__all__ = ["parse_axis", "frame", "default_up", "principal_axes", "used_vertices", "center_of", "scale_of"]
+__all__ = ["parse_axis", "frame", "default_up", "principal_axes", "center_of", "scale_of"]
 
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 _NEXT_AXIS = np.roll(np.eye(3), -1, axis=0)  # row k: the coordinate axis after axis k, cyclically
@@ -84,13 +84,6 @@ def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray
     cov = (d * w[:, None]).T @ d
     var, axes = np.linalg.eigh(cov)
     return c, var, axes
-
-
-def used_vertices(F: np.ndarray, n: int) -> np.ndarray:
-    """(n,) bool: vertices some face uses (O(n + m), no sort)."""
-    mask = np.zeros(n, dtype=bool)
-    mask[F.ravel()] = True
-    return mask
 
 
 def center_of(V, F, center) -> np.ndarray:

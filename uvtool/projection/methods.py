@@ -22,7 +22,8 @@ import numpy as np
 
 from .cubemap import face_coords, face_of, layout_uv
 from ..errors import MeshDataError
-from .frames import center_of, default_up, frame, parse_axis, principal_axes, scale_of, used_vertices
+from ..geometry import used_vertices
+from .frames import center_of, default_up, frame, parse_axis, principal_axes, scale_of
 from ..mesh import UVSet
 from ..geometry import cross_normals
 
