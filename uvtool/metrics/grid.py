@@ -10,7 +10,7 @@ import numpy as np
 
 from ..geometry import bounds
 
-__all__ = ["bin_boxes", "FaceGrid", "face_grid"]
+__all__ = ["bin_boxes", "face_boxes", "FaceGrid", "face_grid"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -84,7 +84,7 @@ class FaceGrid:
 def face_grid(T: np.ndarray) -> FaceGrid:
     """Bin triangles ``T`` (k, 3, 2) into cells about twice their median extent
     (and no more than about four cells per triangle)."""
-    lo, hi = _boxes(np.ascontiguousarray(T, dtype=np.float64))
+    lo, hi = face_boxes(np.ascontiguousarray(T, dtype=np.float64))
     origin = bounds(lo)[0]
     extent = bounds(hi)[1] - origin
     diag = float(np.hypot(*extent)) or 1.0
@@ -100,7 +100,7 @@ def face_grid(T: np.ndarray) -> FaceGrid:
 
 
 @numba.njit(cache=True, nogil=True)
-def _boxes(T):
+def face_boxes(T):
     """Bounding boxes (lo, hi), each (k, 2), of triangles (k, 3, 2)."""
     k = len(T)
     lo = np.empty((k, 2))

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .grid import face_grid
+from .grid import face_boxes, face_grid
 from .injectivity import certify_injective
 
 __all__ = ["Overlaps", "find_overlaps", "triangle_overlap_area"]
@@ -173,40 +173,7 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
     return pairs, area
 
 
-@numba.njit(cache=True, nogil=True)
-def _all_pairs(T, eps_rel, per_face, stop):
-    """:func:`_scan` without a grid, every pair examined: for a few faces (a chart's
-    validity test, thousands of times per unwrap) the grid costs more than the pairs."""
-    k = len(T)
-    lo = np.empty((k, 2))
-    hi = np.empty((k, 2))
-    for f in range(k):
-        for c in range(2):
-            lo[f, c] = min(T[f, 0, c], min(T[f, 1, c], T[f, 2, c]))
-            hi[f, c] = max(T[f, 0, c], max(T[f, 1, c], T[f, 2, c]))
-    ex = hi[:, 0].max() - lo[:, 0].min()
-    ey = hi[:, 1].max() - lo[:, 1].min()
-    diag = np.sqrt(ex * ex + ey * ey)
-    eps = eps_rel * (diag if diag > 0 else 1.0)
-    A = np.empty((3, 2))
-    B = np.empty((3, 2))
-    pairs = 0
-    area = 0.0
-    for i in range(k):
-        for j in range(i + 1, k):
-            x = _pair(T, lo, hi, i, j, eps, A, B)
-            if x < 0:
-                continue
-            pairs += 1
-            area += x
-            per_face[i] += 1
-            per_face[j] += 1
-            if pairs == stop:
-                return pairs, area
-    return pairs, area
-
-
-FEW_FACES = 48  # up to this many faces every pair is examined (1,128 pairs), without a grid
+FEW_FACES = 48  # up to this many faces every pair is examined (1,128 pairs): building a grid costs more
 
 
 def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None = None,
@@ -244,8 +211,14 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
         return Overlaps(0, 0.0, per_face)
     Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
     local = np.zeros(len(idx), dtype=np.int64)
-    if len(idx) <= FEW_FACES:
-        pairs, area = _all_pairs(Tv, eps_rel, local, stop)
+    if len(idx) <= FEW_FACES:  # one cell holding every face: each pair examined, no grid built
+        k = len(idx)
+        lo, hi = face_boxes(Tv)
+        origin = lo.min(axis=0)
+        diag = float(np.hypot(*(hi.max(axis=0) - origin))) or 1.0
+        cell = np.zeros((k, 2), dtype=np.int64)
+        pairs, area = _scan(Tv, lo, hi, cell, cell, np.array([0, k]), np.arange(k), origin, 1.0, 1,
+                            eps_rel * diag, local, stop)
         per_face[idx] = local
         return Overlaps(int(pairs), float(area), per_face)
     grid = face_grid(Tv)

@@ -239,7 +239,7 @@ def _occupy(starts, ends, count, col, lo, hi):
     count[col] = m
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, out):
     """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit."""
     starts = np.zeros((width, cap), dtype=np.int64)
@@ -256,7 +256,10 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
         # Small charts try two orientations (their half turns change little), large ones four.
         nrot = 2 if max(len(cb), len(rl)) <= SMALL else 4
         res = np.full((4, 4), -1, dtype=np.int64)  # per rotation: x, y, top, base
-        for rot in numba.prange(nrot):
+        # One orientation after another: a parallel loop here opens a parallel region per chart, and
+        # beside one busy process each region waits for a descheduled thread (boot, 668 charts: 23-29 s
+        # against 4.8-5.8 s serial; on idle cores the parallel loop saved 15-40%).
+        for rot in range(nrot):
             b, t = _oriented(rot, cb, ct, rl, rr)
             base = b.min()
             x, y, top = _place(starts, ends, count, b - base, np.where(t > -_BIG, t - base, t), width, height,
