@@ -51,7 +51,7 @@ class _Inline(Executor):
         future = Future()
         try:
             future.set_result(fn(*args, **kwargs))
-        except Exception as exc:  # noqa: BLE001 (delivered by future.result(), as a thread's would be; Ctrl-C is not held back)
+        except Exception as exc:  # noqa: BLE001 (future.result() raises it, as a thread's; Ctrl-C is not held)
             future.set_exception(exc)
         return future
 

@@ -22,7 +22,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["permutation", "noise", "noise_gradient", "turbulence", "turbulence_gradient", "stripes", "marble", "checker", "uvgrid"]
+__all__ = ["permutation", "noise", "noise_gradient", "turbulence", "turbulence_gradient", "stripes", "marble",
+           "checker", "uvgrid"]
 
 # The 12 gradient directions of improved noise (cube edge midpoints).
 _GRAD = np.array([[1, 1, 0], [-1, 1, 0], [1, -1, 0], [-1, -1, 0], [1, 0, 1], [-1, 0, 1], [1, 0, -1], [-1, 0, -1],

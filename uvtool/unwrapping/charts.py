@@ -53,7 +53,8 @@ from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, face_components, topology
 from ..geometry import cross_normals
 
-__all__ = ["ChartSet", "segment", "roughness", "part_roughness", "smoothed_normals", "smoothed_positions", "chart_meshes", "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "segment", "roughness", "part_roughness", "smoothed_normals", "smoothed_positions", "chart_meshes",
+           "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
