@@ -11,7 +11,7 @@ from uvtool.io import read_mesh
 from uvtool.progress import null_progress
 from uvtool.unwrapping.charts import chart_meshes
 from uvtool.unwrapping.options import UnwrapOptions
-from uvtool.unwrapping.pipeline import _chart_borders, _merge_charts
+from uvtool.unwrapping.merging import chart_borders, merge_charts
 
 
 def _halves(V, F):
@@ -26,7 +26,7 @@ def test_chart_borders_of_two_halves_of_a_square():
     topo, done = _halves(V, F)
     labels = np.zeros(len(F), np.int64)
     labels[done[1][0].faces] = 1
-    pairs, shared, border = _chart_borders(topo, V, labels)
+    pairs, shared, border = chart_borders(topo, V, labels)
     assert pairs.tolist() == [[0, 1]] and shared[0] == pytest.approx(1.0)  # the line x = 0.5
     assert border == pytest.approx([3.0, 3.0])  # each half: its three outer sides and the shared one, 0.5+1+0.5+1
 
@@ -35,14 +35,14 @@ def test_two_halves_of_a_plane_merge_into_one_flat_chart():
     V, F = grid(6)
     topo, done = _halves(V, F)
     area = np.full(len(F), 1.0 / len(F))
-    merged, merges = _merge_charts(done, topo, V, area, "slim", 1.0, 0.0, None, null_progress)
+    merged, merges = merge_charts(done, topo, V, area, "slim", 1.0, 0.0, None, null_progress)
     assert merges == 1 and len(merged) == 1 and len(merged[0][0].faces) == len(F)
 
 
 def test_no_effort_no_merging():
     V, F = grid(6)
     topo, done = _halves(V, F)
-    merged, merges = _merge_charts(done, topo, V, np.ones(len(F)), "slim", 0.0, 0.0, None, null_progress)
+    merged, merges = merge_charts(done, topo, V, np.ones(len(F)), "slim", 0.0, 0.0, None, null_progress)
     assert merges == 0 and len(merged) == 2
 
 
@@ -56,7 +56,7 @@ def test_a_union_that_cannot_flatten_stays_apart():
     F = F[V[F][:, :, 2].min(axis=1) > 0.0]  # the upper hemisphere
     topo, done = _halves(V, F)
     area = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1) / 2
-    merged, merges = _merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, null_progress)
+    merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, null_progress)
     assert merges == 0 and len(merged) == 2
 
 

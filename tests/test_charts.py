@@ -5,6 +5,7 @@ import pytest
 import trimesh
 
 import uvtool.unwrapping.charts as charts
+import uvtool.unwrapping.roughness as roughness
 from uvtool import Mesh, unwrap
 from uvtool.connectivity import topology
 from uvtool.geometry import cross_normals
@@ -20,7 +21,7 @@ def _roughness(V, F):
     n = cross_normals(V, F)
     areas = np.linalg.norm(n, axis=1)
     start, nbr = charts.face_adjacency(topology(V, F).Fw)
-    return charts.roughness(start, nbr, n / areas[:, None], areas)
+    return roughness.roughness(start, nbr, n / areas[:, None], areas)
 
 
 def _hinge(degrees: float):
@@ -50,10 +51,10 @@ def test_part_roughness_by_hand():
     n = cross_normals(V, F)
     areas = np.linalg.norm(n, axis=1)
     start, nbr = charts.face_adjacency(topology(V, F).Fw)
-    got = charts.part_roughness(start, nbr, n / areas[:, None], areas, np.array([0, 0, 2, 2]), 3)
+    got = roughness.part_roughness(start, nbr, n / areas[:, None], areas, np.array([0, 0, 2, 2]), 3)
     assert got == pytest.approx([15.0, 0.0, 0.0], abs=1e-9)
-    whole = charts.part_roughness(start, nbr, n / areas[:, None], areas, np.zeros(4, np.int64), 1)
-    assert whole[0] == charts.roughness(start, nbr, n / areas[:, None], areas)
+    whole = roughness.part_roughness(start, nbr, n / areas[:, None], areas, np.zeros(4, np.int64), 1)
+    assert whole[0] == roughness.roughness(start, nbr, n / areas[:, None], areas)
 
 
 def test_a_scan_beside_large_boxes_is_rough_and_the_boxes_are_not():
@@ -71,7 +72,7 @@ def test_a_scan_beside_large_boxes_is_rough_and_the_boxes_are_not():
     sphere = np.arange(len(F)) < len(Fs[0])
     assert _roughness(V, F) < 1.0  # the whole mesh's median: the boxes' 0
     cs = charts.segment(V, F)
-    assert cs.smoothing == charts.SMOOTHING_ITERATIONS and cs.roughness > charts.ROUGH_DEGREES
+    assert cs.smoothing == roughness.SMOOTHING_ITERATIONS and cs.roughness > roughness.ROUGH_DEGREES
     assert np.array_equal(cs.rough_faces, sphere)
     assert len(np.unique(cs.labels[sphere])) < 100  # measured: 15 (on raw normals: thousands)
     assert len(np.unique(cs.labels[~sphere])) == 6 * 60  # every box face its own chart, on its own normal
@@ -79,14 +80,14 @@ def test_a_scan_beside_large_boxes_is_rough_and_the_boxes_are_not():
 
 def test_smooth_and_noisy_spheres():
     assert _roughness(*_sphere(5, 0.0)) < 1.0
-    assert _roughness(*_sphere(5, 0.02)) > charts.ROUGH_DEGREES
+    assert _roughness(*_sphere(5, 0.02)) > roughness.ROUGH_DEGREES
 
 
 def test_a_rough_surface_grows_charts_on_smoothed_normals(monkeypatch):
     V, F = _sphere(5, 0.02)
     smoothed = charts.segment(V, F)
-    assert smoothed.smoothing == charts.SMOOTHING_ITERATIONS
-    monkeypatch.setattr(charts, "ROUGH_DEGREES", np.inf)
+    assert smoothed.smoothing == roughness.SMOOTHING_ITERATIONS
+    monkeypatch.setattr(roughness, "ROUGH_DEGREES", np.inf)
     raw = charts.segment(V, F)
     assert raw.smoothing == 0
     assert smoothed.count * 10 < raw.count  # measured: 15 against 1,498
@@ -95,8 +96,8 @@ def test_a_rough_surface_grows_charts_on_smoothed_normals(monkeypatch):
 def test_the_unwrap_of_a_rough_surface_is_valid_and_says_it_smoothed():
     V, F = _sphere(4, 0.02)  # 5,120 faces, roughness 11.5
     r = unwrap(Mesh(V, F), "auto")
-    assert r.info["normal_smoothing"] == charts.SMOOTHING_ITERATIONS
-    assert r.info["roughness_degrees"] > charts.ROUGH_DEGREES
+    assert r.info["normal_smoothing"] == roughness.SMOOTHING_ITERATIONS
+    assert r.info["roughness_degrees"] > roughness.ROUGH_DEGREES
     inj = r.report["injectivity"]
     assert inj["flipped_faces"] == inj["overlapping_face_pairs"] == inj["zero_area_uv_faces"] == 0
 
@@ -105,8 +106,8 @@ def test_smoothed_positions_by_hand():
     # A path 0 - 1 - 2 at x = 0, 3, 6: one round moves each vertex halfway to its neighbours' mean.
     V = np.array([[0.0, 0, 0], [3.0, 0, 0], [6.0, 0, 0]])
     edges = np.array([[0, 1], [1, 2]])
-    np.testing.assert_allclose(charts.smoothed_positions(V, edges, 1)[:, 0], [1.5, 3.0, 4.5])
-    np.testing.assert_allclose(charts.smoothed_positions(V, edges, 0), V)
+    np.testing.assert_allclose(roughness.smoothed_positions(V, edges, 1)[:, 0], [1.5, 3.0, 4.5])
+    np.testing.assert_allclose(roughness.smoothed_positions(V, edges, 0), V)
 
 
 def test_rough_charts_are_mapped_on_the_smoothed_surface_first(monkeypatch):

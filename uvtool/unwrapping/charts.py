@@ -7,18 +7,8 @@ non-manifold edges, edges of orientation conflicts, and (with
 ``respect_seams``) existing UV seams and sharp edges (dihedral angle above
 ``angle_limit``). Seeds are taken in order of decreasing face area.
 
-On a rough surface of at least 2000 faces (:func:`roughness` above 7
-degrees: scans, noise; every corpus mesh measures at most 5.3; judged for
-each connected part, so a scan beside modelled parts is rough) the face
-normals say little about the shape, and growing on them gives thousands of
-tiny charts (22,837 on an 82k-face icosphere with 2% radial noise, 140 s,
-utilization 0.24); charts then grow on normals smoothed by 20 rounds of
-averaging with the edge neighbours, and every chart is first mapped on the
-smooth shape under the noise (positions smoothed by as many rounds,
-:func:`smoothed_positions`), where LSCM does not fold, then relaxed by SLIM
-on the real positions from that flip-free start. There: 130 charts, L2 1.23,
-11.7 s, utilization 0.69 (mapping the rough positions directly made LSCM
-fold and split the charts down to 508: L2 1.39, 18.8 s).
+On a rough surface (scans, noise; :mod:`.roughness`) charts grow on
+smoothed normals instead of the faces' own.
 
 Grown charts have saw-tooth borders (a face joins whichever chart reaches it
 first). Border smoothing then moves every face with two or three edge
@@ -50,11 +40,11 @@ import numba
 import numpy as np
 
 from ..seams import uv_charts
-from ..connectivity import EdgeTopology, Topology, edge_topology, face_components, topology
+from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals
+from .roughness import growth_normals
 
-__all__ = ["ChartSet", "segment", "roughness", "part_roughness", "smoothed_normals", "smoothed_positions", "chart_meshes",
-           "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "ChartMesh", "segment", "chart_meshes", "mean_normal", "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -69,15 +59,15 @@ class ChartSet:
     normals : (count, 3) float64
         Unit area-weighted mean normal of every chart (of the faces' own normals).
     roughness : float
-        :func:`roughness` of the roughest connected part of at least
-        :data:`ROUGH_MIN_FACES` faces (of the roughest part when none is that
+        :func:`~uvtool.unwrapping.roughness.roughness` of the roughest connected part of at least
+        :data:`~uvtool.unwrapping.roughness.ROUGH_MIN_FACES` faces (of the roughest part when none is that
         large), degrees.
     smoothing : int
         Rounds of normal smoothing the rough parts' charts grew on (0: every
         chart grew on the faces' own normals).
     rough_faces : (m,) bool, optional
-        The faces of the parts judged rough (:func:`part_roughness` above
-        :data:`ROUGH_DEGREES`, at least :data:`ROUGH_MIN_FACES` faces).
+        The faces of the parts judged rough
+        (:func:`~uvtool.unwrapping.roughness.growth_normals`).
     """
 
     labels: np.ndarray
@@ -254,15 +244,7 @@ def segment(
             n_w = int(Fw.max()) + 1
             blocked |= np.isin(et.edges[:, 0] * n_w + et.edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
     start, nbr = face_adjacency(Fw, blocked, et)
-    parts, part = face_components(len(F), et)
-    rough_part = part_roughness(start, nbr, unit, areas, part, parts)
-    large = np.bincount(part, minlength=parts) >= ROUGH_MIN_FACES
-    rough_faces = ((rough_part > ROUGH_DEGREES) & large)[part]
-    smoothing = SMOOTHING_ITERATIONS if rough_faces.any() else 0
-    grow_on = unit
-    if smoothing:  # each rough part grows on its smoothed normals; the others on their own
-        grow_on = np.where(rough_faces[:, None], smoothed_normals(start, nbr, unit, areas, smoothing), unit)
-    rough = float(rough_part[large].max()) if large.any() else float(rough_part.max(initial=0.0))
+    grow_on, rough_faces, smoothing, rough = growth_normals(start, nbr, unit, areas, et)
     labels = np.full(len(F), -1, dtype=np.int64)
     chart_normals = np.zeros((len(F), 3))
     seeds = np.argsort(-areas, kind="stable")
@@ -276,97 +258,7 @@ def segment(
                     rough_faces)
 
 
-ROUGH_DEGREES = 7.0
-ROUGH_MIN_FACES = 2000  # below this a mesh is modelled, not scanned: its normals mean what they say
-SMOOTHING_ITERATIONS = 20
 BORDER_PASSES = 10  # rounds of moving border teeth to the chart they stick into (0: off)
-CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
-
-
-def _pairs(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every (face, edge neighbour) pair of the adjacency (:func:`face_adjacency`)."""
-    return np.repeat(np.arange(len(start) - 1), np.diff(start)), nbr
-
-
-def _neighbour_mean(rows: np.ndarray, cols: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """(m, 3) unit: each face's ``x`` (m, 3) plus that of its neighbours
-    ``cols`` listed against it in ``rows``, normalised."""
-    total = x + np.column_stack([np.bincount(rows, weights=x[cols, k], minlength=len(x)) for k in range(3)])
-    norm = np.sqrt(np.einsum("ij,ij->i", total, total))
-    return np.divide(total, norm[:, None], out=np.zeros_like(total), where=norm[:, None] > 0)
-
-
-def roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray) -> float:
-    """Area-weighted median angle, in degrees, between each face's normal and
-    the area-weighted mean normal of itself and its edge neighbours on the
-    same side of any crease (within :data:`CREASE_DEGREES`).
-
-    ``start``, ``nbr``: the face adjacency (:func:`face_adjacency`); ``unit``
-    (m, 3) unit normals; ``areas`` (m,). Measured here: 0 on flat and boxy
-    meshes, 0.04-0.15 on smooth icospheres, 0-5.3 on every corpus mesh (pizza
-    the highest), 2.8-10 with 0.2% radial noise, 7-12 with 0.5%, 10-12 with 2%
-    (heavy noise saturates: its neighbours fall beyond the crease angle).
-    """
-    return float(part_roughness(start, nbr, unit, areas, np.zeros(len(areas), np.int64), 1)[0])
-
-
-def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray, part: np.ndarray,
-                   count: int) -> np.ndarray:
-    """(count,) :func:`roughness` of each part: the area-weighted median over
-    the faces with ``part`` (m,) == k (0 for a part of no area). A scan beside
-    boxes is rough however much area the boxes have."""
-    ok = areas > 0
-    out = np.zeros(count)
-    if not ok.any():
-        return out
-    rows, cols = _pairs(start, nbr)
-    near = np.einsum("ij,ij->i", unit[rows], unit[cols]) >= np.cos(np.radians(CREASE_DEGREES))
-    mean = _neighbour_mean(rows[near], cols[near], unit * areas[:, None])
-    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
-    group = part[ok]
-    order = np.lexsort((angle, group))
-    group, angle, cum = group[order], angle[order], np.cumsum(areas[ok][order])
-    first = np.searchsorted(group, np.arange(count))
-    last = np.searchsorted(group, np.arange(count), side="right") - 1
-    has = last >= first
-    before = np.where(first > 0, cum[np.maximum(first - 1, 0)], 0.0)[has]
-    half = before + (cum[last[has]] - before) / 2  # the median's place in the running total
-    out[has] = angle[np.clip(np.searchsorted(cum, half), first[has], last[has])]
-    return out
-
-
-def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,
-                     iterations: int) -> np.ndarray:
-    """(m, 3) unit face normals after ``iterations`` rounds of averaging with
-    the edge neighbours, area-weighted: what charts grow on when the surface
-    is rough. Creases do not stop it (on heavy noise most neighbours lie
-    beyond :data:`CREASE_DEGREES`, and the noise would stay)."""
-    rows, cols = _pairs(start, nbr)
-    x = unit
-    for _ in range(iterations):
-        x = _neighbour_mean(rows, cols, x * areas[:, None])
-    return x
-
-
-def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np.ndarray:
-    """(n, 3) welded positions after ``iterations`` rounds of moving every vertex
-    halfway to the mean of its edge neighbours (uniform Laplacian, λ = 1/2).
-
-    On a rough surface this is the smooth shape under the noise: charts are
-    first mapped on it, where LSCM does not fold, and that flip-free map is
-    SLIM's start on the real positions (a UV layout's flips depend on the UVs
-    alone, so the start stays valid whatever the real surface is)."""
-    a, b = edges[:, 0], edges[:, 1]
-    degree = np.bincount(a, minlength=len(Vw)) + np.bincount(b, minlength=len(Vw))
-    lonely = degree == 0
-    degree = np.maximum(degree, 1)[:, None]
-    X = np.asarray(Vw, dtype=np.float64)
-    for _ in range(iterations):
-        total = np.column_stack([np.bincount(a, weights=X[b, k], minlength=len(X))
-                                 + np.bincount(b, weights=X[a, k], minlength=len(X)) for k in range(3)])
-        mean = np.where(lonely[:, None], X, total / degree)
-        X = 0.5 * (X + mean)
-    return X
 
 
 def _chart_normals(labels, count, unit, areas):
@@ -450,3 +342,10 @@ def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int,
         verts = vert_of[vstart[c] : vstart[c + 1]]
         out.append(ChartMesh(Vw[verts], local[faces], faces, verts))
     return out
+
+
+def mean_normal(chart: ChartMesh) -> np.ndarray:
+    """(3,) unit sum of a chart's face normals (+z when they cancel)."""
+    n = cross_normals(chart.V, chart.F).sum(axis=0)
+    norm = np.linalg.norm(n)
+    return n / norm if norm > 0 else np.array([0.0, 0.0, 1.0])

@@ -1,0 +1,128 @@
+"""Merging neighbouring charts whose union still flattens (``--merge-effort``):
+shorter seams at the price of one union parametrised per trial."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..connectivity import Topology
+from ..geometry import double_areas
+from ..progress import Progress
+from .charts import ChartMesh, mean_normal
+from .pack import min_box
+from .param import Chart, candidates, chart_ok
+from .roughness import smooth_start
+
+__all__ = ["merge_charts", "chart_borders"]
+
+
+MERGE_STRETCH = 1.005  # a merged chart must flatten within this L2 stretch
+MERGE_SHARE = 0.15  # ... and the seam it removes be at least this share of the smaller chart's border
+MERGE_FILL = 0.9  # ... and its rectangle be filled at least this share as well as the emptier of the two
+MERGE_ROUNDS = 3
+MERGE_TRY_SLIM = 1.03
+
+
+def _merged_map(chart: Chart, method: str):
+    """The union's map, or None: LSCM when it is already within :data:`MERGE_STRETCH`; else, for SLIM,
+    SLIM from it when LSCM is within :data:`MERGE_TRY_SLIM` (further off, SLIM does not come back)."""
+    maps = candidates(chart, ("lscm", "slim") if method == "slim" else ("lscm",))
+    c = next(maps, None)
+    if c is None or c.method != "lscm" or c.stretch > MERGE_TRY_SLIM:
+        return None
+    if c.stretch <= MERGE_STRETCH:
+        return c
+    c = next(maps, None)
+    return c if c is not None and c.stretch <= MERGE_STRETCH else None
+
+
+def _fill(UV: np.ndarray, F: np.ndarray) -> float:
+    """The share of its minimal bounding rectangle a chart's UV triangles cover."""
+    box = min_box(UV)[1]
+    return float(np.abs(double_areas(UV, F)).sum()) / 2 / box if box > 0 else 1.0
+
+
+def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The seams between charts and every chart's border length.
+
+    Returns
+    -------
+    pairs : (k, 2) int64 charts ``a < b`` that share manifold edges
+    shared : (k,) float64 the 3D length they share
+    border : (count,) float64 each chart's border length (seams and mesh boundary)
+    """
+    et, Fw = topo.edges, topo.Fw
+    Vw = Vn[topo.weld_first]
+    length = np.linalg.norm(Vw[Fw[:, [1, 2, 0]]] - Vw[Fw], axis=2).ravel()  # (3m,) per half-edge
+    he = np.arange(3 * len(Fw))
+    h0 = et.he_first
+    two = (et.count[et.he_edge] == 2) & (he != h0)
+    a, b = labels[he[two] // 3], labels[h0[two] // 3]
+    cross = a != b
+    lo, hi = np.minimum(a[cross], b[cross]), np.maximum(a[cross], b[cross])
+    count = int(labels.max()) + 1
+    key, inv = np.unique(lo * count + hi, return_inverse=True)
+    shared = np.bincount(inv, weights=length[he[two][cross]], minlength=len(key))
+    inside = np.zeros(3 * len(Fw), bool)
+    inside[he[two][~cross]] = inside[h0[two][~cross]] = True  # both half-edges of an edge inside a chart
+    border = np.bincount(labels[he // 3], weights=np.where(inside, 0.0, length), minlength=count)
+    return np.stack([key // count, key % count], axis=1), shared, border
+
+
+def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: np.ndarray, area: np.ndarray,
+                  method: str, effort: float, min_area: float, smooth: np.ndarray | None,
+                  progress: Progress) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
+    """Merge neighbouring charts whose union still flattens well: shorter seams.
+
+    Pairs whose shared seam is at least :data:`MERGE_SHARE` of the smaller
+    chart's border (a strip beside a face of a CAD part, two halves of a limb)
+    are tried in order of seam removed per face parametrised; the union is
+    mapped (:func:`_merged_map`) and kept when it passes
+    :func:`~uvtool.unwrapping.param.chart_ok` within L2 :data:`MERGE_STRETCH`
+    and fills its rectangle at least :data:`MERGE_FILL` as well as the emptier
+    chart did (so packing keeps its density). Each chart merges at most once a
+    round, for :data:`MERGE_ROUNDS` rounds, and the trials parametrise at most
+    ``effort`` times the mesh's faces in all: a cost bounded in advance and
+    the same on every machine (results do not depend on timing).
+
+    Returns
+    -------
+    charts : the charts, merged
+    merges : int
+    """
+    Vw = Vn[topo.weld_first]
+    merges = 0
+    budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
+    for _ in range(MERGE_ROUNDS):
+        labels = np.empty(len(topo.Fw), np.int64)
+        for k, (chart, _) in enumerate(done):
+            labels[chart.faces] = k
+        pairs, shared, border = chart_borders(topo, Vn, labels)
+        worth = shared >= MERGE_SHARE * np.minimum(border[pairs[:, 0]], border[pairs[:, 1]])
+        size = np.array([len(c.faces) for c, _ in done])
+        gain = shared / (size[pairs[:, 0]] + size[pairs[:, 1]])  # seam removed per face parametrised
+        order = np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]
+        taken = np.zeros(len(done), bool)
+        merged: list[tuple[ChartMesh, np.ndarray]] = []
+        for i, (a, b) in enumerate(pairs[order]):
+            progress("merging charts", i, len(order))
+            if budget <= 0:
+                break
+            if taken[a] or taken[b]:
+                continue
+            faces = np.concatenate([done[a][0].faces, done[b][0].faces])
+            verts, local = np.unique(topo.Fw[faces], return_inverse=True)
+            union = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
+            chart = Chart(union.V, union.F, mean_normal(union), area[faces],
+                          smooth_start(smooth, verts, union.V))
+            budget -= len(faces)
+            c = _merged_map(chart, method)
+            if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, union.F) >= MERGE_FILL * min(
+                    _fill(done[a][1], done[a][0].F), _fill(done[b][1], done[b][0].F)):
+                merged.append((union, c.UV))
+                taken[a] = taken[b] = True
+                merges += 1
+        done = [d for k, d in enumerate(done) if not taken[k]] + merged
+        if not taken.any() or budget <= 0:
+            break
+    return done, merges

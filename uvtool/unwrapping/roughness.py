@@ -1,0 +1,167 @@
+"""Rough surfaces: how rough each connected part is, and the smoothed normals
+and positions a rough part's charts grow and are first mapped on.
+
+On a rough surface of at least 2000 faces (:func:`roughness` above 7
+degrees: scans, noise; every corpus mesh measures at most 5.3; judged for
+each connected part, so a scan beside modelled parts is rough) the face
+normals say little about the shape, and growing on them gives thousands of
+tiny charts (22,837 on an 82k-face icosphere with 2% radial noise, 140 s,
+utilization 0.24); charts then grow on normals smoothed by 20 rounds of
+averaging with the edge neighbours, and every chart is first mapped on the
+smooth shape under the noise (positions smoothed by as many rounds,
+:func:`smoothed_positions`), where LSCM does not fold, then relaxed by SLIM
+on the real positions from that flip-free start. There: 130 charts, L2 1.23,
+11.7 s, utilization 0.69 (mapping the rough positions directly made LSCM
+fold and split the charts down to 508: L2 1.39, 18.8 s).
+
+Each connected part is judged on its own: a scan beside modelled parts
+(boxes, a base) is rough however much area the modelled parts have, and they
+keep their own normals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..connectivity import EdgeTopology, face_components
+from ..geometry import bbox_diagonal
+
+__all__ = ["roughness", "part_roughness", "growth_normals", "smoothed_normals", "smoothed_positions", "smooth_start"]
+
+ROUGH_DEGREES = 7.0
+ROUGH_MIN_FACES = 2000  # below this a mesh is modelled, not scanned: its normals mean what they say
+SMOOTHING_ITERATIONS = 20
+CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
+
+
+def _pairs(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every (face, edge neighbour) pair of the adjacency (:func:`~uvtool.unwrapping.charts.face_adjacency`)."""
+    return np.repeat(np.arange(len(start) - 1), np.diff(start)), nbr
+
+
+def _neighbour_mean(rows: np.ndarray, cols: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(m, 3) unit: each face's ``x`` (m, 3) plus that of its neighbours
+    ``cols`` listed against it in ``rows``, normalised."""
+    total = x + np.column_stack([np.bincount(rows, weights=x[cols, k], minlength=len(x)) for k in range(3)])
+    norm = np.sqrt(np.einsum("ij,ij->i", total, total))
+    return np.divide(total, norm[:, None], out=np.zeros_like(total), where=norm[:, None] > 0)
+
+
+def roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray) -> float:
+    """Area-weighted median angle, in degrees, between each face's normal and
+    the area-weighted mean normal of itself and its edge neighbours on the
+    same side of any crease (within :data:`CREASE_DEGREES`).
+
+    ``start``, ``nbr``: the face adjacency (:func:`~uvtool.unwrapping.charts.face_adjacency`); ``unit``
+    (m, 3) unit normals; ``areas`` (m,). Measured here: 0 on flat and boxy
+    meshes, 0.04-0.15 on smooth icospheres, 0-5.3 on every corpus mesh (pizza
+    the highest), 2.8-10 with 0.2% radial noise, 7-12 with 0.5%, 10-12 with 2%
+    (heavy noise saturates: its neighbours fall beyond the crease angle).
+    """
+    return float(part_roughness(start, nbr, unit, areas, np.zeros(len(areas), np.int64), 1)[0])
+
+
+def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray, part: np.ndarray,
+                   count: int) -> np.ndarray:
+    """(count,) :func:`roughness` of each part: the area-weighted median over
+    the faces with ``part`` (m,) == k (0 for a part of no area). A scan beside
+    boxes is rough however much area the boxes have."""
+    ok = areas > 0
+    out = np.zeros(count)
+    if not ok.any():
+        return out
+    rows, cols = _pairs(start, nbr)
+    near = np.einsum("ij,ij->i", unit[rows], unit[cols]) >= np.cos(np.radians(CREASE_DEGREES))
+    mean = _neighbour_mean(rows[near], cols[near], unit * areas[:, None])
+    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
+    group = part[ok]
+    order = np.lexsort((angle, group))
+    group, angle, cum = group[order], angle[order], np.cumsum(areas[ok][order])
+    first = np.searchsorted(group, np.arange(count))
+    last = np.searchsorted(group, np.arange(count), side="right") - 1
+    has = last >= first
+    before = np.where(first > 0, cum[np.maximum(first - 1, 0)], 0.0)[has]
+    half = before + (cum[last[has]] - before) / 2  # the median's place in the running total
+    out[has] = angle[np.clip(np.searchsorted(cum, half), first[has], last[has])]
+    return out
+
+
+def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,
+                     iterations: int) -> np.ndarray:
+    """(m, 3) unit face normals after ``iterations`` rounds of averaging with
+    the edge neighbours, area-weighted: what charts grow on when the surface
+    is rough. Creases do not stop it (on heavy noise most neighbours lie
+    beyond :data:`CREASE_DEGREES`, and the noise would stay)."""
+    rows, cols = _pairs(start, nbr)
+    x = unit
+    for _ in range(iterations):
+        x = _neighbour_mean(rows, cols, x * areas[:, None])
+    return x
+
+
+def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np.ndarray:
+    """(n, 3) welded positions after ``iterations`` rounds of moving every vertex
+    halfway to the mean of its edge neighbours (uniform Laplacian, λ = 1/2).
+
+    On a rough surface this is the smooth shape under the noise: charts are
+    first mapped on it, where LSCM does not fold, and that flip-free map is
+    SLIM's start on the real positions (a UV layout's flips depend on the UVs
+    alone, so the start stays valid whatever the real surface is)."""
+    a, b = edges[:, 0], edges[:, 1]
+    degree = np.bincount(a, minlength=len(Vw)) + np.bincount(b, minlength=len(Vw))
+    lonely = degree == 0
+    degree = np.maximum(degree, 1)[:, None]
+    X = np.asarray(Vw, dtype=np.float64)
+    for _ in range(iterations):
+        total = np.column_stack([np.bincount(a, weights=X[b, k], minlength=len(X))
+                                 + np.bincount(b, weights=X[a, k], minlength=len(X)) for k in range(3)])
+        mean = np.where(lonely[:, None], X, total / degree)
+        X = 0.5 * (X + mean)
+    return X
+
+
+def growth_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,
+                   et: EdgeTopology) -> tuple[np.ndarray, np.ndarray, int, float]:
+    """The normals charts grow on: each connected part of at least
+    :data:`ROUGH_MIN_FACES` faces rougher than :data:`ROUGH_DEGREES` on its
+    smoothed normals, every other face on its own ``unit`` normal (m, 3).
+
+    Returns
+    -------
+    grow_on : (m, 3) unit normals
+    rough_faces : (m,) bool, the faces of the rough parts
+    smoothing : int, rounds of smoothing (0 when no part is rough)
+    roughness : float, degrees: the roughest large part's (the roughest part's when none is large)
+    """
+    parts, part = face_components(len(unit), et)
+    rough_part = part_roughness(start, nbr, unit, areas, part, parts)
+    large = np.bincount(part, minlength=parts) >= ROUGH_MIN_FACES
+    rough_faces = ((rough_part > ROUGH_DEGREES) & large)[part]
+    smoothing = SMOOTHING_ITERATIONS if rough_faces.any() else 0
+    grow_on = unit
+    if smoothing:
+        grow_on = np.where(rough_faces[:, None], smoothed_normals(start, nbr, unit, areas, smoothing), unit)
+    rough = float(rough_part[large].max()) if large.any() else float(rough_part.max(initial=0.0))
+    return grow_on, rough_faces, smoothing, rough
+
+
+SMOOTH_EXTENT = 0.5  # smoothed positions are a chart's starting shape only while they keep this share of its size
+
+
+def smooth_start(smooth: np.ndarray | None, vertices: np.ndarray, V: np.ndarray) -> np.ndarray | None:
+    """The smoothed positions of a chart's vertices as its starting shape, or None (start on ``V``, the real ones).
+
+    ``smooth`` (n, 3) holds the welded vertices' smoothed positions, NaN
+    outside the rough parts (a chart lies in one part: all NaN or none).
+
+    Smoothing irons out noise, but it also shrinks whatever is small beside the
+    rough part (a box of 8 vertices collapses in 20 rounds), and a chart mapped
+    on a collapsed shape comes back torn (L2 5-20, utilization 0.02, measured
+    on a noisy sphere beside 60 small boxes): a chart whose smoothed bounding
+    box keeps under :data:`SMOOTH_EXTENT` of its diagonal starts on its real
+    shape. (Noise adds area, not extent: area would misjudge rough charts.)
+    """
+    if smooth is None or np.isnan(smooth[vertices[0], 0]):
+        return None
+    P = smooth[vertices]
+    return P if bbox_diagonal(P) >= SMOOTH_EXTENT * bbox_diagonal(V) else None
