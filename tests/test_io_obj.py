@@ -1,5 +1,7 @@
 """OBJ reading and writing on hand-written files with known answers."""
 
+import warnings
+
 import numpy as np
 import pytest
 from PIL import Image as PILImage
@@ -119,3 +121,50 @@ def test_box_obj_with_negative_indices(corpus):
     """trimesh cannot read it (IndexError); the file has 26 v, 9 vt, 36 faces of which 12 quads."""
     m = read_mesh(str(corpus / "box.obj"))
     assert len(m.V) == 26 and len(m.F) == 48 and len(m.uv_sets[0].UV) == 9
+
+
+_TRICKY = {
+    "crlf and tabs": "v\t0 0 0\r\nv 1 0 0\r\nv 0 1 0 \r\nvt 0 0 0\r\nvt 1 0 0\r\nvt 0 1 0\r\nf\t1/1 2/2 3/3\r\n",
+    "colours and w": "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 1 1 0 1 1 1\nf 1 2 3\nf 2 4 3\n",
+    "mixed corners": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 3\nf 2/1 4/1 3/1\n",
+    "short vt lines": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nvt 0.25 1\nvt 1 1 0\nf 1/1 2/2 3/3\n",
+    "interleaved and negative": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 1 1 0\nf 2 -1 3\n# v 9 9 9\nf 1 2 -2\n",
+    "materials": "mtllib none.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nusemtl a b\nf 2 4 3\n"
+                 "usemtl c\nf 1 2 4\nusemtl a b\nf 1 4 3\n",
+    "ngons, no final break": "v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 1 0\nf 1 2 3 4 5\nf 5 4 3",
+    "indented": "  v 0 0 0\n v 1 0 0\nv 0 1 0\n\tf 1 2 3\n",
+    "continued": "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 \\\n3\n",
+    "blank and comment lines": "\n# f 1 2 3\n\nv 0 0 0\n\nv 1 0 0\nv 0 1 0\n\n\nf 1 2 3\n\n",
+}
+
+
+@pytest.mark.parametrize("text", _TRICKY.values(), ids=_TRICKY.keys())
+def test_bytes_scan_reads_as_the_line_reader(tmp_path, text, monkeypatch):
+    """The vectorised scan of the common file and the line-by-line reader give the same mesh."""
+    from uvtool.io import obj
+
+    def mesh_of(path):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the missing material library
+            m = read_mesh(path)
+        return [m.V, m.F, m.N, m.FN, m.face_materials, [x.name for x in m.materials],
+                *(a for uv in m.uv_sets for a in (uv.UV, uv.FUV))]
+
+    path = write(tmp_path, text)
+    fast = mesh_of(path)
+    monkeypatch.setattr(obj, "_scan_bytes", lambda data: None)
+    slow = mesh_of(path)
+    assert len(fast) == len(slow)
+    for a, b in zip(fast, slow):
+        assert (a is None and b is None) or (isinstance(a, list) and a == b) or np.array_equal(a, b)
+
+
+def test_bytes_scan_takes_odd_files_to_the_line_reader():
+    from uvtool.io import obj
+
+    assert obj._scan_bytes(b"v 0 0 0\n v 1 0 0\n") is None  # indented
+    assert obj._scan_bytes(b"v 0 0 0\rv 1 0 0\r") is None  # old Mac line breaks
+    assert obj._scan_bytes(b"v 0 0 \\\n0\n") is None  # continued line
+    scan = obj._scan_bytes(b"v 1 2 3\nvt 4 5\nf 1/1 1/1 1/1 1/1\n")
+    assert scan.v.text.split() == [b"1", b"2", b"3"] and scan.vt.tokens.tolist() == [2] and scan.f.tokens.tolist() == [4]
+    assert scan.counts.tolist() == [[1, 1, 0]]
