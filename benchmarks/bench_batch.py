@@ -69,13 +69,25 @@ def in_process_seconds(inputs: list[str], steps: str, outdir: str) -> float:
     return time.perf_counter() - t
 
 
-def corpus_runs(steps: str, work: Path, repeats: int, dask: bool) -> dict:
+def in_process_run(steps: str, outdir: str) -> float:
+    """:func:`in_process_seconds` over the corpus in a fresh process (as a batch worker starts)."""
+    code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import bench_batch; "
+            f"print(bench_batch.in_process_seconds([{str(CORPUS)!r}], {steps!r}, {outdir!r}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def corpus_runs(steps: str, work: Path, repeats: int, dask: bool, in_process: bool) -> dict:
     """Median seconds of `batch` over the corpus with --jobs 1, --jobs 2 and Dask (--jobs 2),
-    the three run in turn ``repeats`` times so that the machine's drift hits each alike."""
-    runs = {"jobs1": [], "jobs2": [], **({"dask2": []} if dask else {})}
+    and with ``in_process`` of the same steps in one process, run in turn ``repeats`` times so
+    that the machine's drift hits each alike."""
+    runs = {"jobs1": [], "jobs2": [], **({"dask2": []} if dask else {}), **({"in_process": []} if in_process else {})}
     status = None
     for _ in range(repeats):
         for name in runs:
+            if name == "in_process":
+                runs[name].append(in_process_run(steps, str(work / name)))
+                continue
             jobs, executor = (1, "process") if name == "jobs1" else (2, "dask" if name == "dask2" else "process")
             seconds, summary = batch_seconds([str(CORPUS)], steps, str(work / name), jobs, executor)
             runs[name].append(seconds)
@@ -106,7 +118,6 @@ def main() -> None:
         raise SystemExit(f"needs the corpus at {CORPUS}")
     recipes = args.steps or list(RECIPES)
     work = Path(tempfile.mkdtemp(prefix="uvtool-bench-batch-"))
-    inputs = [str(CORPUS)]
     tiny = [str(CORPUS / "zero_area_face.obj")]  # one face: what a batch costs before any real work
     out = {"benchmark": "batch", "cpus": os.cpu_count()}
     f1, _ = batch_seconds(tiny, recipes[0], str(work / "t1"), 1)
@@ -117,16 +128,17 @@ def main() -> None:
         out["start_up_seconds"]["dask2"] = round(fd, 2)
     out["start_up_seconds"]["note"] = ("a batch of one one-face asset: process start, worker start, imports, "
                                        "numba's first load")
-    out["corpus"] = [corpus_runs(steps, work, args.repeats, not args.skip_dask) for steps in recipes]
+    out["corpus"] = [corpus_runs(steps, work, args.repeats, not args.skip_dask, i == 0)
+                     for i, steps in enumerate(recipes)]
     light = out["corpus"][0]
-    s1 = light["median_seconds"]["jobs1"]
-    s_lib = in_process_seconds(inputs, recipes[0], str(work / "lib"))
+    s1, s_lib = light["median_seconds"]["jobs1"], light["median_seconds"]["in_process"]
     n = light["assets"]
-    out["overhead"] = {"steps": recipes[0], "in_process_seconds": round(s_lib, 2), "batch_jobs1_seconds": s1,
+    out["overhead"] = {"steps": recipes[0], "in_process_seconds": s_lib, "batch_jobs1_seconds": s1,
                        "batch_start_up_seconds": round(f1, 2),
                        "per_asset_ms": round((s1 - f1 - s_lib) / n * 1000, 1),
                        "per_asset_ms_with_start_up": round((s1 - s_lib) / n * 1000, 1), "goal_ms": 50,
-                       "note": "the in-process run is timed after a warm-up asset, on one thread like a worker"}
+                       "note": "medians; the in-process runs (a fresh process each, in turn with the batches) are "
+                               "timed after a warm-up asset, on one thread like a worker"}
     small = work / "small"
     small.mkdir()
     for k in range(args.info_count):
