@@ -141,9 +141,11 @@ def _arap(V, F):
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 
-def _slim(V, F, UV0, iterations=2):
+def _slim(V, F, UV0, iterations=1):
     """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0`` (the chart
-    manifold: :attr:`Chart.manifold`)."""
+    manifold: :attr:`Chart.manifold`). One iteration: a second moved the L2 stretch of
+    the benchmark meshes, the torus knot, tubes and noisy spheres by at most 1e-4 and
+    cost 5-20% of their unwrap (the precomputation is about half of one call)."""
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
         igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32), np.zeros((0, 2), order="F"), 0.0,
