@@ -2,7 +2,10 @@
 series, with xatlas (and Blender, when its bpy venv exists) beside `unwrap auto`.
 
 Meshes: icospheres subdivided 6, 7 and 8 times (81,920, 327,680 and 1,310,720
-faces; --max-subdivisions 9 adds 5.2M), each smooth and with 2% radial noise.
+faces; --max-subdivisions 9 adds 5.2M), each smooth and with radial noise of
+about the edge length (2% of the radius at 6 subdivisions, halved with every
+further one: the same roughness at every size, as a finer scan of one surface
+has; a fixed 2% would make the finest spheres hedgehogs of spikes nine edges tall).
 Every command runs as its own process (so peak memory is the process's, from
 wait4); xatlas runs with --xatlas-limit seconds and is reported as given up past
 it, and unwrap auto past --unwrap-limit. Prints one JSON object. Goals (issue 11): unwrap auto at 1.3M faces under
@@ -72,7 +75,8 @@ def sphere(subdivisions: int, noisy: bool, folder: Path) -> Path:
     s = trimesh.creation.icosphere(subdivisions=subdivisions)
     V = np.asarray(s.vertices)
     if noisy:
-        V = V * (1 + 0.02 * np.random.default_rng(0).standard_normal((len(V), 1)))
+        amplitude = 0.02 * 2.0 ** (6 - subdivisions)  # ~ the mean edge length
+        V = V * (1 + amplitude * np.random.default_rng(0).standard_normal((len(V), 1)))
     path = folder / f"ico{subdivisions}{'_noisy' if noisy else ''}.glb"
     write_mesh(Mesh(V, np.asarray(s.faces, dtype=np.int64), name=path.stem), str(path))
     np.savez(path.with_suffix(".npz"), V=V, F=np.asarray(s.faces, dtype=np.int64))  # for Blender's script

@@ -22,6 +22,7 @@ from ..projection.frames import frame
 from ..metrics.overlap import find_overlaps
 from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
+from . import slim
 from .lscm import lscm
 
 __all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk", "is_manifold"]
@@ -143,9 +144,13 @@ def _arap(V, F):
 
 def _slim(V, F, UV0, iterations=1):
     """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0`` (the chart
-    manifold: :attr:`Chart.manifold`). One iteration: a second moved the L2 stretch of
-    the benchmark meshes, the torus knot, tubes and noisy spheres by at most 1e-4 and
-    cost 5-20% of their unwrap (the precomputation is about half of one call)."""
+    manifold: :attr:`Chart.manifold`). One iteration of libigl's: a second moved the L2
+    stretch of the benchmark meshes, the torus knot, tubes and noisy spheres by at most
+    1e-4 and cost 5-20% of their unwrap (the precomputation is about half of one call).
+    Charts over :data:`~uvtool.unwrapping.slim.LARGE_FACES` faces, where libigl's exact
+    solve costs more than linearly, take :func:`uvtool.unwrapping.slim.slim`."""
+    if len(F) > slim.LARGE_FACES:
+        return slim.slim(V, F, UV0)
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
         igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32), np.zeros((0, 2), order="F"), 0.0,

@@ -22,6 +22,7 @@ keep their own normals.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..connectivity import EdgeTopology, face_components
 from ..geometry import bbox_diagonal
@@ -39,10 +40,18 @@ def _pairs(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.repeat(np.arange(len(start) - 1), np.diff(start)), nbr
 
 
-def _neighbour_mean(rows: np.ndarray, cols: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """(m, 3) unit: each face's ``x`` (m, 3) plus that of its neighbours
-    ``cols`` listed against it in ``rows``, normalised."""
-    total = x + np.column_stack([np.bincount(rows, weights=x[cols, k], minlength=len(x)) for k in range(3)])
+def _adjacency(start: np.ndarray, nbr: np.ndarray, weights: np.ndarray | None = None) -> sp.csr_array:
+    """The face adjacency as a sparse (m, m) matrix (it is one already: ``start`` its row
+    pointers, ``nbr`` its columns), entries 1 or ``weights``: a product with it sums the
+    neighbours' rows in one pass of C."""
+    m = len(start) - 1
+    data = np.ones(len(nbr)) if weights is None else np.asarray(weights, dtype=np.float64)
+    return sp.csr_array((data, nbr, start), shape=(m, m))
+
+
+def _neighbour_mean(adjacency: sp.csr_array, x: np.ndarray) -> np.ndarray:
+    """(m, 3) unit: each face's ``x`` (m, 3) plus that of its neighbours in ``adjacency``, normalised."""
+    total = x + adjacency @ x
     norm = np.sqrt(np.einsum("ij,ij->i", total, total))
     return np.divide(total, norm[:, None], out=np.zeros_like(total), where=norm[:, None] > 0)
 
@@ -72,7 +81,7 @@ def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: 
         return out
     rows, cols = _pairs(start, nbr)
     near = np.einsum("ij,ij->i", unit[rows], unit[cols]) >= np.cos(np.radians(CREASE_DEGREES))
-    mean = _neighbour_mean(rows[near], cols[near], unit * areas[:, None])
+    mean = _neighbour_mean(_adjacency(start, nbr, near), unit * areas[:, None])
     angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
     group = part[ok]
     order = np.lexsort((angle, group))
@@ -92,10 +101,10 @@ def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas
     the edge neighbours, area-weighted: what charts grow on when the surface
     is rough. Creases do not stop it (on heavy noise most neighbours lie
     beyond :data:`CREASE_DEGREES`, and the noise would stay)."""
-    rows, cols = _pairs(start, nbr)
+    adjacency = _adjacency(start, nbr)
     x = unit
     for _ in range(iterations):
-        x = _neighbour_mean(rows, cols, x * areas[:, None])
+        x = _neighbour_mean(adjacency, x * areas[:, None])
     return x
 
 
@@ -107,15 +116,15 @@ def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np
     first mapped on it, where LSCM does not fold, and that flip-free map is
     SLIM's start on the real positions (a UV layout's flips depend on the UVs
     alone, so the start stays valid whatever the real surface is)."""
+    n = len(Vw)
     a, b = edges[:, 0], edges[:, 1]
-    degree = np.bincount(a, minlength=len(Vw)) + np.bincount(b, minlength=len(Vw))
+    adjacency = sp.csr_array((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n))
+    degree = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
     lonely = degree == 0
     degree = np.maximum(degree, 1)[:, None]
     X = np.asarray(Vw, dtype=np.float64)
     for _ in range(iterations):
-        total = np.column_stack([np.bincount(a, weights=X[b, k], minlength=len(X))
-                                 + np.bincount(b, weights=X[a, k], minlength=len(X)) for k in range(3)])
-        mean = np.where(lonely[:, None], X, total / degree)
+        mean = np.where(lonely[:, None], X, (adjacency @ X) / degree)
         X = 0.5 * (X + mean)
     return X
 

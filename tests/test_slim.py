@@ -1,0 +1,77 @@
+"""Our SLIM for large charts (uvtool.unwrapping.slim) on charts with known answers."""
+
+import numpy as np
+
+from uvtool.unwrapping import slim
+
+
+def grid(n=12):
+    """A flat n x n grid of unit squares in the z = 0 plane: (p, 3) positions, (q, 3) faces."""
+    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+    V = np.stack([i.ravel(), j.ravel(), np.zeros(i.size)], axis=1).astype(float)
+    idx = lambda a, b: a * (n + 1) + b  # noqa: E731
+    F = []
+    for a in range(n):
+        for b in range(n):
+            F += [[idx(a, b), idx(a + 1, b), idx(a + 1, b + 1)], [idx(a, b), idx(a + 1, b + 1), idx(a, b + 1)]]
+    return V, np.array(F)
+
+
+def energy(V, F, UV):
+    D, area = slim._gradients(V, F)
+    return slim._energy(slim._jacobians(D, F, UV), area), float(area.sum())
+
+
+def test_an_isometry_is_kept():
+    V, F = grid()
+    UV = V[:, :2] @ np.array([[0.6, 0.8], [-0.8, 0.6]])  # rotated: still an isometry
+    out = slim.slim_step(V, F, UV)
+    e, area = energy(V, F, out)
+    assert abs(e - 4 * area) < 1e-9 * area  # s1 = s2 = 1: E = 4 per unit area
+    assert np.allclose(out, UV, atol=1e-9)
+
+
+def test_the_best_scale_of_a_shrunk_map_is_found():
+    # J = 0.5 I everywhere: E(c) = A (2 (c/2)^2 + 2 (2/c)^2) is least at c = 2, where it is 4 A.
+    V, F = grid()
+    out = slim.slim_step(V, F, 0.5 * V[:, :2])
+    e, area = energy(V, F, out)
+    assert abs(e - 4 * area) < 1e-6 * area
+
+
+def test_a_distorted_map_relaxes_without_flips():
+    V, F = grid()
+    rng = np.random.default_rng(0)
+    inner = (V[:, 0] > 0) & (V[:, 0] < 12) & (V[:, 1] > 0) & (V[:, 1] < 12)
+    UV = V[:, :2].copy()
+    UV[inner] += rng.uniform(-0.2, 0.2, (int(inner.sum()), 2))  # every face stays counter-clockwise
+    UV[:, 0] *= 1.5  # and the whole map stretched along u
+    before, area = energy(V, F, UV)
+    out = slim.slim(V, F, UV, steps=3)
+    after, _ = energy(V, F, out)
+    assert np.isfinite(after) and after < before  # finite: no face flipped or collapsed
+    assert after - 4 * area < 0.25 * (before - 4 * area)  # most of the excess over an isometry is gone
+
+
+def test_proxy_weights_and_rotations_match_an_svd():
+    rng = np.random.default_rng(1)
+    J = rng.normal(size=(500, 2, 2))
+    J[np.linalg.det(J) < 0] = J[np.linalg.det(J) < 0][:, ::-1]  # swapping rows makes det > 0
+    area = rng.random(500)
+    M, R = slim._proxy(J, area)
+    U, s, Vt = np.linalg.svd(J)
+    full = np.einsum("fik,fk,fjk->fij", U, (s + 1) * (s**2 + 1) / s**3, U) * area[:, None, None]
+    want = np.stack([full[:, 0, 0], full[:, 0, 1], full[:, 1, 1]], axis=1)
+    assert np.max(np.abs(M - want) / np.abs(want).max(axis=1)[:, None]) < 1e-10  # relative to each face's size
+    assert np.allclose(R, U @ Vt, atol=1e-12)
+
+
+def test_flip_free_step_is_the_first_zero_of_the_area():
+    T = np.array([[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]])
+    d = np.array([[[0.0, 0.0], [0.0, 0.0], [0.0, -2.0]]])  # the apex reaches the base at t = 0.5
+    assert abs(slim._flip_free_step(T, d) - 0.5) < 1e-12
+    d = np.array([[[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]])  # sliding parallel to the base never flips
+    assert slim._flip_free_step(T, d) == np.inf
+    # Both far corners moving: twice the area is (1 - t)(1 - 2t), first zero at t = 0.5.
+    d = np.array([[[0.0, 0.0], [-1.0, 0.0], [0.0, -2.0]]])
+    assert abs(slim._flip_free_step(T, d) - 0.5) < 1e-12
