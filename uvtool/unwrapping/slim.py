@@ -25,9 +25,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["slim", "slim_step", "LARGE_FACES", "STEPS", "CG_ITERATIONS"]
+__all__ = ["slim", "slim_step", "LARGE_FACES", "ROUGH_FACES", "STEPS", "CG_ITERATIONS"]
 
 LARGE_FACES = 20_000  # charts with more faces take this SLIM; smaller ones libigl's exact one
+ROUGH_FACES = 1_000  # charts of rough parts with more faces take it too (noisy 82k sphere: 5.8 -> 4.1 s,
+# L2 1.233 -> 1.243). Not smooth ones: their distortion spans the chart, which 30 steps do not reach
+# (kitten, every chart over 1,000 faces: L2 1.0044 -> 1.0109).
 # On a 42k-face chart of a rough sphere (L2 1.39 at the start) one step of 30 conjugate-gradient
 # iterations reaches L2 1.254 in 0.29 s, two 1.230 in 0.45 s, libigl's exact iteration 1.238 in 1.8 s.
 # The whole 327k-face sphere (1% noise): one step L2 1.255, utilization 0.625 (libigl: 1.249, 0.620);
