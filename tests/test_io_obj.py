@@ -1,6 +1,7 @@
 """OBJ reading and writing on hand-written files with known answers."""
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,8 +133,6 @@ _TRICKY = {
     "materials": "mtllib none.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nusemtl a b\nf 2 4 3\n"
                  "usemtl c\nf 1 2 4\nusemtl a b\nf 1 4 3\n",
     "ngons, no final break": "v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 1 0\nf 1 2 3 4 5\nf 5 4 3",
-    "indented": "  v 0 0 0\n v 1 0 0\nv 0 1 0\n\tf 1 2 3\n",
-    "continued": "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 \\\n3\n",
     "blank and comment lines": "\n# f 1 2 3\n\nv 0 0 0\n\nv 1 0 0\nv 0 1 0\n\n\nf 1 2 3\n\n",
 }
 
@@ -141,7 +140,7 @@ _TRICKY = {
 @pytest.mark.parametrize("text", _TRICKY.values(), ids=_TRICKY.keys())
 def test_bytes_scan_reads_as_the_line_reader(tmp_path, text, monkeypatch):
     """The vectorised scan of the common file and the line-by-line reader give the same mesh."""
-    from uvtool.io import obj
+    from uvtool.io import obj_lines
 
     def mesh_of(path):
         with warnings.catch_warnings():
@@ -152,19 +151,23 @@ def test_bytes_scan_reads_as_the_line_reader(tmp_path, text, monkeypatch):
 
     path = write(tmp_path, text)
     fast = mesh_of(path)
-    monkeypatch.setattr(obj, "_scan_bytes", lambda data: None)
+    assert obj_lines.scan_bytes(Path(path).read_bytes()) is not None  # the byte scan read it
+    monkeypatch.setattr(obj_lines, "scan_bytes", lambda data: None)
     slow = mesh_of(path)
     assert len(fast) == len(slow)
     for a, b in zip(fast, slow):
         assert (a is None and b is None) or (isinstance(a, list) and a == b) or np.array_equal(a, b)
 
 
-def test_bytes_scan_takes_odd_files_to_the_line_reader():
-    from uvtool.io import obj
+def test_bytes_scan_takes_odd_files_to_the_line_reader(tmp_path):
+    from uvtool.io import obj_lines
 
-    assert obj._scan_bytes(b"v 0 0 0\n v 1 0 0\n") is None  # indented
-    assert obj._scan_bytes(b"v 0 0 0\rv 1 0 0\r") is None  # old Mac line breaks
-    assert obj._scan_bytes(b"v 0 0 \\\n0\n") is None  # continued line
-    scan = obj._scan_bytes(b"v 1 2 3\nvt 4 5\nf 1/1 1/1 1/1 1/1\n")
+    assert obj_lines.scan_bytes(b"v 0 0 0\n v 1 0 0\n") is None  # indented
+    assert obj_lines.scan_bytes(b"v 0 0 0\rv 1 0 0\r") is None  # old Mac line breaks
+    assert obj_lines.scan_bytes(b"v 0 0 \\\n0\n") is None  # continued line
+    # ... which reads them: indented lines and a continued face.
+    m = read_mesh(write(tmp_path, "  v 0 0 0\n v 1 0 0\nv 0 1 0\n\tf 1 2 \\\n3\n"))
+    assert m.F.tolist() == [[0, 1, 2]] and m.V[1].tolist() == [1.0, 0.0, 0.0]
+    scan = obj_lines.scan_bytes(b"v 1 2 3\nvt 4 5\nf 1/1 1/1 1/1 1/1\n")
     assert scan.v.text.split() == [b"1", b"2", b"3"] and scan.vt.tokens.tolist() == [2] and scan.f.tokens.tolist() == [4]
     assert scan.counts.tolist() == [[1, 1, 0]]

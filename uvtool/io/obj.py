@@ -12,17 +12,16 @@ from __future__ import annotations
 import os
 import re
 import warnings
-from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import MeshReadError, UVToolWarning
-from ..mesh import Material, Mesh, UVSet
-from ..files import read_bytes, resolve_reference
 from ..geometry import UV_LIMIT, usable_uvs
-from .images import read_image
+from ..mesh import Material, Mesh, UVSet
+from .mtl import read_mtllibs
+from .obj_lines import Lines, scan_obj
 
-__all__ = ["parse_obj", "format_obj"]
+__all__ = ["format_obj", "parse_obj"]
 
 
 def parse_obj(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Mesh:
@@ -46,9 +45,7 @@ def parse_obj(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Me
     """
     if b"\x00" in data[:4096]:
         raise MeshReadError(f"{name}: binary data, not a text OBJ file")
-    scan = _scan_bytes(data)
-    if scan is None:
-        scan = _scan_lines(data.decode("utf-8", errors="replace").replace("\\\n", " "))
+    scan = scan_obj(data)
     if not len(scan.f.tokens):
         raise MeshReadError(f"{name}: no faces found (is this an OBJ file?)")
 
@@ -91,7 +88,7 @@ def parse_obj(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Me
     materials, FM = (), None
     mtl_names = scan.mtl_names
     if mtl_names:
-        lib = _read_mtllibs(scan.mtllibs, base_dir, name, allow_dirs)
+        lib = read_mtllibs(scan.mtllibs, base_dir, name, allow_dirs)
         fm_poly = scan.face_mtl
         if (fm_poly < 0).any():  # faces before the first usemtl
             mtl_names = mtl_names + ["default"]
@@ -99,146 +96,13 @@ def parse_obj(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> Me
         materials = tuple(lib.get(n, Material(name=n)) for n in mtl_names)
         FM = fm_poly[poly_of_tri]
     elif scan.mtllibs:
-        lib = _read_mtllibs(scan.mtllibs, base_dir, name, allow_dirs)
+        lib = read_mtllibs(scan.mtllibs, base_dir, name, allow_dirs)
         if lib:
             materials = (next(iter(lib.values())),)
     return Mesh(V, F, uv_sets, N, FN, materials, FM, name=os.path.splitext(os.path.basename(name))[0])
 
 
-class _Lines(NamedTuple):
-    """The lines of one kind (``v``, ``vt``, ``vn`` or ``f``)."""
-
-    text: bytes  # their contents after the keyword, each ended by a line break
-    tokens: np.ndarray  # (r,) int64: whitespace-separated tokens on each line
-
-
-class _Scan(NamedTuple):
-    """An OBJ file sorted by line kind."""
-
-    v: _Lines
-    vt: _Lines
-    vn: _Lines
-    f: _Lines  # tokens: the corners of each face
-    counts: np.ndarray  # (faces, 3) int64: v, vt and vn lines before each face
-    face_mtl: np.ndarray  # (faces,) int64 index into mtl_names of the face's usemtl, -1 before any
-    mtl_names: list[str]
-    mtllibs: list[str]
-
-
-def _scan_lines(text: str) -> _Scan:
-    """Sort the lines of an OBJ file by kind, line by line (any OBJ)."""
-    rows: dict[str, list[str]] = {"v": [], "vt": [], "vn": [], "f": []}
-    counts: list[tuple[int, int, int]] = []
-    face_mtl: list[int] = []
-    mtl_names: list[str] = []
-    mtllibs: list[str] = []
-    current = -1
-    for line in text.splitlines():
-        head, *rest = line.split(None, 1)[:2] or [""]
-        rest = rest[0] if rest else ""
-        if head in rows:
-            if head == "f":
-                counts.append((len(rows["v"]), len(rows["vt"]), len(rows["vn"])))
-                face_mtl.append(current)
-            rows[head].append(rest)
-        elif head == "usemtl":
-            key = rest.strip()
-            if key not in mtl_names:
-                mtl_names.append(key)
-            current = mtl_names.index(key)
-        elif head == "mtllib":
-            mtllibs.append(rest.strip())
-    kinds = {k: _Lines("".join(r + "\n" for r in lines).encode(), np.array([len(r.split()) for r in lines],
-                                                                           dtype=np.int64))
-             for k, lines in rows.items()}
-    return _Scan(**kinds, counts=np.array(counts, dtype=np.int64).reshape(-1, 3),
-                 face_mtl=np.array(face_mtl, dtype=np.int64), mtl_names=mtl_names, mtllibs=mtllibs)
-
-
-def _scan_bytes(data: bytes) -> _Scan | None:
-    """:func:`_scan_lines` for the common file, in a few passes of numpy over its bytes.
-
-    Lines are classified by their first bytes, keywords blanked, and the lines of each
-    kind gathered run by run (a run: consecutive lines of one kind). None for a file the
-    line-by-line reader must take: continued or indented lines, line breaks other than
-    \\n and \\r\\n, control bytes other than tabs, non-ASCII text on the lines read.
-    """
-    if b"\\" in data and (b"\\\n" in data or b"\\\r\n" in data):
-        return None
-    if b"\r" in data and data.count(b"\r") != data.count(b"\r\n"):
-        return None
-    n = len(data)
-    a = np.frombuffer(data + b"\n\n\n", dtype=np.uint8).copy()
-    body = a[:n]
-    starts = np.concatenate([[0], np.flatnonzero(body == 10) + 1])
-    if np.count_nonzero(body < 32) != len(starts) - 1 + data.count(b"\t") + data.count(b"\r"):
-        return None  # control bytes besides \t, \n and \r
-    blank = body <= 32  # the separators of str.split() in what is left
-    starts = starts[starts < n]
-    if not len(starts):
-        return None
-    ends = np.append(starts[1:], n)  # each line's bytes with its line break
-    c0, c1, c2 = a[starts], a[starts + 1], a[starts + 2]
-    if ((c0 == 32) | (c0 == 9)).any():
-        return None  # indented lines (the line reader strips them)
-    blank1, blank2 = c1 <= 32, c2 <= 32
-    is_v, is_f = (c0 == ord("v")) & blank1, (c0 == ord("f")) & blank1
-    is_vt = (c0 == ord("v")) & (c1 == ord("t")) & blank2
-    is_vn = (c0 == ord("v")) & (c1 == ord("n")) & blank2
-    read = is_v | is_f | is_vt | is_vn
-    if not data.isascii():
-        high = np.searchsorted(starts, np.flatnonzero(body >= 128), side="right") - 1
-        if read[high].any() or any(b in data for b in (b"\xc2\x85", b"\xe2\x80\xa8", b"\xe2\x80\xa9")):
-            return None  # Python splits text at more spaces and line breaks than these
-    mtl_names, mtllibs, usemtl_at, usemtl_id = _material_lines(data, starts, ends, c0)
-    a[starts[read]] = 32  # blank the keywords
-    a[starts[is_vt | is_vn] + 1] = 32
-    blank[starts[read]] = True
-    blank[starts[is_vt | is_vn] + 1] = True
-    first = ~blank  # the first byte of each token
-    first[1:] &= blank[:-1]
-    tokens = np.diff(np.searchsorted(np.flatnonzero(first), np.append(starts, n)))
-    del blank, first
-    text = body.tobytes()
-
-    def lines(rows: np.ndarray) -> _Lines:
-        if not len(rows):
-            return _Lines(b"", tokens[rows])
-        cut = np.flatnonzero(np.diff(rows) != 1) + 1
-        run_starts, run_ends = starts[rows[np.r_[0, cut]]], ends[rows[np.r_[cut - 1, -1]]]
-        return _Lines(b"".join(text[i:j] for i, j in zip(run_starts.tolist(), run_ends.tolist())), tokens[rows])
-
-    f_rows = np.flatnonzero(is_f)
-    face_mtl = np.full(len(f_rows), -1, dtype=np.int64)
-    if usemtl_at:
-        latest = np.searchsorted(np.asarray(usemtl_at), f_rows, side="right") - 1
-        face_mtl[latest >= 0] = np.asarray(usemtl_id)[latest[latest >= 0]]
-    counts = np.stack([np.cumsum(k)[f_rows] for k in (is_v, is_vt, is_vn)], axis=1)  # defined before each face
-    return _Scan(lines(np.flatnonzero(is_v)), lines(np.flatnonzero(is_vt)), lines(np.flatnonzero(is_vn)),
-                 lines(f_rows), counts, face_mtl, mtl_names, mtllibs)
-
-
-def _material_lines(data: bytes, starts: np.ndarray, ends: np.ndarray, c0: np.ndarray):
-    """The ``mtllib`` libraries and ``usemtl`` names of a file, with the line number and
-    name index of each ``usemtl``."""
-    mtl_names: list[str] = []
-    mtllibs: list[str] = []
-    usemtl_at: list[int] = []
-    usemtl_id: list[int] = []
-    for i in np.flatnonzero((c0 == ord("u")) | (c0 == ord("m"))).tolist():
-        head, *rest = data[starts[i]:ends[i]].decode("utf-8", errors="replace").split(None, 1)
-        rest = rest[0].strip() if rest else ""
-        if head == "mtllib":
-            mtllibs.append(rest)
-        elif head == "usemtl":
-            if rest not in mtl_names:
-                mtl_names.append(rest)
-            usemtl_at.append(i)
-            usemtl_id.append(mtl_names.index(rest))
-    return mtl_names, mtllibs, usemtl_at, usemtl_id
-
-
-def _floats(lines: _Lines, width: int, what: str, name: str, fill: float | None = None,
+def _floats(lines: Lines, width: int, what: str, name: str, fill: float | None = None,
             finite: bool = True) -> np.ndarray:
     """Parse the first ``width`` numbers of each line into an (r, width) array, padding short
     lines with ``fill`` (else they are an error); with ``finite``, NaN or infinity is an error."""
@@ -365,73 +229,6 @@ def _fan(sizes: np.ndarray) -> np.ndarray:
     base = np.repeat(offsets, ntri)
     local = np.arange(int(ntri.sum())) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
     return np.stack([base, base + local, base + local + 1], axis=1)
-
-
-def _read_mtllibs(libs: list[str], base_dir: str | None, name: str, allow_dirs=()) -> dict[str, Material]:
-    """Materials of every ``mtllib`` that can be read; a missing library is a warning, one
-    outside the asset's folder an error (:func:`uvtool.files.resolve_reference`)."""
-    out: dict[str, Material] = {}
-    if base_dir is None:
-        warnings.warn(f"{name}: materials are not read from standard input", UVToolWarning, stacklevel=3)
-        return out
-    for lib in libs:
-        path = resolve_reference(base_dir, lib, "material library", name, allow_dirs)
-        if not os.path.exists(path):
-            warnings.warn(f"{name}: material library {lib} not found; materials skipped", UVToolWarning, stacklevel=3)
-            continue
-        text = read_bytes(path, "material library").decode("utf-8", errors="replace")
-        out.update(_parse_mtl(text, os.path.dirname(path), path, allow_dirs))
-    return out
-
-
-_MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-clamp": 1, "-imfchan": 1,
-                "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-texres": 1, "-type": 1}
-
-
-def _parse_mtl(text: str, base_dir: str, where: str, allow_dirs=()) -> dict[str, Material]:
-    mats: dict[str, dict] = {}
-    cur = None
-    for line in text.splitlines():
-        head, _, rest = line.strip().partition(" ")
-        rest = rest.strip()
-        if head == "newmtl":
-            cur = mats.setdefault(rest, {"name": rest, "kd": (1.0, 1.0, 1.0), "d": 1.0, "map": None})
-        elif cur is None:
-            continue
-        elif head == "Kd":
-            try:
-                kd = [float(t) for t in rest.split()[:3]]
-                cur["kd"] = tuple(kd + kd[-1:] * (3 - len(kd)))
-            except (ValueError, IndexError):
-                pass
-        elif head == "d":
-            try:
-                cur["d"] = float(rest.split()[0])
-            except (ValueError, IndexError):
-                pass
-        elif head == "map_Kd":
-            cur["map"] = _strip_map_options(rest)
-    out = {}
-    for key, m in mats.items():
-        texture = None
-        if m["map"]:
-            path = resolve_reference(base_dir, m["map"].replace("\\", "/"), "texture", where, allow_dirs)
-            try:
-                texture = read_image(path)
-            except MeshReadError as exc:
-                warnings.warn(f"{where}: {exc}; material {key} left untextured", UVToolWarning, stacklevel=4)
-        # A texture replaces Kd (as Blender's importer does): exporters write Kd 0.8 by habit.
-        rgb = (1.0, 1.0, 1.0) if texture is not None else m["kd"]
-        out[key] = Material(name=key, base_color=(*rgb, m["d"]), texture=texture)
-    return out
-
-
-def _strip_map_options(rest: str) -> str:
-    toks = rest.split()
-    i = 0
-    while i < len(toks) and toks[i] in _MAP_OPTIONS:
-        i += 1 + _MAP_OPTIONS[toks[i]]
-    return " ".join(toks[i:])
 
 
 def format_obj(mesh: Mesh, mtl_name: str | None, texture_names: dict[int, str]) -> tuple[bytes, bytes | None]:
