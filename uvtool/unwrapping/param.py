@@ -142,17 +142,14 @@ def _arap(V, F):
     return igl.arap_solve(np.zeros((0, 2)), data, UV0)[:, :2]
 
 
-def _slim(V, F, UV0, iterations=1, rough=False):
+def _slim(V, F, UV0, iterations=1):
     """SLIM on the symmetric Dirichlet energy from the flip-free start ``UV0`` (the chart
     manifold: :attr:`Chart.manifold`). One iteration of libigl's: a second moved the L2
     stretch of the benchmark meshes, the torus knot, tubes and noisy spheres by at most
     1e-4 and cost 5-20% of their unwrap (the precomputation is about half of one call).
     Charts over :data:`~uvtool.unwrapping.slim.LARGE_FACES` faces, where libigl's exact
-    solve costs more than linearly, take :func:`uvtool.unwrapping.slim.slim`, as do
-    ``rough`` ones (of a rough part, mapped first on its smoothed surface) over
-    :data:`~uvtool.unwrapping.slim.ROUGH_FACES`: their distortion is the noise's, a
-    few faces wide, which its approximate global step removes as well as an exact one."""
-    if len(F) > (slim.ROUGH_FACES if rough else slim.LARGE_FACES):
+    solve costs more than linearly, take :func:`uvtool.unwrapping.slim.slim`."""
+    if len(F) > slim.LARGE_FACES:
         return slim.slim(V, F, UV0)
     data = igl.slim_precompute(
         np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)), np.asfortranarray(UV0),
@@ -295,7 +292,7 @@ def candidates(chart: Chart, methods, skip_isometric: bool = False):
                 yield Candidate(m, start.UV, chart)  # already nearly isometric: SLIM would change next to nothing
                 continue
             try:
-                c = _finish(m, _slim(chart.V, chart.F, start.UV, rough=rough), chart)
+                c = _finish(m, _slim(chart.V, chart.F, start.UV), chart)
             except (ChartFailed, RuntimeError):
                 continue
             c = _relaxed_part(c, start)

@@ -25,12 +25,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["slim", "slim_step", "LARGE_FACES", "ROUGH_FACES", "STEPS", "CG_ITERATIONS"]
+__all__ = ["slim", "slim_step", "LARGE_FACES", "STEPS", "CG_ITERATIONS"]
 
 LARGE_FACES = 20_000  # charts with more faces take this SLIM; smaller ones libigl's exact one
-ROUGH_FACES = 1_000  # charts of rough parts with more faces take it too (noisy 82k sphere: 5.8 -> 4.1 s,
-# L2 1.233 -> 1.243). Not smooth ones: their distortion spans the chart, which 30 steps do not reach
-# (kitten, every chart over 1,000 faces: L2 1.0044 -> 1.0109).
+# Not below that, rough or smooth: on a scan with noise of half an edge (kitten, 106k faces, charts of
+# 1-20k faces) this step on every rough chart over 1k faces cost L2 1.049 -> 1.067 and utilization
+# 0.643 -> 0.584 for 15% of the time; there the distortion spans the chart, beyond 30 steps' reach.
 # On a 42k-face chart of a rough sphere (L2 1.39 at the start) one step of 30 conjugate-gradient
 # iterations reaches L2 1.254 in 0.29 s, two 1.230 in 0.45 s, libigl's exact iteration 1.238 in 1.8 s.
 # The whole 327k-face sphere (1% noise): one step L2 1.255, utilization 0.625 (libigl: 1.249, 0.620);
@@ -116,6 +116,8 @@ def _best_scale(x: np.ndarray, J: np.ndarray, area: np.ndarray) -> tuple[np.ndar
     det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
     frob = np.einsum("fij,fij->f", J, J)
     c = (np.sum(area * frob / det**2) / np.sum(area * frob)) ** 0.25
+    if not (np.isfinite(c) and c > 0):  # a collapsed face: left to the energy test, which refuses it
+        return x, J
     return x * c, J * c
 
 
