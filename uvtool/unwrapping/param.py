@@ -309,11 +309,9 @@ def _relaxed_part(c: Candidate, start: Candidate) -> Candidate:
     """SLIM's map, or, when it folds or overlaps (its energy keeps faces from
     flipping but not the boundary from crossing itself, which it does on rough
     charts), the furthest of :data:`SLIM_STEPS_BACK` along the way from the
-    valid start that is still valid; SLIM's own map if none is or the start
-    overlaps itself (it fails the checks and the chart is split)."""
+    flip-free start that passes both tests; SLIM's own map if none does (it
+    fails the checks and the chart is split)."""
     if c.flip_free and c.overlap_free:
-        return c
-    if not start.overlap_free:  # a rough chart's start is tested only here: no way back to a valid map
         return c
     for t in SLIM_STEPS_BACK:
         part = _finish(c.method, start.UV + t * (c.UV - start.UV), c.chart)
