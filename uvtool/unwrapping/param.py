@@ -254,9 +254,8 @@ def candidates(chart: Chart, methods, skip_isometric: bool = False):
     ``flat`` is the in-cone projection, offered only when it is already within
     L2 1.01 of an isometry (small, nearly flat charts; single faces exactly).
     ``slim`` starts from the first flip-free map among LSCM, harmonic and the
-    in-cone projection, and on a smooth chart is skipped when that start already
-    overlaps itself (SLIM keeps no boundary apart, so it would only overlap
-    more; a rough chart's start is not tested, see below); its start is
+    in-cone projection, and is skipped when that start already overlaps itself
+    (SLIM keeps no boundary apart, so it would only overlap more); its start is
     reused when ``lscm`` or ``planar`` come later. With ``skip_isometric``, a
     start already within L2 1.01 of an isometry (1.002 for charts of at most
     1000 faces, where SLIM is cheap) is offered as is, without SLIM.
@@ -280,12 +279,7 @@ def candidates(chart: Chart, methods, skip_isometric: bool = False):
         if m == "slim":
             starts = (get(name) for name in ("lscm", "harmonic", "planar"))  # lazily, in order
             start = next((c for c in starts if c is not None and c.flip_free), None)
-            # A smooth chart whose start overlaps itself is split without SLIM's cost. A rough one's
-            # start is not tested first: SLIM, which changes every face, is what gets tested, and
-            # a large rough chart's test is a full pairwise scan (its border pinches at vertices,
-            # which the boundary certificate does not cover).
-            rough = chart.start_V is not None
-            if start is None or not chart.manifold or not (rough or start.overlap_free):
+            if start is None or not start.overlap_free or not chart.manifold:
                 continue
             skip = SLIM_SKIP_STRETCH_SMALL if len(chart.F) <= SLIM_SMALL_FACES else SLIM_SKIP_STRETCH
             if skip_isometric and start.stretch <= skip:
@@ -309,8 +303,8 @@ def _relaxed_part(c: Candidate, start: Candidate) -> Candidate:
     """SLIM's map, or, when it folds or overlaps (its energy keeps faces from
     flipping but not the boundary from crossing itself, which it does on rough
     charts), the furthest of :data:`SLIM_STEPS_BACK` along the way from the
-    flip-free start that passes both tests; SLIM's own map if none does (it
-    fails the checks and the chart is split)."""
+    valid start that is still valid; SLIM's own map if none is (it fails the
+    checks and the chart is split)."""
     if c.flip_free and c.overlap_free:
         return c
     for t in SLIM_STEPS_BACK:
