@@ -114,14 +114,15 @@ def test_rough_charts_are_mapped_on_the_smoothed_surface_first(monkeypatch):
     # Mapped on the rough positions, LSCM folds and the charts split far more often.
     import uvtool.unwrapping.pipeline as pipeline
 
-    V, F = _sphere(5, 0.02)  # 20,480 faces
+    V, F = _sphere(5, 0.05)  # 20,480 faces
     smooth = unwrap(Mesh(V, F), "auto")
     monkeypatch.setattr(pipeline, "smoothed_positions", lambda Vw, edges, iterations: Vw)
     raw = unwrap(Mesh(V, F), "auto")
     for r in (smooth, raw):
         inj = r.report["injectivity"]
         assert inj["flipped_faces"] == inj["overlapping_face_pairs"] == inj["zero_area_uv_faces"] == 0
-    # Measured: 11 charts, 0 splits against 68 charts, 57 splits; L2 1.044 against 1.112.
+    # Measured: 10 charts, 0 splits against 283 charts, 293 splits; L2 1.339 against 1.758 (at noise
+    # 0.02 both keep 9 charts, L2 1.052 against 1.089).
     assert smooth.info["splits"] * 3 < raw.info["splits"] and smooth.info["charts"] * 3 < raw.info["charts"]
     assert smooth.report["distortion"]["stretch_l2"] < raw.report["distortion"]["stretch_l2"]
 
@@ -152,10 +153,13 @@ def test_is_disk(case, disk):
 
 
 def test_slim_steps_back_where_it_overlaps_a_rough_chart(monkeypatch):
-    # On heavy noise SLIM's map of a whole chart crosses its own boundary; part of the way
-    # from the valid start there, it does not, and the chart need not be split.
+    # On heavy noise SLIM's map of a whole chart with a saw-tooth border (the borders left as grown)
+    # crosses its own boundary; part of the way from the valid start there, it does not, and the
+    # chart need not be split.
+    import uvtool.unwrapping.charts as charts
     import uvtool.unwrapping.param as param
 
+    monkeypatch.setattr(charts, "straighten_borders", lambda labels, *args: (labels, 0))
     V, F = _sphere(5, 0.05)
     stepped = unwrap(Mesh(V, F), "auto")
     monkeypatch.setattr(param, "SLIM_STEPS_BACK", ())

@@ -81,7 +81,7 @@ def chart_boundary_points(mesh, uv, step):
 @pytest.mark.parametrize("padding", [2, 5])
 def test_packing_keeps_padding_between_charts_and_from_the_border(bumpy, padding):
     R = 256
-    uv = unwrap(bumpy, "lscm", UnwrapOptions(resolution=R, padding=padding)).uv
+    uv = unwrap(bumpy, "lscm", UnwrapOptions(angle_limit=30, resolution=R, padding=padding)).uv
     step = 0.05 / R
     P, ids = chart_boundary_points(bumpy, uv, step)
     gap = padding / R - 2 * step

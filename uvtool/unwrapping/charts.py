@@ -19,9 +19,14 @@ two. On the benchmark meshes this shortens seams by 3-21% (kitten 31.3 -> 27.6,
 armadillo 59.7 -> 53.3, skull 61.1 -> 53.9, mountain 23.4 -> 18.5, as
 ``seams.length_normalized``) at equal L2 and utilization within +-0.03.
 
+Every border between two charts is then redrawn along a minimum cut
+(:mod:`.borders`): shorter and straighter, each face within
+:func:`relaxed_limit` of its chart's normal; teeth several faces deep (long
+thin triangles) and small charts inside a neighbour's band go.
+
 Charts of fewer than 20 faces are then merged into the neighbour they share
-most edges with, if all their faces lie within ``angle_limit + 20`` degrees
-(at most 80) of its normal. Because every face of a chart lies within less
+most edges with, if all their faces lie within :func:`relaxed_limit`
+(``angle_limit + 20`` degrees, at most 80) of its normal. Because every face of a chart lies within less
 than 90 degrees of the chart's normal, the orthographic projection of the chart onto the plane
 perpendicular to that normal reverses no face: a flip-free starting point
 (and fallback) for every parametrisation. (Grown on smoothed normals, a rough
@@ -42,9 +47,10 @@ import numpy as np
 from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals
+from .borders import straighten_borders
 from .roughness import growth_normals
 
-__all__ = ["ChartSet", "ChartMesh", "segment", "chart_meshes", "mean_normal", "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "ChartMesh", "segment", "relaxed_limit", "chart_meshes", "mean_normal", "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -253,12 +259,23 @@ def segment(
         _smooth_borders(start, nbr, grow_on, areas, labels, count, float(np.cos(np.radians(angle_limit))), BORDER_PASSES)
         _, labels = np.unique(labels, return_inverse=True)  # charts emptied by the moves
         count = int(labels.max()) + 1 if len(labels) else 0
-    labels, count = merge_fragments(labels, count, start, nbr, grow_on, areas, min(angle_limit + 20.0, 80.0))
+    relaxed = relaxed_limit(angle_limit)
+    labels, _ = straighten_borders(labels, start, nbr, Fw, V[topo.weld_first], grow_on, areas,
+                                   float(np.cos(np.radians(relaxed))))
+    count = int(labels.max()) + 1 if len(labels) else 0
+    labels, count = merge_fragments(labels, count, start, nbr, grow_on, areas, relaxed)
     return ChartSet(labels, count, _chart_normals(labels, count, unit, areas), round(rough, 2), smoothing,
                     rough_faces)
 
 
 BORDER_PASSES = 10  # rounds of moving border teeth to the chart they stick into (0: off)
+
+
+def relaxed_limit(angle_limit: float) -> float:
+    """Degrees a face may lie from its chart's mean normal once charts are grown: 20 beyond the
+    angle limit, at most 80 (the in-cone projection stays flip-free below 90). Border redrawing
+    (:mod:`.borders`), fragment merging and chart merging (:mod:`.merging`) keep to it."""
+    return min(angle_limit + 20.0, 80.0)
 
 
 def _chart_normals(labels, count, unit, areas):
