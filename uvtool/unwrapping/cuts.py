@@ -104,7 +104,7 @@ def _cut_along(chart: ChartMesh, UV: np.ndarray, box: float) -> list[tuple[Chart
     return None
 
 
-FILL = 0.3  # a chart filling less of its smallest bounding rectangle is a candidate for a cut along it
+FILL = 0.4  # a chart filling less of its smallest bounding rectangle is a candidate for a cut along it
 CUT_SAVING = 0.6  # the pieces' rectangles must total at most this share of the chart's
 LONG = 0.5  # a chart longer than this share of the atlas's side (all charts at one density) is cut across
 ASPECT = 4.0  # ... when it is also this many times longer than wide
