@@ -35,14 +35,14 @@ def test_two_halves_of_a_plane_merge_into_one_flat_chart():
     V, F = grid(6)
     topo, done = _halves(V, F)
     area = np.full(len(F), 1.0 / len(F))
-    merged, merges = merge_charts(done, topo, V, area, "slim", 1.0, 0.0, None, null_progress)
+    merged, merges = merge_charts(done, topo, V, area, "slim", 1.0, 0.0, None, 65.0, null_progress)
     assert merges == 1 and len(merged) == 1 and len(merged[0][0].faces) == len(F)
 
 
 def test_no_effort_no_merging():
     V, F = grid(6)
     topo, done = _halves(V, F)
-    merged, merges = merge_charts(done, topo, V, np.ones(len(F)), "slim", 0.0, 0.0, None, null_progress)
+    merged, merges = merge_charts(done, topo, V, np.ones(len(F)), "slim", 0.0, 0.0, None, 65.0, null_progress)
     assert merges == 0 and len(merged) == 2
 
 
@@ -56,18 +56,41 @@ def test_a_union_that_cannot_flatten_stays_apart():
     F = F[V[F][:, :, 2].min(axis=1) > 0.0]  # the upper hemisphere
     topo, done = _halves(V, F)
     area = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1) / 2
-    merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, null_progress)
+    merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, 89.0, null_progress)
     assert merges == 0 and len(merged) == 2
 
 
 @pytest.mark.slow
 def test_merging_shortens_the_seams_of_a_cad_part(corpus):
-    """fandisk: its strips along the creases join the faces beside them (measured: 16 charts, seams 17.6
-    without merging; 11 charts, 12.9 with effort 0.5), at no cost in flips, overlaps or stretch."""
+    """fandisk: its strips along the creases join the faces beside them (measured: 19 charts, seams 17.6
+    without merging; 10 charts, 12.2 with effort 0.5, the default), at no cost in flips, overlaps or
+    stretch."""
     mesh = read_mesh(str(corpus_file("fandisk.obj")))
-    none = unwrap(mesh, "auto").report  # the default: no merging
-    some = unwrap(mesh, "auto", UnwrapOptions(merge_effort=0.5)).report
+    none = unwrap(mesh, "auto", UnwrapOptions(merge_effort=0.0)).report
+    some = unwrap(mesh, "auto").report
     assert some["unwrap"]["merges"] > 0 and none["unwrap"]["merges"] == 0
     assert some["seams"]["length_normalized"] < 0.9 * none["seams"]["length_normalized"]
     assert some["injectivity"]["flipped_faces"] == 0 and some["injectivity"]["overlapping_face_pairs"] == 0
     assert some["distortion"]["stretch_l2"] < 1.005
+
+
+def test_a_union_beyond_the_cone_is_not_tried(monkeypatch):
+    """Two halves of a 60-degree cap merge within a cone of 65 degrees; within 45 (its rim lies 60 from
+    its normal) the union is not even parametrised."""
+    import trimesh
+
+    import uvtool.unwrapping.merging as merging
+
+    s = trimesh.creation.icosphere(subdivisions=4)
+    V, F = np.asarray(s.vertices), np.asarray(s.faces)
+    F = F[V[F][:, :, 2].min(axis=1) > 0.5]  # every corner within 60 degrees of +z
+    topo, done = _halves(V, F)
+    area = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1) / 2
+    tried = []
+    real = merging._merged_map
+    monkeypatch.setattr(merging, "_merged_map", lambda chart, method: tried.append(len(chart.F)) or real(chart, method))
+    merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, 65.0, null_progress)
+    assert merges == 1 and tried == [len(F)]
+    tried.clear()
+    merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, 45.0, null_progress)
+    assert merges == 0 and tried == [] and len(merged) == 2

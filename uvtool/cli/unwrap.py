@@ -54,10 +54,10 @@ def packing_options(f):
 @click.option("--angle-limit", type=click.FloatRange(1, 89), default=45.0, show_default=True,
               help="Charts: largest angle between a face normal and its chart's normal (degrees).")
 @click.option("--respect-seams", is_flag=True, help="Keep existing UV seams and sharp edges as chart borders.")
-@click.option("--merge-effort", type=click.FloatRange(0, 100), default=0.0, show_default=True,
+@click.option("--merge-effort", type=click.FloatRange(0, 100), default=0.5, show_default=True,
               help="Charts: merge neighbours whose union still flattens within L2 1.005, parametrising "
-                   "unions of at most this many times the mesh's faces in all (0: none; 2: seams shorter than "
-                   "xatlas's on 9 of the 10 benchmark meshes, 1-4 times the time).")
+                   "unions of at most this many times the mesh's faces in all (0: none; higher: shorter "
+                   "seams for more time).")
 @packing_options
 @click.option("--timeout", type=float, default=120.0, show_default=True, help="Seconds xatlas may run.")
 @opt.uv_set

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..connectivity import Topology
-from ..geometry import double_areas
+from ..geometry import cross_normals, double_areas
 from ..progress import Progress
 from .charts import ChartMesh, mean_normal
 from .pack import min_box
@@ -21,12 +21,15 @@ MERGE_SHARE = 0.15  # ... and the seam it removes be at least this share of the 
 MERGE_FILL = 0.9  # ... and its rectangle be filled at least this share as well as the emptier of the two
 MERGE_ROUNDS = 3
 MERGE_TRY_SLIM = 1.03
+MERGE_SLIM_FACES = 5000  # SLIM is tried on unions up to this size (beyond, its cost is most of a trial's)
 
 
 def _merged_map(chart: Chart, method: str):
-    """The union's map, or None: LSCM when it is already within :data:`MERGE_STRETCH`; else, for SLIM,
-    SLIM from it when LSCM is within :data:`MERGE_TRY_SLIM` (further off, SLIM does not come back)."""
-    maps = candidates(chart, ("lscm", "slim") if method == "slim" else ("lscm",))
+    """The union's map, or None: LSCM when it is already within :data:`MERGE_STRETCH`; else, for SLIM
+    and unions of at most :data:`MERGE_SLIM_FACES` faces, SLIM from it when LSCM is within
+    :data:`MERGE_TRY_SLIM` (further off, SLIM does not come back)."""
+    slim = method == "slim" and len(chart.F) <= MERGE_SLIM_FACES
+    maps = candidates(chart, ("lscm", "slim") if slim else ("lscm",))
     c = next(maps, None)
     if c is None or c.method != "lscm" or c.stretch > MERGE_TRY_SLIM:
         return None
@@ -70,13 +73,16 @@ def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray) -> tuple[n
 
 
 def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: np.ndarray, area: np.ndarray,
-                  method: str, effort: float, min_area: float, smooth: np.ndarray | None,
+                  method: str, effort: float, min_area: float, smooth: np.ndarray | None, cone_degrees: float,
                   progress: Progress) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
     """Merge neighbouring charts whose union still flattens well: shorter seams.
 
     Pairs whose shared seam is at least :data:`MERGE_SHARE` of the smaller
     chart's border (a strip beside a face of a CAD part, two halves of a limb)
-    are tried in order of seam removed per face parametrised; the union is
+    are tried in order of seam removed per face parametrised; a union whose
+    faces do not all lie within ``cone_degrees`` of its mean normal is not
+    tried (every chart keeps a flip-free in-cone projection, and a union that
+    curved would not flatten within the bound anyway); the union is
     mapped (:func:`_merged_map`) and kept when it passes
     :func:`~uvtool.unwrapping.param.chart_ok` within L2 :data:`MERGE_STRETCH`
     and fills its rectangle at least :data:`MERGE_FILL` as well as the emptier
@@ -91,6 +97,9 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     merges : int
     """
     Vw = Vn[topo.weld_first]
+    n = cross_normals(Vw, topo.Fw)  # (m, 3), length twice the area: summed, the area-weighted normal
+    unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    cos_cone = np.cos(np.radians(cone_degrees))
     merges = 0
     budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
     for _ in range(MERGE_ROUNDS):
@@ -111,6 +120,9 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             if taken[a] or taken[b]:
                 continue
             faces = np.concatenate([done[a][0].faces, done[b][0].faces])
+            mean = n[faces].sum(axis=0)
+            if not (unit[faces] @ mean >= cos_cone * np.linalg.norm(mean)).all():
+                continue
             verts, local = np.unique(topo.Fw[faces], return_inverse=True)
             union = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
             chart = Chart(union.V, union.F, mean_normal(union), area[faces],

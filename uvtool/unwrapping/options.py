@@ -42,7 +42,7 @@ class UnwrapOptions:
 
     angle_limit: float = 45.0
     respect_seams: bool = False
-    merge_effort: float = 0.0
+    merge_effort: float = 0.5
     resolution: int = 1024
     padding: int = 2
     rotate: bool = True

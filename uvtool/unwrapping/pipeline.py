@@ -22,7 +22,7 @@ from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, face_areas
 from ..connectivity import Topology, face_layers, separate_layers, topology
 from ..grouping import weld_exact
-from .charts import ChartMesh, chart_meshes, mean_normal, segment
+from .charts import ChartMesh, chart_meshes, mean_normal, relaxed_limit, segment
 from .cuts import cut_for_packing, split
 from .merging import merge_charts
 from .options import UnwrapOptions
@@ -146,7 +146,8 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         done.append((chart, result))
         faces_done += len(chart.F)
         progress("parametrising charts", faces_done, len(F))
-    done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth, progress)
+    done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
+                                 relaxed_limit(options.angle_limit), progress)
     done, cuts = cut_for_packing(done, area)
     progress("packing", 0, None)
     packed = pack_charts(
