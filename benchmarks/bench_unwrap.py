@@ -50,9 +50,12 @@ def run_peer(peer: str, mesh_npz: str, out_npz: str, repeat: int) -> None:
         from uvtool.unwrapping import UnwrapOptions, unwrap
 
         method, _, effort = peer.removeprefix("uvtool-").partition("-merge")  # uvtool-auto-merge2: --merge-effort 2
-        options = UnwrapOptions(resolution=1024, padding=2, merge_effort=float(effort or 0))
+        options = UnwrapOptions(resolution=1024, padding=2, **({"merge_effort": float(effort)} if effort else {}))
         mesh = Mesh(V, F)
-        unwrap(Mesh(np.eye(3), [[0, 1, 2]]), "lscm")  # load compiled code outside the timing
+        import trimesh
+
+        ico = trimesh.creation.icosphere(subdivisions=2)  # several charts: loads every compiled kernel
+        unwrap(Mesh(np.asarray(ico.vertices), np.asarray(ico.faces)), method, options)  # outside the timing
         for _ in range(repeat):
             t = time.perf_counter()
             res = unwrap(mesh, method, options, measure=False)

@@ -10,7 +10,7 @@ from ..geometry import cross_normals, double_areas
 from ..progress import Progress
 from .charts import ChartMesh, mean_normal
 from .pack import min_box
-from .param import Chart, candidates, chart_ok
+from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates, chart_ok
 from .roughness import smooth_start
 
 __all__ = ["merge_charts", "chart_borders"]
@@ -25,18 +25,20 @@ MERGE_SLIM_FACES = 5000  # SLIM is tried on unions up to this size (beyond, its 
 
 
 def _merged_map(chart: Chart, method: str):
-    """The union's map, or None: LSCM when it is already within :data:`MERGE_STRETCH`; else, for SLIM
-    and unions of at most :data:`MERGE_SLIM_FACES` faces, SLIM from it when LSCM is within
-    :data:`MERGE_TRY_SLIM` (further off, SLIM does not come back)."""
+    """The union's map, or None: its LSCM map, or for SLIM and unions of at most
+    :data:`MERGE_SLIM_FACES` faces SLIM's from it when that is lower and valid (LSCM
+    beyond L2 1.002 and within :data:`MERGE_TRY_SLIM`; further off, SLIM does not come
+    back), kept when within :data:`MERGE_STRETCH`."""
     slim = method == "slim" and len(chart.F) <= MERGE_SLIM_FACES
     maps = candidates(chart, ("lscm", "slim") if slim else ("lscm",))
     c = next(maps, None)
     if c is None or c.method != "lscm" or c.stretch > MERGE_TRY_SLIM:
         return None
-    if c.stretch <= MERGE_STRETCH:
-        return c
-    c = next(maps, None)
-    return c if c is not None and c.stretch <= MERGE_STRETCH else None
+    if slim and c.stretch > SLIM_SKIP_STRETCH_SMALL:
+        s = next(maps, None)
+        if s is not None and s.stretch < c.stretch and s.flip_free and s.overlap_free:
+            c = s
+    return c if c.stretch <= MERGE_STRETCH else None
 
 
 def _fill(UV: np.ndarray, F: np.ndarray) -> float:
