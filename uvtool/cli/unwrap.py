@@ -52,7 +52,8 @@ def packing_options(f):
 @opt.output()
 @opt.report
 @click.option("--angle-limit", type=click.FloatRange(1, 89), default=45.0, show_default=True,
-              help="Charts: largest angle between a face normal and its chart's normal (degrees).")
+              help="Charts: largest angle between a face normal and its chart's normal while charts grow "
+                   "(degrees; redrawn borders and merged small charts may reach 20 more, at most 80).")
 @click.option("--respect-seams", is_flag=True, help="Keep existing UV seams and sharp edges as chart borders.")
 @click.option("--merge-effort", type=click.FloatRange(0, 100), default=0.5, show_default=True,
               help="Charts: merge neighbours whose union still flattens within L2 1.005, parametrising "

@@ -18,7 +18,9 @@ class UnwrapOptions:
     Attributes
     ----------
     angle_limit : float
-        Our charts: largest angle (degrees) between a face normal and its chart's normal.
+        Our charts: largest angle (degrees) between a face normal and its chart's normal while
+        charts grow (redrawn borders and merged small charts may reach
+        :func:`~uvtool.unwrapping.charts.relaxed_limit`: 20 more, at most 80).
     respect_seams : bool
         Keep existing UV seams and sharp edges as chart borders.
     merge_effort : float
