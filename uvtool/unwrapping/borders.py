@@ -177,19 +177,9 @@ def _max_flow_cut(n, eu, ev, ecap, src, snk):  # pragma: no cover - numba
                 depth -= 1
                 u = to[rev[path[depth]]]  # back to the edge's tail, past that edge
                 it[u] += 1
-    side = np.zeros(n + 2, dtype=np.bool_)
-    side[s] = True
-    queue[0] = s
-    qh, qt = 0, 1
-    while qh < qt:
-        u = queue[qh]
-        qh += 1
-        for w in range(first[u], first[u + 1]):
-            if res[w] > 0.0 and not side[to[w]]:
-                side[to[w]] = True
-                queue[qt] = to[w]
-                qt += 1
-    return side[:n], flow
+    # The last search, which no longer reached the sink, marked what the residual graph reaches
+    # from the source: its side of a minimum cut.
+    return level[:n] >= 0, flow
 
 
 @numba.njit(cache=True)
