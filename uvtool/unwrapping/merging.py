@@ -47,8 +47,18 @@ def _fill(UV: np.ndarray, F: np.ndarray) -> float:
     return float(np.abs(double_areas(UV, F)).sum()) / 2 / box if box > 0 else 1.0
 
 
-def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The seams between charts and every chart's border length.
+def _half_edge_lengths(topo: Topology, Vn: np.ndarray) -> np.ndarray:
+    """(3m,) 3D length of every half-edge (corner k of face f to corner k + 1: slot 3 f + k),
+    measured once per undirected edge."""
+    Vw, et = Vn[topo.weld_first], topo.edges
+    d = Vw[et.edges[:, 1]] - Vw[et.edges[:, 0]]
+    return np.sqrt(np.einsum("ij,ij->i", d, d))[et.he_edge]
+
+
+def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray,
+                  length: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The seams between charts and every chart's border length (``length``: the half-edge
+    lengths, if already known).
 
     Returns
     -------
@@ -57,8 +67,7 @@ def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray) -> tuple[n
     border : (count,) float64 each chart's border length (seams and mesh boundary)
     """
     et, Fw = topo.edges, topo.Fw
-    Vw = Vn[topo.weld_first]
-    length = np.linalg.norm(Vw[Fw[:, [1, 2, 0]]] - Vw[Fw], axis=2).ravel()  # (3m,) per half-edge
+    length = _half_edge_lengths(topo, Vn) if length is None else length
     he = np.arange(3 * len(Fw))
     h0 = et.he_first
     two = (et.count[et.he_edge] == 2) & (he != h0)
@@ -98,17 +107,28 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     charts : the charts, merged
     merges : int
     """
+    budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
+    if budget <= 0 or len(done) < 2:
+        return done, 0
     Vw = Vn[topo.weld_first]
     n = cross_normals(Vw, topo.Fw)  # (m, 3), length twice the area: summed, the area-weighted normal
     unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     cos_cone = np.cos(np.radians(cone_degrees))
     merges = 0
-    budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
+    length = _half_edge_lengths(topo, Vn)
+    fills: dict[int, float] = {}  # by id of a chart's ChartMesh (alive in ``done``)
+
+    def fill(k: int) -> float:
+        chart, UV = done[k]
+        if id(chart) not in fills:
+            fills[id(chart)] = _fill(UV, chart.F)
+        return fills[id(chart)]
+
     for _ in range(MERGE_ROUNDS):
         labels = np.empty(len(topo.Fw), np.int64)
         for k, (chart, _) in enumerate(done):
             labels[chart.faces] = k
-        pairs, shared, border = chart_borders(topo, Vn, labels)
+        pairs, shared, border = chart_borders(topo, Vn, labels, length)
         worth = shared >= MERGE_SHARE * np.minimum(border[pairs[:, 0]], border[pairs[:, 1]])
         size = np.array([len(c.faces) for c, _ in done])
         gain = shared / (size[pairs[:, 0]] + size[pairs[:, 1]])  # seam removed per face parametrised
@@ -132,7 +152,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             budget -= len(faces)
             c = _merged_map(chart, method)
             if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, union.F) >= MERGE_FILL * min(
-                    _fill(done[a][1], done[a][0].F), _fill(done[b][1], done[b][0].F)):
+                    fill(a), fill(b)):
                 merged.append((union, c.UV))
                 taken[a] = taken[b] = True
                 merges += 1
