@@ -281,17 +281,35 @@ def _round(labels, count, start, nbr, Fw, Vw, normals, areas, cos_limit, rings) 
     order = np.argsort(key, kind="stable")
     key, both = key[order], np.stack([rows[cross], nbr[cross]], axis=1)[order]  # the border's faces, by pair
     bounds = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1], [True]]))
+    return _pairs(start, nbr, labels, key // count, key % count, both.ravel(), 2 * bounds, Fw, Vw, normals,
+                  chart_n, cos_limit, rings)
+
+
+@numba.njit(cache=True)
+def _pairs(start, nbr, labels, pa, pb, faces, bounds, Fw, Vw, normals, chart_n, cos_limit,
+           rings):  # pragma: no cover - numba
+    """Every pair's band and cut in turn (``faces[bounds[k]:bounds[k + 1]]``: the faces along the
+    border of pair ``k``, charts ``pa[k]`` and ``pb[k]``); ``labels`` updated in place. Returns the
+    borders redrawn."""
+    m = len(labels)
     local = np.full(m, -1, dtype=np.int64)
     queue = np.empty(m, dtype=np.int64)
     dist = np.empty(m, dtype=np.int64)
     redrawn = 0
-    for lo, hi in zip(bounds[:-1], bounds[1:]):
-        a, b = int(key[lo] // count), int(key[lo] % count)
-        n = _band(start, nbr, labels, both[lo:hi].ravel(), a, b, rings, local, queue, dist)
+    for k in range(len(bounds) - 1):
+        a, b = pa[bounds[k] // 2], pb[bounds[k] // 2]
+        n = _band(start, nbr, labels, faces[bounds[k]:bounds[k + 1]], a, b, rings, local, queue, dist)
         band = queue[:n].copy()
-        own = labels[band]
-        may_a = (normals[band] @ chart_n[a] >= cos_limit) | (own == a)
-        may_b = (normals[band] @ chart_n[b] >= cos_limit) | (own == b)
-        redrawn += _redraw(start, nbr, labels, band, local, Fw, Vw, a, b, may_a, may_b)
-        local[band] = -1
+        may_a = np.empty(n, dtype=np.bool_)
+        may_b = np.empty(n, dtype=np.bool_)
+        for i in range(n):
+            f = band[i]
+            da = normals[f, 0] * chart_n[a, 0] + normals[f, 1] * chart_n[a, 1] + normals[f, 2] * chart_n[a, 2]
+            db = normals[f, 0] * chart_n[b, 0] + normals[f, 1] * chart_n[b, 1] + normals[f, 2] * chart_n[b, 2]
+            may_a[i] = da >= cos_limit or labels[f] == a
+            may_b[i] = db >= cos_limit or labels[f] == b
+        if _redraw(start, nbr, labels, band, local, Fw, Vw, a, b, may_a, may_b):
+            redrawn += 1
+        for i in range(n):
+            local[band[i]] = -1
     return redrawn
