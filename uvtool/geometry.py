@@ -82,6 +82,13 @@ def unit(v: np.ndarray) -> np.ndarray:
     return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-300)
 
 
+def group_normals(labels: np.ndarray, count: int, normals: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(count, 3) unit weighted sum of the ``normals`` (m, 3) of each group ``labels`` (m,) in
+    0..count-1 (a chart's area-weighted mean normal); zero where they cancel or a group is empty."""
+    return unit(np.column_stack([np.bincount(labels, weights=normals[:, k] * weights, minlength=count)
+                                 for k in range(3)]))
+
+
 def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(m, 3) float64 unit face normals (counter-clockwise corners face the
     viewer); zero for a degenerate face. Same convention as libigl's

@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from ..breadth_first import side_components
+from ..geometry import group_normals
 
 __all__ = ["straighten_borders", "RINGS", "ROUNDS"]
 
@@ -251,16 +252,14 @@ def straighten_borders(labels: np.ndarray, start: np.ndarray, nbr: np.ndarray, F
     labels : (m,) int64 dense, every chart edge-connected
     redrawn : int  borders redrawn
     """
-    labels = np.asarray(labels, dtype=np.int64)
+    labels = np.array(labels, dtype=np.int64)  # a copy: the rounds relabel in place
     redrawn = 0
     for _ in range(rounds):
         count = int(labels.max()) + 1 if len(labels) else 0
         if count < 2:
             break
-        labels = labels.copy()
         moved = _round(labels, count, start, nbr, Fw, Vw, normals, areas, cos_limit, rings)
-        _, labels = side_components(start, nbr, labels)  # a chart a cut left in pieces: one chart per piece
-        labels = np.unique(labels, return_inverse=True)[1].astype(np.int64)
+        _, labels = side_components(start, nbr, labels)  # dense; a chart a cut left in pieces: one per piece
         redrawn += moved
         if not moved:
             break
@@ -269,35 +268,33 @@ def straighten_borders(labels: np.ndarray, start: np.ndarray, nbr: np.ndarray, F
 
 def _round(labels, count, start, nbr, Fw, Vw, normals, areas, cos_limit, rings) -> int:
     """One pass over every pair of neighbouring charts, ``labels`` updated in place; returns the borders redrawn."""
-    m = len(labels)
-    sums = np.column_stack([np.bincount(labels, weights=normals[:, k] * areas, minlength=count) for k in range(3)])
-    norm = np.linalg.norm(sums, axis=1, keepdims=True)
-    chart_n = np.divide(sums, norm, out=np.zeros_like(sums), where=norm > 0)
-    rows = np.repeat(np.arange(m), np.diff(start))
+    chart_n = group_normals(labels, count, normals, areas)  # zero where they cancel: no face may join
+    rows = np.repeat(np.arange(len(labels)), np.diff(start))
     cross = labels[rows] < labels[nbr]
     key = labels[rows][cross] * count + labels[nbr][cross]
     if not len(key):  # no two charts meet
         return 0
     order = np.argsort(key, kind="stable")
-    key, both = key[order], np.stack([rows[cross], nbr[cross]], axis=1)[order]  # the border's faces, by pair
-    bounds = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1], [True]]))
-    return _pairs(start, nbr, labels, key // count, key % count, both.ravel(), 2 * bounds, Fw, Vw, normals,
-                  chart_n, cos_limit, rings)
+    key, faces = key[order], np.stack([rows[cross], nbr[cross]], axis=1)[order].ravel()  # border faces, by pair
+    first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    pair = key[first]
+    return _pairs(start, nbr, labels, pair // count, pair % count, faces, 2 * np.append(first, len(key)), Fw, Vw,
+                  normals, chart_n, cos_limit, rings)
 
 
 @numba.njit(cache=True)
 def _pairs(start, nbr, labels, pa, pb, faces, bounds, Fw, Vw, normals, chart_n, cos_limit,
            rings):  # pragma: no cover - numba
-    """Every pair's band and cut in turn (``faces[bounds[k]:bounds[k + 1]]``: the faces along the
-    border of pair ``k``, charts ``pa[k]`` and ``pb[k]``); ``labels`` updated in place. Returns the
+    """Every pair's band and cut in turn (``faces[bounds[k]:bounds[k + 1]]``: the faces on either side
+    of the border of charts ``pa[k]`` and ``pb[k]``); ``labels`` updated in place. Returns the
     borders redrawn."""
     m = len(labels)
     local = np.full(m, -1, dtype=np.int64)
     queue = np.empty(m, dtype=np.int64)
     dist = np.empty(m, dtype=np.int64)
     redrawn = 0
-    for k in range(len(bounds) - 1):
-        a, b = pa[bounds[k] // 2], pb[bounds[k] // 2]
+    for k in range(len(pa)):
+        a, b = pa[k], pb[k]
         n = _band(start, nbr, labels, faces[bounds[k]:bounds[k + 1]], a, b, rings, local, queue, dist)
         band = queue[:n].copy()
         may_a = np.empty(n, dtype=np.bool_)

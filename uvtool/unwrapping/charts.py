@@ -46,7 +46,7 @@ import numpy as np
 
 from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
-from ..geometry import cross_normals
+from ..geometry import cross_normals, group_normals
 from .borders import straighten_borders
 from .roughness import growth_normals
 
@@ -279,9 +279,10 @@ def relaxed_limit(angle_limit: float) -> float:
 
 
 def _chart_normals(labels, count, unit, areas):
-    n = np.column_stack([np.bincount(labels, weights=unit[:, k] * areas, minlength=count) for k in range(3)])
-    norm = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.divide(n, norm, out=np.tile([0.0, 0.0, 1.0], (count, 1)), where=norm > 0)
+    """:func:`~uvtool.geometry.group_normals`, +z where the normals cancel."""
+    n = group_normals(labels, count, unit, areas)
+    n[~n.any(axis=1)] = (0.0, 0.0, 1.0)
+    return n
 
 
 def merge_fragments(labels, count, start, nbr, unit, areas, relaxed_limit, min_faces=20, passes=3):

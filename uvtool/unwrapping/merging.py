@@ -8,7 +8,7 @@ import numpy as np
 from ..connectivity import Topology
 from ..geometry import cross_normals, double_areas
 from ..progress import Progress
-from .charts import ChartMesh, mean_normal
+from .charts import ChartMesh
 from .pack import min_box
 from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates, chart_ok
 from .roughness import smooth_start
@@ -142,13 +142,13 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             if taken[a] or taken[b]:
                 continue
             faces = np.concatenate([done[a][0].faces, done[b][0].faces])
-            mean = n[faces].sum(axis=0)
-            if not (unit[faces] @ mean >= cos_cone * np.linalg.norm(mean)).all():
+            mean = n[faces].sum(axis=0)  # the union's area-weighted normal
+            norm = np.linalg.norm(mean)
+            if not norm > 0 or not (unit[faces] @ mean >= cos_cone * norm).all():
                 continue
             verts, local = np.unique(topo.Fw[faces], return_inverse=True)
             union = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
-            chart = Chart(union.V, union.F, mean_normal(union), area[faces],
-                          smooth_start(smooth, verts, union.V))
+            chart = Chart(union.V, union.F, mean / norm, area[faces], smooth_start(smooth, verts, union.V))
             budget -= len(faces)
             c = _merged_map(chart, method)
             if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, union.F) >= MERGE_FILL * min(
