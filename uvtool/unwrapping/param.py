@@ -23,6 +23,7 @@ from ..metrics.overlap import find_overlaps
 from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
 from . import slim
+from .boundary import boundary_loop
 from .lscm import lscm
 
 __all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk", "is_manifold"]
@@ -88,7 +89,7 @@ def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
         return False
     if n - len(keys) + len(F) != 1:
         return False
-    return len(igl.boundary_loop(F)) == len(boundary)  # one loop holds every boundary edge
+    return len(boundary_loop(F)) == len(boundary)  # one loop holds every boundary edge
 
 
 def planar_chart(V: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -124,7 +125,7 @@ def _lscm(chart: "Chart") -> np.ndarray:
 def _harmonic(V, F):
     if not is_disk(V, F):
         raise ChartFailed("not a disk")
-    bnd = igl.boundary_loop(F)
+    bnd = boundary_loop(F)
     bc = igl.map_vertices_to_circle(np.asfortranarray(V), bnd.astype(np.int32))
     UV = igl.harmonic(V, F, bnd, bc, 1)
     return UV[:, :2]
@@ -204,8 +205,8 @@ class Chart:
 
     @cached_property
     def loop(self) -> np.ndarray:
-        """libigl's (longest) boundary loop, vertex ids."""
-        return np.asarray(igl.boundary_loop(self.F), dtype=np.int64)
+        """The (longest) boundary loop, vertex ids (:func:`~uvtool.unwrapping.boundary.boundary_loop`)."""
+        return boundary_loop(self.F)
 
 
 @dataclass(eq=False)

@@ -156,6 +156,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         padding=options.padding,
         rotate=options.rotate,
         mip_safe=options.mip_safe,
+        one_to_one=True,  # every chart passed chart_ok (flip- and overlap-free) or is a single face
     )
     UVs, FUV = [], np.zeros_like(F)
     offset = 0

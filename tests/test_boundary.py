@@ -1,0 +1,92 @@
+"""Boundary loops and edges of a chart (uvtool.unwrapping.boundary), by hand and against libigl,
+and packing by outlines giving the very placements of packing by triangles."""
+
+import igl
+import numpy as np
+import pytest
+
+from uvtool.unwrapping.boundary import boundary_edges, boundary_loop
+
+
+def _rotation_of(loop, expected):
+    loop, expected = list(loop), list(expected)
+    return len(loop) == len(expected) and any(loop == expected[k:] + expected[:k] for k in range(len(expected)))
+
+
+def _grid(n, hole=None):
+    """Faces of an n x n grid of squares (vertex i + (n + 1) j), counter-clockwise, without square ``hole``."""
+    F = []
+    for j in range(n):
+        for i in range(n):
+            if (i, j) == hole:
+                continue
+            a, b, c, d = i + (n + 1) * j, i + 1 + (n + 1) * j, i + 1 + (n + 1) * (j + 1), i + (n + 1) * (j + 1)
+            F += [[a, b, c], [a, c, d]]
+    return np.array(F)
+
+
+def test_fan_loop_runs_round_the_rim_in_the_faces_orientation():
+    F = np.array([[0, i, i % 6 + 1] for i in range(1, 7)])  # half-edges i -> i + 1 on the rim
+    assert _rotation_of(boundary_loop(F), [1, 2, 3, 4, 5, 6])
+    assert sorted(map(tuple, boundary_edges(F))) == [(i, i % 6 + 1) for i in range(1, 7)]
+
+
+def test_the_longest_loop_of_a_grid_with_a_hole_is_its_rim():
+    """A 3x3 grid with the middle square cut out: a rim of 12 vertices, a hole of 4."""
+    F = _grid(3, hole=(1, 1))
+    rim = [0, 1, 2, 3, 7, 11, 15, 14, 13, 12, 8, 4]  # counter-clockwise, as the faces run
+    assert _rotation_of(boundary_loop(F), rim)
+    assert len(boundary_edges(F)) == 12 + 4
+
+
+def test_closed_and_empty_meshes_have_no_loop():
+    tetrahedron = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    assert len(boundary_loop(tetrahedron)) == 0 and len(boundary_edges(tetrahedron)) == 0
+    assert len(boundary_loop(np.zeros((0, 3), int))) == 0
+
+
+def test_a_pinched_boundary_is_walked_through_the_pinch():
+    """Two triangles sharing vertex 0 only: one walk of six half-edges, vertex 0 on it twice."""
+    loop = boundary_loop(np.array([[0, 1, 2], [0, 3, 4]]))
+    assert len(loop) == 6 and list(loop).count(0) == 2
+    assert _rotation_of(loop, [0, 1, 2, 0, 3, 4])
+
+
+@pytest.mark.parametrize("cut", [0.2, 0.6])
+def test_loop_matches_libigl_on_sphere_caps_with_a_slot(cut):
+    import trimesh
+
+    s = trimesh.creation.icosphere(5)
+    V, F = np.asarray(s.vertices), np.asarray(s.faces)
+    c = V[F].mean(axis=1)
+    F = F[(c[:, 2] > cut) & ~((np.abs(c[:, 0]) < 0.05) & (c[:, 2] > cut + 0.1))]  # a cap with a slot in it
+    used, F = np.unique(F, return_inverse=True)
+    F = F.reshape(-1, 3)
+    ours, theirs = boundary_loop(F), igl.boundary_loop(F)
+    assert sorted(ours) == sorted(theirs)
+    edges = {tuple(e) for e in boundary_edges(F)}
+    assert all((ours[i], ours[(i + 1) % len(ours)]) in edges for i in range(len(ours)))
+
+
+def test_packing_by_outlines_places_charts_exactly_as_packing_by_triangles():
+    """A one-to-one chart's texel extent in every column and row is its outline's."""
+    from uvtool.seams import uv_charts
+    from uvtool.connectivity import topology
+    from uvtool.io import read_mesh
+    from uvtool.unwrapping import unwrap
+    from uvtool.unwrapping.pack import pack_charts
+
+    from conftest import DATA
+
+    m = unwrap(read_mesh(str(DATA / "spot.obj")), "auto", measure=False).mesh
+    uv = m.uv(0)
+    c = uv_charts(topology(m), uv)
+    charts = []
+    for k in range(c.count):
+        faces = np.flatnonzero(c.labels == k)
+        used, local = np.unique(uv.FUV[faces], return_inverse=True)
+        charts.append((uv.UV[used], local.reshape(-1, 3), float(len(faces))))
+    full = pack_charts(charts, resolution=256, padding=2)
+    outline = pack_charts(charts, resolution=256, padding=2, one_to_one=True)
+    assert full.texels_per_unit == outline.texels_per_unit
+    assert all(np.array_equal(a, b) for a, b in zip(full.uv, outline.uv, strict=True))
