@@ -75,3 +75,33 @@ def test_flip_free_step_is_the_first_zero_of_the_area():
     # Both far corners moving: twice the area is (1 - t)(1 - 2t), first zero at t = 0.5.
     d = np.array([[[0.0, 0.0], [-1.0, 0.0], [0.0, -2.0]]])
     assert abs(slim._flip_free_step(T, d) - 0.5) < 1e-12
+
+
+def test_the_global_step_reaches_the_exact_minimiser_of_the_proxy():
+    """On a map distorted at the scale of the whole chart (a quarter of the grid squeezed
+    along u), the conjugate gradients stop within 1% of the step to the proxy's exact minimiser
+    (solved densely here, vertex 0 held: the proxy does not see translations)."""
+    V, F = grid(16)
+    UV = V[:, :2].copy()
+    UV[:, 0] = np.where(UV[:, 0] < 8, 0.5 * UV[:, 0], UV[:, 0] - 4)  # piecewise: squeezed on one side
+    D, area = slim._gradients(V, F)
+    J = slim._jacobians(D, F, UV)
+    M, R = slim._proxy(J, area)
+    rhs = np.zeros_like(UV)
+    slim._rhs(F, D, M, R, rhs)
+    diag = np.zeros_like(UV)
+    slim._diagonal(F, D, M, diag)
+    p = len(UV)
+    H = np.zeros((2 * p, 2 * p))  # column k: H applied to the k-th unit vector (u of vertex k // 2 ...)
+    for k in range(2 * p):
+        e, out = np.zeros((p, 2)), np.zeros((p, 2))
+        e[k // 2, k % 2] = 1.0
+        slim._apply(F, D, M, e, out)
+        H[:, k] = out.ravel()
+    exact = UV.ravel().copy()
+    exact[2:] = np.linalg.solve(H[2:, 2:], rhs.ravel()[2:] - H[2:, :2] @ UV[0])
+    step = exact.reshape(p, 2) - UV
+    iterative = slim._cg(F, D, M, rhs, diag, UV, max(slim.CG_MIN_ITERATIONS, slim.CG_WORK // len(F))) - UV
+    # equal up to a translation (the CG does not hold vertex 0)
+    drift = (iterative - step).mean(axis=0)
+    assert np.linalg.norm(iterative - drift - step) < 0.01 * np.linalg.norm(step)

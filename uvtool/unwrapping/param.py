@@ -148,8 +148,9 @@ def _slim(V, F, UV0, iterations=1):
     manifold: :attr:`Chart.manifold`). One iteration of libigl's: a second moved the L2
     stretch of the benchmark meshes, the torus knot, tubes and noisy spheres by at most
     1e-4 and cost 5-20% of their unwrap (the precomputation is about half of one call).
-    Charts over :data:`~uvtool.unwrapping.slim.LARGE_FACES` faces, where libigl's exact
-    solve costs more than linearly, take :func:`uvtool.unwrapping.slim.slim`."""
+    Charts over :data:`~uvtool.unwrapping.slim.LARGE_FACES` faces take
+    :func:`uvtool.unwrapping.slim.slim` (libigl's factors its system exactly: 4-6x the cost
+    there, and more than linear in the chart)."""
     if len(F) > slim.LARGE_FACES:
         return slim.slim(V, F, UV0)
     data = igl.slim_precompute(

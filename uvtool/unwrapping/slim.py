@@ -1,18 +1,16 @@
 """SLIM iterations (Rabinovich et al. 2017) on the symmetric Dirichlet energy
-for large charts, linear in the chart.
+for charts of more than :data:`LARGE_FACES` faces, linear in the chart.
 
-libigl's SLIM factors its global system exactly; on the large charts of a rough
-scan that costs 40 µs a face at 45k faces and more beyond (a 1.3M-face noisy
-sphere: 97 s of SLIM in a 148 s unwrap). The start handed to SLIM there is
-already right at large scales (a map of the smoothed surface under the noise),
-and what SLIM removes is the distortion of the noise itself, which lives at the
-scale of a few faces: so the global step here is solved approximately, by
-preconditioned conjugate gradients warm-started at the current map, matrix-free
-(one pass over the faces a step). As in SLIM, the step towards the proxy's
-minimiser is cut before any face flips (the smallest positive root of each
-face's signed area along the step, times 0.8) and halved until the symmetric
-Dirichlet energy decreases, so the result is flip-free and no worse than the
-start.
+libigl's SLIM factors its global system exactly: 20 µs a face on the 8k-face
+charts of a noisy icosphere, 40 µs at 45k faces and more beyond (a 1.3M-face
+noisy sphere: 97 s of SLIM in a 148 s unwrap). Here the global step is solved
+by preconditioned conjugate gradients warm-started at the current map,
+matrix-free (one pass over the faces an iteration), to :data:`CG_TOLERANCE`:
+within 0.001 L2 of the exactly solved step on the charts measured (see
+:data:`LARGE_FACES`). As in SLIM, the step towards the proxy's minimiser is
+cut before any face flips (the smallest positive root of each face's signed
+area along the step, times 0.8) and halved until the symmetric Dirichlet
+energy decreases, so the result is flip-free and no worse than the start.
 
 Per face ``f`` with Jacobian ``J = U diag(s) Vᵀ`` (in a 2D frame of the face),
 the proxy is ``A_f ‖W (J − R)‖²`` with ``R = U Vᵀ`` and ``W = U diag(w) Uᵀ``,
@@ -25,18 +23,22 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["slim", "slim_step", "LARGE_FACES", "STEPS", "CG_ITERATIONS"]
+__all__ = ["slim", "slim_step", "LARGE_FACES", "STEPS", "CG_TOLERANCE", "CG_WORK"]
 
-LARGE_FACES = 20_000  # charts with more faces take this SLIM; smaller ones libigl's exact one
-# Not below that, rough or smooth: on a scan with noise of half an edge (kitten, 106k faces, charts of
-# 1-20k faces) this step on every rough chart over 1k faces cost L2 1.049 -> 1.067 and utilization
-# 0.643 -> 0.584 for 15% of the time; there the distortion spans the chart, beyond 30 steps' reach.
-# On a 42k-face chart of a rough sphere (L2 1.39 at the start) one step of 30 conjugate-gradient
-# iterations reaches L2 1.254 in 0.29 s, two 1.230 in 0.45 s, libigl's exact iteration 1.238 in 1.8 s.
-# The whole 327k-face sphere (1% noise): one step L2 1.255, utilization 0.625 (libigl: 1.249, 0.620);
-# two steps 1.230 but 0.549: relaxed further, the borders follow the noise and pack worse.
+LARGE_FACES = 1000  # charts with more faces take this SLIM; smaller ones libigl's (cheap there)
+# Measured against libigl's exact iteration and this step's global system solved exactly (sparse LU):
+# solved to CG_TOLERANCE, the step is within 0.001 L2 of the exact one on every chart of a noisy kitten
+# (106k faces, noise half an edge, charts of 1-15k faces) and below libigl's on each of them (15,078
+# faces: 1.0546 against 1.0554), 4-6x faster (0.11 s against 0.33 s there); 30 iterations (the old
+# fixed count) left that chart at 1.0680. On a 2%-noise icosphere (82k faces) libigl's iteration ends
+# 0.005-0.015 lower on 7 of 9 charts and higher on 2 (L2 1.239 against 1.246 for the mesh; utilization
+# 0.643 against 0.672), at a fifth of the cost. On a 42k-face chart of a rough sphere one step reaches
+# L2 1.254 in 0.29 s, libigl 1.238 in 1.8 s; two steps 1.230, but the whole 327k-face sphere then
+# packed at 0.549 against 0.625 for one (relaxed further, the borders follow the noise).
 STEPS = 1
-CG_ITERATIONS = 30  # per step
+CG_TOLERANCE = 1e-4  # the global step's conjugate gradients stop at this share of the first r.z ...
+CG_WORK = 3_000_000  # ... or after this many face-iterations (at least CG_MIN_ITERATIONS): linear cost
+CG_MIN_ITERATIONS = 30
 STEP_SAFETY = 0.8  # of the largest flip-free step
 HALVINGS = 12
 
@@ -49,7 +51,7 @@ def slim(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, steps: int = STEPS) -> n
     return UV
 
 
-def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int = CG_ITERATIONS) -> np.ndarray:
+def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int | None = None) -> np.ndarray:
     """One SLIM iteration from the flip-free map ``UV0``.
 
     Parameters
@@ -60,6 +62,10 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
         Its faces (no degenerate ones: every face needs an area).
     UV0 : (p, 2) float64
         A map with every face counter-clockwise.
+    cg_iterations : int, optional
+        Most conjugate-gradient iterations of the global step; by default
+        ``max(CG_MIN_ITERATIONS, CG_WORK / q)`` (they stop earlier at
+        :data:`CG_TOLERANCE`).
 
     Returns
     -------
@@ -77,6 +83,8 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
     _rhs(F, D, M, R, rhs)
     diag = np.zeros_like(x)
     _diagonal(F, D, M, diag)
+    if cg_iterations is None:
+        cg_iterations = max(CG_MIN_ITERATIONS, CG_WORK // max(len(F), 1))
     target = _cg(F, D, M, rhs, diag, x, cg_iterations)
     step = target - x
     t = min(1.0, STEP_SAFETY * _flip_free_step(x[F], step[F]))
@@ -199,8 +207,9 @@ def _diagonal(F, D, M, out):
 
 
 def _cg(F, D, M, b, diag, x0, iterations):
-    """Jacobi-preconditioned conjugate gradients on ``H x = b`` from ``x0``. H is
-    singular only in translation, which ``b`` has no part of."""
+    """Jacobi-preconditioned conjugate gradients on ``H x = b`` from ``x0``, at most ``iterations``,
+    until ``r.z`` falls to :data:`CG_TOLERANCE` of its first value. H is singular only in
+    translation, which ``b`` has no part of."""
     inv = np.where(diag > 0, 1 / np.where(diag > 0, diag, 1), 0.0)
     x = x0.copy()
     Hp = np.empty_like(x)
@@ -209,12 +218,15 @@ def _cg(F, D, M, b, diag, x0, iterations):
     z = inv * r
     p = z.copy()
     rz = float(np.vdot(r, z))
-    stop = 1e-12 * max(rz, 1e-300)
+    stop = CG_TOLERANCE * max(rz, 1e-300)
     for _ in range(iterations):
         if rz <= stop:
             break
         _apply(F, D, M, p, Hp)
-        alpha = rz / float(np.vdot(p, Hp))
+        curvature = float(np.vdot(p, Hp))
+        if not curvature > 0:  # converged to rounding (an isometry's residual is rounding alone)
+            break
+        alpha = rz / curvature
         x += alpha * p
         r -= alpha * Hp
         z = inv * r
