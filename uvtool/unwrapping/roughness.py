@@ -21,6 +21,7 @@ keep their own normals.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
@@ -35,25 +36,25 @@ SMOOTHING_ITERATIONS = 20
 CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
 
 
-def _pairs(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every (face, edge neighbour) pair of the adjacency (:func:`~uvtool.unwrapping.charts.face_adjacency`)."""
-    return np.repeat(np.arange(len(start) - 1), np.diff(start)), nbr
-
-
-def _adjacency(start: np.ndarray, nbr: np.ndarray, weights: np.ndarray | None = None) -> sp.csr_array:
-    """The face adjacency as a sparse (m, m) matrix (it is one already: ``start`` its row
-    pointers, ``nbr`` its columns), entries 1 or ``weights``: a product with it sums the
-    neighbours' rows in one pass of C."""
-    m = len(start) - 1
-    data = np.ones(len(nbr)) if weights is None else np.asarray(weights, dtype=np.float64)
-    return sp.csr_array((data, nbr, start), shape=(m, m))
-
-
-def _neighbour_mean(adjacency: sp.csr_array, x: np.ndarray) -> np.ndarray:
-    """(m, 3) unit: each face's ``x`` (m, 3) plus that of its neighbours in ``adjacency``, normalised."""
-    total = x + adjacency @ x
-    norm = np.sqrt(np.einsum("ij,ij->i", total, total))
-    return np.divide(total, norm[:, None], out=np.zeros_like(total), where=norm[:, None] > 0)
+@numba.njit(cache=True)
+def _neighbour_mean(start, nbr, x, weights, cos_near, out):  # pragma: no cover - numba
+    """out[f] = unit(w_f x_f + sum of w_g x_g over the edge neighbours g of f), ``x`` (m, 3),
+    ``weights`` (m,); with ``cos_near`` > -1 only the neighbours whose ``x`` lies within
+    that cosine of f's (the same side of a crease). Zero where the sum cancels."""
+    for f in range(len(start) - 1):
+        tx, ty, tz = weights[f] * x[f, 0], weights[f] * x[f, 1], weights[f] * x[f, 2]
+        for k in range(start[f], start[f + 1]):
+            g = nbr[k]
+            if cos_near > -1.0 and x[f, 0] * x[g, 0] + x[f, 1] * x[g, 1] + x[f, 2] * x[g, 2] < cos_near:
+                continue
+            tx += weights[g] * x[g, 0]
+            ty += weights[g] * x[g, 1]
+            tz += weights[g] * x[g, 2]
+        norm = np.sqrt(tx * tx + ty * ty + tz * tz)
+        if norm > 0.0:
+            out[f, 0], out[f, 1], out[f, 2] = tx / norm, ty / norm, tz / norm
+        else:
+            out[f, 0], out[f, 1], out[f, 2] = 0.0, 0.0, 0.0
 
 
 def roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray) -> float:
@@ -79,12 +80,11 @@ def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: 
     out = np.zeros(count)
     if not ok.any():
         return out
-    rows, cols = _pairs(start, nbr)
-    near = np.einsum("ij,ij->i", unit[rows], unit[cols]) >= np.cos(np.radians(CREASE_DEGREES))
-    mean = _neighbour_mean(_adjacency(start, nbr, near), unit * areas[:, None])
+    mean = np.empty_like(unit)
+    _neighbour_mean(start, nbr, unit, areas, np.cos(np.radians(CREASE_DEGREES)), mean)
     angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
     group = part[ok]
-    order = np.lexsort((angle, group))
+    order = np.argsort(group * 256.0 + angle, kind="stable")  # by part, then angle (angles lie in [0, 180])
     group, angle, cum = group[order], angle[order], np.cumsum(areas[ok][order])
     first = np.searchsorted(group, np.arange(count))
     last = np.searchsorted(group, np.arange(count), side="right") - 1
@@ -101,10 +101,10 @@ def smoothed_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas
     the edge neighbours, area-weighted: what charts grow on when the surface
     is rough. Creases do not stop it (on heavy noise most neighbours lie
     beyond :data:`CREASE_DEGREES`, and the noise would stay)."""
-    adjacency = _adjacency(start, nbr)
-    x = unit
+    x, y = np.array(unit, dtype=np.float64), np.empty_like(unit, dtype=np.float64)  # a copy: both are written
     for _ in range(iterations):
-        x = _neighbour_mean(adjacency, x * areas[:, None])
+        _neighbour_mean(start, nbr, x, areas, -2.0, y)
+        x, y = y, x
     return x
 
 
