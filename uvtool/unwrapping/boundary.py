@@ -57,7 +57,7 @@ def boundary_edges(F: np.ndarray) -> np.ndarray:
     return np.column_stack([np.repeat(np.arange(len(out) - 1), np.diff(out)), ends])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _boundary_half_edges(F, n):  # pragma: no cover - numba
     """CSR of the boundary half-edges by source vertex: those out of ``v`` end at
     ``ends[out[v]:out[v + 1]]``."""
@@ -100,7 +100,7 @@ def _boundary_half_edges(F, n):  # pragma: no cover - numba
     return out, ends
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _longest_loop(F, n):  # pragma: no cover - numba
     out, ends = _boundary_half_edges(F, n)
     used = np.zeros(out[n], np.bool_)

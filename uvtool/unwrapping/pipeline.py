@@ -10,6 +10,8 @@ sets one texel density for all charts, so UVs never depend on the mesh's units.
 from __future__ import annotations
 
 import dataclasses
+import heapq
+import itertools
 import warnings
 from collections import Counter
 from dataclasses import dataclass, field
@@ -29,8 +31,9 @@ from .options import UnwrapOptions
 from .pack import pack_charts
 from .param import Chart, candidates, chart_ok, parametrize
 from .roughness import smooth_start, smoothed_positions
+from .workers import ChartWorkers
 
-__all__ = ["UnwrapResult", "unwrap_charts", "normalise"]
+__all__ = ["UnwrapResult", "unwrap_charts", "normalise", "parametrise_chart"]
 
 
 @dataclass(frozen=True)
@@ -120,32 +123,39 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     splits = 0
     faces_done = 0
     progress("parametrising charts", 0, len(F))
-    while queue:
-        chart, normal = queue.pop()
-        a3 = area[chart.faces]
-        result = None
-        start_V = smooth_start(smooth, chart.vertices, chart.V)
-        for c in candidates(Chart(chart.V, chart.F, normal, a3, start_V), (*prefix, method, *fallbacks),
-                            skip_isometric=True):
-            if (a3 <= DEGENERATE_AREA).all() or chart_ok(c, min_area=min_area):
-                limit = options.max_chart_stretch
-                stretched = limit is not None and len(chart.F) > 1 and c.stretch > limit
-                if c.method != method and stretched:
-                    break  # a valid but stretched fallback: splitting does better
-                result = c.UV
-                used[c.method] += 1
-                break
+    methods = (*prefix, method, *fallbacks)
+    heap = [(-len(c.F), k, c, n) for k, (c, n) in enumerate(queue)]  # the largest chart first
+    heapq.heapify(heap)
+    order = itertools.count(len(heap))
+
+    def job(chart: ChartMesh, normal: np.ndarray) -> tuple:
+        return (chart.V, chart.F, normal, area[chart.faces], smooth_start(smooth, chart.vertices, chart.V), methods,
+                method, options.max_chart_stretch, min_area)
+
+    def finish(chart: ChartMesh, result: np.ndarray | None, chosen: str | None) -> None:
+        nonlocal splits, faces_done
         if result is None:
-            if len(chart.F) == 1:  # a single face always passes planar; reaching here means it is degenerate
-                result = parametrize(chart.V, chart.F, "planar", normal)
-                used["planar"] += 1
-            else:
-                splits += 1
-                queue.extend((p, mean_normal(p)) for p, _ in split(chart))
-                continue
+            splits += 1
+            for part, _ in split(chart):
+                heapq.heappush(heap, (-len(part.F), next(order), part, mean_normal(part)))
+            return
+        used[chosen] += 1
         done.append((chart, result))
         faces_done += len(chart.F)
         progress("parametrising charts", faces_done, len(F))
+
+    with ChartWorkers(len(F)) as workers:  # charts are independent: other cores take some (workers.py)
+        while heap or workers.pending:
+            while heap and workers.idle():
+                _, _, chart, normal = heapq.heappop(heap)
+                workers.submit((chart, normal), parametrise_chart, *job(chart, normal))
+            mine = heapq.heappop(heap)[2:] if heap else workers.take_back()  # else a call not yet started
+            if mine is not None:
+                chart, normal = mine
+                finish(chart, *parametrise_chart(*job(chart, normal)))
+            for (chart, normal), future in workers.finished(wait=mine is None):
+                finish(chart, *(future.result() if future is not None else parametrise_chart(*job(chart, normal))))
+    done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
     done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
                                  relaxed_limit(options.angle_limit), progress)
     done, cuts = cut_for_packing(done, area)
@@ -179,6 +189,30 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
     return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+
+
+def parametrise_chart(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray,
+                      start_V: np.ndarray | None, methods: tuple, method: str, max_stretch: float | None,
+                      min_area: float) -> tuple[np.ndarray | None, str | None]:
+    """One chart's map: the first of ``methods`` (:func:`~uvtool.unwrapping.param.candidates`) that
+    passes :func:`~uvtool.unwrapping.param.chart_ok` (a chart of degenerate faces only passes as it
+    is), unless it is a fallback stretched beyond ``max_stretch`` (L2): then, as when none passes,
+    ``(None, None)`` and the chart is split. A single face always gets its planar map.
+
+    Returns
+    -------
+    UV : (p, 2) float64 or None
+    chosen : str or None
+        The method that gave ``UV``.
+    """
+    for c in candidates(Chart(V, F, normal, area_3d, start_V), methods, skip_isometric=True):
+        if (area_3d <= DEGENERATE_AREA).all() or chart_ok(c, min_area=min_area):
+            if c.method != method and max_stretch is not None and len(F) > 1 and c.stretch > max_stretch:
+                break  # a valid but stretched fallback: splitting does better
+            return c.UV, c.method
+    if len(F) == 1:  # a single face always passes planar; reaching here means it is degenerate
+        return parametrize(V, F, "planar", normal), "planar"
+    return None, None
 
 
 def _normalised_topology(V: np.ndarray, Vn: np.ndarray, F: np.ndarray, known: Topology | None) -> Topology:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-import scipy.sparse as sp
 
 from ..connectivity import EdgeTopology, face_components
 from ..geometry import bbox_diagonal
@@ -117,16 +116,49 @@ def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np
     SLIM's start on the real positions (a UV layout's flips depend on the UVs
     alone, so the start stays valid whatever the real surface is)."""
     n = len(Vw)
-    a, b = edges[:, 0], edges[:, 1]
-    adjacency = sp.csr_array((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n))
-    degree = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
-    lonely = degree == 0
-    degree = np.maximum(degree, 1)[:, None]
-    X = np.asarray(Vw, dtype=np.float64)
+    start, nbr = _vertex_neighbours(np.ascontiguousarray(edges, dtype=np.int64), n)
+    X, Y = np.array(Vw, dtype=np.float64), np.empty((n, 3))
     for _ in range(iterations):
-        mean = np.where(lonely[:, None], X, (adjacency @ X) / degree)
-        X = 0.5 * (X + mean)
+        _halfway_to_mean(start, nbr, X, Y)
+        X, Y = Y, X
     return X
+
+
+@numba.njit(cache=True)
+def _vertex_neighbours(edges, n):  # pragma: no cover - numba
+    """The edge neighbours of every vertex as CSR (``nbr[start[v]:start[v + 1]]``), by counting."""
+    start = np.zeros(n + 1, np.int64)
+    for e in range(len(edges)):
+        start[edges[e, 0] + 1] += 1
+        start[edges[e, 1] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    nbr = np.empty(start[n], np.int64)
+    for e in range(len(edges)):
+        a, b = edges[e, 0], edges[e, 1]
+        nbr[fill[a]] = b
+        fill[a] += 1
+        nbr[fill[b]] = a
+        fill[b] += 1
+    return start, nbr
+
+
+@numba.njit(cache=True)
+def _halfway_to_mean(start, nbr, X, out):  # pragma: no cover - numba
+    """out[v] = (X[v] + mean of X over v's neighbours) / 2; X[v] for a vertex on no edge."""
+    for v in range(len(start) - 1):
+        k = start[v + 1] - start[v]
+        if k == 0:
+            out[v, 0], out[v, 1], out[v, 2] = X[v, 0], X[v, 1], X[v, 2]
+            continue
+        tx, ty, tz = 0.0, 0.0, 0.0
+        for i in range(start[v], start[v + 1]):
+            g = nbr[i]
+            tx += X[g, 0]
+            ty += X[g, 1]
+            tz += X[g, 2]
+        out[v, 0], out[v, 1], out[v, 2] = 0.5 * (X[v, 0] + tx / k), 0.5 * (X[v, 1] + ty / k), 0.5 * (X[v, 2] + tz / k)
 
 
 def growth_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,

@@ -146,7 +146,7 @@ def _proxy(J: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return M, R
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _proxy_faces(J, area, M, R):
     """Closed-form SVD of each 2x2 ``J = rot(φ) diag(s1, s2) rot(θ)`` (det > 0): with
     ``E, F, G, H = (a + d) / 2, (a - d) / 2, (c + b) / 2, (c - b) / 2``, ``s1, s2 = Q ± P``
@@ -169,7 +169,7 @@ def _proxy_faces(J, area, M, R):
         R[f, 0, 0], R[f, 0, 1], R[f, 1, 0], R[f, 1, 1] = ct, -st, st, ct
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _apply(F, D, M, x, out):
     """out = H x, H the proxy's Hessian (matrix-free: one pass over the faces)."""
     out[:] = 0.0
@@ -184,7 +184,7 @@ def _apply(F, D, M, x, out):
                 out[F[f, k], 1] += D[f, j, k] * sv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _rhs(F, D, M, R, out):
     """out = the proxy's linear term ``Dᵀ (A Wᵀ W R)``."""
     for f in range(F.shape[0]):
@@ -196,7 +196,7 @@ def _rhs(F, D, M, R, out):
                 out[F[f, k], 1] += D[f, j, k] * sv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _diagonal(F, D, M, out):
     """out = the diagonal of H (the preconditioner)."""
     for f in range(F.shape[0]):

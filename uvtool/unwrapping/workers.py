@@ -1,0 +1,94 @@
+"""Charts parametrised on the other cores: forked worker processes beside the caller.
+
+Charts are independent, and parametrising them is most of an unwrap on large
+meshes. Threads do not help there (libigl's calls hold the GIL: 8 rough charts
+of 30-47k faces took 1.9-2.1 s on one thread, 1.4-1.5 s on two); processes do
+(1.1 s with one forked worker beside the caller). Workers are forked, so they
+start in milliseconds with everything imported and compiled (a spawned or
+forkserver worker first imports numpy, scipy, libigl and numba: 2 s, more than
+it saves on most meshes), and they run only serial code (no numba parallel
+region, one BLAS thread: :func:`uvtool.threads.one_blas_thread`).
+
+A pool is used only where it pays: Linux (fork is the platform's own way
+there), :func:`~uvtool.threads.thread_budget` above one (``taskset -c 0`` or
+``uvtool batch``'s workers mean one), and at least :data:`PARALLEL_FACES`
+faces. The caller keeps parametrising too; each side takes the largest chart
+left. A chart's map does not depend on where it was computed, so results are
+the same with and without workers. A worker that dies (killed for memory, say)
+is not fatal: its charts are done in the caller, and the rest of the unwrap too.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
+from ..threads import thread_budget
+
+__all__ = ["ChartWorkers", "PARALLEL_FACES"]
+
+PARALLEL_FACES = 100_000  # below, the charts' transfer and a fork cost about what a second core saves
+
+
+class ChartWorkers:
+    """Up to ``thread_budget() - 1`` forked processes that run ``work(*args)`` for the caller,
+    one call each at a time; a context manager. With none (small meshes, one core,
+    not Linux), :meth:`idle` is always False and nothing is ever submitted."""
+
+    def __init__(self, faces: int):
+        n = thread_budget() - 1 if faces >= PARALLEL_FACES and sys.platform.startswith("linux") else 0
+        self._pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) if n > 0 else None
+        self._slots = n
+        self.pending: dict[Future, object] = {}
+
+    def __enter__(self) -> "ChartWorkers":
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        if self._pool is not None:  # on an error (Ctrl-C too) the caller does not wait for a worker's chart
+            self._pool.shutdown(wait=kind is None, cancel_futures=True)
+
+    def idle(self) -> bool:
+        """Whether the workers would take one more call: each keeps one queued behind the one it
+        runs, so it never waits for the caller to hand it the next."""
+        return self._pool is not None and len(self.pending) < 2 * self._slots
+
+    def take_back(self):
+        """The key of a call no worker has started (cancelled: the caller does it now), or None."""
+        for future, key in list(self.pending.items()):
+            if future.cancel():
+                del self.pending[future]
+                return key
+        return None
+
+    def submit(self, key, work, *args) -> None:
+        """Run ``work(*args)`` on a worker; :meth:`finished` hands back ``(key, result)``."""
+        self.pending[self._pool.submit(work, *args)] = key
+
+    def finished(self, wait: bool = False) -> list:
+        """``(key, future)`` of the calls done (with ``wait``, at least one if any is pending).
+        After a worker died, every call it had is handed back with ``future=None``: the caller
+        does that work itself, and no more is submitted."""
+        from concurrent.futures import FIRST_COMPLETED
+        from concurrent.futures import wait as wait_for
+
+        if not self.pending:
+            return []
+        done = wait_for(self.pending, timeout=None if wait else 0, return_when=FIRST_COMPLETED).done
+        out = []
+        for future in done:
+            key = self.pending.pop(future)
+            try:
+                future.result()
+            except BrokenProcessPool:
+                out.extend([(key, None)] + [(k, None) for k in self.pending.values()])
+                self.pending.clear()
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool, self._slots = None, 0
+                return out
+            except Exception:  # noqa: BLE001 (re-raised by the caller's future.result(), as it would be here)
+                pass
+            out.append((key, future))
+        return out
