@@ -110,11 +110,28 @@ def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None,
     ok = (et.count[et.he_edge] == 2) & (he != h0) & (src != src[h0])  # opposite directions: consistent
     if blocked_edges is not None:
         ok &= ~blocked_edges[et.he_edge]
-    a, b = he[ok] // 3, h0[ok] // 3
-    a, b = np.concatenate([a, b]), np.concatenate([b, a])
-    order = np.argsort(a, kind="stable")
-    start = np.concatenate([[0], np.cumsum(np.bincount(a, minlength=m))]).astype(np.int64)
-    return start, b[order].astype(np.int64)
+    return _both_ways(he[ok] // 3, h0[ok] // 3, m)
+
+
+@numba.njit(cache=True)
+def _both_ways(a, b, m):  # pragma: no cover - numba
+    """CSR of the symmetric pairs (a, b) and (b, a), by counting; each row in the order of the
+    pairs (a's first, then b's), as a stable sort of the concatenation would give."""
+    start = np.zeros(m + 1, np.int64)
+    for i in range(len(a)):
+        start[a[i] + 1] += 1
+        start[b[i] + 1] += 1
+    for f in range(m):
+        start[f + 1] += start[f]
+    fill = start[:-1].copy()
+    nbr = np.empty(start[m], np.int64)
+    for i in range(len(a)):
+        nbr[fill[a[i]]] = b[i]
+        fill[a[i]] += 1
+    for i in range(len(b)):
+        nbr[fill[b[i]]] = a[i]
+        fill[b[i]] += 1
+    return start, nbr
 
 
 @numba.njit(cache=True)
@@ -347,19 +364,45 @@ def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int,
     Fw = topo.Fw
     order = np.argsort(labels, kind="stable")
     bounds = np.searchsorted(labels[order], np.arange(count + 1))
-    # Local vertex ids: unique (chart, vertex) corners, numbered per chart.
-    keys = labels[:, None] * len(Vw) + Fw  # (m, 3), unique per (chart, vertex)
-    uniq, inv = np.unique(keys.ravel(), return_inverse=True)
-    chart_of = uniq // len(Vw)
-    vert_of = uniq % len(Vw)
-    vstart = np.searchsorted(chart_of, np.arange(count + 1))
-    local = (inv - vstart[np.repeat(labels, 3)]).reshape(-1, 3)
+    local, vert_of, vstart = _local_vertices(np.ascontiguousarray(Fw, dtype=np.int64), order, bounds, len(Vw))
     out = []
     for c in range(count):
         faces = order[bounds[c] : bounds[c + 1]]
         verts = vert_of[vstart[c] : vstart[c + 1]]
         out.append(ChartMesh(Vw[verts], local[faces], faces, verts))
     return out
+
+
+@numba.njit(cache=True)
+def _local_vertices(Fw, order, bounds, n):  # pragma: no cover - numba
+    """Every chart's vertices numbered 0.. in increasing welded id, chart by chart (the faces
+    of chart c are ``order[bounds[c]:bounds[c + 1]]``): (m, 3) local corners, the charts'
+    welded vertex ids one chart after the other, and where each chart's begin (count + 1,)."""
+    count = len(bounds) - 1
+    seen = np.full(n, -1, np.int64)  # the last chart that used each vertex
+    verts = np.empty(3 * len(Fw), np.int64)
+    vstart = np.zeros(count + 1, np.int64)
+    k = 0
+    for c in range(count):
+        begin = k
+        for i in range(bounds[c], bounds[c + 1]):
+            for j in range(3):
+                v = Fw[order[i], j]
+                if seen[v] != c:
+                    seen[v] = c
+                    verts[k] = v
+                    k += 1
+        verts[begin:k] = np.sort(verts[begin:k])
+        vstart[c + 1] = k
+    index = np.empty(n, np.int64)
+    local = np.empty_like(Fw)
+    for c in range(count):
+        for t in range(vstart[c], vstart[c + 1]):
+            index[verts[t]] = t - vstart[c]
+        for i in range(bounds[c], bounds[c + 1]):
+            for j in range(3):
+                local[order[i], j] = index[Fw[order[i], j]]
+    return local, verts[:k], vstart
 
 
 def mean_normal(chart: ChartMesh) -> np.ndarray:
