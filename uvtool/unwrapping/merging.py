@@ -22,9 +22,6 @@ MERGE_FILL = 0.9  # ... and its rectangle be filled at least this share as well 
 MERGE_ROUNDS = 3
 MERGE_TRY_SLIM = 1.03
 MERGE_SLIM_FACES = 5000  # SLIM is tried on unions up to this size (beyond, its cost is most of a trial's)
-MERGE_MAX_FACES = 20_000  # larger unions are not tried: there the trial takes the reduced LSCM (0.1 s and
-# more each) for a seam that is a small share of the layout's (1.3M-face sphere: 4 trials of 260k faces,
-# 2.5-4 s, seams 12.0 -> 11.8); on the benchmark meshes no union tried is above 5,504 faces (skull)
 
 
 def _merged_map(chart: Chart, method: str):
@@ -103,8 +100,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     chart did (so packing keeps its density). Each chart merges at most once a
     round, for :data:`MERGE_ROUNDS` rounds, and the trials parametrise at most
     ``effort`` times the mesh's faces in all: a cost bounded in advance and
-    the same on every machine (results do not depend on timing). Unions of
-    more than :data:`MERGE_MAX_FACES` faces are not tried.
+    the same on every machine (results do not depend on timing).
 
     Returns
     -------
@@ -144,8 +140,6 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             if budget <= 0:
                 break
             if taken[a] or taken[b]:
-                continue
-            if len(done[a][0].faces) + len(done[b][0].faces) > MERGE_MAX_FACES:
                 continue
             faces = np.concatenate([done[a][0].faces, done[b][0].faces])
             mean = n[faces].sum(axis=0)  # the union's area-weighted normal
