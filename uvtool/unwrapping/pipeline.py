@@ -33,7 +33,7 @@ from .param import Chart, candidates, chart_ok, parametrize
 from .roughness import smooth_start, smoothed_positions
 from .workers import ChartWorkers
 
-__all__ = ["UnwrapResult", "unwrap_charts", "normalise", "parametrise_chart"]
+__all__ = ["UnwrapResult", "unwrap_charts", "normalise", "parametrise_chart", "parametrise_charts"]
 
 
 @dataclass(frozen=True)
@@ -146,15 +146,20 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
 
     with ChartWorkers(len(F)) as workers:  # charts are independent: other cores take some (workers.py)
         while heap or workers.pending:
-            while heap and workers.idle():
-                _, _, chart, normal = heapq.heappop(heap)
-                workers.submit((chart, normal), parametrise_chart, *job(chart, normal))
-            mine = heapq.heappop(heap)[2:] if heap else workers.take_back()  # else a call not yet started
-            if mine is not None:
-                chart, normal = mine
+            while heap and workers.idle():  # the largest charts left, at least BATCH_FACES faces a call
+                batch, faces = [], 0
+                while heap and faces < BATCH_FACES:
+                    _, _, chart, normal = heapq.heappop(heap)
+                    batch.append((chart, normal))
+                    faces += len(chart.F)
+                workers.submit(batch, parametrise_charts, [job(c, n) for c, n in batch])
+            mine = [heapq.heappop(heap)[2:]] if heap else workers.take_back()  # else a call not yet started
+            for chart, normal in mine or ():
                 finish(chart, *parametrise_chart(*job(chart, normal)))
-            for (chart, normal), future in workers.finished(wait=mine is None):
-                finish(chart, *(future.result() if future is not None else parametrise_chart(*job(chart, normal))))
+            for batch, future in workers.finished(wait=mine is None):
+                results = future.result() if future is not None else parametrise_charts([job(c, n) for c, n in batch])
+                for (chart, _), result in zip(batch, results, strict=True):
+                    finish(chart, *result)
     done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
     done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
                                  relaxed_limit(options.angle_limit), progress)
@@ -213,6 +218,14 @@ def parametrise_chart(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d:
     if len(F) == 1:  # a single face always passes planar; reaching here means it is degenerate
         return parametrize(V, F, "planar", normal), "planar"
     return None, None
+
+
+BATCH_FACES = 5000  # a worker's call takes charts up to this many faces: small charts cost their transfer
+
+
+def parametrise_charts(jobs: list[tuple]) -> list[tuple[np.ndarray | None, str | None]]:
+    """:func:`parametrise_chart` of each of ``jobs`` (its arguments), in order: a worker's call."""
+    return [parametrise_chart(*args) for args in jobs]
 
 
 def _normalised_topology(V: np.ndarray, Vn: np.ndarray, F: np.ndarray, known: Topology | None) -> Topology:
