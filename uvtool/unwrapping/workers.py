@@ -29,7 +29,9 @@ from ..threads import thread_budget
 
 __all__ = ["ChartWorkers", "PARALLEL_FACES"]
 
-PARALLEL_FACES = 100_000  # below, the charts' transfer and a fork cost about what a second core saves
+PARALLEL_FACES = 20_000  # below, a fork and the charts' transfer cost about what a second core saves
+# (medians of 3, in process: the 82k-face noisy icosphere 1.43 -> 1.07 s, kitten 1.5 -> 1.4, face (34k
+# faces) 1.1-1.2 either way)
 
 
 class ChartWorkers:
