@@ -70,3 +70,16 @@ def test_no_workers_on_one_core_or_a_small_mesh(monkeypatch):
     monkeypatch.setattr(workers, "thread_budget", lambda: 2)
     with workers.ChartWorkers(workers.PARALLEL_FACES - 1) as w:
         assert not w.idle()
+
+
+def _unwrap_in_a_pool_worker(mesh):
+    workers.PARALLEL_FACES, workers.thread_budget = 0, lambda: 2  # as a caller on two free cores
+    return _digest(unwrap(mesh, "auto", measure=False))
+
+
+def test_a_daemonic_caller_unwraps_alone(bumpy):
+    """A multiprocessing.Pool worker is daemonic and may not fork workers of its own."""
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        assert pool.apply(_unwrap_in_a_pool_worker, (bumpy,)) == _digest(unwrap(bumpy, "auto", measure=False))

@@ -11,8 +11,9 @@ region, one BLAS thread: :func:`uvtool.threads.one_blas_thread`).
 
 A pool is used only where it pays: Linux (fork is the platform's own way
 there), :func:`~uvtool.threads.thread_budget` above one (``taskset -c 0`` or
-``uvtool batch``'s workers mean one), and at least :data:`PARALLEL_FACES`
-faces. The caller keeps parametrising too; each side takes the largest chart
+``uvtool batch``'s workers mean one), at least :data:`PARALLEL_FACES` faces,
+and a caller that may have children (not a daemonic process, such as a
+``multiprocessing.Pool`` worker). The caller keeps parametrising too; each side takes the largest chart
 left. A chart's map does not depend on where it was computed, so results are
 the same with and without workers. A worker that dies (killed for memory, say)
 is not fatal: its charts are done in the caller, and the rest of the unwrap too.
@@ -41,6 +42,8 @@ class ChartWorkers:
 
     def __init__(self, faces: int):
         n = thread_budget() - 1 if faces >= PARALLEL_FACES and sys.platform.startswith("linux") else 0
+        if multiprocessing.current_process().daemon:  # a daemonic process (a multiprocessing.Pool's
+            n = 0  # worker, say) may not have children: the caller does every chart
         self._pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) if n > 0 else None
         self._slots = n
         self.pending: dict[Future, object] = {}
