@@ -26,11 +26,10 @@ from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
 from ..mesh import TEXTURE_SLOTS, Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
 from ..files import atomic_write, read_bytes, was_read
-from .gltf_edit import edit_gltf, flattening_losses, same_geometry
-from .gltf_read import GLB_MAGIC, parse_gltf
-from .gltf_write import build_gltf, pack_glb
 from .obj import format_obj, parse_obj
-from .ply import format_ply
+
+# The glTF and PLY modules are imported where a file of theirs is read or written: `uvtool info` of an
+# OBJ does not pay for them (44 ms of its start-up).
 
 __all__ = ["READ_FORMATS", "WRITE_FORMATS", "read_mesh", "write_mesh", "format_of", "atomic_write"]
 
@@ -53,7 +52,7 @@ def format_of(path: str, allowed: tuple[str, ...]) -> str:
 def _sniff(data: bytes) -> str | None:
     """Format recognisable from the first bytes, if any."""
     head = data[:64].lstrip()
-    if data[:4] == GLB_MAGIC:
+    if data[:4] == b"glTF":  # GLB's magic number (gltf_read.GLB_MAGIC)
         return "glb"
     if head[:3] == b"ply":
         return "ply"
@@ -116,6 +115,8 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None, a
         if fmt == "obj":
             mesh = parse_obj(data, name, base_dir, allow_dirs)
         elif fmt in ("gltf", "glb"):
+            from .gltf_read import parse_gltf
+
             mesh = parse_gltf(data, name, base_dir, allow_dirs)
         else:
             mesh = _read_with_trimesh(data, fmt, name)
@@ -254,6 +255,8 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
 def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[_Output]:
     join = lambda name: os.path.join(folder, name)  # noqa: E731
     if fmt in ("glb", "gltf"):
+        from .gltf_write import pack_glb
+
         build = _gltf_builder(mesh)
         if fmt == "glb":
             doc, binary, _ = build(mesh)
@@ -280,12 +283,17 @@ def _encode_ply(mesh: Mesh) -> bytes:
     if textured:
         warnings.warn(f"PLY holds no materials; the textures of {', '.join(textured)} are not written", UVToolWarning,
                       stacklevel=4)
+    from .ply import format_ply
+
     return format_ply(_bake_texture_transform(mesh))
 
 
 def _gltf_builder(mesh: Mesh):
     """The document the mesh was read from, edited (lossless), when the command kept
     its vertices and faces; else a new document, with a warning naming what is lost."""
+    from .gltf_edit import edit_gltf, same_geometry
+    from .gltf_write import build_gltf
+
     if mesh.document is None:
         return build_gltf
     if same_geometry(mesh, mesh.document):
@@ -295,6 +303,8 @@ def _gltf_builder(mesh: Mesh):
 
 
 def _warn_flattened(mesh: Mesh, why: str) -> None:
+    from .gltf_edit import flattening_losses
+
     lost = flattening_losses(mesh.document)
     if lost:
         warnings.warn(f"{why}; not kept from {os.path.basename(mesh.source or mesh.name)}: " + "; ".join(lost),
