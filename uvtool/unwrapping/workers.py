@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import multiprocessing
 import sys
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
+from concurrent.futures import wait as wait_for
 from concurrent.futures.process import BrokenProcessPool
 
 from ..threads import thread_budget
@@ -36,9 +37,15 @@ PARALLEL_FACES = 20_000  # below, a fork and the charts' transfer cost about wha
 
 
 class ChartWorkers:
-    """Up to ``thread_budget() - 1`` forked processes that run ``work(*args)`` for the caller,
-    one call each at a time; a context manager. With none (small meshes, one core,
-    not Linux), :meth:`idle` is always False and nothing is ever submitted."""
+    """Up to ``thread_budget() - 1`` forked processes that run ``work(*args)`` for the caller;
+    a context manager. With none (small meshes, one core, not Linux, a daemonic caller),
+    :meth:`idle` is always False and nothing is ever submitted.
+
+    Attributes
+    ----------
+    pending : dict
+        The calls submitted and not yet handed back, as future: key.
+    """
 
     def __init__(self, faces: int):
         n = thread_budget() - 1 if faces >= PARALLEL_FACES and sys.platform.startswith("linux") else 0
@@ -69,16 +76,13 @@ class ChartWorkers:
         return None
 
     def submit(self, key, work, *args) -> None:
-        """Run ``work(*args)`` on a worker; :meth:`finished` hands back ``(key, result)``."""
+        """Run ``work(*args)`` on a worker; :meth:`finished` hands back ``(key, future)``."""
         self.pending[self._pool.submit(work, *args)] = key
 
     def finished(self, wait: bool = False) -> list:
         """``(key, future)`` of the calls done (with ``wait``, at least one if any is pending).
         After a worker died, every call it had is handed back with ``future=None``: the caller
         does that work itself, and no more is submitted."""
-        from concurrent.futures import FIRST_COMPLETED
-        from concurrent.futures import wait as wait_for
-
         if not self.pending:
             return []
         done = wait_for(self.pending, timeout=None if wait else 0, return_when=FIRST_COMPLETED).done
