@@ -15,29 +15,21 @@ import numba
 import numpy as np
 
 from .breadth_first import flood
+from .csr import both_ways
 from .connectivity import EdgeTopology, graph_components
 
 __all__ = ["winding_parity", "consistent_winding"]
 
 
 @numba.njit(cache=True)
-def _parity(m, a, b, same):  # pragma: no cover - numba
-    """Breadth-first over the undirected face graph (a[i], b[i]), flipping the
-    parity across every edge with ``same[i]``."""
-    start = np.zeros(m + 1, np.int64)
-    for i in range(len(a)):
-        start[a[i] + 1] += 1
-        start[b[i] + 1] += 1
+def _parity(start, nbr, pair, same):  # pragma: no cover - numba
+    """Breadth-first over the face graph (:func:`~uvtool.csr.both_ways`), flipping the
+    parity across every join whose pair has ``same``."""
+    m = len(start) - 1
+    row = np.empty(len(nbr), np.int64)  # the face whose row each entry is in
     for f in range(m):
-        start[f + 1] += start[f]
-    fill = start[:-1].copy()
-    nbr = np.empty(2 * len(a), np.int64)
-    odd = np.empty(2 * len(a), np.bool_)
-    row = np.empty(2 * len(a), np.int64)
-    for i in range(len(a)):
-        for f, g in ((a[i], b[i]), (b[i], a[i])):
-            nbr[fill[f]], odd[fill[f]], row[fill[f]] = g, same[i], f
-            fill[f] += 1
+        for k in range(start[f], start[f + 1]):
+            row[k] = f
     parity = np.zeros(m, np.bool_)
     labels = np.full(m, -1, np.int64)
     side = np.zeros(m, np.int64)
@@ -48,7 +40,7 @@ def _parity(m, a, b, same):  # pragma: no cover - numba
             reached = flood(start, nbr, root, side, labels, n, dist, queue, via)
             for i in range(1, reached):  # in the order reached: a face's tree parent comes first
                 g = queue[i]
-                parity[g] = parity[row[via[g]]] ^ odd[via[g]]
+                parity[g] = parity[row[via[g]]] ^ same[pair[via[g]]]
             n += 1
     return parity
 
@@ -77,7 +69,7 @@ def winding_parity(F: np.ndarray, partner: np.ndarray) -> np.ndarray:
     same = src == src[partner]
     if not (keep & same).any():
         return np.zeros(m, bool)
-    return _parity(m, he[keep] // 3, partner[keep] // 3, same[keep])
+    return _parity(*both_ways(he[keep] // 3, partner[keep] // 3, m), same[keep])
 
 
 def consistent_winding(F: np.ndarray, et: EdgeTopology) -> np.ndarray:

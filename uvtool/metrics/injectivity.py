@@ -12,6 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..csr import outgoing
 from .grid import FaceGrid, bin_boxes, face_grid
 
 __all__ = ["flipped_per_chart", "certify_injective"]
@@ -126,20 +127,7 @@ def _oriented_boundary(T, corners):
         for j in range(3):
             UV[corners[f, j], 0] = T[f, j, 0]
             UV[corners[f, j], 1] = T[f, j, 1]
-    # Half-edges listed per source vertex.
-    start = np.zeros(n + 1, np.int64)
-    for f in range(k):
-        for j in range(3):
-            start[C[f, j] + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    dst = np.empty(3 * k, np.int64)
-    for f in range(k):
-        for j in range(3):
-            a = C[f, j]
-            dst[fill[a]] = C[f, (j + 1) % 3]
-            fill[a] += 1
+    start, dst = outgoing(C, n)  # half-edges listed per source vertex
     out_b = np.zeros(n, np.int64)
     in_b = np.zeros(n, np.int64)
     border = np.empty(3 * k, np.int64)

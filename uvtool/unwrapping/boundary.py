@@ -13,6 +13,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..csr import outgoing
+
 __all__ = ["boundary_loop", "boundary_edges"]
 
 
@@ -62,19 +64,7 @@ def _boundary_half_edges(F, n):  # pragma: no cover - numba
     """CSR of the boundary half-edges by source vertex: those out of ``v`` end at
     ``ends[out[v]:out[v + 1]]``."""
     q = F.shape[0]
-    start = np.zeros(n + 1, np.int64)
-    for f in range(q):
-        for j in range(3):
-            start[F[f, j] + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    target = np.empty(3 * q, np.int64)
-    for f in range(q):
-        for j in range(3):
-            a = F[f, j]
-            target[fill[a]] = F[f, (j + 1) % 3]
-            fill[a] += 1
+    start, target = outgoing(F, n)
     out = np.zeros(n + 1, np.int64)
     boundary = np.zeros(3 * q, np.bool_)
     for a in range(n):

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..csr import both_ways
 from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals, group_normals
@@ -110,27 +111,7 @@ def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None,
     ok = (et.count[et.he_edge] == 2) & (he != h0) & (src != src[h0])  # opposite directions: consistent
     if blocked_edges is not None:
         ok &= ~blocked_edges[et.he_edge]
-    return _both_ways(he[ok] // 3, h0[ok] // 3, m)
-
-
-@numba.njit(cache=True)
-def _both_ways(a, b, m):  # pragma: no cover - numba
-    """CSR of the symmetric pairs (a, b) and (b, a), by counting; each row in the order of the
-    pairs (a's first, then b's), as a stable sort of the concatenation would give."""
-    start = np.zeros(m + 1, np.int64)
-    for i in range(len(a)):
-        start[a[i] + 1] += 1
-        start[b[i] + 1] += 1
-    for f in range(m):
-        start[f + 1] += start[f]
-    fill = start[:-1].copy()
-    nbr = np.empty(start[m], np.int64)
-    for i in range(len(a)):
-        nbr[fill[a[i]]] = b[i]
-        fill[a[i]] += 1
-    for i in range(len(b)):
-        nbr[fill[b[i]]] = a[i]
-        fill[b[i]] += 1
+    start, nbr, _ = both_ways(he[ok] // 3, h0[ok] // 3, m)
     return start, nbr
 
 

@@ -1,0 +1,70 @@
+"""Adjacency lists built by counting (compressed rows), in numba: linear, no sort.
+
+Half-edge ``j`` of face ``f`` runs from ``F[f, j]`` to ``F[f, (j + 1) % 3]``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["outgoing", "both_ways"]
+
+
+@numba.njit(cache=True, nogil=True)
+def outgoing(F, n):  # pragma: no cover - numba
+    """The half-edges out of every vertex of the faces ``F`` (q, 3) on ``n`` vertices.
+
+    Returns
+    -------
+    start : (n + 1,) int64
+    target : (3q,) int64
+        The half-edges out of ``v`` end at ``target[start[v]:start[v + 1]]``, in face order.
+    """
+    q = F.shape[0]
+    start = np.zeros(n + 1, np.int64)
+    for f in range(q):
+        for j in range(3):
+            start[F[f, j] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    target = np.empty(3 * q, np.int64)
+    for f in range(q):
+        for j in range(3):
+            a = F[f, j]
+            target[fill[a]] = F[f, (j + 1) % 3]
+            fill[a] += 1
+    return start, target
+
+
+@numba.njit(cache=True, nogil=True)
+def both_ways(a, b, m):  # pragma: no cover - numba
+    """The undirected pairs ``(a[i], b[i])`` (e,) on ``m`` nodes as rows of neighbours.
+
+    Returns
+    -------
+    start : (m + 1,) int64
+    nbr : (2e,) int64
+        Node ``f``'s neighbours are ``nbr[start[f]:start[f + 1]]``: first those of the
+        pairs where it is ``a``, then those where it is ``b``, each in pair order (what a
+        stable sort of the two concatenated gives).
+    pair : (2e,) int64
+        The pair ``i`` each entry comes from.
+    """
+    start = np.zeros(m + 1, np.int64)
+    for i in range(len(a)):
+        start[a[i] + 1] += 1
+        start[b[i] + 1] += 1
+    for f in range(m):
+        start[f + 1] += start[f]
+    fill = start[:-1].copy()
+    nbr = np.empty(start[m], np.int64)
+    pair = np.empty(start[m], np.int64)
+    for i in range(len(a)):
+        nbr[fill[a[i]]], pair[fill[a[i]]] = b[i], i
+        fill[a[i]] += 1
+    for i in range(len(b)):
+        nbr[fill[b[i]]], pair[fill[b[i]]] = a[i], i
+        fill[b[i]] += 1
+    return start, nbr, pair
