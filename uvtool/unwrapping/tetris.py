@@ -37,8 +37,12 @@ for its placement ``(x0, y0)`` and profile base ``min(bottom)``.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 import numpy as np
+
+from ..threads import thread_budget
 
 __all__ = ["tetris_pack"]
 
@@ -239,7 +243,7 @@ def _occupy(starts, ends, count, col, lo, hi):
     count[col] = m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, out):
     """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit."""
     starts = np.zeros((width, cap), dtype=np.int64)
@@ -297,22 +301,39 @@ def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: 
     return np.column_stack([X + x0 + p, Y - base + y0 + p]) / resolution
 
 
-def _largest_fitting(fits, out: np.ndarray, lo: float, hi: float, top: float, iterations: int, tol: float):
-    """(scale, copy of ``out``) for the largest scale ``fits`` accepts (``fits`` fills
-    ``out`` with the placement), searched from the bracket [lo, hi] (widened to
-    [0, lo] or [hi, top] when it does not hold) by bisection to a relative width
-    ``tol``; None if nothing tried fits."""
+def _largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, tol: float, pool=None):
+    """(scale, placement) for the largest scale ``fits`` accepts (``fits(scale)``: the
+    placement, or None), searched from the bracket [lo, hi] (widened to [0, lo] or
+    [hi, top] when it does not hold) by bisection to a relative width ``tol``; None if
+    nothing tried fits.
+
+    With a thread ``pool``, the scale bisection tries next if this one fits is tried
+    beside it (``fits`` must release the GIL): about a third fewer rounds, the very
+    same decisions and result as without it."""
+    tried: dict = {}
+
+    def ask(scale):
+        if scale not in tried:
+            tried[scale] = pool.submit(fits, scale) if pool is not None else None
+        return scale
+
+    def answer(scale):
+        future = tried.get(scale)
+        return future.result() if future is not None else fits(scale)
+
     best = None
-    if fits(lo):
-        best = (lo, out.copy())
-        if fits(hi):
-            lo, hi, best = hi, top, (hi, out.copy())
+    ask(lo), ask(hi)
+    if (placed := answer(lo)) is not None:
+        best = (lo, placed)
+        if (placed := answer(hi)) is not None:
+            lo, hi, best = hi, top, (hi, placed)
     else:
         lo, hi = 0.0, lo
     for _ in range(iterations):
-        mid = (lo + hi) / 2
-        if fits(mid):
-            lo, best = mid, (mid, out.copy())
+        mid = ask((lo + hi) / 2)
+        ask((mid + hi) / 2)  # the next scale if this one fits
+        if (placed := answer(mid)) is not None:
+            lo, best = mid, (mid, placed)
         else:
             hi = mid
         if best is not None and hi - lo < tol * hi:
@@ -344,7 +365,6 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     # Largest first by half-perimeter (w + h): on the benchmark meshes never below ordering by the
     # longer side, up to 0.03 above it.
     order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
-    out = np.zeros((len(shapes), 4), dtype=np.int64)
     # Offsets every w/16 columns and three local searches; with many charts (boot's 643), w/4 (at least
     # width/COARSE_PROBES: tiny charts no longer try every column of the texture) and one.
     many = len(shapes) > MANY_CHARTS
@@ -354,15 +374,23 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     size = resolution - 2 * p
 
     def fits(scale):
-        return _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
-                     max(1, size // COARSE_PROBES) if many else 1, out)
+        out = np.zeros((len(shapes), 4), dtype=np.int64)
+        ok = _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
+                   max(1, size // COARSE_PROBES) if many else 1, out)
+        return out if ok else None
 
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
-    best = _largest_fitting(fits, out, lo, hi, scale_hi, iterations, 5e-3)
+    pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
+    try:
+        best = _largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool)
+    finally:
+        if pool is not None:  # a scale tried ahead and not needed finishes on its own
+            pool.shutdown(wait=False, cancel_futures=True)
     if best is None:
-        if not fits(1e-9):
+        placed = fits(1e-9)
+        if placed is None:
             return None
-        best = (1e-9, out.copy())
+        best = (1e-9, placed)
     scale, placement = best
     uvs = [_final_uv(P, sizes[k], scale, p, placement[k], resolution) for k, (P, _) in enumerate(shapes)]
     return uvs, scale
