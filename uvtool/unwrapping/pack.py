@@ -49,7 +49,7 @@ def _hull(P):  # pragma: no cover - numba
 
     Only the points outside the octagon of the extreme points in eight directions are sorted
     (Akl and Toussaint's filter: no point inside it can be on the hull); of a chart's UVs that
-    leaves about its boundary (a 165k-face chart: 12 ms instead of 60)."""
+    leaves about its boundary (a 165k-face chart's LSCM map: 7 ms instead of 35)."""
     order = _outside_octagon(P)
     order = order[np.argsort(P[order, 1], kind="mergesort")]
     order = order[np.argsort(P[order, 0], kind="mergesort")]  # by x, then y
