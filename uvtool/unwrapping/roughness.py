@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from ..connectivity import EdgeTopology, face_components
+from ..csr import both_ways
 from ..geometry import bbox_diagonal
 
 __all__ = ["roughness", "part_roughness", "growth_normals", "smoothed_normals", "smoothed_positions", "smooth_start"]
@@ -116,32 +117,14 @@ def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np
     SLIM's start on the real positions (a UV layout's flips depend on the UVs
     alone, so the start stays valid whatever the real surface is)."""
     n = len(Vw)
-    start, nbr = _vertex_neighbours(np.ascontiguousarray(edges, dtype=np.int64), n)
+    # Larger end first: with the edges sorted, each vertex then lists its neighbours in edge order.
+    start, nbr, _ = both_ways(np.ascontiguousarray(edges[:, 1], dtype=np.int64),
+                              np.ascontiguousarray(edges[:, 0], dtype=np.int64), n)
     X, Y = np.array(Vw, dtype=np.float64), np.empty((n, 3))
     for _ in range(iterations):
         _halfway_to_mean(start, nbr, X, Y)
         X, Y = Y, X
     return X
-
-
-@numba.njit(cache=True)
-def _vertex_neighbours(edges, n):  # pragma: no cover - numba
-    """The edge neighbours of every vertex as CSR (``nbr[start[v]:start[v + 1]]``), by counting."""
-    start = np.zeros(n + 1, np.int64)
-    for e in range(len(edges)):
-        start[edges[e, 0] + 1] += 1
-        start[edges[e, 1] + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    nbr = np.empty(start[n], np.int64)
-    for e in range(len(edges)):
-        a, b = edges[e, 0], edges[e, 1]
-        nbr[fill[a]] = b
-        fill[a] += 1
-        nbr[fill[b]] = a
-        fill[b] += 1
-    return start, nbr
 
 
 @numba.njit(cache=True)
