@@ -101,7 +101,7 @@ def test_the_global_step_reaches_the_exact_minimiser_of_the_proxy():
     exact = UV.ravel().copy()
     exact[2:] = np.linalg.solve(H[2:, 2:], rhs.ravel()[2:] - H[2:, :2] @ UV[0])
     step = exact.reshape(p, 2) - UV
-    iterative = slim._cg(F, D, M, rhs, diag, UV, max(slim.CG_MIN_ITERATIONS, slim.CG_WORK // len(F))) - UV
+    iterative = slim._cg(F, D, M, rhs, diag, UV, slim.cg_budget(len(F))) - UV
     # equal up to a translation (the CG does not hold vertex 0)
     drift = (iterative - step).mean(axis=0)
     assert np.linalg.norm(iterative - drift - step) < 0.01 * np.linalg.norm(step)

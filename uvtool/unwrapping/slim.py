@@ -23,7 +23,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["slim", "slim_step", "LARGE_FACES", "STEPS", "CG_TOLERANCE", "CG_WORK"]
+__all__ = ["slim", "slim_step", "cg_budget", "LARGE_FACES", "STEPS", "CG_TOLERANCE", "CG_WORK"]
 
 LARGE_FACES = 1000  # charts with more faces take this SLIM; smaller ones libigl's (cheap there)
 # Measured against libigl's exact iteration and this step's global system solved exactly (sparse LU):
@@ -64,7 +64,7 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
         A map with every face counter-clockwise.
     cg_iterations : int, optional
         Most conjugate-gradient iterations of the global step; by default
-        ``max(CG_MIN_ITERATIONS, CG_WORK / q)`` (they stop earlier at
+        :func:`cg_budget` of ``q`` (they stop earlier at
         :data:`CG_TOLERANCE`).
 
     Returns
@@ -84,7 +84,7 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
     diag = np.zeros_like(x)
     _diagonal(F, D, M, diag)
     if cg_iterations is None:
-        cg_iterations = max(CG_MIN_ITERATIONS, CG_WORK // max(len(F), 1))
+        cg_iterations = cg_budget(len(F))
     target = _cg(F, D, M, rhs, diag, x, cg_iterations)
     step = target - x
     t = min(1.0, STEP_SAFETY * _flip_free_step(x[F], step[F]))
@@ -94,6 +94,12 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
             return trial
         t *= 0.5
     return x
+
+
+def cg_budget(faces: int) -> int:
+    """The most conjugate-gradient iterations a step of a chart of ``faces`` faces takes:
+    :data:`CG_WORK` face-iterations, at least :data:`CG_MIN_ITERATIONS`."""
+    return max(CG_MIN_ITERATIONS, CG_WORK // max(faces, 1))
 
 
 def _gradients(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
