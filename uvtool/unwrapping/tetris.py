@@ -307,9 +307,9 @@ def _largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, to
     [hi, top] when it does not hold) by bisection to a relative width ``tol``; None if
     nothing tried fits.
 
-    With a thread ``pool``, the scale bisection tries next if this one fits is tried
-    beside it (``fits`` must release the GIL): about a third fewer rounds, the very
-    same decisions and result as without it."""
+    With a thread ``pool``, the scale the bisection would try next should this one fit
+    is tried beside it (``fits`` must release the GIL): about a third fewer rounds, the
+    very same decisions and result as without it."""
     tried: dict = {}
 
     def ask(scale):
