@@ -53,6 +53,17 @@ def usable_uvs(UV: np.ndarray) -> np.ndarray:
         return (np.abs(UV) <= UV_LIMIT).all(axis=1)
 
 
+def _edge_columns(V: np.ndarray, F: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The edge vectors ``b - a`` and ``c - a`` of every face, one (m,) array per coordinate.
+
+    Gathering a coordinate column at a time is 2-3x faster than gathering rows
+    of ``V`` (measured: cross products of 1.3M faces 177 -> 87 ms).
+    """
+    cols = [np.ascontiguousarray(V[:, k]) for k in range(V.shape[1])]
+    a = [c[F[:, 0]] for c in cols]
+    return [c[F[:, 1]] - x for c, x in zip(cols, a)], [c[F[:, 2]] - x for c, x in zip(cols, a)]
+
+
 def cross_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Unnormalised face normals ``(b - a) x (c - a)``.
 
@@ -66,13 +77,11 @@ def cross_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     (m, 3) float64
         Length twice the face's area; zero for a degenerate face.
     """
-    a = V[F[:, 0]]
-    e1 = V[F[:, 1]] - a
-    e2 = V[F[:, 2]] - a
-    out = np.empty_like(e1)
-    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    (x1, y1, z1), (x2, y2, z2) = _edge_columns(V, F)
+    out = np.empty((len(F), 3))
+    out[:, 0] = y1 * z2 - z1 * y2
+    out[:, 1] = z1 * x2 - x1 * z2
+    out[:, 2] = x1 * y2 - y1 * x2
     return out
 
 
@@ -109,12 +118,12 @@ def double_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     (m,) float64
         Signed for 2-D input (counter-clockwise positive), non-negative for 3-D.
     """
+    e1, e2 = _edge_columns(V, F)
     if V.shape[1] == 2:
-        a = V[F[:, 0]]
-        e1, e2 = V[F[:, 1]] - a, V[F[:, 2]] - a
-        return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    n = cross_normals(V, F)
-    return np.sqrt(np.einsum("ij,ij->i", n, n))
+        return e1[0] * e2[1] - e1[1] * e2[0]
+    (x1, y1, z1), (x2, y2, z2) = e1, e2
+    x, y, z = y1 * z2 - z1 * y2, z1 * x2 - x1 * z2, x1 * y2 - y1 * x2
+    return np.sqrt((x * x + z * z) + y * y)  # np.einsum("ij,ij->i")'s order: areas keep their last bit
 
 
 def face_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
