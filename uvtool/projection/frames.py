@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..errors import MeshDataError
-from ..geometry import bbox_diagonal, double_areas, used_vertices
+from ..geometry import bbox_diagonal, bounds, double_areas, used_vertices
 
 __all__ = ["parse_axis", "frame", "default_up", "principal_axes", "center_of", "scale_of"]
 
@@ -87,9 +87,9 @@ def principal_axes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def center_of(V, F, center) -> np.ndarray:
-    used = V[used_vertices(F, len(V))]
     if center is None:
-        return (used.min(axis=0) + used.max(axis=0)) / 2
+        lo, hi = bounds(V[used_vertices(F, len(V))])
+        return (lo + hi) / 2
     c = np.asarray(center, dtype=np.float64).ravel()
     if c.shape != (3,) or not np.isfinite(c).all():
         raise MeshDataError(f"centre must be three finite numbers, got {center!r}")

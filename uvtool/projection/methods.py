@@ -155,20 +155,24 @@ def box(V: np.ndarray, F: np.ndarray, split: bool = True) -> Projection:
     return Projection(UVSet(UV, FUV), {"split": True})
 
 
-def _dedupe_corners(F: np.ndarray, corner_uv: np.ndarray, tag: np.ndarray, n_tags: int):
+def _dedupe_corners(F: np.ndarray, corner_uv, tag: np.ndarray, n_tags: int):
     """One UV entry per distinct corner key ``(vertex, tag)``, with ``0 <= tag < n_tags``.
 
-    Corners that share a key must share their UV (the caller guarantees it).
-    A dense table of ``n * n_tags`` slots marks the keys in use, so this is
-    O(n + m) with no sort. Returns ``UV`` (k, 2) and ``FUV`` (m, 3).
+    ``corner_uv`` is (3m, 2), or a pair of (3m,) columns. Corners that share a
+    key must share their UV (the caller guarantees it). A dense table of
+    ``n * n_tags`` slots marks the keys in use, so this is O(n + m) with no
+    sort. Returns ``UV`` (k, 2) and ``FUV`` (m, 3).
     """
     key = F.ravel() * n_tags + tag
     mark = np.zeros(int(F.max()) * n_tags + n_tags if F.size else 0, dtype=bool)
     mark[key] = True
     index = np.cumsum(mark) - 1
     FUV = index[key]
-    UV = np.empty((int(mark.sum()), 2))
-    UV[FUV] = corner_uv
+    UV = np.empty((int(index[-1]) + 1 if len(index) else 0, 2))
+    for j in range(2):  # a column at a time: scattering (k, 2) rows is 2x slower
+        column = np.empty(len(UV))
+        column[FUV] = corner_uv[j] if isinstance(corner_uv, tuple) else corner_uv[:, j]
+        UV[:, j] = column
     return UV, FUV.reshape(F.shape)
 
 
@@ -179,10 +183,11 @@ _PIERCED_NOTE = ("{} face(s) are pierced by the axis: their u spans a whole turn
                  "them (put a vertex on the axis, or move the axis)")
 
 
-def _longitude(d: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
-    """u in [0, 1): (atan2(d.e2, d.e1) + pi) / 2pi; the cut is at direction -e1."""
-    u = (np.arctan2(d @ e2, d @ e1) + np.pi) / (2 * np.pi)
-    return np.where(u >= 1.0, 0.0, u)
+def _longitude(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """u in [0, 1): (atan2(y, x) + pi) / 2pi; the cut is at direction -e1 (x < 0, y = 0)."""
+    u = (np.arctan2(y, x) + np.pi) / (2 * np.pi)
+    u[u >= 1.0] = 0.0
+    return u
 
 
 def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, split: bool):
@@ -190,39 +195,62 @@ def _wrap_split(F: np.ndarray, u: np.ndarray, v: np.ndarray, pole: np.ndarray, s
     one period, and give pole corners their face's mean longitude.
 
     Returns UV (k, 2), FUV (m, 3) and the number of pole corners.
+
+    Corner keys are ``2 * vertex + shifted`` for ordinary corners (UV
+    ``(u + shifted, v)`` of the vertex) and one key each past ``2 n`` for pole
+    corners; the UV table is built from the keys in use, so apart from the
+    faces at a pole nothing of size (m, 3) but the keys is materialised.
     """
     if not split:
         return np.column_stack([u, v]), F, 0
-    uc = u[F]
-    pc = pole[F]
-    big = np.where(pc, -np.inf, uc).max(axis=1)
-    small = np.where(pc, np.inf, uc).min(axis=1)
-    spans = (big - small) > 0.5
-    shift = spans[:, None] & (uc < 0.5) & ~pc
-    uc = uc + shift
-    # Pole corners: circular mean of the face's other corners (plain mean after the shift).
-    n_reg = (~pc).sum(axis=1)
-    mean_u = np.where(n_reg > 0, np.where(pc, 0.0, uc).sum(axis=1) / np.maximum(n_reg, 1), 0.5)
-    uc = np.where(pc, mean_u[:, None], uc)
-    corner_uv = np.column_stack([uc.ravel(), v[F].ravel()])
-    # Keys: (vertex, shifted) for ordinary corners; each pole corner its own key past them.
-    n = int(F.max()) + 1
-    tag = shift.ravel().astype(np.int64)
-    pole_corner = pc.ravel()
-    flat = F.ravel().copy()
-    flat[pole_corner] = n + np.arange(int(pole_corner.sum()))
-    UV, FUV = _dedupe_corners(flat.reshape(F.shape), corner_uv, tag, 2)
-    return UV, FUV, int(pc.sum())
+    m, n = len(F), int(F.max()) + 1 if F.size else 0
+    uc = [u[F[:, j]] for j in range(3)]  # one (m,) array per corner: 3-4x faster than (m, 3) reductions
+    spans = (np.maximum(np.maximum(uc[0], uc[1]), uc[2]) - np.minimum(np.minimum(uc[0], uc[1]), uc[2])) > 0.5
+    at_pole = np.flatnonzero(pole[F[:, 0]] | pole[F[:, 1]] | pole[F[:, 2]])
+    if len(at_pole):  # the span of a face at a pole is that of its other corners
+        pu, pp = u[F[at_pole]], pole[F[at_pole]]
+        spans[at_pole] = (np.where(pp, -np.inf, pu).max(axis=1) - np.where(pp, np.inf, pu).min(axis=1)) > 0.5
+    key = np.empty((m, 3), dtype=np.int64)
+    for j in range(3):
+        np.add(2 * F[:, j], spans & (uc[j] < 0.5), out=key[:, j])
+    pole_u = np.zeros(0)
+    if len(at_pole):
+        pp = pole[F[at_pole]]
+        shifted = key[at_pole] & 1
+        pu = u[F[at_pole]] + shifted
+        # Pole corners: circular mean of the face's other corners (plain mean after the shift).
+        n_reg = (~pp).sum(axis=1)
+        mean_u = np.where(n_reg > 0, np.where(pp, 0.0, pu).sum(axis=1) / np.maximum(n_reg, 1), 0.5)
+        rows, cols = np.nonzero(pp)
+        key[at_pole[rows], cols] = 2 * n + np.arange(len(rows))
+        pole_u = mean_u[rows]
+        pole_vertex = F[at_pole[rows], cols]
+    mark = np.zeros(2 * n + len(pole_u), dtype=bool)
+    mark[key.ravel()] = True
+    index = np.cumsum(mark) - 1
+    FUV = index[key]
+    slots = np.flatnonzero(mark)
+    ordinary = slots[slots < 2 * n]
+    UV = np.empty((len(slots), 2))
+    UV[:len(ordinary), 0] = u[ordinary >> 1] + (ordinary & 1)
+    UV[:len(ordinary), 1] = v[ordinary >> 1]
+    if len(pole_u):
+        UV[len(ordinary):, 0] = pole_u
+        UV[len(ordinary):, 1] = v[pole_vertex]
+    return UV, FUV, len(pole_u)
 
 
-def _pierced(d: np.ndarray, F: np.ndarray, e1: np.ndarray, e2: np.ndarray, pole: np.ndarray) -> int:
-    """Faces whose projection onto the plane across the axis holds the axis strictly
-    inside: the three corners turn around it in one sense (no corner on the axis)."""
-    x, y = d @ e1, d @ e2
-    X, Y = x[F], y[F]
-    cross = X * np.roll(Y, -1, axis=1) - Y * np.roll(X, -1, axis=1)  # corner j to j+1, seen from the axis
-    around = ((cross > 0).all(axis=1) | (cross < 0).all(axis=1)) & ~pole[F].any(axis=1)
-    return int(np.count_nonzero(around))
+def _pierced(x: np.ndarray, y: np.ndarray, F: np.ndarray, pole: np.ndarray) -> int:
+    """Faces whose projection onto the plane across the axis (coordinates ``x``, ``y``)
+    holds the axis strictly inside: the three corners turn around it in one sense
+    (no corner on the axis)."""
+    X = [x[F[:, j]] for j in range(3)]
+    Y = [y[F[:, j]] for j in range(3)]
+    cross = [X[j] * Y[(j + 1) % 3] - Y[j] * X[(j + 1) % 3] for j in range(3)]  # corner j to j+1, seen from the axis
+    ccw = (cross[0] > 0) & (cross[1] > 0) & (cross[2] > 0)
+    cw = (cross[0] < 0) & (cross[1] < 0) & (cross[2] < 0)
+    on_axis = pole[F[:, 0]] | pole[F[:, 1]] | pole[F[:, 2]]
+    return int(np.count_nonzero((ccw | cw) & ~on_axis))
 
 
 def _radial(V, F, center, axis):
@@ -255,7 +283,8 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
     if np.all(r[used] <= 1e-12 * scale):
         raise MeshDataError("every vertex lies on the axis: a spherical map is undefined (move the centre or change the axis)")
     e1, e2 = frame(a)
-    u = _longitude(d, e1, e2)
+    x, y = d @ e1, d @ e2
+    u = _longitude(x, y)
     lat = np.arcsin(np.clip(np.divide(h, dist, out=np.zeros_like(h), where=dist > 0), -1.0, 1.0))
     v = lat / np.pi + 0.5
     pole = r <= 1e-9 * scale
@@ -263,7 +292,7 @@ def spherical(V: np.ndarray, F: np.ndarray, center=None, axis="y", split: bool =
     notes = []
     if np.any(dist[used] <= 1e-12 * scale):
         notes.append("a vertex lies at the centre: it is mapped to the equator (v = 0.5)")
-    pierced = _pierced(d, F, e1, e2, pole)
+    pierced = _pierced(x, y, F, pole)
     if pierced:
         notes.append(_PIERCED_NOTE.format(pierced))
     params = {"center": c.tolist(), "axis": a.tolist(), "u_zero_direction": (-e1).tolist(), "split": split}
@@ -294,11 +323,12 @@ def cylindrical(V: np.ndarray, F: np.ndarray, center=None, axis="auto", split: b
     if R <= 1e-12 * scale:
         raise MeshDataError("the vertices lie on the axis: a cylindrical map is undefined (give another axis)")
     e1, e2 = frame(a)
-    u = _longitude(d, e1, e2)
+    x, y = d @ e1, d @ e2
+    u = _longitude(x, y)
     v = (h - h[used].min()) / (2 * np.pi * R)
     pole = r <= 1e-9 * scale
     UV, FUV, poles = _wrap_split(F, u, v, pole, split)
-    pierced = _pierced(d, F, e1, e2, pole)
+    pierced = _pierced(x, y, F, pole)
     if pierced:
         notes.append(_PIERCED_NOTE.format(pierced))
     params = {"center": c.tolist(), "axis": a.tolist(), "radius": R, "u_zero_direction": (-e1).tolist(), "split": split}
