@@ -75,8 +75,7 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     keys, he_edge, he_order, start = unique_keys(lo * n + (src + dst - lo), n * n)
     edges = np.stack(np.divmod(keys, n), axis=1) if len(keys) else np.zeros((0, 2), np.int64)
     count = np.diff(start, append=len(src)).astype(np.int64)
-    he_first = np.empty(len(src), dtype=np.int64)
-    he_first[he_order] = np.repeat(he_order[start], count)
+    he_first = he_order[start][he_edge]
     return EdgeTopology(edges, he_edge, he_order, start, count, he_first)
 
 
@@ -106,19 +105,21 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
     a = np.asarray(a, dtype=np.int64)
     b = np.asarray(b, dtype=np.int64)
     while len(a):
-        pa, pb = parent[a], parent[b]
+        pa, pb = parent[a], parent[b]  # roots: parent is compressed after every round
         apart = pa != pb
-        if not apart.any():
-            break
-        a, b, pa, pb = a[apart], b[apart], pa[apart], pb[apart]
-        np.minimum.at(parent, np.maximum(pa, pb), np.minimum(pa, pb))
+        if not apart.all():
+            if not apart.any():
+                break
+            pa, pb = pa[apart], pb[apart]
+        a, b = np.minimum(pa, pb), np.maximum(pa, pb)  # an edge between two roots stands for the edge it came from
+        np.minimum.at(parent, b, a)
         while True:
             grand = parent[parent]
             if np.array_equal(grand, parent):
                 break
             parent = grand
-    roots, labels = np.unique(parent, return_inverse=True)
-    return int(len(roots)), labels.astype(np.int64).ravel()
+    root = parent == np.arange(n)  # parent[v] <= v: the roots, ascending, are the components' smallest nodes
+    return int(np.count_nonzero(root)), (np.cumsum(root) - 1)[parent]
 
 
 def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -> tuple[int, np.ndarray]:
