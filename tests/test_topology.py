@@ -136,18 +136,21 @@ def test_corpus_topology_matches_manifest(name, corpus):
 
 
 def test_weld_exact_survives_hash_collisions(monkeypatch):
-    """Force every row to the same hash: the exact check must catch it and fall back."""
-    X = np.random.default_rng(0).random((50, 3))
-    X = np.vstack([X, X[:10]])
+    """Force every row to the same hash: the exact check must split the one group
+    into the right ones, numbered as without collisions."""
+    from uvtool import grouping
+
+    rng = np.random.default_rng(0)
+    X = rng.random((50, 3))
+    X = np.vstack([X, X[:10], X[[3, 3, 7]]])[rng.permutation(63)]
     ref_first, ref_inv = weld_exact(X)
-    real_unique = np.unique
-
-    def colliding_unique(a, *args, **kwargs):
-        if a.dtype == np.uint64:
-            a = np.zeros_like(a)
-        return real_unique(a, *args, **kwargs)
-
-    monkeypatch.setattr(np, "unique", colliding_unique)
-    first, inv = weld_exact(X)
-    assert len(first) == len(ref_first) == 50
-    np.testing.assert_array_equal(X[first][inv], X)
+    assert len(ref_first) == 50
+    np.testing.assert_array_equal(X[ref_first][ref_inv], X)
+    # numbered in order of first occurrence: first ascending, and each group's first row is in it
+    assert (np.diff(ref_first) > 0).all() and (ref_inv[ref_first] == np.arange(50)).all()
+    for fake in (lambda bits: np.zeros(len(bits), np.uint64),  # everything collides
+                 lambda bits: (np.arange(len(bits)) % 3).astype(np.uint64) << np.uint64(60)):  # three colliding groups
+        monkeypatch.setattr(grouping, "_row_hash", fake)
+        first, inv = weld_exact(X)
+        np.testing.assert_array_equal(first, ref_first)
+        np.testing.assert_array_equal(inv, ref_inv)

@@ -112,20 +112,14 @@ def unique_rows(keys: np.ndarray, return_order: bool = False):
     return order[new], inverse
 
 
-def _groups(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Equal values of ``h`` (n,): the first index of each distinct value
-    (in order of value) and every element's group (one unstable sort and a
-    minimum per group, rather than np.unique's stable sort)."""
-    order = np.argsort(h)
-    sh = h[order]
-    new = np.empty(len(h), dtype=bool)
-    new[0] = True
-    np.not_equal(sh[1:], sh[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    first = np.minimum.reduceat(order, starts)
-    inverse = np.empty(len(h), dtype=np.int64)
-    inverse[order] = np.cumsum(new) - 1
-    return first.astype(np.int64), inverse
+def _row_hash(bits: np.ndarray) -> np.ndarray:
+    """(n,) uint64 hash of the rows of ``bits`` (n, d) uint64: FNV-style mixing of each column."""
+    h = np.zeros(len(bits), dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        for k in range(bits.shape[1]):
+            h = (h ^ bits[:, k]) * np.uint64(0x100000001B3)
+            h ^= h >> np.uint64(29)
+    return h
 
 
 def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -145,28 +139,53 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Notes
     -----
-    Rows are hashed to one 64-bit integer and the hashes made unique (one 1-D
-    sort); the result is then checked exactly, and on a hash collision the rows
-    themselves are sorted instead. ``-0.0`` welds with ``0.0``.
+    Rows are hashed to 64 bits; the hash's top ``64 - log2(n)`` bits and the
+    row index share one uint64, so a single value sort groups equal hashes
+    with their smallest index first (an argsort of the hashes takes 5x
+    longer). Every row is then compared exactly with the first of its group;
+    groups where that fails (rows whose truncated hashes collide, a few in
+    millions) are regrouped by their exact values. ``-0.0`` welds with ``0.0``.
     """
     X = np.ascontiguousarray(X, dtype=np.float64) + 0.0  # fold -0.0 into 0.0
-    if len(X) == 0:
+    n = len(X)
+    if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     bits = X.view(np.uint64)
-    h = np.zeros(len(X), dtype=np.uint64)
-    with np.errstate(over="ignore"):
-        for k in range(X.shape[1]):  # FNV-style mixing of each coordinate's bit pattern
-            h = (h ^ bits[:, k]) * np.uint64(0x100000001B3)
-            h ^= h >> np.uint64(29)
-    first, inverse = _groups(h)
-    if not all(np.array_equal(col[first][inverse], col) for col in map(np.ascontiguousarray, bits.T)):
-        rows = X.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
-        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-        first, inverse = first.astype(np.int64), inverse.astype(np.int64).ravel()
-    # Number the welded vertices in order of first occurrence, so that the numbering depends on
-    # the partition only: two position arrays that weld alike (a mesh and its normalised copy) get
-    # the same arrays.
-    order = argsort_keys(first, len(X))
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[order] = np.arange(len(first))
-    return first[order].astype(np.int64), rank[inverse]
+    shift = np.uint64(max(n - 1, 1).bit_length())
+    packed = ((_row_hash(bits) >> shift) << shift) | np.arange(n, dtype=np.uint64)
+    packed.sort()
+    order = (packed & ((np.uint64(1) << shift) - np.uint64(1))).astype(np.int64)
+    key = packed >> shift
+    new = np.empty(n, dtype=bool)
+    new[0] = True
+    np.not_equal(key[1:], key[:-1], out=new[1:])
+    run = np.cumsum(new) - 1  # group of every row in sorted order
+    head = order[new]  # each group's smallest row index
+    same = np.ones(n, dtype=bool)
+    for col in map(np.ascontiguousarray, bits.T):
+        same &= col[order] == col[head][run]
+    group = np.empty(n, dtype=np.int64)
+    group[order] = run
+    live = np.ones(len(head), dtype=bool)
+    if not same.all():
+        head, live = _regroup(X, order, run, same, group, head, live)
+    # Number the groups in order of first occurrence, so that the numbering depends on the partition only:
+    # two position arrays that weld alike (a mesh and its normalised copy) get the same arrays.
+    is_first = np.zeros(n, dtype=bool)
+    is_first[head[live]] = True
+    rank = np.cumsum(is_first) - 1
+    return np.flatnonzero(is_first), rank[head][group]
+
+
+def _regroup(X, order, run, same, group, head, live):
+    """Split the hash groups of :func:`weld_exact` that hold different rows by exact
+    value: their rows get new groups (appended to ``head``, updated in ``group``)
+    and the split groups are marked dead in ``live``."""
+    split = np.zeros(len(head), dtype=bool)
+    split[run[~same]] = True
+    rows = np.sort(order[split[run]])  # ascending, so np.unique's first index is the smallest
+    view = X[rows].view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
+    _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
+    group[rows] = len(head) + inverse.ravel()
+    live[split] = False
+    return np.concatenate([head, rows[first]]), np.concatenate([live, np.ones(len(first), dtype=bool)])
