@@ -33,6 +33,24 @@ def test_split_invariants_on_random_meshes(seed):
     np.testing.assert_array_equal(m.F, F0)
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_split_matches_the_sorted_corner_tuples(seed):
+    """Against the definition: output vertices are the distinct (vertex, attr...) corner
+    tuples in sorted order; several attribute arrays, unused vertices, shared and split ones."""
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(1, 30)), int(rng.integers(1, 40))
+    F = rng.integers(0, n, (m, 3))
+    attrs = [F.copy() if rng.random() < 0.4 else rng.integers(0, int(rng.integers(1, 6)), (m, 3))
+             for _ in range(int(rng.integers(0, 4)))]
+    s = split_vertices(F, *attrs)
+    tuples = sorted({t for t in zip(F.ravel().tolist(), *(a.ravel().tolist() for a in attrs))})
+    assert s.vmap.tolist() == [t[0] for t in tuples]
+    for k, amap in enumerate(s.amaps):
+        assert amap.tolist() == [t[1 + k] for t in tuples]
+    slot = {t: i for i, t in enumerate(tuples)}
+    assert s.F2.ravel().tolist() == [slot[t] for t in zip(F.ravel().tolist(), *(a.ravel().tolist() for a in attrs))]
+
+
 def test_per_vertex_attributes_split_nothing(square):
     s = split_vertices(square.F, square.F)
     assert s.vmap.tolist() == [0, 1, 2, 3] and (s.F2 == square.F).all()

@@ -92,7 +92,8 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     p, q = Tw.ravel(), Tw[:, [1, 2, 0]].ravel()
     # The half-edge's UV pair in the edge's canonical vertex order (smaller vertex first), as one key.
     k = np.int64(len(UV))
-    key = np.where(a > b, q * k + p, p * k + q)
+    lo = np.where(a > b, q, p)
+    key = lo * k + (p + q - lo)
     h0 = et.he_first
     agree = key == key[h0]
     degenerate = np.flatnonzero(a == b)
@@ -105,9 +106,10 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     he = np.arange(len(key))
     partner = np.where(agree, h0, he)
     seam = np.zeros(len(et.edges), dtype=bool)
-    fan = et.count[et.he_edge] > 2
+    fans = len(et.count) and et.count.max() > 2
+    fan = et.count[et.he_edge] > 2 if fans else np.zeros(len(key), dtype=bool)
     seam[et.he_edge[~agree & ~fan]] = True
-    if fan.any():
+    if fans:
         fan = np.flatnonzero(fan)
         order = fan[np.lexsort((key[fan], et.he_edge[fan]))]
         run = np.concatenate([[True], (et.he_edge[order[1:]] != et.he_edge[order[:-1]])
@@ -157,18 +159,38 @@ def seam_stats(topo: Topology, uv: UVSet) -> dict:
     length_uv = float(np.linalg.norm(a[usable] - b[usable], axis=1).sum())
     Fw = topo.Fw.ravel()
     Tw = c.uv_weld[FUV].ravel()
-    corners = 0
-    if len(Fw):  # distinct (position, UV) pairs: one value sort (np.unique hashes, 5x slower here)
-        pairs = np.sort(Fw * (int(Tw.max()) + 1) + Tw)
-        corners = 1 + int(np.count_nonzero(pairs[1:] != pairs[:-1]))
     used = int(np.count_nonzero(np.bincount(Fw))) if len(Fw) else 0
     return {
         "charts": c.count,
         "seam_edges": int(len(c.seam_edges)),
         "length_3d": length_3d,
         "length_uv": length_uv,
-        "duplicated_vertices": int(corners - used),
+        "duplicated_vertices": _distinct_pairs(Fw, Tw) - used,
     }
+
+
+def _distinct_pairs(w: np.ndarray, t: np.ndarray) -> int:
+    """Number of distinct pairs ``(w[i], t[i])`` of non-negative ints (c,).
+
+    Most UVs belong to one position: the UVs whose corners have one ``w``
+    each count once (the smallest and largest ``w`` per ``t``, linear); only
+    the corners of UVs shared by several positions are sorted (one sort of
+    all corners took 0.11 s at 1.3M faces).
+    """
+    if len(w) == 0:
+        return 0
+    n_t = int(t.max()) + 1
+    lo = np.full(n_t, np.iinfo(np.int64).max)
+    hi = np.full(n_t, -1)
+    np.minimum.at(lo, t, w)
+    np.maximum.at(hi, t, w)
+    shared = lo < hi
+    single = int(np.count_nonzero(hi >= 0)) - int(np.count_nonzero(shared))
+    if not shared.any():
+        return single
+    mixed = shared[t]
+    pairs = np.sort(w[mixed] * np.int64(n_t) + t[mixed])
+    return single + 1 + int(np.count_nonzero(pairs[1:] != pairs[:-1]))
 
 
 def seam_polylines(edges: np.ndarray) -> list[list[int]]:

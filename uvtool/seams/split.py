@@ -65,10 +65,39 @@ def split_vertices(F: np.ndarray, *attribute_faces: np.ndarray) -> Split:
     ([0, 1, 2, 2, 3], [0, 1, 2, 4, 3])
     """
     F = np.asarray(F, dtype=np.int64)
-    keys = np.stack([F.ravel()] + [np.asarray(a, dtype=np.int64).ravel() for a in attribute_faces], axis=1)
-    first, inverse = unique_rows(keys)  # rows come out ordered by (vertex, attributes)
-    amaps = tuple(keys[first, 1 + k] for k in range(len(attribute_faces)))
-    return Split(vmap=keys[first, 0], F2=inverse.reshape(F.shape), amaps=amaps)
+    f = F.ravel()
+    attrs = [np.asarray(a, dtype=np.int64).ravel() for a in attribute_faces]
+    n = int(f.max()) + 1 if len(f) else 0
+    # A vertex whose corners all carry the same attribute indices becomes one output vertex; only the
+    # corners of the others are sorted (one sort of every corner took 0.25 s of writing a 1.3M-face glTF).
+    lows = []
+    mixed = np.zeros(n, dtype=bool)
+    for a in attrs:
+        lo = np.full(n, np.iinfo(np.int64).max)
+        hi = np.full(n, -1)
+        np.minimum.at(lo, f, a)
+        np.maximum.at(hi, f, a)
+        mixed |= lo != hi
+        lows.append(lo)
+    count = (np.bincount(f, minlength=n) > 0).astype(np.int64)
+    mixed &= count > 0
+    corners = np.flatnonzero(mixed[f])
+    keys = np.stack([f[corners]] + [a[corners] for a in attrs], axis=1)
+    first, inverse = unique_rows(keys)  # the mixed vertices' distinct tuples, ordered by (vertex, attributes)
+    vertex = keys[first, 0]
+    count[mixed] = np.bincount(vertex, minlength=n)[mixed]
+    offset = np.cumsum(count) - count
+    starts = np.flatnonzero(np.diff(vertex, prepend=-1))
+    slot = offset[vertex] + np.arange(len(vertex)) - np.repeat(starts, np.diff(np.append(starts, len(vertex))))
+    F2 = offset[f]
+    F2[corners] = slot[inverse]
+    vmap = np.repeat(np.arange(n), count)
+    amaps = []
+    for j, lo in enumerate(lows):
+        amap = lo[vmap]
+        amap[slot] = keys[first, 1 + j]
+        amaps.append(amap)
+    return Split(vmap=vmap, F2=F2.reshape(F.shape), amaps=tuple(amaps))
 
 
 def weld_vertices(V: np.ndarray, UV: np.ndarray, F: np.ndarray, tol: float = 1e-6):
