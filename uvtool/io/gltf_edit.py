@@ -28,7 +28,6 @@ from ..errors import UVToolWarning
 from ..geometry import bounds, unit
 from ..mesh import Image, Mesh
 from ..seams import split_vertices
-from ..texture.tangents import mikktspace, vertex_normals
 from .gltf_source import GltfSource, Primitive
 from .gltf_materials import MaterialEdits
 from .gltf_refs import compact, extensions_in, pack, unknown_extensions
@@ -216,6 +215,7 @@ class _Editor(MaterialEdits):
         lin = rec.world[:3, :3]
         N_local = FN = None
         if write_normals or tangents:
+            from ..texture.tangents import mikktspace, vertex_normals  # numba: imported only when needed
             if mesh.N is not None and (write_normals or "NORMAL" not in attrs):
                 N_local, FN = unit(mesh.N @ lin), corners(mesh.FN)
             elif "NORMAL" in attrs:

@@ -25,7 +25,6 @@ from ..errors import MeshDataError
 from ..mesh import TEXTURE_SLOTS, Image, Material, Mesh
 from ..seams import split_vertices
 from ..geometry import bounds, unit
-from ..texture.tangents import mikktspace, vertex_normals
 from ..geometry import cross_normals
 from .images import strip_colour_profile
 
@@ -97,6 +96,8 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
     used = np.unique(fm)
     N, FN = mesh.N, mesh.FN
     tangent_set = _normal_mapped_uv_set(mesh, materials, used)
+    if tangent_set is not None:
+        from ..texture.tangents import mikktspace, vertex_normals  # numba: only a normal-mapped mesh needs it
     if tangent_set is not None and N is None:
         N, FN = vertex_normals(mesh.V, mesh.F), mesh.F
     attr_faces = [s.FUV for s in mesh.uv_sets]

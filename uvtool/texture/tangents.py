@@ -24,29 +24,60 @@ a group with no valid face gets an arbitrary unit tangent perpendicular to its
 normal (the reference copies one from another corner of the vertex). Corners
 are identified by their (position, normal, UV) indices, where the reference
 welds equal values.
+
+Everything runs in numba, linear in the mesh: corner triples are matched
+among the corners of each vertex and twin half-edges among those leaving each
+triple (rows built by counting; a hub's long rows sorted), groups by
+union-find (the numpy version's sorts and scipy graph took 7.5 s per call on
+a 1.3M-face mesh).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
-
-from ..geometry import unit
-from ..grouping import unique_rows
 
 __all__ = ["vertex_normals", "mikktspace"]
 
 
-def _corner_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = None) -> np.ndarray:
-    """(m, 3) interior angle at each corner; with per-corner normals ``N`` (m, 3, 3),
-    the angle between the edges projected onto the tangent plane of ``N``."""
-    P = V[F]
-    e_next = P[:, [1, 2, 0]] - P
-    e_prev = P[:, [2, 0, 1]] - P
-    if N is not None:
-        e_next = e_next - np.sum(e_next * N, axis=2, keepdims=True) * N
-        e_prev = e_prev - np.sum(e_prev * N, axis=2, keepdims=True) * N
-    cos = np.sum(unit(e_next) * unit(e_prev), axis=2)
-    return np.arccos(np.clip(cos, -1.0, 1.0))
+@numba.njit(cache=True, nogil=True, inline="always")
+def _unit3(x, y, z):  # pragma: no cover - numba
+    """As :func:`uvtool.geometry.unit`: length 1, or zero for (near-)zero vectors."""
+    r = np.sqrt(x * x + y * y + z * z)
+    if r > 1e-300:
+        return x / r, y / r, z / r
+    return 0.0, 0.0, 0.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _angle(ax, ay, az, bx, by, bz):  # pragma: no cover - numba
+    """The angle between two vectors (0 when either is zero)."""
+    ax, ay, az = _unit3(ax, ay, az)
+    bx, by, bz = _unit3(bx, by, bz)
+    return np.arccos(min(1.0, max(-1.0, ax * bx + ay * by + az * bz)))
+
+
+@numba.njit(cache=True, nogil=True)
+def _vertex_normals(V, F, n):  # pragma: no cover - numba
+    acc = np.zeros((n, 3))
+    for f in range(F.shape[0]):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        d1 = (V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2])
+        d2 = (V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2])
+        nx, ny, nz = _unit3(d1[1] * d2[2] - d1[2] * d2[1], d1[2] * d2[0] - d1[0] * d2[2], d1[0] * d2[1] - d1[1] * d2[0])
+        for j in range(3):
+            p, q, r = F[f, j], F[f, (j + 1) % 3], F[f, (j + 2) % 3]
+            w = _angle(V[q, 0] - V[p, 0], V[q, 1] - V[p, 1], V[q, 2] - V[p, 2],
+                       V[r, 0] - V[p, 0], V[r, 1] - V[p, 1], V[r, 2] - V[p, 2])
+            acc[p, 0] += w * nx
+            acc[p, 1] += w * ny
+            acc[p, 2] += w * nz
+    for v in range(n):
+        x, y, z = _unit3(acc[v, 0], acc[v, 1], acc[v, 2])
+        if x == 0.0 and y == 0.0 and z == 0.0:
+            z = 1.0
+        acc[v, 0], acc[v, 1], acc[v, 2] = x, y, z
+    return acc
 
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -58,13 +89,197 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     V : (n, 3) float64
     F : (m, 3) int64
     """
-    P = V[F]
-    fn = unit(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]))
-    w = _corner_angles(V, F)
-    weighted = (w[:, :, None] * fn[:, None, :]).reshape(-1, 3)  # (3m, 3) per corner
-    out = unit(np.column_stack([np.bincount(F.ravel(), weights=weighted[:, d], minlength=len(V)) for d in range(3)]))
-    out[~np.any(out != 0, axis=1)] = (0.0, 0.0, 1.0)
-    return out
+    return _vertex_normals(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), len(V))
+
+
+SCAN = 32  # rows up to this long are searched linearly; longer ones (a hub vertex) are sorted first
+
+
+@numba.njit(cache=True, nogil=True)
+def _rows(key, n):  # pragma: no cover - numba
+    """Counting sort of ``key`` (r,) in 0..n-1: row ``k`` is ``items[start[k]:start[k + 1]]``, ascending."""
+    start = np.zeros(n + 1, np.int64)
+    for i in range(len(key)):
+        start[key[i] + 1] += 1
+    for k in range(n):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    items = np.empty(len(key), np.int64)
+    for i in range(len(key)):
+        items[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return start, items
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedges(F, FN, FUV):  # pragma: no cover - numba
+    """(3m,) id of each corner's (position, normal, UV) index triple, numbered in
+    order of first occurrence: the corners of each vertex are compared with each other."""
+    f, fn, fuv = F.ravel(), FN.ravel(), FUV.ravel()
+    start, items = _rows(f, f.max() + 1 if len(f) else 0)
+    rep = np.empty(len(f), np.int64)  # the first corner with the same triple
+    for v in range(len(start) - 1):
+        row = items[start[v]:start[v + 1]]
+        if len(row) <= SCAN:
+            for i in range(len(row)):
+                c = row[i]
+                rep[c] = c
+                for k in range(i):
+                    if fn[row[k]] == fn[c] and fuv[row[k]] == fuv[c]:
+                        rep[c] = rep[row[k]]
+                        break
+        else:
+            key = fn[row] * (fuv.max() + 1) + fuv[row]
+            order = np.argsort(key, kind="mergesort")  # stable: equal triples keep corner order
+            for i in range(len(order)):
+                c = row[order[i]]
+                rep[c] = c if i == 0 or key[order[i]] != key[order[i - 1]] else rep[row[order[i - 1]]]
+    W = np.empty(len(f), np.int64)
+    count = 0
+    for c in range(len(f)):
+        if rep[c] == c:
+            W[c] = count
+            count += 1
+        else:
+            W[c] = W[rep[c]]
+    return W
+
+
+@numba.njit(cache=True, nogil=True)
+def _twins(W):  # pragma: no cover - numba
+    """(3m,) for every half-edge ``h = 3 f + j`` (from corner ``h`` to the next corner
+    of face f), the first half-edge running the other way between the same wedges
+    ``W`` (3m,), or -1 (boundaries, seams, orientation flips)."""
+    r = len(W)
+    nxt = np.empty(r, np.int64)  # the wedge each half-edge runs to
+    for h in range(r):
+        nxt[h] = W[h - h % 3 + (h % 3 + 1) % 3]
+    start, items = _rows(W, W.max() + 1 if r else 0)
+    for w in range(len(start) - 1):  # long rows sorted by target (stable: first half-edge first)
+        if start[w + 1] - start[w] > SCAN:
+            row = items[start[w]:start[w + 1]]
+            items[start[w]:start[w + 1]] = row[np.argsort(nxt[row], kind="mergesort")]
+    twin = np.full(r, -1, np.int64)
+    for h in range(r):
+        a, b = W[h], nxt[h]  # the twin runs b -> a
+        lo, hi = start[b], start[b + 1]
+        if hi - lo <= SCAN:
+            for i in range(lo, hi):
+                if nxt[items[i]] == a:
+                    twin[h] = items[i]
+                    break
+        else:
+            while lo < hi:  # leftmost target >= a
+                mid = (lo + hi) // 2
+                if nxt[items[mid]] < a:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < start[b + 1] and nxt[items[lo]] == a:
+                twin[h] = items[lo]
+    return twin
+
+
+@numba.njit(cache=True, nogil=True)
+def _find(parent, x):  # pragma: no cover - numba
+    root = x
+    while parent[root] != root:
+        root = parent[root]
+    while parent[x] != root:
+        parent[x], x = root, parent[x]
+    return root
+
+
+@numba.njit(cache=True, nogil=True)
+def _union(parent, a, b):  # pragma: no cover - numba
+    ra, rb = _find(parent, a), _find(parent, b)
+    if ra < rb:
+        parent[rb] = ra
+    elif rb < ra:
+        parent[ra] = rb
+
+
+@numba.njit(cache=True, nogil=True)
+def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
+    m = F.shape[0]
+    vos = np.zeros((m, 3))
+    orient = np.zeros(m, np.bool_)
+    valid = np.zeros(m, np.bool_)
+    for f in range(m):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        ta, tb, tc = FUV[f, 0], FUV[f, 1], FUV[f, 2]
+        s1u, s1v = UV[tb, 0] - UV[ta, 0], UV[tb, 1] - UV[ta, 1]
+        s2u, s2v = UV[tc, 0] - UV[ta, 0], UV[tc, 1] - UV[ta, 1]
+        area2 = s1u * s2v - s1v * s2u
+        orient[f] = area2 > 0
+        # eq. 18: area2 * dP/du; times sign(area2) and normalised it is the unit dP/du.
+        x, y, z = _unit3(s2v * (V[b, 0] - V[a, 0]) - s1v * (V[c, 0] - V[a, 0]),
+                         s2v * (V[b, 1] - V[a, 1]) - s1v * (V[c, 1] - V[a, 1]),
+                         s2v * (V[b, 2] - V[a, 2]) - s1v * (V[c, 2] - V[a, 2]))
+        sign = 1.0 if orient[f] else -1.0
+        vos[f, 0], vos[f, 1], vos[f, 2] = x * sign, y * sign, z * sign
+        valid[f] = area2 != 0 and (x != 0 or y != 0 or z != 0)
+    twin = _twins(_wedges(F, FN, FUV))
+    # Faces without a tangent (zero UV area) take the orientation of a valid neighbour.
+    inherited = orient.copy()
+    for h in range(3 * m):
+        t = twin[h]
+        if t >= 0 and not valid[h // 3] and valid[t // 3]:
+            inherited[h // 3] = orient[t // 3]
+    orient = inherited
+    # Groups: corners of one wedge in faces of one orientation, connected through shared edges. Half-edge
+    # f:j -> j+1 and its twin g:k -> k+1 join corner (f, j) with (g, k + 1) and corner (f, j + 1) with (g, k).
+    parent = np.arange(3 * m)
+    for h in range(3 * m):
+        t = twin[h]
+        if t >= 0 and orient[h // 3] == orient[t // 3]:
+            _union(parent, h, t - t % 3 + (t % 3 + 1) % 3)
+            _union(parent, h - h % 3 + (h % 3 + 1) % 3, t)
+    group = np.empty(3 * m, np.int64)
+    count = 0
+    for c in range(3 * m):  # parent[c] <= c: roots are each group's first corner; number them in order
+        r = _find(parent, c)
+        if r == c:
+            group[c] = count
+            count += 1
+        else:
+            group[c] = group[r]
+    first = np.empty(count, np.int64)
+    acc = np.zeros((count, 3))
+    for c in range(3 * m):
+        f, j = c // 3, c % 3
+        g = group[c]
+        if parent[c] == c:
+            first[g] = c
+        nx, ny, nz = _unit3(N[FN[f, j], 0], N[FN[f, j], 1], N[FN[f, j], 2])
+        vx, vy, vz = vos[f, 0], vos[f, 1], vos[f, 2]
+        d = vx * nx + vy * ny + vz * nz
+        px, py, pz = _unit3(vx - d * nx, vy - d * ny, vz - d * nz)
+        if not valid[f]:
+            px, py, pz = px * 0.0, py * 0.0, pz * 0.0
+            w = 0.0
+        else:  # the corner's angle between its edges projected on the normal's plane
+            p, q, r = F[f, j], F[f, (j + 1) % 3], F[f, (j + 2) % 3]
+            ex, ey, ez = V[q, 0] - V[p, 0], V[q, 1] - V[p, 1], V[q, 2] - V[p, 2]
+            e = ex * nx + ey * ny + ez * nz
+            gx, gy, gz = V[r, 0] - V[p, 0], V[r, 1] - V[p, 1], V[r, 2] - V[p, 2]
+            k = gx * nx + gy * ny + gz * nz
+            w = _angle(ex - e * nx, ey - e * ny, ez - e * nz, gx - k * nx, gy - k * ny, gz - k * nz)
+        acc[g, 0] += px * w
+        acc[g, 1] += py * w
+        acc[g, 2] += pz * w
+    T = np.empty((count, 4))
+    for g in range(count):
+        x, y, z = _unit3(acc[g, 0], acc[g, 1], acc[g, 2])
+        c = first[g]
+        f, j = c // 3, c % 3
+        if x == 0.0 and y == 0.0 and z == 0.0:  # no valid face: any unit vector perpendicular to the normal
+            nx, ny, nz = _unit3(N[FN[f, j], 0], N[FN[f, j], 1], N[FN[f, j], 2])
+            hx, hy = (1.0, 0.0) if abs(nx) < 0.9 else (0.0, 1.0)
+            d = hx * nx + hy * ny
+            x, y, z = _unit3(hx - d * nx, hy - d * ny, -d * nz)
+        T[g, 0], T[g, 1], T[g, 2], T[g, 3] = x, y, z, 1.0 if orient[f] else -1.0
+    return T, group.reshape(m, 3)
 
 
 def mikktspace(V: np.ndarray, F: np.ndarray, N: np.ndarray, FN: np.ndarray, UV: np.ndarray,
@@ -83,95 +298,11 @@ def mikktspace(V: np.ndarray, F: np.ndarray, N: np.ndarray, FN: np.ndarray, UV: 
     T : (t, 4) float64
         Unit tangent (perpendicular to its normal) and sign ``w`` in {-1, +1}.
     FT : (m, 3) int64
-        Corner ``j`` of face ``i`` has tangent ``T[FT[i, j]]``. Corners with
-        the same position, normal and UV indices but opposite orientation get
+        Corner ``j`` of face ``i`` has tangent ``T[FT[i, j]]``; groups are
+        numbered in order of their first corner. Corners with the same
+        position, normal and UV indices but opposite orientation get
         different tangents, so writers must split vertices by ``FT`` too.
     """
-    P = V[F]
-    T2 = UV[FUV]
-    d1, d2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
-    s1, s2 = T2[:, 1] - T2[:, 0], T2[:, 2] - T2[:, 0]
-    area2 = s1[:, 0] * s2[:, 1] - s1[:, 1] * s2[:, 0]
-    orient = area2 > 0
-    # eq. 18: area2 * dP/du; times sign(area2) and normalised it is the unit dP/du.
-    vos = unit(s2[:, 1, None] * d1 - s1[:, 1, None] * d2) * np.where(orient, 1.0, -1.0)[:, None]
-    valid = (area2 != 0) & np.any(vos != 0, axis=1)
-
-    orient = _inherit_orientation(orient, valid, wedges := _wedges(F, FN, FUV))
-    Nc = unit(N[FN])  # (m, 3, 3) per-corner unit normals
-    proj = unit(vos[:, None, :] - np.sum(vos[:, None, :] * Nc, axis=2, keepdims=True) * Nc)
-    weight = _corner_angles(V, F, Nc) * valid[:, None]
-
-    groups, first = _corner_groups(wedges, orient)
-    acc = np.zeros((len(first), 3))
-    contrib = (proj * weight[..., None]).reshape(-1, 3)
-    for k in range(3):
-        acc[:, k] = np.bincount(groups, weights=contrib[:, k], minlength=len(first))
-    tangent = unit(acc)
-    # Groups with no valid face: any unit vector perpendicular to the normal.
-    missing = ~np.any(tangent != 0, axis=1)
-    if missing.any():
-        n = Nc.reshape(-1, 3)[first[missing]]
-        helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-        tangent[missing] = unit(helper - np.sum(helper * n, axis=1, keepdims=True) * n)
-    w = np.where(np.repeat(orient, 3)[first], 1.0, -1.0)
-    return np.column_stack([tangent, w]), groups.reshape(F.shape)
-
-
-def _wedges(F: np.ndarray, FN: np.ndarray, FUV: np.ndarray) -> np.ndarray:
-    """(m, 3) id of each corner's (position, normal, UV) index triple."""
-    _, inverse = unique_rows(np.stack([F.ravel(), FN.ravel(), FUV.ravel()], axis=1))
-    return inverse.reshape(F.shape)
-
-
-def _twins(wedges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Half-edges (face f, edge j from corner j to j + 1) and a twin half-edge running
-    the other way between the same wedges, as flat indices ``3 f + j``; unmatched
-    half-edges are left out (boundaries, seams, orientation flips)."""
-    a, b = wedges.ravel(), wedges[:, [1, 2, 0]].ravel()
-    W = int(wedges.max()) + 1 if wedges.size else 1
-    key, twin_key = a * W + b, b * W + a
-    order = np.argsort(key, kind="stable")
-    pos = np.searchsorted(key[order], twin_key)
-    pos = np.minimum(pos, len(key) - 1)
-    found = key[order][pos] == twin_key
-    return np.flatnonzero(found), order[pos[found]]
-
-
-def _inherit_orientation(orient: np.ndarray, valid: np.ndarray, wedges: np.ndarray) -> np.ndarray:
-    """Faces without a tangent (zero UV area) take the orientation of a valid
-    neighbour, as MikkTSpace lets them join the first group that reaches them."""
-    if valid.all():
-        return orient
-    h, t = _twins(wedges)
-    f, g = h // 3, t // 3
-    take = ~valid[f] & valid[g]
-    out = orient.copy()
-    out[f[take]] = orient[g[take]]
-    return out
-
-
-def _corner_groups(wedges: np.ndarray, orient: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """MikkTSpace's vertex groups: corners of one wedge in faces of the same
-    orientation that are connected around the wedge through shared edges.
-
-    Returns the group of every corner (3 m,) and one corner per group.
-    """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    h, t = _twins(wedges)
-    f, g = h // 3, t // 3
-    same = orient[f] == orient[g]
-    h, t = h[same], t[same]
-    # Half-edge f:j -> j+1 and its twin g:k -> k+1 join corner (f, j) with (g, k + 1)
-    # and corner (f, j + 1) with (g, k).
-    nxt = lambda c: c - c % 3 + (c % 3 + 1) % 3  # noqa: E731
-    rows = np.concatenate([h, nxt(h)])
-    cols = np.concatenate([nxt(t), t])
-    n = wedges.size
-    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, n))
-    count, labels = connected_components(graph, directed=False)
-    first = np.full(count, n, np.int64)
-    np.minimum.at(first, labels, np.arange(n))
-    return labels.astype(np.int64), first
+    f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+    return _mikktspace(f64(V), i64(F), f64(N), i64(FN), f64(UV), i64(FUV))
