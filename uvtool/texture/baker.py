@@ -180,8 +180,6 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     if kind == "normal":
         img = np.where(filled[..., None], renormalise(img), FLAT)
     levels = mip_chain(img, kind) if mipmaps else [img]
-    # Halves round up, with a margin for float noise: the flat normal 0.5 is 128 in every texel.
-    to8 = lambda a: np.floor(np.clip(a, 0, 1) * 255 + (0.5 + 1e-6)).clip(0, 255).astype(np.uint8)  # noqa: E731
     info = {
         "source": src.spec,
         "kind": kind,
@@ -209,7 +207,17 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         info["face_copies"] = int(len(face_of))
     if baked is not None and len(baked) != len(mesh.F):
         info["instanced_faces_skipped"] = int(len(mesh.F) - len(baked))
-    return BakeResult(to8(levels[0]), [to8(x) for x in levels], kind, info, computed_normals)
+    levels = [_to8(x) for x in levels]
+    return BakeResult(levels[0], levels, kind, info, computed_normals)
+
+
+def _to8(a: np.ndarray) -> np.ndarray:
+    """Values in [0, 1] to uint8, halves rounding up with a margin for float noise (the flat
+    normal 0.5 is 128 in every texel); in place on a copy (one allocation, not five)."""
+    out = np.clip(a, 0, 1)
+    out *= 255
+    out += 0.5 + 1e-6
+    return np.floor(out, out=out).astype(np.uint8)
 
 
 CONTESTED = 2.0 / 255.0  # values further apart than this (any channel, 0..1) differ visibly

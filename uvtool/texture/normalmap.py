@@ -47,8 +47,12 @@ def renormalise(c: np.ndarray) -> np.ndarray:
     """Colours (..., 3) of averaged or interpolated normals back to encoded unit
     normals; a (near) zero average becomes the flat normal."""
     v = 2.0 * np.asarray(c, dtype=np.float64) - 1.0
-    length = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.where(length > 1e-12, 0.5 * v / np.maximum(length, 1e-300) + 0.5, FLAT)
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    length = np.sqrt((x * x + y * y) + z * z)[..., None]  # np.linalg.norm's sum, by components (faster)
+    out = np.divide(v, np.maximum(length, 1e-300), out=v)
+    out *= 0.5
+    out += 0.5
+    return np.where(length > 1e-12, out, FLAT)
 
 
 def solid_gradient(height, P: np.ndarray, step: float = 1e-4) -> np.ndarray:
@@ -87,9 +91,30 @@ def uv_gradients(V: np.ndarray, F: np.ndarray, UV: np.ndarray, FUV: np.ndarray) 
 def bumped_normals(N: np.ndarray, grad: np.ndarray, height: float) -> np.ndarray:
     """(n, 3) unit ``normalize(n - height * grad_s)`` for interpolated normals ``N``
     (n, 3) and 3D height gradients ``grad`` (n, 3), projected on the tangent plane."""
-    n = unit(N)
-    gs = grad - np.sum(grad * n, axis=1, keepdims=True) * n
-    return unit(n - height * gs)
+    out = np.empty((len(N), 3))
+    _bumped(np.ascontiguousarray(N, dtype=np.float64), np.ascontiguousarray(grad, dtype=np.float64), float(height), out)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _bumped(N, grad, height, out):  # pragma: no cover - numba
+    """:func:`bumped_normals` one sample at a time (numpy's five (n, 3) passes took 0.5 s per 2M samples);
+    the same operations in the same order as geometry.unit, so the same bits."""
+    for k in numba.prange(len(N)):
+        x, y, z = N[k, 0], N[k, 1], N[k, 2]
+        r = np.sqrt((x * x + y * y) + z * z)
+        if r > 1e-300:
+            x, y, z = x / r, y / r, z / r
+        else:
+            x, y, z = 0.0, 0.0, 0.0
+        g0, g1, g2 = grad[k, 0], grad[k, 1], grad[k, 2]
+        d = (g0 * x + g1 * y) + g2 * z
+        b0, b1, b2 = x - height * (g0 - d * x), y - height * (g1 - d * y), z - height * (g2 - d * z)
+        r = np.sqrt((b0 * b0 + b1 * b1) + b2 * b2)
+        if r > 1e-300:
+            out[k, 0], out[k, 1], out[k, 2] = b0 / r, b1 / r, b2 / r
+        else:
+            out[k, 0], out[k, 1], out[k, 2] = 0.0, 0.0, 0.0
 
 
 def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray) -> np.ndarray:

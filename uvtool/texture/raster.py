@@ -204,8 +204,10 @@ def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(REPEAT, REPEAT)) -> tuple
         If a face spans more than ``MAX_TILES`` periods along an axis.
     """
     W = UV[FUV]  # (m, 3, 2)
-    lo = np.floor(W.min(axis=1))
-    hi = np.ceil(W.max(axis=1)) - 1
+    if wrap[0] == wrap[1] == CLAMP_TO_EDGE:  # faces stay where they are
+        return W.reshape(-1, 2), np.arange(3 * len(FUV)).reshape(-1, 3), np.arange(len(FUV))
+    lo = np.floor(np.minimum(np.minimum(W[:, 0], W[:, 1]), W[:, 2]))  # per corner column: (m, 3, 2) reductions are slow
+    hi = np.ceil(np.maximum(np.maximum(W[:, 0], W[:, 1]), W[:, 2])) - 1
     hi = np.maximum(hi, lo)
     for axis in range(2):
         if wrap[axis] == CLAMP_TO_EDGE:
