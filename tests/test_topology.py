@@ -154,3 +154,23 @@ def test_weld_exact_survives_hash_collisions(monkeypatch):
         first, inv = weld_exact(X)
         np.testing.assert_array_equal(first, ref_first)
         np.testing.assert_array_equal(inv, ref_inv)
+
+
+def test_graph_components_with_and_without_numba_agree(monkeypatch):
+    """Union-find (numba loaded) and the vectorised rounds (numba-free start-up) label alike."""
+    import numba  # noqa: F401  (loaded: graph_components takes the union-find path)
+
+    from uvtool import connectivity
+
+    rng = np.random.default_rng(3)
+    cases = [(int(rng.integers(1, 60)), int(rng.integers(0, 120))) for _ in range(200)] + [(5000, 4000)]
+    for n, e in cases:
+        a, b = rng.integers(0, n, e), rng.integers(0, n, e)
+        fast = connectivity.graph_components(n, a, b)
+        with monkeypatch.context() as patch:
+            patch.setattr(connectivity, "_union_find", lambda: None)
+            slow = connectivity.graph_components(n, a, b)
+        assert fast[0] == slow[0] and np.array_equal(fast[1], slow[1])
+    path = np.arange(999)  # a long chain, numbered from its far end
+    count, labels = connectivity.graph_components(1000, path[::-1] + 1, path[::-1])
+    assert count == 1 and not labels.any()

@@ -11,6 +11,7 @@ faces disagree on their UV corners rather than a boundary.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -61,6 +62,22 @@ class EdgeTopology:
     he_first: np.ndarray
 
 
+def _union_find():
+    """:mod:`uvtool.union_find` when numba is already loaded, else None.
+
+    Union-find in numba labels 1.3M faces 10x faster than the vectorised
+    rounds (0.015 against 0.15 s), but importing numba and loading it costs
+    about a second: commands that load numba anyway (unwrap, analyze, bake)
+    use it, while ``info``, ``convert`` and ``project`` run the numpy version.
+    Both give identical labels (tests/test_topology.py compares them).
+    """
+    if "numba" not in sys.modules:
+        return None
+    from . import union_find
+
+    return union_find
+
+
 def edge_topology(F: np.ndarray) -> EdgeTopology:
     """Build :class:`EdgeTopology` for faces ``F`` (m, 3) int64.
 
@@ -96,14 +113,19 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
 
     Notes
     -----
-    Vectorised union by minimum label: every round hooks the larger of the
-    two roots of each edge onto the smaller and compresses every path to its
+    With numba loaded, union-find (:mod:`uvtool.union_find`). Without:
+    vectorised union by minimum label, every round hooking the larger of the
+    two roots of each edge onto the smaller and compressing every path to its
     root, until no edge joins two roots (a few rounds on meshes; linear memory,
-    no scipy import, which keeps ``uvtool info`` quick to start).
+    no numba or scipy import, which keeps ``uvtool info`` quick to start).
     """
-    parent = np.arange(n, dtype=np.int64)
     a = np.asarray(a, dtype=np.int64)
     b = np.asarray(b, dtype=np.int64)
+    kernels = _union_find()
+    if kernels is not None:
+        count, labels = kernels.components(n, np.ascontiguousarray(a), np.ascontiguousarray(b))
+        return int(count), labels
+    parent = np.arange(n, dtype=np.int64)
     while len(a):
         pa, pb = parent[a], parent[b]  # roots: parent is compressed after every round
         apart = pa != pb
