@@ -178,7 +178,8 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     filled = cov > 0
     img, filled = dilate(img, filled, padding)
     if kind == "normal":
-        img = np.where(filled[..., None], renormalise(img), FLAT)
+        img = renormalise(img)
+        img[~filled] = FLAT
     levels = mip_chain(img, kind) if mipmaps else [img]
     info = {
         "source": src.spec,

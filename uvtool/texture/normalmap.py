@@ -52,7 +52,8 @@ def renormalise(c: np.ndarray) -> np.ndarray:
     out = np.divide(v, np.maximum(length, 1e-300), out=v)
     out *= 0.5
     out += 0.5
-    return np.where(length > 1e-12, out, FLAT)
+    out[~(length[..., 0] > 1e-12)] = FLAT  # (near) zero or NaN: flat (np.where over a broadcast FLAT was 5x slower)
+    return out
 
 
 def solid_gradient(height, P: np.ndarray, step: float = 1e-4) -> np.ndarray:
