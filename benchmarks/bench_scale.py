@@ -10,10 +10,10 @@ Every command runs as its own process (so peak memory is the process's, from
 wait4); xatlas runs with --xatlas-limit seconds and is reported as given up past
 it, and unwrap auto past --unwrap-limit. Prints one JSON object. Goals (issue 11): unwrap auto at 1.3M faces under
 5 s, time per face from 100k to 5M growing at most 1.3x, peak memory under 2 GB
-at 5M; convert under 1.5 s, project within 1.5x of convert, analyze under 3 s at
-1.3M faces.
+at 5M; convert under 1.5 s, project within 1.5x of convert, analyze under 3 s and
+bake of a 2048^2 normal:noise map (on the spherical projection) under 3 s at 1.3M faces.
 
-Usage: python benchmarks/bench_scale.py [--max-subdivisions 8] [--commands convert,project,analyze,unwrap]
+Usage: python benchmarks/bench_scale.py [--max-subdivisions 8] [--commands convert,project,analyze,bake,unwrap]
        [--xatlas-limit 120] [--unwrap-limit 900] [--skip-noisy]
 """
 
@@ -115,7 +115,7 @@ atlas.generate(pack_options=po)
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-subdivisions", type=int, default=8)
-    ap.add_argument("--commands", default="convert,project,analyze,unwrap")
+    ap.add_argument("--commands", default="convert,project,analyze,bake,unwrap")
     ap.add_argument("--xatlas-limit", type=float, default=120.0)
     ap.add_argument("--unwrap-limit", type=float, default=900.0, help="seconds before unwrap auto is given up")
     ap.add_argument("--skip-noisy", action="store_true")
@@ -136,6 +136,11 @@ def main() -> None:
                                                   "--report", str(work / "p.json")])
             if "analyze" in commands:
                 row["analyze"] = timed([*UVTOOL, "analyze", out, "-o", str(work / "a.json")])
+            if "bake" in commands:  # on the projected layout; the CLI's default 4 samples per texel, and 1
+                for samples in (4, 1):
+                    row[f"bake normal:noise 2048 samples {samples}"] = timed(
+                        [*UVTOOL, "bake", out, "-o", str(work / "b.glb"), "--source", "normal:noise",
+                         "--resolution", "2048", "--samples", str(samples)])
             if "unwrap" in commands:
                 report = work / "u.json"
                 report.unlink(missing_ok=True)

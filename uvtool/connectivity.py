@@ -87,9 +87,12 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     F = np.asarray(F, dtype=np.int64)
     src = F.ravel()
     dst = F[:, [1, 2, 0]].ravel()
-    lo = np.minimum(src, dst)
     n = int(F.max()) + 1 if F.size else 1
-    keys, he_edge, he_order, start = unique_keys(lo * n + (src + dst - lo), n * n)
+    hi = np.maximum(src, dst)
+    key = np.minimum(src, dst, out=dst)  # in place: fewer fresh 3m-sized temporaries (page faults)
+    key *= n
+    key += hi
+    keys, he_edge, he_order, start = unique_keys(key, n * n)
     edges = np.stack(np.divmod(keys, n), axis=1) if len(keys) else np.zeros((0, 2), np.int64)
     count = np.diff(start, append=len(src)).astype(np.int64)
     he_first = he_order[start][he_edge]

@@ -27,8 +27,12 @@ def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
     shift = max(r - 1, 1).bit_length()
     if bound.bit_length() + shift <= 63:
         mask = np.int64((1 << shift) - 1)
-        packed = np.sort((keys << np.int64(shift)) | np.arange(r, dtype=np.int64))
-        return packed >> np.int64(shift), packed & mask
+        packed = np.left_shift(keys, np.int64(shift), dtype=np.int64)
+        packed |= np.arange(r, dtype=np.int64)
+        packed.sort()  # in place: each 3.9M-key temporary costs page faults on a first call
+        order = packed & mask
+        packed >>= np.int64(shift)
+        return packed, order
     order = np.argsort(keys, kind="stable")
     return keys[order], order
 
@@ -55,8 +59,10 @@ def unique_keys(keys: np.ndarray, bound: int):
     new = np.empty(r, dtype=bool)
     new[0] = True
     np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
+    rank = np.cumsum(new)
+    rank -= 1
     inverse = np.empty(r, dtype=np.int64)
-    inverse[order] = np.cumsum(new) - 1
+    inverse[order] = rank
     starts = np.flatnonzero(new)
     return sorted_keys[starts], inverse, order, starts
 
