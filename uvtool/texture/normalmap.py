@@ -27,8 +27,8 @@ import numpy as np
 
 from ..geometry import unit
 
-__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "encode", "decode",
-           "renormalise"]
+__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "tangent_colours", "encode",
+           "decode", "renormalise"]
 
 FLAT = (0.5, 0.5, 1.0)  # the encoded unperturbed normal
 
@@ -97,25 +97,28 @@ def bumped_normals(N: np.ndarray, grad: np.ndarray, height: float) -> np.ndarray
     return out
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _unit(x, y, z):  # pragma: no cover - numba
+    """As :func:`uvtool.geometry.unit`, summed in its order: the same bits."""
+    r = np.sqrt((x * x + y * y) + z * z)
+    if r > 1e-300:
+        return x / r, y / r, z / r
+    return 0.0, 0.0, 0.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _bump(nx, ny, nz, g0, g1, g2, height):  # pragma: no cover - numba
+    """One sample of :func:`bumped_normals`."""
+    x, y, z = _unit(nx, ny, nz)
+    d = (g0 * x + g1 * y) + g2 * z
+    return _unit(x - height * (g0 - d * x), y - height * (g1 - d * y), z - height * (g2 - d * z))
+
+
 @numba.njit(cache=True, parallel=True)
 def _bumped(N, grad, height, out):  # pragma: no cover - numba
-    """:func:`bumped_normals` one sample at a time (numpy's five (n, 3) passes took 0.5 s per 2M samples);
-    the same operations in the same order as geometry.unit, so the same bits."""
+    """:func:`bumped_normals` one sample at a time (numpy's five (n, 3) passes took 0.5 s per 2M samples)."""
     for k in numba.prange(len(N)):
-        x, y, z = N[k, 0], N[k, 1], N[k, 2]
-        r = np.sqrt((x * x + y * y) + z * z)
-        if r > 1e-300:
-            x, y, z = x / r, y / r, z / r
-        else:
-            x, y, z = 0.0, 0.0, 0.0
-        g0, g1, g2 = grad[k, 0], grad[k, 1], grad[k, 2]
-        d = (g0 * x + g1 * y) + g2 * z
-        b0, b1, b2 = x - height * (g0 - d * x), y - height * (g1 - d * y), z - height * (g2 - d * z)
-        r = np.sqrt((b0 * b0 + b1 * b1) + b2 * b2)
-        if r > 1e-300:
-            out[k, 0], out[k, 1], out[k, 2] = b0 / r, b1 / r, b2 / r
-        else:
-            out[k, 0], out[k, 1], out[k, 2] = 0.0, 0.0, 0.0
+        out[k, 0], out[k, 1], out[k, 2] = _bump(N[k, 0], N[k, 1], N[k, 2], grad[k, 0], grad[k, 1], grad[k, 2], height)
 
 
 def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -132,23 +135,68 @@ def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray)
     return out
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _in_basis(p0, p1, p2, t0, t1, t2, w, m0, m1, m2):  # pragma: no cover - numba
+    """One sample of :func:`to_tangent_space`."""
+    b0, b1, b2 = w * (m1 * t2 - m2 * t1), w * (m2 * t0 - m0 * t2), w * (m0 * t1 - m1 * t0)
+    c0, c1, c2 = b1 * m2 - b2 * m1, b2 * m0 - b0 * m2, b0 * m1 - b1 * m0  # B x N
+    det = t0 * c0 + t1 * c1 + t2 * c2
+    tn = np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if not abs(det) > 1e-12 * tn * (m0 * m0 + m1 * m1 + m2 * m2):
+        return 0.0, 0.0, 1.0
+    x = (p0 * c0 + p1 * c1 + p2 * c2) / det
+    y = (p0 * (m1 * t2 - m2 * t1) + p1 * (m2 * t0 - m0 * t2) + p2 * (m0 * t1 - m1 * t0)) / det  # n . (N x T)
+    z = (p0 * (t1 * b2 - t2 * b1) + p1 * (t2 * b0 - t0 * b2) + p2 * (t0 * b1 - t1 * b0)) / det  # n . (T x B)
+    r = np.sqrt(x * x + y * y + z * z)
+    if r > 1e-300:  # as geometry.unit: a zero vector stays zero
+        return x / r, y / r, z / r
+    return x, y, z
+
+
 @numba.njit(cache=True, parallel=True)
 def _tangent_space(n, T, w, N, out):  # pragma: no cover - numba
     for k in numba.prange(len(n)):
-        t0, t1, t2 = T[k, 0], T[k, 1], T[k, 2]
-        m0, m1, m2 = N[k, 0], N[k, 1], N[k, 2]
-        b0, b1, b2 = w[k] * (m1 * t2 - m2 * t1), w[k] * (m2 * t0 - m0 * t2), w[k] * (m0 * t1 - m1 * t0)
-        c0, c1, c2 = b1 * m2 - b2 * m1, b2 * m0 - b0 * m2, b0 * m1 - b1 * m0  # B x N
-        det = t0 * c0 + t1 * c1 + t2 * c2
-        tn = np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-        if not abs(det) > 1e-12 * tn * (m0 * m0 + m1 * m1 + m2 * m2):
-            out[k, 0], out[k, 1], out[k, 2] = 0.0, 0.0, 1.0
-            continue
-        p0, p1, p2 = n[k, 0], n[k, 1], n[k, 2]
-        x = (p0 * c0 + p1 * c1 + p2 * c2) / det
-        y = (p0 * (m1 * t2 - m2 * t1) + p1 * (m2 * t0 - m0 * t2) + p2 * (m0 * t1 - m1 * t0)) / det  # n . (N x T)
-        z = (p0 * (t1 * b2 - t2 * b1) + p1 * (t2 * b0 - t0 * b2) + p2 * (t0 * b1 - t1 * b0)) / det  # n . (T x B)
-        r = np.sqrt(x * x + y * y + z * z)
-        if r > 1e-300:  # as geometry.unit: a zero vector stays zero
-            x, y, z = x / r, y / r, z / r
-        out[k, 0], out[k, 1], out[k, 2] = x, y, z
+        out[k, 0], out[k, 1], out[k, 2] = _in_basis(n[k, 0], n[k, 1], n[k, 2], T[k, 0], T[k, 1], T[k, 2], w[k],
+                                                    N[k, 0], N[k, 1], N[k, 2])
+
+
+def tangent_colours(S, N: np.ndarray, FN: np.ndarray, T: np.ndarray, FT: np.ndarray, grad: np.ndarray,
+                    height: float) -> np.ndarray:
+    """Encoded tangent-space normals (k, 3) of the bump ``grad`` (k, 3) at the covered
+    samples of ``S`` (:class:`~uvtool.texture.raster.Samples`): ``encode(to_tangent_space(
+    bumped_normals(N_i, grad, height), T_i, w, N_i))`` with ``N_i``, ``T_i`` the
+    interpolated normals and tangents, in one pass (the same bits; six passes over
+    the samples took 2.5 s of a 2048^2 four-sample bake at 1.3M faces).
+
+    Parameters
+    ----------
+    N, FN : (p, 3) float64 unit normals and (m, 3) int64 corner indices
+    T, FT : (t, 4) float64 tangents with sign ``w`` and (m, 3) int64 corner indices
+    """
+    face = S.face.ravel()
+    idx = np.flatnonzero(face >= 0)
+    out = np.empty((len(idx), 3))
+    f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+    _tangent_colours(idx, face, S.bary.reshape(-1, 3), f64(N), i64(FN), f64(T), i64(FT), f64(grad), float(height), out)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _tangent_colours(idx, face, bary, N, FN, T, FT, grad, height, out):  # pragma: no cover - numba
+    for n in numba.prange(len(idx)):
+        k = idx[n]
+        f = face[k]
+        b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]
+        a, b, c = FN[f, 0], FN[f, 1], FN[f, 2]  # interpolated as raster.Samples.interpolate does
+        m0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
+        m1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
+        m2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
+        a, b, c = FT[f, 0], FT[f, 1], FT[f, 2]
+        t0 = b0 * T[a, 0] + b1 * T[b, 0] + b2 * T[c, 0]
+        t1 = b0 * T[a, 1] + b1 * T[b, 1] + b2 * T[c, 1]
+        t2 = b0 * T[a, 2] + b1 * T[b, 2] + b2 * T[c, 2]
+        p0, p1, p2 = _bump(m0, m1, m2, grad[n, 0], grad[n, 1], grad[n, 2], height)
+        q0, q1, q2 = _in_basis(p0, p1, p2, t0, t1, t2, T[a, 3], m0, m1, m2)
+        x, y, z = _unit(q0, q1, q2)
+        out[n, 0], out[n, 1], out[n, 2] = 0.5 * x + 0.5, 0.5 * y + 0.5, 0.5 * z + 0.5  # encode

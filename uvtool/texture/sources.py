@@ -171,14 +171,13 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
         return solid(name, S.interpolate(ctx.Vn, ctx.F), ctx.params)
     if name == "ao":
         return np.repeat(_occlusion(source, S, ctx)[:, None], 3, axis=1)
+    height = float(ctx.params.get("bump_height", 0.01))
+    if source.bump is not None and space != "object":
+        return normalmap.tangent_colours(S, ctx.N, ctx.FN, ctx.T, ctx.FT, _height_gradient(source.bump, S, ctx), height)
     Ni = S.interpolate(ctx.N, ctx.FN)
     if source.bump is None:
         return normalmap.encode(Ni)
-    n = normalmap.bumped_normals(Ni, _height_gradient(source.bump, S, ctx), float(ctx.params.get("bump_height", 0.01)))
-    if space == "object":
-        return normalmap.encode(n)
-    w = ctx.T[ctx.FT[S.covered_faces, 0], 3]
-    return normalmap.encode(normalmap.to_tangent_space(n, S.interpolate(ctx.T[:, :3], ctx.FT), w, Ni))
+    return normalmap.encode(normalmap.bumped_normals(Ni, _height_gradient(source.bump, S, ctx), height))
 
 
 def _occlusion(source: Source, S, ctx: Context) -> np.ndarray:
