@@ -137,10 +137,10 @@ def main() -> None:
             if "analyze" in commands:
                 row["analyze"] = timed([*UVTOOL, "analyze", out, "-o", str(work / "a.json")])
             if "bake" in commands:  # on the projected layout; the CLI's default 4 samples per texel, and 1
-                for samples in (4, 1):
+                for samples in (4, 1):  # (a rough sphere's projection folds: baked anyway, as timing is the point)
                     row[f"bake normal:noise 2048 samples {samples}"] = timed(
                         [*UVTOOL, "bake", out, "-o", str(work / "b.glb"), "--source", "normal:noise",
-                         "--resolution", "2048", "--samples", str(samples)])
+                         "--resolution", "2048", "--samples", str(samples), "--allow-shared-texels"])
             if "unwrap" in commands:
                 report = work / "u.json"
                 report.unlink(missing_ok=True)

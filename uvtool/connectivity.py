@@ -292,7 +292,9 @@ def face_layers(Fw: np.ndarray) -> np.ndarray:
     m = len(Fw)
     if m == 0:
         return np.zeros(0, np.int64)
-    _, group = unique_rows(np.sort(Fw, axis=1))
+    first, group = unique_rows(np.sort(Fw, axis=1))
+    if len(first) == m:  # no face repeats another's vertices (the usual case): all layer 0, no sort
+        return np.zeros(m, np.int64)
     order = np.argsort(group, kind="stable")
     g = group[order]
     run = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]]))
