@@ -78,3 +78,15 @@ def test_agrees_with_the_reference_implementation(corpus, mikktspace_ref, name):
     np.testing.assert_array_equal(ours[good, 3], ref[good, 3])
     cos = np.sum(ours[good, :3] * ref[good, :3], axis=1)
     assert cos.min() > 0.9999, np.sort(cos)[:10]
+
+
+def test_frames_are_reused_only_for_equal_inputs(square):
+    """The writer asks for the frames a bake computed: equal arrays give the very same
+    (read-only) result; any difference recomputes."""
+    uv = square.uv(0)
+    N = np.tile([0.0, 0.0, 1.0], (len(square.V), 1))
+    T1, FT1 = mikktspace(square.V, square.F, N, square.F, uv.UV, uv.FUV)
+    T2, FT2 = mikktspace(square.V.copy(), square.F.copy(), N.copy(), square.F.copy(), uv.UV.copy(), uv.FUV.copy())
+    assert T2 is T1 and FT2 is FT1 and not T1.flags.writeable
+    T3, _ = mikktspace(square.V, square.F, N, square.F, uv.UV * [-1.0, 1.0], uv.FUV)  # mirrored: w = -1
+    assert T3 is not T1 and (T3[:, 3] == -1).all() and (T1[:, 3] == 1).all()

@@ -306,16 +306,17 @@ def mikktspace(V: np.ndarray, F: np.ndarray, N: np.ndarray, FN: np.ndarray, UV: 
     f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
     args = (f64(V), i64(F), f64(N), i64(FN), f64(UV), i64(FUV))
-    if _last and all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(_last[0], args)):
-        return _last[1]
+    last = _last[0]  # one read: another thread may replace it meanwhile
+    if last is not None and all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(last[0], args)):
+        return last[1]
     T, FT = _mikktspace(*args)
     for a in (T, FT):
         a.flags.writeable = False  # shared with the next caller that asks for the same frames
-    _last[:] = [args, (T, FT)]
+    _last[0] = (args, (T, FT))
     return T, FT
 
 
-# The last call's inputs and frames: a bake computes the frames of its normal map and the glTF writer
+# The last call's (inputs, frames): a bake computes the frames of its normal map and the glTF writer
 # asks for the same ones (equal arrays) to store as TANGENT; comparing costs ~10 ms per million faces,
 # recomputing ~0.7 s.
-_last: list = []
+_last: list = [None]
