@@ -19,6 +19,7 @@ SERIES = [  # (label, row key, field, colour)
     ("convert", "convert", "seconds", "#888888"),
     ("project spherical", "project spherical", "seconds", "#4c72b0"),
     ("analyze", "analyze", "seconds", "#55a868"),
+    ("bake normal:noise 2048 (4 samples)", "bake normal:noise 2048 samples 4", "seconds", "#da8bc3"),
     ("unwrap auto", "unwrap auto", "seconds", "#c44e52"),
     ("unwrap auto (in-process)", "unwrap auto", "in_process_seconds", "#dd8452"),
     ("Blender Smart UV + Pack (UV ops)", "blender", "uv_seconds", "#8172b3"),
