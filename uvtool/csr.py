@@ -8,7 +8,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["outgoing", "both_ways"]
+__all__ = ["outgoing", "both_ways", "by_key"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -68,3 +68,26 @@ def both_ways(a, b, m):  # pragma: no cover - numba
         nbr[fill[b[i]]], pair[fill[b[i]]] = a[i], i
         fill[b[i]] += 1
     return start, nbr, pair
+
+
+@numba.njit(cache=True, nogil=True)
+def by_key(key, n):  # pragma: no cover - numba
+    """The indices of ``key`` (r,), values in 0..n-1, grouped by value (a counting sort).
+
+    Returns
+    -------
+    start : (n + 1,) int64
+    items : (r,) int64
+        The indices with value ``k`` are ``items[start[k]:start[k + 1]]``, ascending.
+    """
+    start = np.zeros(n + 1, np.int64)
+    for i in range(len(key)):
+        start[key[i] + 1] += 1
+    for k in range(n):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    items = np.empty(len(key), np.int64)
+    for i in range(len(key)):
+        items[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return start, items

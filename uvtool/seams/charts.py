@@ -10,6 +10,7 @@ import numpy as np
 from ..mesh import UVSet
 from ..connectivity import Topology, graph_components
 from ..geometry import usable_uvs
+from .split import split_vertices
 
 __all__ = ["Charts", "uv_charts", "chart_winding", "seam_stats", "seam_polylines"]
 
@@ -158,39 +159,15 @@ def seam_stats(topo: Topology, uv: UVSet) -> dict:
     usable = usable_uvs(a) & usable_uvs(b)  # NaN/infinite/out-of-range UVs have no length (analyze counts them)
     length_uv = float(np.linalg.norm(a[usable] - b[usable], axis=1).sum())
     Fw = topo.Fw.ravel()
-    Tw = c.uv_weld[FUV].ravel()
     used = int(np.count_nonzero(np.bincount(Fw))) if len(Fw) else 0
+    corners = len(split_vertices(topo.Fw, c.uv_weld[FUV]).vmap)  # distinct (position, UV) pairs
     return {
         "charts": c.count,
         "seam_edges": int(len(c.seam_edges)),
         "length_3d": length_3d,
         "length_uv": length_uv,
-        "duplicated_vertices": _distinct_pairs(Fw, Tw) - used,
+        "duplicated_vertices": corners - used,
     }
-
-
-def _distinct_pairs(w: np.ndarray, t: np.ndarray) -> int:
-    """Number of distinct pairs ``(w[i], t[i])`` of non-negative ints (c,).
-
-    Most UVs belong to one position: the UVs whose corners have one ``w``
-    each count once (the smallest and largest ``w`` per ``t``, linear); only
-    the corners of UVs shared by several positions are sorted (one sort of
-    all corners took 0.11 s at 1.3M faces).
-    """
-    if len(w) == 0:
-        return 0
-    n_t = int(t.max()) + 1
-    lo = np.full(n_t, np.iinfo(np.int64).max)
-    hi = np.full(n_t, -1)
-    np.minimum.at(lo, t, w)
-    np.maximum.at(hi, t, w)
-    shared = lo < hi
-    single = int(np.count_nonzero(hi >= 0)) - int(np.count_nonzero(shared))
-    if not shared.any():
-        return single
-    mixed = shared[t]
-    pairs = np.sort(w[mixed] * np.int64(n_t) + t[mixed])
-    return single + 1 + int(np.count_nonzero(pairs[1:] != pairs[:-1]))
 
 
 def seam_polylines(edges: np.ndarray) -> list[list[int]]:

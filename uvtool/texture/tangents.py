@@ -37,6 +37,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..csr import by_key
+from ..union_find import components
+
 __all__ = ["vertex_normals", "mikktspace"]
 
 
@@ -96,28 +99,13 @@ SCAN = 32  # rows up to this long are searched linearly; longer ones (a hub vert
 
 
 @numba.njit(cache=True, nogil=True)
-def _rows(key, n):  # pragma: no cover - numba
-    """Counting sort of ``key`` (r,) in 0..n-1: row ``k`` is ``items[start[k]:start[k + 1]]``, ascending."""
-    start = np.zeros(n + 1, np.int64)
-    for i in range(len(key)):
-        start[key[i] + 1] += 1
-    for k in range(n):
-        start[k + 1] += start[k]
-    fill = start[:-1].copy()
-    items = np.empty(len(key), np.int64)
-    for i in range(len(key)):
-        items[fill[key[i]]] = i
-        fill[key[i]] += 1
-    return start, items
-
-
-@numba.njit(cache=True, nogil=True)
 def _wedges(F, FN, FUV):  # pragma: no cover - numba
     """(3m,) id of each corner's (position, normal, UV) index triple, numbered in
     order of first occurrence: the corners of each vertex are compared with each other."""
     f, fn, fuv = F.ravel(), FN.ravel(), FUV.ravel()
-    start, items = _rows(f, f.max() + 1 if len(f) else 0)
+    start, items = by_key(f, f.max() + 1 if len(f) else 0)
     rep = np.empty(len(f), np.int64)  # the first corner with the same triple
+    span = fuv.max() + 1 if len(f) else 1
     for v in range(len(start) - 1):
         row = items[start[v]:start[v + 1]]
         if len(row) <= SCAN:
@@ -129,7 +117,7 @@ def _wedges(F, FN, FUV):  # pragma: no cover - numba
                         rep[c] = rep[row[k]]
                         break
         else:
-            key = fn[row] * (fuv.max() + 1) + fuv[row]
+            key = fn[row] * span + fuv[row]
             order = np.argsort(key, kind="mergesort")  # stable: equal triples keep corner order
             for i in range(len(order)):
                 c = row[order[i]]
@@ -154,7 +142,7 @@ def _twins(W):  # pragma: no cover - numba
     nxt = np.empty(r, np.int64)  # the wedge each half-edge runs to
     for h in range(r):
         nxt[h] = W[h - h % 3 + (h % 3 + 1) % 3]
-    start, items = _rows(W, W.max() + 1 if r else 0)
+    start, items = by_key(W, W.max() + 1 if r else 0)
     for w in range(len(start) - 1):  # long rows sorted by target (stable: first half-edge first)
         if start[w + 1] - start[w] > SCAN:
             row = items[start[w]:start[w + 1]]
@@ -178,25 +166,6 @@ def _twins(W):  # pragma: no cover - numba
             if lo < start[b + 1] and nxt[items[lo]] == a:
                 twin[h] = items[lo]
     return twin
-
-
-@numba.njit(cache=True, nogil=True)
-def _find(parent, x):  # pragma: no cover - numba
-    root = x
-    while parent[root] != root:
-        root = parent[root]
-    while parent[x] != root:
-        parent[x], x = root, parent[x]
-    return root
-
-
-@numba.njit(cache=True, nogil=True)
-def _union(parent, a, b):  # pragma: no cover - numba
-    ra, rb = _find(parent, a), _find(parent, b)
-    if ra < rb:
-        parent[rb] = ra
-    elif rb < ra:
-        parent[ra] = rb
 
 
 @numba.njit(cache=True, nogil=True)
@@ -229,27 +198,26 @@ def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
     orient = inherited
     # Groups: corners of one wedge in faces of one orientation, connected through shared edges. Half-edge
     # f:j -> j+1 and its twin g:k -> k+1 join corner (f, j) with (g, k + 1) and corner (f, j + 1) with (g, k).
-    parent = np.arange(3 * m)
+    joins = 0
+    for h in range(3 * m):
+        t = twin[h]
+        joins += t >= 0 and orient[h // 3] == orient[t // 3]
+    a = np.empty(2 * joins, np.int64)
+    b = np.empty(2 * joins, np.int64)
+    k = 0
     for h in range(3 * m):
         t = twin[h]
         if t >= 0 and orient[h // 3] == orient[t // 3]:
-            _union(parent, h, t - t % 3 + (t % 3 + 1) % 3)
-            _union(parent, h - h % 3 + (h % 3 + 1) % 3, t)
-    group = np.empty(3 * m, np.int64)
-    count = 0
-    for c in range(3 * m):  # parent[c] <= c: roots are each group's first corner; number them in order
-        r = _find(parent, c)
-        if r == c:
-            group[c] = count
-            count += 1
-        else:
-            group[c] = group[r]
-    first = np.empty(count, np.int64)
+            a[k], b[k] = h, t - t % 3 + (t % 3 + 1) % 3
+            a[k + 1], b[k + 1] = h - h % 3 + (h % 3 + 1) % 3, t
+            k += 2
+    count, group = components(3 * m, a, b)  # numbered in order of each group's first corner
+    first = np.full(count, -1, np.int64)
     acc = np.zeros((count, 3))
     for c in range(3 * m):
         f, j = c // 3, c % 3
         g = group[c]
-        if parent[c] == c:
+        if first[g] < 0:
             first[g] = c
         nx, ny, nz = _unit3(N[FN[f, j], 0], N[FN[f, j], 1], N[FN[f, j], 2])
         vx, vy, vz = vos[f, 0], vos[f, 1], vos[f, 2]
