@@ -32,6 +32,7 @@ from scipy.sparse.linalg import LinearOperator, cg, splu
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from ..geometry import bounds, double_areas
+from .boundary import boundary_edges
 
 __all__ = ["lscm", "reduced_lscm", "REDUCED_FACES", "COARSE_VERTICES"]
 
@@ -119,6 +120,29 @@ def _smooth(Q: sp.csr_matrix, x: np.ndarray, pins: np.ndarray, iterations: int =
     return x.reshape(2, p).T
 
 
+def _twice(M: sp.spmatrix) -> sp.csr_matrix:
+    """``block_diag([M, M])`` in CSR, from ``M``'s own arrays (scipy's block_diag goes
+    through COO: 67 against 21 ms for a 458k-face chart's Laplacian; the same matrix)."""
+    M = M.tocsr()  # each row's entries in M's order, as block_diag leaves them
+    r, c = M.shape
+    return sp.csr_matrix((np.concatenate([M.data, M.data]), np.concatenate([M.indices, M.indices + c]),
+                          np.concatenate([M.indptr, M.indptr[1:] + M.nnz])), shape=(2 * r, 2 * c))
+
+
+def _vector_area_matrix(F: np.ndarray, n: int) -> sp.csc_matrix:
+    """libigl's ``vector_area_matrix`` of a manifold, consistently oriented chart on
+    ``n`` vertices: ``x^T A x`` with ``x = (u, v)`` is the signed area its boundary
+    encloses, entries -1/4 at ``(a + n, b)``, ``(b, a + n)`` and 1/4 at ``(a, b + n)``,
+    ``(b + n, a)`` for every boundary half-edge ``a -> b``. From the boundary alone
+    (libigl visits every face: 213 ms for a 458k-face chart)."""
+    e = boundary_edges(F)
+    a, b = e[:, 0], e[:, 1]
+    rows = np.concatenate([a + n, b, a, b + n])
+    cols = np.concatenate([b, a + n, b + n, a])
+    values = np.repeat([-0.25, -0.25, 0.25, 0.25], len(e))
+    return sp.csc_matrix((values, (rows, cols)), shape=(2 * n, 2 * n))
+
+
 def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: np.ndarray,
                  loop: np.ndarray, samples: int = COARSE_VERTICES) -> np.ndarray | None:
     """The LSCM energy minimised over piecewise-linear functions of ``P`` on a
@@ -132,9 +156,9 @@ def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndar
     # libigl's LSCM energy x^T Q x over x = (u, v): the Dirichlet energy minus twice the signed area
     # enclosed by every boundary loop (libigl's vector area matrix), restricted to the coarse space.
     L = -igl.cotmatrix(V, F)
-    Q = sp.block_diag([L, L], format="csr") - 2.0 * igl.vector_area_matrix(F)
+    Q = _twice(L) - 2.0 * _vector_area_matrix(F, len(V))
     Q = ((Q + Q.T) / 2).tocsr()
-    Bb = sp.block_diag([B, B], format="csr")
+    Bb = _twice(B)
     Q_fine, Q = Q, (Bb.T @ Q @ Bb).tocsc()
     fixed = np.concatenate([coarse_pins, coarse_pins + c])
     free = np.ones(2 * c, dtype=bool)
