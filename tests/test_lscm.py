@@ -3,6 +3,7 @@
 import igl
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import trimesh
 
 from uvtool.unwrapping import lscm as L
@@ -103,3 +104,16 @@ def test_a_chart_with_a_hole_matches_the_exact_solve():
     exact = igl.lscm(V, F, pins, pinned)[0][:, :2]
     assert UV is not None
     assert chart_stretch(V, F, UV) == pytest.approx(chart_stretch(V, F, exact), abs=2e-3)
+
+
+@pytest.mark.parametrize("cos_limit", [0.9, 0.0, -0.6])
+def test_energy_matrices_are_libigls(cos_limit):
+    """The vector area matrix from the boundary and the doubled Laplacian from its own
+    arrays are libigl's / scipy's matrices entry for entry (so the layouts keep their bits)."""
+    V, F = _cap(cos_limit, subdivisions=4)
+    ours, theirs = L._vector_area_matrix(F, len(V)), igl.vector_area_matrix(F)
+    assert ours.shape == theirs.shape and (ours != theirs).nnz == 0 and ours.nnz == theirs.nnz
+    lap = -igl.cotmatrix(V, F)
+    a, b = L._twice(lap), sp.block_diag([lap, lap], format="csr")
+    for k in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
