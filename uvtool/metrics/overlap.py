@@ -209,8 +209,9 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
     idx = np.flatnonzero(valid)
     if len(idx) < 2:
         return Overlaps(0, 0.0, per_face)
-    Tv = np.ascontiguousarray(T[idx], dtype=np.float64)
-    local = np.zeros(len(idx), dtype=np.int64)
+    every = len(idx) == m  # the usual case: no copy of the corners (63 MB at 1.3M faces)
+    Tv = np.ascontiguousarray(T if every else T[idx], dtype=np.float64)
+    local = per_face if every else np.zeros(len(idx), dtype=np.int64)
     if len(idx) <= FEW_FACES:  # one cell holding every face: each pair examined, no grid built
         k = len(idx)
         lo, hi = face_boxes(Tv)
@@ -219,14 +220,18 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
         cell = np.zeros((k, 2), dtype=np.int64)
         pairs, area = _scan(Tv, lo, hi, cell, cell, np.array([0, k]), np.arange(k), origin, 1.0, 1,
                             eps_rel * diag, local, stop)
-        per_face[idx] = local
+        if not every:
+            per_face[idx] = local
         return Overlaps(int(pairs), float(area), per_face)
     grid = face_grid(Tv)
-    if corners is not None and certify_injective(Tv, np.asarray(corners, dtype=np.int64)[idx], grid, eps_rel):
-        return Overlaps(0, 0.0, per_face)
+    if corners is not None:
+        corners = np.asarray(corners, dtype=np.int64)
+        if certify_injective(Tv, corners if every else corners[idx], grid, eps_rel):
+            return Overlaps(0, 0.0, per_face)
     pairs, area = _scan(Tv, grid.lo, grid.hi, grid.c0, grid.c1, grid.starts, grid.items, grid.origin, grid.h,
                         grid.nx, eps_rel * grid.diag, local, stop)
-    per_face[idx] = local
+    if not every:
+        per_face[idx] = local
     return Overlaps(int(pairs), float(area), per_face)
 
 
