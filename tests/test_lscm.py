@@ -117,3 +117,17 @@ def test_energy_matrices_are_libigls(cos_limit):
     a, b = L._twice(lap), sp.block_diag([lap, lap], format="csr")
     for k in ("indptr", "indices", "data"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+    V = V * (1 + 0.05 * np.random.default_rng(1).standard_normal((len(V), 1)))  # uneven triangles
+    ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
+    for k in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))
+
+
+def test_cotmatrix_with_degenerate_faces_is_libigls():
+    """A collinear (zero-area) face gives libigl's infinite cotangents; a face repeating a
+    vertex goes to libigl itself."""
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0], [1, -1, 0]])
+    for F in (np.array([[0, 1, 3], [1, 2, 3], [0, 2, 1], [0, 4, 2]]), np.array([[0, 1, 3], [1, 1, 3]])):
+        ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
+        for k in ("indptr", "indices", "data"):
+            np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))

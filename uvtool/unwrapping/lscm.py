@@ -26,11 +26,13 @@ solve.
 from __future__ import annotations
 
 import igl
+import numba
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg, splu
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
+from ..csr import by_key
 from ..geometry import bounds, double_areas
 from .boundary import boundary_edges
 
@@ -120,6 +122,92 @@ def _smooth(Q: sp.csr_matrix, x: np.ndarray, pins: np.ndarray, iterations: int =
     return x.reshape(2, p).T
 
 
+def _cotmatrix(V: np.ndarray, F: np.ndarray) -> sp.csc_matrix:
+    """libigl's ``cotmatrix(V, F)`` (n, n), bit for bit: the same cotangents (squared
+    edge lengths, Kahan's Heron area) summed in the order libigl's triplets sum
+    (0.16 against 0.33 s for a 458k-face chart). Faces repeating a vertex, which
+    interleave diagonal and edge triplets, are left to libigl."""
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    if ((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any():
+        return igl.cotmatrix(V, F).tocsc()
+    n = len(V)
+    indptr, indices, data = _cot_laplacian(np.ascontiguousarray(V, dtype=np.float64), F, n)
+    return sp.csc_matrix((data, indices, indptr), shape=(n, n))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cot_laplacian(V, F, n):  # pragma: no cover - numba
+    """CSC arrays of :func:`_cotmatrix` (a zero-area face gives infinite cotangents, as there)."""
+    m = F.shape[0]
+    C = np.empty((m, 3))  # half the cotangent at each corner (libigl's cotmatrix_entries)
+    l2 = np.empty(3)
+    for i in range(m):
+        for e in range(3):
+            p, q = F[i, (e + 1) % 3], F[i, (e + 2) % 3]
+            dx, dy, dz = V[p, 0] - V[q, 0], V[p, 1] - V[q, 1], V[p, 2] - V[q, 2]
+            l2[e] = dx * dx + dy * dy + dz * dz
+        a, b, c = np.sqrt(l2[0]), np.sqrt(l2[1]), np.sqrt(l2[2])
+        if a < b:
+            a, b = b, a
+        if b < c:
+            b, c = c, b
+        if a < b:
+            a, b = b, a
+        twice_area = 0.5 * np.sqrt((a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c)))
+        if twice_area != twice_area:
+            twice_area = 0.0
+        C[i, 0] = (l2[1] + l2[2] - l2[0]) / twice_area / 4.0
+        C[i, 1] = (l2[2] + l2[0] - l2[1]) / twice_area / 4.0
+        C[i, 2] = (l2[0] + l2[1] - l2[2]) / twice_area / 4.0
+    # Edge entries in libigl's triplet order (per face, edges (1,2), (2,0), (0,1); each (s, d) then (d, s)),
+    # bucketed by column and stably sorted by row, so each sum runs in that order; the diagonal likewise.
+    col = np.empty(6 * m, np.int64)
+    row = np.empty(6 * m, np.int64)
+    val = np.empty(6 * m)
+    diag = np.zeros(n)
+    k = 0
+    for i in range(m):
+        for e in range(3):
+            s, d = F[i, (e + 1) % 3], F[i, (e + 2) % 3]
+            row[k], col[k], val[k] = s, d, C[i, e]
+            row[k + 1], col[k + 1], val[k + 1] = d, s, C[i, e]
+            k += 2
+            diag[s] += -C[i, e]
+            diag[d] += -C[i, e]
+    start, items = by_key(col, n)
+    indptr = np.zeros(n + 1, np.int64)
+    indices = np.empty(6 * m + n, np.int64)
+    data = np.empty(6 * m + n)
+    nnz = 0
+    for v in range(n):
+        seg = items[start[v]:start[v + 1]].copy()
+        for i in range(1, len(seg)):  # insertion sort by row (a vertex has few neighbours), stable
+            t = seg[i]
+            j = i
+            while j > 0 and row[seg[j - 1]] > row[t]:
+                seg[j] = seg[j - 1]
+                j -= 1
+            seg[j] = t
+        placed = False
+        i = 0
+        while i < len(seg) or not placed:
+            r = row[seg[i]] if i < len(seg) else n
+            if not placed and v < r:
+                indices[nnz], data[nnz] = v, diag[v]
+                nnz += 1
+                placed = True
+                continue
+            total = val[seg[i]]
+            i += 1
+            while i < len(seg) and row[seg[i]] == r:
+                total += val[seg[i]]
+                i += 1
+            indices[nnz], data[nnz] = r, total
+            nnz += 1
+        indptr[v + 1] = nnz
+    return indptr, indices[:nnz].copy(), data[:nnz].copy()
+
+
 def _twice(M: sp.spmatrix) -> sp.csr_matrix:
     """``block_diag([M, M])`` in CSR, from ``M``'s own arrays (scipy's block_diag goes
     through COO: 67 against 21 ms for a 458k-face chart's Laplacian; the same matrix)."""
@@ -155,7 +243,7 @@ def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndar
     c = B.shape[1]
     # libigl's LSCM energy x^T Q x over x = (u, v): the Dirichlet energy minus twice the signed area
     # enclosed by every boundary loop (libigl's vector area matrix), restricted to the coarse space.
-    L = -igl.cotmatrix(V, F)
+    L = -_cotmatrix(V, F)
     Q = _twice(L) - 2.0 * _vector_area_matrix(F, len(V))
     Q = ((Q + Q.T) / 2).tocsr()
     Bb = _twice(B)
