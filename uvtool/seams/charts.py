@@ -93,8 +93,12 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     p, q = Tw.ravel(), Tw[:, [1, 2, 0]].ravel()
     # The half-edge's UV pair in the edge's canonical vertex order (smaller vertex first), as one key.
     k = np.int64(len(UV))
-    lo = np.where(a > b, q, p)
-    key = lo * k + (p + q - lo)
+    key = np.where(a > b, q, p)  # the smaller vertex's UV, then in place: key * k + the other's
+    other = np.add(p, q)
+    other -= key
+    key *= k
+    key += other
+    del other
     h0 = et.he_first
     agree = key == key[h0]
     degenerate = np.flatnonzero(a == b)
@@ -108,9 +112,11 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     partner = np.where(agree, h0, he)
     seam = np.zeros(len(et.edges), dtype=bool)
     fans = len(et.count) and et.count.max() > 2
-    fan = et.count[et.he_edge] > 2 if fans else np.zeros(len(key), dtype=bool)
-    seam[et.he_edge[~agree & ~fan]] = True
-    if fans:
+    if not fans:
+        seam[et.he_edge[~agree]] = True
+    else:
+        fan = et.count[et.he_edge] > 2
+        seam[et.he_edge[~agree & ~fan]] = True
         fan = np.flatnonzero(fan)
         order = fan[np.lexsort((key[fan], et.he_edge[fan]))]
         run = np.concatenate([[True], (et.he_edge[order[1:]] != et.he_edge[order[:-1]])
@@ -119,8 +125,11 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
         partner[order] = order[starts][np.cumsum(run) - 1]
         alone = np.diff(np.append(starts, len(order))) == 1
         seam[et.he_edge[order[starts[alone]]]] = True
-    joined = partner != he
-    count, labels = graph_components(len(Fw), he[joined] // 3, partner[joined] // 3)
+    joined = np.flatnonzero(partner != he)
+    across = partner[joined]
+    joined //= 3
+    across //= 3
+    count, labels = graph_components(len(Fw), joined, across)
     return Charts(count, labels, et.edges[seam], topo.weld_first, topo.weld, seam[et.he_edge], uv_weld, partner)
 
 
