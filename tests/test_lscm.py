@@ -131,3 +131,15 @@ def test_cotmatrix_with_degenerate_faces_is_libigls():
         ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
         for k in ("indptr", "indices", "data"):
             np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))
+
+
+def test_cotmatrix_of_a_shuffled_fan_is_libigls():
+    """A hub vertex's column is longer than csr.SHORT_ROW, so it takes the merge sort; faces
+    listed out of order make its entries arrive unsorted (the insertion sort's worst case)."""
+    k = 300
+    angle = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    V = np.vstack([[0.0, 0.0, 0.2], np.column_stack([np.cos(angle), np.sin(angle), np.zeros(k)])])
+    F = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k - 1)])[np.random.default_rng(0).permutation(k - 1)]
+    ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
+    for key in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(ours, key), getattr(theirs, key))

@@ -8,7 +8,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["outgoing", "both_ways", "by_key"]
+__all__ = ["outgoing", "both_ways", "by_key", "sort_row", "SHORT_ROW"]
+
+SHORT_ROW = 32  # rows up to this long are insertion-sorted; longer ones (a hub vertex's) merge-sorted
 
 
 @numba.njit(cache=True, nogil=True)
@@ -91,3 +93,20 @@ def by_key(key, n):  # pragma: no cover - numba
         items[fill[key[i]]] = i
         fill[key[i]] += 1
     return start, items
+
+
+@numba.njit(cache=True, nogil=True)
+def sort_row(row, key):  # pragma: no cover - numba
+    """``row`` (k,) (indices into ``key``) in place, stably by ``key[row]``: insertion
+    sort up to :data:`SHORT_ROW` entries (a mesh row has a handful), a merge sort beyond
+    (a fan's hub has thousands: quadratic there)."""
+    if len(row) > SHORT_ROW:
+        row[:] = row[np.argsort(key[row], kind="mergesort")]
+        return
+    for i in range(1, len(row)):
+        t = row[i]
+        j = i
+        while j > 0 and key[row[j - 1]] > key[t]:
+            row[j] = row[j - 1]
+            j -= 1
+        row[j] = t

@@ -37,7 +37,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..csr import by_key
+from ..csr import SHORT_ROW, by_key, sort_row
 from ..union_find import components
 
 __all__ = ["vertex_normals", "mikktspace"]
@@ -95,9 +95,6 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return _vertex_normals(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), len(V))
 
 
-SCAN = 32  # rows up to this long are searched linearly; longer ones (a hub vertex) are sorted first
-
-
 @numba.njit(cache=True, nogil=True)
 def _wedges(F, FN, FUV):  # pragma: no cover - numba
     """(3m,) id of each corner's (position, normal, UV) index triple, numbered in
@@ -108,7 +105,7 @@ def _wedges(F, FN, FUV):  # pragma: no cover - numba
     span = fuv.max() + 1 if len(f) else 1
     for v in range(len(start) - 1):
         row = items[start[v]:start[v + 1]]
-        if len(row) <= SCAN:
+        if len(row) <= SHORT_ROW:
             for i in range(len(row)):
                 c = row[i]
                 rep[c] = c
@@ -144,14 +141,13 @@ def _twins(W):  # pragma: no cover - numba
         nxt[h] = W[h - h % 3 + (h % 3 + 1) % 3]
     start, items = by_key(W, W.max() + 1 if r else 0)
     for w in range(len(start) - 1):  # long rows sorted by target (stable: first half-edge first)
-        if start[w + 1] - start[w] > SCAN:
-            row = items[start[w]:start[w + 1]]
-            items[start[w]:start[w + 1]] = row[np.argsort(nxt[row], kind="mergesort")]
+        if start[w + 1] - start[w] > SHORT_ROW:
+            sort_row(items[start[w]:start[w + 1]], nxt)
     twin = np.full(r, -1, np.int64)
     for h in range(r):
         a, b = W[h], nxt[h]  # the twin runs b -> a
         lo, hi = start[b], start[b + 1]
-        if hi - lo <= SCAN:
+        if hi - lo <= SHORT_ROW:
             for i in range(lo, hi):
                 if nxt[items[i]] == a:
                     twin[h] = items[i]

@@ -32,7 +32,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg, splu
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
-from ..csr import by_key
+from ..csr import by_key, sort_row
 from ..geometry import bounds, double_areas
 from .boundary import boundary_edges
 
@@ -180,14 +180,8 @@ def _cot_laplacian(V, F, n):  # pragma: no cover - numba
     data = np.empty(6 * m + n)
     nnz = 0
     for v in range(n):
-        seg = items[start[v]:start[v + 1]].copy()
-        for i in range(1, len(seg)):  # insertion sort by row (a vertex has few neighbours), stable
-            t = seg[i]
-            j = i
-            while j > 0 and row[seg[j - 1]] > row[t]:
-                seg[j] = seg[j - 1]
-                j -= 1
-            seg[j] = t
+        seg = items[start[v]:start[v + 1]]
+        sort_row(seg, row)
         placed = False
         i = 0
         while i < len(seg) or not placed:
