@@ -14,6 +14,29 @@ SHORT_ROW = 32  # rows up to this long are insertion-sorted; longer ones (a hub 
 
 
 @numba.njit(cache=True, nogil=True)
+def by_key(key, n):  # pragma: no cover - numba
+    """The indices of ``key`` (r,), values in 0..n-1, grouped by value (a counting sort).
+
+    Returns
+    -------
+    start : (n + 1,) int64
+    items : (r,) int64
+        The indices with value ``k`` are ``items[start[k]:start[k + 1]]``, ascending.
+    """
+    start = np.zeros(n + 1, np.int64)
+    for i in range(len(key)):
+        start[key[i] + 1] += 1
+    for k in range(n):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    items = np.empty(len(key), np.int64)
+    for i in range(len(key)):
+        items[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return start, items
+
+
+@numba.njit(cache=True, nogil=True)
 def outgoing(F, n):  # pragma: no cover - numba
     """The half-edges out of every vertex of the faces ``F`` (q, 3) on ``n`` vertices.
 
@@ -23,20 +46,11 @@ def outgoing(F, n):  # pragma: no cover - numba
     target : (3q,) int64
         The half-edges out of ``v`` end at ``target[start[v]:start[v + 1]]``, in face order.
     """
-    q = F.shape[0]
-    start = np.zeros(n + 1, np.int64)
-    for f in range(q):
-        for j in range(3):
-            start[F[f, j] + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    target = np.empty(3 * q, np.int64)
-    for f in range(q):
-        for j in range(3):
-            a = F[f, j]
-            target[fill[a]] = F[f, (j + 1) % 3]
-            fill[a] += 1
+    start, items = by_key(F.ravel(), n)
+    target = np.empty(len(items), np.int64)
+    for i in range(len(items)):
+        h = items[i]
+        target[i] = F[h // 3, (h % 3 + 1) % 3]
     return start, target
 
 
@@ -70,29 +84,6 @@ def both_ways(a, b, m):  # pragma: no cover - numba
         nbr[fill[b[i]]], pair[fill[b[i]]] = a[i], i
         fill[b[i]] += 1
     return start, nbr, pair
-
-
-@numba.njit(cache=True, nogil=True)
-def by_key(key, n):  # pragma: no cover - numba
-    """The indices of ``key`` (r,), values in 0..n-1, grouped by value (a counting sort).
-
-    Returns
-    -------
-    start : (n + 1,) int64
-    items : (r,) int64
-        The indices with value ``k`` are ``items[start[k]:start[k + 1]]``, ascending.
-    """
-    start = np.zeros(n + 1, np.int64)
-    for i in range(len(key)):
-        start[key[i] + 1] += 1
-    for k in range(n):
-        start[k + 1] += start[k]
-    fill = start[:-1].copy()
-    items = np.empty(len(key), np.int64)
-    for i in range(len(key)):
-        items[fill[key[i]]] = i
-        fill[key[i]] += 1
-    return start, items
 
 
 @numba.njit(cache=True, nogil=True)
