@@ -119,16 +119,30 @@ def min_box(P: np.ndarray) -> tuple[float, float]:
         return -float(np.arctan2(vt[0, 1], vt[0, 0])), 0.0
     edges = np.roll(hull, -1, axis=0) - hull
     angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
-    c, s = np.cos(angles), np.sin(angles)
-    # Rotate the hull by -angle for each candidate, take the bounding-box area.
-    x = hull[:, 0][None] * c[:, None] + hull[:, 1][None] * s[:, None]
-    y = -hull[:, 0][None] * s[:, None] + hull[:, 1][None] * c[:, None]
-    w, h = np.ptp(x, axis=1), np.ptp(y, axis=1)
-    k = int(np.argmin(w * h))
+    k, w, h = _smallest_box(np.ascontiguousarray(hull, dtype=np.float64), np.cos(angles), np.sin(angles))
     angle = -angles[k]
-    if h[k] > w[k]:
+    if h > w:
         angle -= np.pi / 2
-    return float(angle), float(w[k] * h[k])
+    return float(angle), float(w * h)
+
+
+@numba.njit(cache=True, nogil=True)
+def _smallest_box(hull, c, s):  # pragma: no cover - numba
+    """The candidate ``k`` (the first of the smallest) whose turn by ``-angle`` (cosines
+    ``c``, sines ``s``) gives the hull the smallest bounding box, and that box's width and
+    height. One candidate at a time: the (angles, hull) arrays of the vectorised form
+    took 6 GB and 15 s for a 40k-vertex round chart, whose every vertex is on the hull."""
+    best, bw, bh = 0, np.inf, np.inf
+    for k in range(len(c)):
+        x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
+        for i in range(len(hull)):
+            x = hull[i, 0] * c[k] + hull[i, 1] * s[k]
+            y = -hull[i, 0] * s[k] + hull[i, 1] * c[k]
+            x0, x1, y0, y1 = min(x0, x), max(x1, x), min(y0, y), max(y1, y)
+        w, h = x1 - x0, y1 - y0
+        if w * h < bw * bh:
+            best, bw, bh = k, w, h
+    return best, bw, bh
 
 
 def turned(P: np.ndarray, angle: float) -> np.ndarray:
