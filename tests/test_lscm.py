@@ -106,40 +106,66 @@ def test_a_chart_with_a_hole_matches_the_exact_solve():
     assert chart_stretch(V, F, UV) == pytest.approx(chart_stretch(V, F, exact), abs=2e-3)
 
 
-@pytest.mark.parametrize("cos_limit", [0.9, 0.0, -0.6])
-def test_energy_matrices_are_libigls(cos_limit):
-    """The vector area matrix from the boundary and the doubled Laplacian from its own
-    arrays are libigl's / scipy's matrices entry for entry (so the layouts keep their bits)."""
-    V, F = _cap(cos_limit, subdivisions=4)
-    ours, theirs = L._vector_area_matrix(F, len(V)), igl.vector_area_matrix(F)
-    assert ours.shape == theirs.shape and (ours != theirs).nnz == 0 and ours.nnz == theirs.nnz
-    lap = -igl.cotmatrix(V, F)
-    a, b = L._twice(lap), sp.block_diag([lap, lap], format="csr")
-    for k in ("indptr", "indices", "data"):
-        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
-    V = V * (1 + 0.05 * np.random.default_rng(1).standard_normal((len(V), 1)))  # uneven triangles
-    ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
+def _libigl_energy(V, F):
+    """The reduced solve's energy as scipy assembles it from libigl's matrices."""
+    Q = -sp.block_diag([igl.cotmatrix(V, F)] * 2) - 2.0 * igl.vector_area_matrix(F)
+    return ((Q + Q.T) / 2).tocsr()
+
+
+def _assert_same(ours, theirs):
     for k in ("indptr", "indices", "data"):
         np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))
 
 
-def test_cotmatrix_with_degenerate_faces_is_libigls():
+@pytest.mark.parametrize("cos_limit", [0.9, 0.0, -0.6])
+def test_energy_matrices_are_libigls(cos_limit):
+    """The energy in one pass is what scipy makes of libigl's cotangent and vector area
+    matrices, and the doubled blend from its own arrays scipy's block_diag, entry for entry
+    (so the layouts keep their bits): on uneven triangles, faces out of order, and right
+    angles and collinear faces (zero and infinite cotangents)."""
+    V, F = _cap(cos_limit, subdivisions=4)
+    F = F[np.random.default_rng(2).permutation(len(F))]
+    uneven = V * (1 + 0.05 * np.random.default_rng(1).standard_normal((len(V), 1)))
+    for W in (V, uneven, np.round(V * 8) / 8):
+        _assert_same(L._energy(W, F), _libigl_energy(W, F))
+    lap = -igl.cotmatrix(V, F)
+    _assert_same(L._twice(lap), sp.block_diag([lap, lap], format="csr"))
+
+
+def test_energy_with_degenerate_faces_is_libigls():
     """A collinear (zero-area) face gives libigl's infinite cotangents; a face repeating a
     vertex goes to libigl itself."""
     V = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0], [1, -1, 0]])
-    for F in (np.array([[0, 1, 3], [1, 2, 3], [0, 2, 1], [0, 4, 2]]), np.array([[0, 1, 3], [1, 1, 3]])):
-        ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
-        for k in ("indptr", "indices", "data"):
-            np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))
+    F = np.array([[0, 1, 3], [1, 2, 3], [0, 2, 1], [0, 4, 2]])
+    _assert_same(L._energy(V, F), _libigl_energy(V, F))
+    F = np.array([[0, 1, 3], [1, 1, 3], [0, 1, 4]])  # (the area part's boundary is ours: 1 -> 1 has itself back)
+    Q, lap = L._energy(V, F), (-igl.cotmatrix(V, F)).tocsr()
+    lap.eliminate_zeros()  # as scipy's sums leave Q
+    for block in (Q[:5, :5], Q[5:, 5:]):
+        _assert_same(block.tocsr(), lap)
 
 
-def test_cotmatrix_of_a_shuffled_fan_is_libigls():
+def test_energy_of_a_shuffled_fan_is_libigls():
     """A hub vertex's column is longer than csr.SHORT_ROW, so it takes the merge sort; faces
     listed out of order make its entries arrive unsorted (the insertion sort's worst case)."""
     k = 300
     angle = np.linspace(0, 2 * np.pi, k, endpoint=False)
     V = np.vstack([[0.0, 0.0, 0.2], np.column_stack([np.cos(angle), np.sin(angle), np.zeros(k)])])
     F = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k - 1)])[np.random.default_rng(0).permutation(k - 1)]
-    ours, theirs = L._cotmatrix(V, F), igl.cotmatrix(V, F).tocsc()
-    for key in ("indptr", "indices", "data"):
-        np.testing.assert_array_equal(getattr(ours, key), getattr(theirs, key))
+    _assert_same(L._energy(V, F), _libigl_energy(V, F))
+
+
+def test_held_rows_are_the_identity_in_the_system():
+    """The smoothing system: held variables' rows and columns replaced by the identity's,
+    as scipy's diagonal products give it."""
+    V, F = _cap(0.0, subdivisions=3)
+    Q = L._energy(V, F)
+    held = np.zeros(Q.shape[0], dtype=bool)
+    held[[0, 5, len(V), len(V) + 5]] = True
+    keep = sp.diags((~held).astype(np.float64))
+    theirs = (keep @ Q @ keep + sp.diags(held.astype(np.float64))).tocsr()
+    ours = sp.csr_matrix(L._held_rows(Q.indptr, Q.indices, Q.data, held), shape=Q.shape)
+    for k in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))
+    x = np.arange(Q.shape[0], dtype=np.float64)
+    np.testing.assert_array_equal((ours @ x)[held], x[held])

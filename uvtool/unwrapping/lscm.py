@@ -113,8 +113,7 @@ def _smooth(Q: sp.csr_matrix, x: np.ndarray, pins: np.ndarray, iterations: int =
     p = len(x) // 2
     held = np.zeros(2 * p, dtype=bool)
     held[np.concatenate([pins, pins + p])] = True
-    keep = sp.diags((~held).astype(np.float64))
-    system = (keep @ Q @ keep + sp.diags(held.astype(np.float64))).tocsr()
+    system = sp.csr_matrix(_held_rows(Q.indptr, Q.indices, Q.data, held), shape=Q.shape)
     rhs = np.where(held, x, -(Q @ np.where(held, x, 0.0)))
     inverse_diagonal = 1.0 / system.diagonal()
     x, _ = cg(system, rhs, x0=x, rtol=1e-12, maxiter=iterations,
@@ -122,84 +121,190 @@ def _smooth(Q: sp.csr_matrix, x: np.ndarray, pins: np.ndarray, iterations: int =
     return x.reshape(2, p).T
 
 
-def _cotmatrix(V: np.ndarray, F: np.ndarray) -> sp.csc_matrix:
-    """libigl's ``cotmatrix(V, F)`` (n, n), bit for bit: the same cotangents (squared
-    edge lengths, Kahan's Heron area) summed in the order libigl's triplets sum
-    (0.16 against 0.33 s for a 458k-face chart). Faces repeating a vertex, which
-    interleave diagonal and edge triplets, are left to libigl."""
+@numba.njit(cache=True, nogil=True)
+def _held_rows(indptr, indices, data, held):  # pragma: no cover - numba
+    """CSR arrays (data, indices, indptr) of the canonical CSR matrix ``Q`` with the rows
+    and columns of ``held`` variables replaced by the identity's: the system whose
+    solution keeps them at their right-hand side."""
+    n = len(indptr) - 1
+    size = len(indices)
+    for r in range(n):
+        size += held[r]
+    out_ptr = np.zeros(n + 1, np.int64)
+    out_idx = np.empty(size, np.int64)
+    out_val = np.empty(size)
+    nnz = 0
+    for r in range(n):
+        if held[r]:
+            out_idx[nnz], out_val[nnz] = r, 1.0
+            nnz += 1
+        else:
+            for j in range(indptr[r], indptr[r + 1]):
+                if not held[indices[j]]:
+                    out_idx[nnz], out_val[nnz] = indices[j], data[j]
+                    nnz += 1
+        out_ptr[r + 1] = nnz
+    return out_val[:nnz], out_idx[:nnz], out_ptr  # views: at most the held rows' entries spare
+
+
+def _energy(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
+    """libigl's LSCM energy ``Q`` (2n, 2n) of a manifold, consistently oriented chart,
+    as scipy assembles it from libigl's matrices (``Q = block_diag(L, L) - 2 A``,
+    symmetrised by ``(Q + Q.T) / 2``; ``L`` the negated ``cotmatrix``, ``A`` the
+    ``vector_area_matrix``), bit for bit: ``x^T Q x`` with ``x = (u, v)`` is the
+    Dirichlet energy minus twice the signed area the boundary encloses.
+
+    One pass (0.1 against 0.55 s for a 458k-face chart): the cotangents as libigl
+    computes them (squared edge lengths, Kahan's Heron area) summed in the order its
+    triplets sum; the area part, -1/4 at ``(a + n, b)``, ``(b, a + n)`` and 1/4 at
+    ``(a, b + n)``, ``(b + n, a)`` for every boundary half-edge ``a -> b``, from the
+    boundary alone (multiples of 1/4: any order sums them exactly). Canonical CSR
+    without stored zeros, as scipy's sums leave it. Faces repeating a vertex, whose
+    triplets interleave differently, are assembled from libigl's matrices."""
     F = np.ascontiguousarray(F, dtype=np.int64)
-    if ((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any():
-        return igl.cotmatrix(V, F).tocsc()
     n = len(V)
-    indptr, indices, data = _cot_laplacian(np.ascontiguousarray(V, dtype=np.float64), F, n)
-    return sp.csc_matrix((data, indices, indptr), shape=(n, n))
+    if ((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any():  # (never a pipeline
+        e = boundary_edges(F)  # chart's: a zero-area face is a chart of its own)
+        a, b = e[:, 0], e[:, 1]
+        area = sp.csr_matrix((np.repeat([0.5, 0.5, -0.5, -0.5], len(e)), (
+            np.concatenate([a + n, b, a, b + n]), np.concatenate([b, a + n, b + n, a]))), shape=(2 * n, 2 * n))
+        Q = -sp.block_diag([igl.cotmatrix(V, F)] * 2) + area
+        return ((Q + Q.T) / 2).tocsr()
+    indptr, indices, data = _energy_rows(np.ascontiguousarray(V, dtype=np.float64), F, n)
+    return sp.csr_matrix((data, indices, indptr), shape=(2 * n, 2 * n))
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _cot_laplacian(V, F, n):  # pragma: no cover - numba
-    """CSC arrays of :func:`_cotmatrix` (a zero-area face gives infinite cotangents, as there)."""
+def _energy_rows(V, F, n):  # pragma: no cover - numba
+    """CSR arrays of :func:`_energy` of the faces ``F`` (m, 3) on ``V`` (n, 3) (a zero-area
+    face gives infinite cotangents, as libigl's); a half-edge ``a -> b`` is on the boundary
+    when no face runs ``b -> a``, as :func:`~uvtool.unwrapping.boundary.boundary_edges` has it."""
     m = F.shape[0]
     C = np.empty((m, 3))  # half the cotangent at each corner (libigl's cotmatrix_entries)
     l2 = np.empty(3)
+    diag = np.zeros(n)  # the diagonal's triplets sum in face order
     for i in range(m):
         for e in range(3):
             p, q = F[i, (e + 1) % 3], F[i, (e + 2) % 3]
             dx, dy, dz = V[p, 0] - V[q, 0], V[p, 1] - V[q, 1], V[p, 2] - V[q, 2]
             l2[e] = dx * dx + dy * dy + dz * dz
-        a, b, c = np.sqrt(l2[0]), np.sqrt(l2[1]), np.sqrt(l2[2])
-        if a < b:
-            a, b = b, a
-        if b < c:
-            b, c = c, b
-        if a < b:
-            a, b = b, a
-        twice_area = 0.5 * np.sqrt((a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c)))
+        x, y, z = np.sqrt(l2[0]), np.sqrt(l2[1]), np.sqrt(l2[2])
+        if x < y:
+            x, y = y, x
+        if y < z:
+            y, z = z, y
+        if x < y:
+            x, y = y, x
+        twice_area = 0.5 * np.sqrt((x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z)))
         if twice_area != twice_area:
             twice_area = 0.0
         C[i, 0] = (l2[1] + l2[2] - l2[0]) / twice_area / 4.0
         C[i, 1] = (l2[2] + l2[0] - l2[1]) / twice_area / 4.0
         C[i, 2] = (l2[0] + l2[1] - l2[2]) / twice_area / 4.0
-    # Edge entries in libigl's triplet order (per face, edges (1,2), (2,0), (0,1); each (s, d) then (d, s)),
-    # bucketed by column and stably sorted by row, so each sum runs in that order; the diagonal likewise.
-    col = np.empty(6 * m, np.int64)
-    row = np.empty(6 * m, np.int64)
-    val = np.empty(6 * m)
-    diag = np.zeros(n)
-    k = 0
-    for i in range(m):
         for e in range(3):
-            s, d = F[i, (e + 1) % 3], F[i, (e + 2) % 3]
-            row[k], col[k], val[k] = s, d, C[i, e]
-            row[k + 1], col[k + 1], val[k + 1] = d, s, C[i, e]
-            k += 2
-            diag[s] += -C[i, e]
-            diag[d] += -C[i, e]
-    start, items = by_key(col, n)
-    indptr = np.zeros(n + 1, np.int64)
-    indices = np.empty(6 * m + n, np.int64)
-    data = np.empty(6 * m + n)
-    nnz = 0
+            diag[F[i, (e + 1) % 3]] += -C[i, e]
+            diag[F[i, (e + 2) % 3]] += -C[i, e]
+    vstart, corners = by_key(F.ravel(), n)  # each vertex's corners in face order
+    target = np.empty(3 * m, np.int64)  # where the half-edge out of corners[j] ends
+    for j in range(3 * m):
+        target[j] = F[corners[j] // 3, (corners[j] % 3 + 1) % 3]
+    boundary = np.zeros(3 * m, np.bool_)  # half-edge j with no half-edge back
+    k = 0
     for v in range(n):
-        seg = items[start[v]:start[v + 1]]
-        sort_row(seg, row)
-        placed = False
-        i = 0
-        while i < len(seg) or not placed:
-            r = row[seg[i]] if i < len(seg) else n
-            if not placed and v < r:
-                indices[nnz], data[nnz] = v, diag[v]
-                nnz += 1
-                placed = True
+        for j in range(vstart[v], vstart[v + 1]):
+            w = target[j]
+            back = False
+            for d in range(vstart[w], vstart[w + 1]):
+                back = back or target[d] == v
+            boundary[j] = not back
+            k += not back
+    arow = np.empty(4 * k, np.int64)  # -2 times the vector area matrix
+    acol = np.empty(4 * k, np.int64)
+    aval = np.empty(4 * k)
+    i = 0
+    for v in range(n):
+        for j in range(vstart[v], vstart[v + 1]):
+            if not boundary[j]:
                 continue
-            total = val[seg[i]]
+            a, b = v, target[j]
+            arow[4 * i], acol[4 * i], aval[4 * i] = a + n, b, 0.5
+            arow[4 * i + 1], acol[4 * i + 1], aval[4 * i + 1] = b, a + n, 0.5
+            arow[4 * i + 2], acol[4 * i + 2], aval[4 * i + 2] = a, b + n, -0.5
+            arow[4 * i + 3], acol[4 * i + 3], aval[4 * i + 3] = b + n, a, -0.5
             i += 1
-            while i < len(seg) and row[seg[i]] == r:
-                total += val[seg[i]]
-                i += 1
-            indices[nnz], data[nnz] = r, total
-            nnz += 1
-        indptr[v + 1] = nnz
-    return indptr, indices[:nnz].copy(), data[:nnz].copy()
+    astart, aitems = by_key(arow, 2 * n)
+    size = 2 * (n + 3 * m + k) + 4 * k  # a manifold chart's n + 2 E Laplacian entries twice, 2 E = 3 m + k
+    indptr = np.zeros(2 * n + 1, np.int64)
+    indices = np.empty(size, np.int64)
+    data = np.empty(size)
+    lap = np.empty(n, np.int64)  # row v's Laplacian entries: indices[lap[v]:lap_end[v]]
+    lap_end = np.empty(n, np.int64)
+    longest = 0
+    for v in range(n):
+        longest = max(longest, vstart[v + 1] - vstart[v])
+    rows = np.empty(2 * longest, np.int64)  # a column's edge triplets: row, value, in triplet order
+    vals = np.empty(2 * longest)
+    order = np.empty(2 * longest, np.int64)
+    nnz = 0
+    for r in range(2 * n):
+        v = r % n
+        need = (astart[r + 1] - astart[r]) + (2 * (vstart[v + 1] - vstart[v]) + 1 if r < n else lap_end[v] - lap[v])
+        if nnz + need > len(indices):  # not a manifold chart: more entries than counted
+            grown = max(2 * len(indices), nnz + need)
+            indices = np.concatenate((indices[:nnz], np.empty(grown - nnz, np.int64)))
+            data = np.concatenate((data[:nnz], np.empty(grown - nnz)))
+        for part in range(2):  # columns below n first: row r < n's Laplacian, row r >= n's area entries
+            if (part == 0) == (r < n):
+                if r >= n:  # the same entries as row v's, n columns on
+                    for j in range(lap[v], lap_end[v]):
+                        indices[nnz], data[nnz] = indices[j] + n, data[j]
+                        nnz += 1
+                    continue
+                lap[v] = nnz
+                t = 0
+                for h in range(vstart[v], vstart[v + 1]):  # edges (v, next) and (v, previous) of the face
+                    i, j = corners[h] // 3, corners[h] % 3
+                    rows[t], vals[t] = target[h], C[i, (j + 2) % 3]
+                    rows[t + 1], vals[t + 1] = F[i, (j + 2) % 3], C[i, (j + 1) % 3]
+                    t += 2
+                seg = order[:t]
+                for j in range(t):
+                    seg[j] = j
+                sort_row(seg, rows)  # stably: equal rows keep their triplet (face) order
+                placed = False
+                j = 0
+                while j < t or not placed:
+                    row = rows[seg[j]] if j < t else n
+                    if not placed and v < row:
+                        if diag[v] != 0.0:
+                            indices[nnz], data[nnz] = v, -diag[v]
+                            nnz += 1
+                        placed = True
+                        continue
+                    total = vals[seg[j]]
+                    j += 1
+                    while j < t and rows[seg[j]] == row:
+                        total += vals[seg[j]]
+                        j += 1
+                    if total != 0.0:
+                        indices[nnz], data[nnz] = row, -total
+                        nnz += 1
+                lap_end[v] = nnz
+            else:
+                seg = aitems[astart[r]:astart[r + 1]]
+                sort_row(seg, acol)
+                j = 0
+                while j < len(seg):
+                    col, total = acol[seg[j]], aval[seg[j]]
+                    j += 1
+                    while j < len(seg) and acol[seg[j]] == col:
+                        total += aval[seg[j]]
+                        j += 1
+                    if total != 0.0:
+                        indices[nnz], data[nnz] = col, total
+                        nnz += 1
+        indptr[r + 1] = nnz
+    return indptr, indices[:nnz], data[:nnz]  # views: at most the few entries a sum cancelled spare
 
 
 def _twice(M: sp.spmatrix) -> sp.csr_matrix:
@@ -209,20 +314,6 @@ def _twice(M: sp.spmatrix) -> sp.csr_matrix:
     r, c = M.shape
     return sp.csr_matrix((np.concatenate([M.data, M.data]), np.concatenate([M.indices, M.indices + c]),
                           np.concatenate([M.indptr, M.indptr[1:] + M.nnz])), shape=(2 * r, 2 * c))
-
-
-def _vector_area_matrix(F: np.ndarray, n: int) -> sp.csc_matrix:
-    """libigl's ``vector_area_matrix`` of a manifold, consistently oriented chart on
-    ``n`` vertices: ``x^T A x`` with ``x = (u, v)`` is the signed area its boundary
-    encloses, entries -1/4 at ``(a + n, b)``, ``(b, a + n)`` and 1/4 at ``(a, b + n)``,
-    ``(b + n, a)`` for every boundary half-edge ``a -> b``. From the boundary alone
-    (libigl visits every face: 213 ms for a 458k-face chart)."""
-    e = boundary_edges(F)
-    a, b = e[:, 0], e[:, 1]
-    rows = np.concatenate([a + n, b, a, b + n])
-    cols = np.concatenate([b, a + n, b + n, a])
-    values = np.repeat([-0.25, -0.25, 0.25, 0.25], len(e))
-    return sp.csc_matrix((values, (rows, cols)), shape=(2 * n, 2 * n))
 
 
 def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: np.ndarray,
@@ -235,11 +326,8 @@ def reduced_lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndar
         return None
     B, coarse_pins = space
     c = B.shape[1]
-    # libigl's LSCM energy x^T Q x over x = (u, v): the Dirichlet energy minus twice the signed area
-    # enclosed by every boundary loop (libigl's vector area matrix), restricted to the coarse space.
-    L = -_cotmatrix(V, F)
-    Q = _twice(L) - 2.0 * _vector_area_matrix(F, len(V))
-    Q = ((Q + Q.T) / 2).tocsr()
+    # libigl's LSCM energy x^T Q x over x = (u, v), restricted to the coarse space.
+    Q = _energy(V, F)
     Bb = _twice(B)
     Q_fine, Q = Q, (Bb.T @ Q @ Bb).tocsc()
     fixed = np.concatenate([coarse_pins, coarse_pins + c])
