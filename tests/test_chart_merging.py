@@ -94,3 +94,43 @@ def test_a_union_beyond_the_cone_is_not_tried(monkeypatch):
     tried.clear()
     merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, 45.0, null_progress)
     assert merges == 0 and tried == [] and len(merged) == 2
+
+
+def test_the_cone_prefilter_rules_out_only_unions_the_exact_test_rejects():
+    """A pair it rules out fails the exact test (a face beyond the cone of the union's mean);
+    it rules out most that fail, and none that pass."""
+    from uvtool.unwrapping.merging import _outside_the_cone
+
+    rng = np.random.default_rng(5)
+    m, count = 3000, 60
+    labels = rng.integers(0, count, m)
+    axis = np.array([0.0, 0.0, 1.0]) + 0.6 * rng.standard_normal((count, 3))  # charts around +z
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    unit = axis[labels] + 0.15 * rng.standard_normal((m, 3))
+    unit /= np.linalg.norm(unit, axis=1, keepdims=True)
+    n = unit * rng.uniform(0.1, 1.0, (m, 1))
+    pairs = np.array([(a, b) for a in range(count) for b in range(a + 1, count)])
+    for degrees in (30.0, 65.0, 80.0):  # 108, 1441, 1629 of the 1770 unions pass
+        cos_cone = np.cos(np.radians(degrees))
+        out = _outside_the_cone(pairs, labels, count, n, unit, cos_cone)
+        passes = []
+        for a, b in pairs:
+            faces = np.flatnonzero((labels == a) | (labels == b))
+            mean = n[faces].sum(axis=0)
+            passes.append((unit[faces] @ mean >= cos_cone * np.linalg.norm(mean)).all())
+        passes = np.array(passes)
+        assert passes.any() and not passes.all()
+        assert not (out & passes).any()
+        assert out.sum() >= 0.9 * (~passes).sum()
+
+
+def test_the_cone_prefilter_by_hand():
+    """Two unit faces 100 degrees apart: the union's mean is 50 degrees from either (within an
+    80-degree cone); 170 degrees apart, 85 (outside)."""
+    from uvtool.unwrapping.merging import _outside_the_cone
+
+    for apart, outside in ((100.0, False), (170.0, True)):
+        t = np.radians(apart)
+        unit = np.array([[0.0, 0.0, 1.0], [np.sin(t), 0.0, np.cos(t)]])
+        out = _outside_the_cone(np.array([[0, 1]]), np.array([0, 1]), 2, unit, unit, np.cos(np.radians(80.0)))
+        assert out.tolist() == [outside]

@@ -10,7 +10,7 @@ import pytest
 import trimesh
 
 from uvtool import Mesh
-from uvtool.unwrapping import pipeline, unwrap, workers
+from uvtool.unwrapping import merging, pipeline, unwrap, workers
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
 
@@ -61,6 +61,60 @@ def test_a_worker_that_dies_leaves_its_charts_to_the_caller(bumpy, monkeypatch):
     _with_workers(monkeypatch, 2)
     monkeypatch.setattr(pipeline, "parametrise_chart", _dies_in_a_worker)
     assert _digest(unwrap(bumpy, "auto", measure=False)) == _digest(alone)
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    s = trimesh.creation.icosphere(subdivisions=5)  # 7 charts after 4 merges
+    return Mesh(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64), name="sphere")
+
+
+def test_merge_trials_on_workers_give_the_very_layout_of_one_process(sphere, monkeypatch):
+    """Trials handed to a worker ahead of their turn (some then passed over: a chart they
+    touch merged first) leave the decisions, taken in order, as they were."""
+    alone = unwrap(sphere, "auto", measure=False)
+    assert alone.info["merges"] > 0
+    _with_workers(monkeypatch, 2)
+    monkeypatch.setattr(merging, "SPECULATE_FACES", 0)
+    sent = []
+    submit = workers.ChartWorkers.submit
+    monkeypatch.setattr(workers.ChartWorkers, "submit", lambda self, key, work, *a: (
+        sent.append(key) if work is merging._trial else None) or submit(self, key, work, *a))
+    shared = unwrap(sphere, "auto", measure=False)
+    assert sent, "no merge trial went to a worker"
+    assert _digest(shared) == _digest(alone) and shared.info["merges"] == alone.info["merges"]
+
+
+def _trial_dies_in_a_worker(*args):
+    if os.getpid() != PARENT:
+        os._exit(1)
+    return _trial(*args)
+
+
+_trial = merging._trial
+
+
+def test_a_worker_that_dies_in_a_merge_trial_leaves_it_to_the_caller(sphere, monkeypatch):
+    alone = unwrap(sphere, "auto", measure=False)
+    _with_workers(monkeypatch, 2)
+    monkeypatch.setattr(merging, "SPECULATE_FACES", 0)
+    monkeypatch.setattr(merging, "_trial", _trial_dies_in_a_worker)
+    assert _digest(unwrap(sphere, "auto", measure=False)) == _digest(alone)
+
+
+def test_collect_and_drop(monkeypatch):
+    """A call is collected from its worker, or run here when none started it; a dropped one
+    is never handed back."""
+    _with_workers(monkeypatch, 2)
+    with workers.ChartWorkers(1) as w:
+        for key in range(4):  # one worker: one call running, one queued, then none idle
+            if w.idle():
+                w.submit(key, pow, 3, key)
+        assert sorted(w.pending.values()) == [0, 1] and not w.idle()
+        w.drop(0)
+        assert w.collect(1, pow, 3, 1) == 3  # from the worker, or taken back and run here
+        w.submit(2, pow, 3, 2)
+        assert w.collect(2, pow, 3, 2) == 9 and not w.pending and w.finished() == []
 
 
 def test_no_workers_on_one_core_or_a_small_mesh(monkeypatch):

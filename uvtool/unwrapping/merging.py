@@ -3,15 +3,18 @@ shorter seams at the price of one union parametrised per trial."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..connectivity import Topology
+from ..csr import by_key
 from ..geometry import cross_normals, double_areas
 from ..progress import Progress
 from .charts import ChartMesh
 from .pack import min_box
 from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates, chart_ok
 from .roughness import smooth_start
+from .workers import ChartWorkers
 
 __all__ = ["merge_charts", "chart_borders"]
 
@@ -83,9 +86,68 @@ def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray,
     return np.stack([key // count, key % count], axis=1), shared, border
 
 
+def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, n: np.ndarray, unit: np.ndarray,
+                      cos_cone: float) -> np.ndarray:
+    """(k,) bool: True for the pairs (k, 2) of charts whose union surely fails the cone test
+    (:func:`merge_charts`: every face's unit normal ``unit`` within ``arccos(cos_cone)`` of the
+    area-weighted mean of ``n``), found without numpy's per-pair sums: the mean from the two
+    charts' normal sums, a face beyond the cone by more than that mean's rounding can be off
+    rules the pair out (numpy's test would rule it out too), and the faces are visited only
+    until one does. The rest are tested exactly, as before."""
+    start, faces = by_key(labels, count)
+    return _outside(pairs, start, faces, n, unit, cos_cone)
+
+
+@numba.njit(cache=True, nogil=True)
+def _outside(pairs, start, faces, n, unit, cos_cone):  # pragma: no cover - numba
+    count = len(start) - 1
+    N = np.zeros((count, 3))
+    S = np.zeros(count)  # each chart's sum of |n|, the scale of its sum's rounding
+    for c in range(count):
+        for f in faces[start[c]:start[c + 1]]:
+            N[c, 0] += n[f, 0]
+            N[c, 1] += n[f, 1]
+            N[c, 2] += n[f, 2]
+            S[c] += np.sqrt(n[f, 0] ** 2 + n[f, 1] ** 2 + n[f, 2] ** 2)
+    out = np.zeros(len(pairs), np.bool_)
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        mx, my, mz = N[a, 0] + N[b, 0], N[a, 1] + N[b, 1], N[a, 2] + N[b, 2]
+        norm = np.sqrt(mx * mx + my * my + mz * mz)
+        slack = 4e-9 * (S[a] + S[b])  # bounds how far either sum's direction may be off, times norm
+        if not norm > slack:
+            continue  # the direction is anyone's guess: left to the exact test
+        mx, my, mz = mx / norm, my / norm, mz / norm
+        bound = cos_cone - slack / norm
+        for c in (a, b):
+            for f in faces[start[c]:start[c + 1]]:
+                if unit[f, 0] * mx + unit[f, 1] * my + unit[f, 2] * mz < bound:
+                    out[k] = True
+                    break
+            if out[k]:
+                break
+    return out
+
+
+def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray, start_V: np.ndarray | None,
+           method: str, min_area: float, fill: float) -> np.ndarray | None:
+    """A union's UVs (p, 2) if it merges: its map (:func:`_merged_map`) passes
+    :func:`~uvtool.unwrapping.param.chart_ok` and fills its rectangle at least ``fill``;
+    else None. A pure function of its arguments, so it may run on a worker."""
+    c = _merged_map(Chart(V, F, normal, area_3d, start_V), method)
+    if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, F) >= fill:
+        return c.UV
+    return None
+
+
+SPECULATE_FACES = 5000  # unions this large may be tried on a worker ahead of their turn (smaller: their
+# transfer costs about what the other core saves)
+
+
 def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: np.ndarray, area: np.ndarray,
                   method: str, effort: float, min_area: float, smooth: np.ndarray | None, cone_degrees: float,
-                  progress: Progress) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
+                  progress: Progress, workers: ChartWorkers | None = None
+                  ) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
     """Merge neighbouring charts whose union still flattens well: shorter seams.
 
     Pairs whose shared seam is at least :data:`MERGE_SHARE` of the smaller
@@ -101,6 +163,12 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     round, for :data:`MERGE_ROUNDS` rounds, and the trials parametrise at most
     ``effort`` times the mesh's faces in all: a cost bounded in advance and
     the same on every machine (results do not depend on timing).
+
+    With ``workers`` (:class:`~uvtool.unwrapping.workers.ChartWorkers`), later
+    pairs that no trial in flight touches are tried on the other cores while the
+    caller tries the pair whose turn it is; decisions are still taken in order,
+    each from the same trial, so the charts are the same as without workers
+    (a speculative trial whose pair is passed over is dropped).
 
     Returns
     -------
@@ -132,30 +200,65 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         worth = shared >= MERGE_SHARE * np.minimum(border[pairs[:, 0]], border[pairs[:, 1]])
         size = np.array([len(c.faces) for c, _ in done])
         gain = shared / (size[pairs[:, 0]] + size[pairs[:, 1]])  # seam removed per face parametrised
-        order = np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]
+        tries = pairs[np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]]
+        tries = tries[~_outside_the_cone(tries, labels, len(done), n, unit, cos_cone)]
         taken = np.zeros(len(done), bool)
         merged: list[tuple[ChartMesh, np.ndarray]] = []
-        for i, (a, b) in enumerate(pairs[order]):
-            progress("merging charts", i, len(order))
+        unions: dict[int, tuple | None] = {}  # by position in ``tries``: the trial's arguments, None outside the cone
+
+        def union(i: int) -> tuple | None:
+            if i not in unions:
+                a, b = tries[i]
+                faces = np.concatenate([done[a][0].faces, done[b][0].faces])
+                mean = n[faces].sum(axis=0)  # the union's area-weighted normal
+                norm = np.linalg.norm(mean)
+                unions[i] = None
+                if norm > 0 and (unit[faces] @ mean >= cos_cone * norm).all():
+                    verts, local = np.unique(topo.Fw[faces], return_inverse=True)
+                    mesh = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
+                    unions[i] = mesh, (mesh.V, mesh.F, mean / norm, area[faces], smooth_start(smooth, verts, mesh.V),
+                                       method, min_area, MERGE_FILL * min(fill(a), fill(b)))
+            return unions[i]
+
+        ahead = 0  # positions below have been considered for a worker
+
+        def speculate(i: int, left: float) -> None:
+            """Hand idle workers later pairs that no trial in flight touches, within the budget ``left``."""
+            nonlocal ahead
+            busy = set(tries[i]).union(*(tries[j] for j in workers.pending.values()))
+            left -= sum(len(unions[j][0].F) for j in workers.pending.values())
+            ahead = max(ahead, i + 1)
+            while workers.idle() and ahead < len(tries) and left > 0:
+                j, ahead = ahead, ahead + 1
+                a, b = tries[j]
+                if taken[a] or taken[b] or a in busy or b in busy or size[a] + size[b] < SPECULATE_FACES:
+                    continue
+                if (u := union(j)) is not None:
+                    workers.submit(j, _trial, *u[1])
+                    busy.update((a, b))
+                    left -= len(u[0].F)
+
+        for i, (a, b) in enumerate(tries):
+            progress("merging charts", i, len(tries))
             if budget <= 0:
                 break
-            if taken[a] or taken[b]:
+            if taken[a] or taken[b] or (u := union(i)) is None:
+                if workers is not None and i in workers.pending.values():
+                    workers.drop(i)
+                unions.pop(i, None)
                 continue
-            faces = np.concatenate([done[a][0].faces, done[b][0].faces])
-            mean = n[faces].sum(axis=0)  # the union's area-weighted normal
-            norm = np.linalg.norm(mean)
-            if not norm > 0 or not (unit[faces] @ mean >= cos_cone * norm).all():
-                continue
-            verts, local = np.unique(topo.Fw[faces], return_inverse=True)
-            union = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
-            chart = Chart(union.V, union.F, mean / norm, area[faces], smooth_start(smooth, verts, union.V))
-            budget -= len(faces)
-            c = _merged_map(chart, method)
-            if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, union.F) >= MERGE_FILL * min(
-                    fill(a), fill(b)):
-                merged.append((union, c.UV))
+            budget -= len(u[0].F)
+            if workers is not None:
+                speculate(i, budget)
+            on_worker = workers is not None and i in workers.pending.values()
+            UV = workers.collect(i, _trial, *u[1]) if on_worker else _trial(*u[1])
+            unions.pop(i)
+            if UV is not None:
+                merged.append((u[0], UV))
                 taken[a] = taken[b] = True
                 merges += 1
+        for j in list(workers.pending.values()) if workers is not None else ():
+            workers.drop(j)  # passed over: the budget ran out
         done = [d for k, d in enumerate(done) if not taken[k]] + merged
         if not taken.any() or budget <= 0:
             break

@@ -144,7 +144,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         faces_done += len(chart.F)
         progress("parametrising charts", faces_done, len(F))
 
-    with ChartWorkers(len(F)) as workers:  # charts are independent: other cores take some (workers.py)
+    with ChartWorkers(len(F)) as workers:  # charts and merge trials are independent: other cores take some
         while heap or workers.pending:
             while heap and workers.idle():  # the largest charts left, at least BATCH_FACES faces a call
                 batch, faces = [], 0
@@ -160,9 +160,9 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                 results = future.result() if future is not None else parametrise_charts([job(c, n) for c, n in batch])
                 for (chart, _), result in zip(batch, results, strict=True):
                     finish(chart, *result)
-    done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
-    done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
-                                 relaxed_limit(options.angle_limit), progress)
+        done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
+        done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
+                                     relaxed_limit(options.angle_limit), progress, workers)
     done, cuts = cut_for_packing(done, area)
     progress("packing", 0, None)
     packed = pack_charts(

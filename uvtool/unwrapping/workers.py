@@ -9,6 +9,11 @@ forkserver worker first imports numpy, scipy, libigl and numba: 2 s, more than
 it saves on most meshes), and they run only serial code (no numba parallel
 region, one BLAS thread: :func:`uvtool.threads.one_blas_thread`).
 
+The chart merging's trials (:func:`uvtool.unwrapping.merging.merge_charts`) go
+to the same workers: a later pair no trial in flight touches is tried there
+while the caller tries the pair whose turn it is (1.3M-face sphere: merging
+3.1 -> 1.8 s, the same charts).
+
 A pool is used only where it pays: Linux (fork is the platform's own way
 there), :func:`~uvtool.threads.thread_budget` above one (``taskset -c 0`` or
 ``uvtool batch``'s workers mean one), at least :data:`PARALLEL_FACES` faces,
@@ -79,6 +84,34 @@ class ChartWorkers:
         """Run ``work(*args)`` on a worker; :meth:`finished` hands back ``(key, future)``."""
         self.pending[self._pool.submit(work, *args)] = key
 
+    def collect(self, key, work, *args):
+        """The result of the call submitted under ``key``: waited for if a worker has started
+        it, else taken back and ``work(*args)`` run here, as it is when its worker died
+        (then nothing more is submitted)."""
+        future = self._pop(key)
+        if not future.cancel():
+            try:
+                return future.result()
+            except BrokenProcessPool:
+                self._retire()
+        return work(*args)
+
+    def drop(self, key) -> None:
+        """Forget the call submitted under ``key``: cancelled if no worker has started it
+        (a started one finishes unread)."""
+        self._pop(key).cancel()
+
+    def _pop(self, key) -> Future:
+        future = next(f for f, k in self.pending.items() if k == key)
+        del self.pending[future]
+        return future
+
+    def _retire(self) -> None:
+        """After a worker died: no pool, nothing more submitted."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool, self._slots = None, 0
+
     def finished(self, wait: bool = False) -> list:
         """``(key, future)`` of the calls done (with ``wait``, at least one if any is pending).
         After a worker died, every call it had is handed back with ``future=None``: the caller
@@ -94,8 +127,7 @@ class ChartWorkers:
             except BrokenProcessPool:
                 out.extend([(key, None)] + [(k, None) for k in self.pending.values()])
                 self.pending.clear()
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool, self._slots = None, 0
+                self._retire()
                 return out
             except Exception:  # noqa: BLE001 (re-raised by the caller's future.result(), as it would be here)
                 pass
