@@ -47,12 +47,18 @@ def frame(axis: np.ndarray, up: np.ndarray | None = None) -> tuple[np.ndarray, n
         ref = _NEXT_AXIS[int(np.argmax(np.abs(axis)))]
         e1 = ref - axis * (ref @ axis)
         e1 /= np.linalg.norm(e1)
-        return e1, np.cross(axis, e1)
+        return e1, _cross(axis, e1)
     e2 = up - axis * (up @ axis)
     if np.linalg.norm(e2) < 1e-9 * max(np.linalg.norm(up), 1e-300):
         raise MeshDataError("the up direction is parallel to the axis; give another up direction")
     e2 /= np.linalg.norm(e2)
-    return np.cross(e2, axis), e2
+    return _cross(e2, axis), e2
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, the same products and differences (np.cross costs
+    ~100 µs a call: a unwrap of 3,000 small parts frames ~18k charts)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def default_up(axis: np.ndarray) -> np.ndarray:

@@ -117,7 +117,9 @@ def min_box(P: np.ndarray) -> tuple[float, float]:
         d = P - P.mean(axis=0)
         _, _, vt = np.linalg.svd(d, full_matrices=False)
         return -float(np.arctan2(vt[0, 1], vt[0, 0])), 0.0
-    edges = np.roll(hull, -1, axis=0) - hull
+    edges = np.empty_like(hull)  # hull[i + 1] - hull[i], cyclically (np.roll costs 25 µs a call)
+    np.subtract(hull[1:], hull[:-1], out=edges[:-1])
+    np.subtract(hull[0], hull[-1], out=edges[-1])
     angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
     k, w, h = _smallest_box(np.ascontiguousarray(hull, dtype=np.float64), np.cos(angles), np.sin(angles))
     angle = -angles[k]
