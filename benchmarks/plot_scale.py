@@ -1,6 +1,6 @@
 """A log-log plot (PNG) of seconds against faces from bench_scale.py's JSON.
 
-One line per command and peer (whole processes that succeeded; `unwrap auto (in-process)` and
+The smooth icospheres: one line per command and peer (whole processes that succeeded; `unwrap auto (in-process)` and
 Blender's UV operations alone beside them), dashed guides of constant time per
 face, so a line parallel to them is a linear cost.
 
@@ -29,7 +29,7 @@ W, H, L, R, T, B = 760, 480, 70, 290, 30, 50
 
 
 def main() -> None:
-    rows = [r for r in json.load(open(sys.argv[1]))["rows"] if "_noisy" not in r["mesh"]]
+    rows = [r for r in json.load(open(sys.argv[1]))["rows"] if r["mesh"].startswith("ico") and "_noisy" not in r["mesh"]]
     points = {label: [(r["faces"], r[key][field]) for r in rows if isinstance(r.get(key), dict)
                       and r[key].get("exit", 0) == 0 and isinstance(r[key].get(field), (int, float))] for label, key, field, _ in SERIES}
     xs = [x for p in points.values() for x, _ in p]

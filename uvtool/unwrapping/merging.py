@@ -130,13 +130,13 @@ def _outside(pairs, start, faces, n, unit, cos_cone):  # pragma: no cover - numb
 
 
 def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray, start_V: np.ndarray | None,
-           method: str, min_area: float, fill: float) -> np.ndarray | None:
-    """A union's UVs (p, 2) if it merges: its map (:func:`_merged_map`) passes
-    :func:`~uvtool.unwrapping.param.chart_ok` and fills its rectangle at least ``fill``;
-    else None. A pure function of its arguments, so it may run on a worker."""
+           method: str, min_area: float) -> tuple[np.ndarray, float] | None:
+    """A union's UVs (p, 2) and how much of its rectangle they fill (:func:`_fill`) when its
+    map (:func:`_merged_map`) passes :func:`~uvtool.unwrapping.param.chart_ok`, else None.
+    A pure function of its arguments, so it may run on a worker."""
     c = _merged_map(Chart(V, F, normal, area_3d, start_V), method)
-    if c is not None and chart_ok(c, min_area=min_area) and _fill(c.UV, F) >= fill:
-        return c.UV
+    if c is not None and chart_ok(c, min_area=min_area):
+        return c.UV, _fill(c.UV, F)
     return None
 
 
@@ -217,7 +217,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
                     verts, local = np.unique(topo.Fw[faces], return_inverse=True)
                     mesh = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
                     unions[i] = mesh, (mesh.V, mesh.F, mean / norm, area[faces], smooth_start(smooth, verts, mesh.V),
-                                       method, min_area, MERGE_FILL * min(fill(a), fill(b)))
+                                       method, min_area)
             return unions[i]
 
         ahead = 0  # positions below have been considered for a worker
@@ -251,10 +251,10 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             if workers is not None:
                 speculate(i, budget)
             on_worker = workers is not None and i in workers.pending.values()
-            UV = workers.collect(i, _trial, *u[1]) if on_worker else _trial(*u[1])
+            mapped = workers.collect(i, _trial, *u[1]) if on_worker else _trial(*u[1])
             unions.pop(i)
-            if UV is not None:
-                merged.append((u[0], UV))
+            if mapped is not None and mapped[1] >= MERGE_FILL * min(fill(a), fill(b)):
+                merged.append((u[0], mapped[0]))
                 taken[a] = taken[b] = True
                 merges += 1
         for j in list(workers.pending.values()) if workers is not None else ():
