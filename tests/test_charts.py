@@ -152,6 +152,21 @@ def test_is_disk(case, disk):
     assert is_disk(V, F) is disk
 
 
+def test_edge_summary_by_hand():
+    """Two triangles on a square: 5 edges, the 4 sides as boundary half-edges in the faces'
+    direction; a face from a vertex to itself counts its self-edge as boundary; a repeated
+    half-edge or an unused vertex is refused."""
+    from uvtool.unwrapping.param import _edges
+
+    n, edges, boundary = _edges(np.array([[0, 1, 2], [0, 2, 3]]))
+    assert (n, edges) == (4, 5) and sorted(map(tuple, boundary)) == [(0, 1), (1, 2), (2, 3), (3, 0)]
+    n, edges, boundary = _edges(np.array([[0, 0, 1]]))  # half-edges 0->0, 0->1, 1->0: two edges
+    assert (n, edges) == (2, 2) and boundary.tolist() == [[0, 0]]
+    assert _edges(np.array([[0, 1, 2], [0, 1, 3]])) is None  # 0 -> 1 twice
+    assert _edges(np.array([[0, 1, 3]])) is None  # vertex 2 unused
+    assert _edges(np.zeros((0, 3), np.int64)) is None
+
+
 def test_slim_steps_back_where_it_overlaps_a_rough_chart(monkeypatch):
     # On heavy noise SLIM's map of a whole chart with a saw-tooth border (the borders left as grown)
     # crosses its own boundary; part of the way from the valid start there, it does not, and the

@@ -43,7 +43,7 @@ class PackResult:
     texels_per_unit: float
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _hull(P):  # pragma: no cover - numba
     """Indices of the convex hull's vertices, counter-clockwise (Andrew's monotone chain; collinear points dropped).
 
@@ -68,7 +68,7 @@ def _hull(P):  # pragma: no cover - numba
     return hull[:k - 1]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _outside_octagon(P):  # pragma: no cover - numba
     """Indices of the points not strictly inside the polygon of the extreme points along the
     directions at 0, 45, ..., 315 degrees (counter-clockwise by construction), in index order."""
@@ -110,22 +110,36 @@ def min_box(P: np.ndarray) -> tuple[float, float]:
     """The points' minimal-area bounding rectangle (rotating calipers on the
     convex hull): the angle (radians) that turns it to the axes, landscape,
     and its area."""
-    hull = P[_hull(np.ascontiguousarray(P, dtype=np.float64))] if len(P) >= 3 else P
-    if len(hull) < 3:  # fewer than three points, or all on a line
-        if len(P) < 2:
-            return 0.0, 0.0
-        d = P - P.mean(axis=0)
-        _, _, vt = np.linalg.svd(d, full_matrices=False)
-        return -float(np.arctan2(vt[0, 1], vt[0, 0])), 0.0
-    edges = np.empty_like(hull)  # hull[i + 1] - hull[i], cyclically (np.roll costs 25 µs a call)
-    np.subtract(hull[1:], hull[:-1], out=edges[:-1])
-    np.subtract(hull[0], hull[-1], out=edges[-1])
-    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
-    k, w, h = _smallest_box(np.ascontiguousarray(hull, dtype=np.float64), np.cos(angles), np.sin(angles))
+    if len(P) >= 3:
+        angle, area = _min_box(np.ascontiguousarray(P, dtype=np.float64))
+        if area >= 0:
+            return float(angle), float(area)
+    if len(P) < 2:  # fewer than three points, or all on a line
+        return 0.0, 0.0
+    d = P - P.mean(axis=0)
+    _, _, vt = np.linalg.svd(d, full_matrices=False)
+    return -float(np.arctan2(vt[0, 1], vt[0, 0])), 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _min_box(P):  # pragma: no cover - numba
+    """:func:`min_box` of three or more points in one call (a chart of a few faces spent 90 µs
+    in numpy calls): the candidate angles are the hull edges' directions modulo a quarter turn,
+    sorted and distinct; ``(0, -1)`` when the hull has fewer than three vertices."""
+    hull = P[_hull(P)]
+    n = len(hull)
+    if n < 3:
+        return 0.0, -1.0
+    angles = np.empty(n)
+    for i in range(n):
+        j = (i + 1) % n
+        angles[i] = np.mod(np.arctan2(hull[j, 1] - hull[i, 1], hull[j, 0] - hull[i, 0]), np.pi / 2)
+    angles = np.unique(angles)
+    k, w, h = _smallest_box(hull, np.cos(angles), np.sin(angles))
     angle = -angles[k]
     if h > w:
         angle -= np.pi / 2
-    return float(angle), float(w * h)
+    return angle, w * h
 
 
 @numba.njit(cache=True, nogil=True)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import igl
+import numba
 import numpy as np
 
 from ..projection.frames import frame
@@ -23,6 +24,7 @@ from ..metrics.overlap import find_overlaps
 from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
 from . import slim
+from ..csr import outgoing
 from .boundary import boundary_loop
 from .lscm import lscm
 
@@ -36,27 +38,48 @@ class ChartFailed(Exception):
 
 
 def _edges(F: np.ndarray):
-    """Undirected edge keys (sorted, unique) and how many faces use each, or None
-    when a half-edge repeats (inconsistent orientation or a non-manifold edge),
-    an edge has more than two faces, or a vertex below ``F.max()`` is unused.
-    Sorts and bit masks only (np.unique hashes, several times slower here)."""
-    F = np.asarray(F, dtype=np.int64)
+    """``(n, edges, boundary)``: the vertex count ``F.max() + 1``, the number of undirected
+    edges and the boundary half-edges ``(a, b)`` (k, 2) (no face runs ``b -> a``; a
+    half-edge from a vertex to itself counts as boundary, an edge of one face), or None
+    when a half-edge repeats (inconsistent orientation or a non-manifold edge) or a vertex
+    below ``F.max()`` is unused. One numba pass over the half-edges by source vertex (numpy's
+    sorts cost 140 µs a call on a chart of a few faces)."""
+    F = np.ascontiguousarray(F, dtype=np.int64)
     if len(F) == 0:
         return None
     n = int(F.max()) + 1
-    a, b = F.ravel(), F[:, [1, 2, 0]].ravel()
-    directed = np.sort(a * n + b)
-    used = np.zeros(n, dtype=bool)
-    used[a] = True
-    if (directed[1:] == directed[:-1]).any() or not used.all():
-        return None
-    lo = np.minimum(a, b)
-    undirected = np.sort(lo * n + (a + b - lo))
-    first = np.flatnonzero(np.concatenate([[True], undirected[1:] != undirected[:-1]]))
-    counts = np.diff(np.append(first, len(undirected)))
-    if counts.max() > 2:
-        return None
-    return n, undirected[first], counts
+    ok, edges, boundary = _edge_summary(F, n)
+    return (n, edges, boundary) if ok else None
+
+
+@numba.njit(cache=True, nogil=True)
+def _edge_summary(F, n):  # pragma: no cover - numba
+    start, target = outgoing(F, n)
+    for v in range(n):  # each vertex's targets sorted: a repeat is a neighbour, a twin a binary search
+        if start[v + 1] == start[v]:
+            return False, 0, np.zeros((0, 2), np.int64)
+        row = target[start[v]:start[v + 1]]
+        row.sort()
+        for j in range(1, len(row)):
+            if row[j] == row[j - 1]:
+                return False, 0, np.zeros((0, 2), np.int64)
+    is_boundary = np.zeros(len(target), np.bool_)
+    k = 0
+    for v in range(n):
+        for j in range(start[v], start[v + 1]):
+            w = target[j]
+            row = target[start[w]:start[w + 1]]
+            i = np.searchsorted(row, v)
+            is_boundary[j] = w == v or i == len(row) or row[i] != v
+            k += is_boundary[j]
+    boundary = np.empty((k, 2), np.int64)
+    i = 0
+    for v in range(n):
+        for j in range(start[v], start[v + 1]):
+            if is_boundary[j]:
+                boundary[i, 0], boundary[i, 1] = v, target[j]
+                i += 1
+    return True, (len(target) + k) // 2, boundary
 
 
 def is_manifold(F: np.ndarray) -> bool:
@@ -79,15 +102,13 @@ def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
     edges = _edges(F)
     if edges is None:
         return False
-    n, keys, counts = edges
-    boundary = keys[counts == 1]
+    n, count, boundary = edges
     if not len(boundary):
         return False
-    ends = np.concatenate([boundary // n, boundary % n])
-    degree = np.bincount(ends)
+    degree = np.bincount(boundary.ravel())
     if (degree[degree > 0] != 2).any():
         return False
-    if n - len(keys) + len(F) != 1:
+    if n - count + len(F) != 1:
         return False
     return len(boundary_loop(F)) == len(boundary)  # one loop holds every boundary edge
 
