@@ -218,3 +218,16 @@ def test_dask_isolates_crashes_and_timeouts(library, tmp_path):
     recs = {Path(r["input"]).name: r for r in run(inputs, QUICK, str(tmp_path / "t"), jobs=1, executor="dask",
                                                    timeout=8, job_function=crashers.hang_on_bad)}
     assert recs["bad.obj"]["status"] == "timeout" and recs["spot.obj"]["status"] == "ok"
+
+
+def test_the_library_runs_from_a_script_without_a_main_guard(tmp_path):
+    """Spawned workers used to run the caller's script again (multiprocessing's spawn), and a
+    script without ``if __name__ == "__main__"``, as a user writes one, died in them."""
+    for name in ("a.obj", "b.obj"):
+        shutil.copy(Path(__file__).parents[1] / "data" / "spot.obj", tmp_path / name)
+    script = tmp_path / "user_script.py"
+    script.write_text("import uvtool.batch\nprint('body ran')\n"
+                      f"for r in uvtool.batch.run([{str(tmp_path)!r}], 'project planar', {str(tmp_path / 'out')!r}, "
+                      "jobs=2):\n    print(r['status'])\n")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300, check=True)
+    assert out.stdout.split() == ["body", "ran", "ok", "ok"]

@@ -51,3 +51,17 @@ def test_unwrap_cli_survives_a_crashing_xatlas(tmp_path, monkeypatch, run):
     r = run("unwrap", "xatlas", DATA / "spot.obj", "-o", tmp_path / "o.glb")
     assert r.exit_code == 1 and "xatlas crashed" in r.stderr and "Traceback" not in r.output
     assert not (tmp_path / "o.glb").exists()
+
+
+def test_a_script_without_a_main_guard_runs_once(tmp_path):
+    """Spawn would run the caller's main script again in the worker; a user's script without
+    ``if __name__ == "__main__"`` then ran its body twice and killed the worker (every
+    ``unwrap auto`` that fell back to xatlas did). The worker now leaves ``__main__`` out."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "user_script.py"
+    script.write_text("import math\nfrom uvtool.isolation import run_isolated\nprint('body ran')\n"
+                      "print(run_isolated(math.sqrt, 16.0))\nimport __main__\nprint(hasattr(__main__, '__file__'))\n")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.split() == ["body", "ran", "4.0", "True"]  # and the script's __file__ is back

@@ -9,11 +9,13 @@ long-lived workers of its own for the same reason.
 from __future__ import annotations
 
 import multiprocessing as mp
+import sys
+from contextlib import contextmanager
 from multiprocessing.connection import wait
 
 from .errors import UVToolError
 
-__all__ = ["WorkerFailed", "WorkerCrashed", "WorkerTimeout", "run_isolated"]
+__all__ = ["WorkerFailed", "WorkerCrashed", "WorkerTimeout", "run_isolated", "main_left_out"]
 
 
 class WorkerFailed(UVToolError):
@@ -41,13 +43,33 @@ def _target(conn, fn, args, kwargs):
         conn.close()
 
 
+@contextmanager
+def main_left_out():
+    """Start a spawned process without the caller's ``__main__``: multiprocessing's spawn
+    runs the parent's main script again in the child (as ``__mp_main__``), so a user's
+    script without an ``if __name__ == "__main__"`` guard would run its whole body again
+    there, reach the call that spawns, and kill the worker (it had, silently, for every
+    ``unwrap auto`` that fell back to xatlas, and for ``uvtool.batch.run`` on processes).
+    Workers run functions of uvtool's (importable) modules only."""
+    main = sys.modules["__main__"]
+    saved = {k: main.__dict__[k] for k in ("__file__", "__spec__") if k in main.__dict__}
+    main.__dict__.pop("__file__", None)
+    if "__spec__" in saved:
+        main.__spec__ = None
+    try:
+        yield
+    finally:
+        main.__dict__.update(saved)
+
+
 def run_isolated(fn, *args, timeout: float | None = None, what: str = "worker", **kwargs):
     """``fn(*args, **kwargs)`` in a spawned process; its return value (picklable).
 
     Parameters
     ----------
     fn : callable
-        A module-level function (spawned processes import it by name).
+        A module-level function of an importable module (spawned processes import it by
+        name; the caller's ``__main__`` script is not run there).
     timeout : float, optional
         Seconds to wait; the worker is killed after that.
     what : str
@@ -66,7 +88,8 @@ def run_isolated(fn, *args, timeout: float | None = None, what: str = "worker", 
     ctx = mp.get_context("spawn")
     parent, child = ctx.Pipe(duplex=False)
     proc = ctx.Process(target=_target, args=(child, fn, args, kwargs), daemon=True)
-    proc.start()
+    with main_left_out():
+        proc.start()
     child.close()
     try:
         if not wait([parent, proc.sentinel], timeout):

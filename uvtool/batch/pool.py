@@ -16,6 +16,7 @@ import time
 from collections import deque
 from multiprocessing.connection import wait
 
+from ..isolation import main_left_out
 from .asset import Job
 
 __all__ = ["run_processes", "failure_record", "rss_bytes"]
@@ -84,7 +85,8 @@ class _Worker:
         saved = {k: os.environ.get(k) for k in SINGLE_THREADED}
         os.environ.update(SINGLE_THREADED)  # a spawned child takes the environment as it is at start()
         try:
-            self.proc.start()
+            with main_left_out():  # a user's script without a main guard is not run again there
+                self.proc.start()
         finally:
             for k, v in saved.items():
                 if v is None:
