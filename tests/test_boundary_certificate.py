@@ -120,3 +120,26 @@ def test_certificate_agrees_with_the_full_test_on_random_layouts():
         # find_overlaps with the shared corners gives the same answer whichever way it takes.
         assert find_overlaps(UV[F], np.ones(len(F), bool), corners=F).pairs == pairs
     assert certified_count > 40 and overlapping > 40
+
+
+def test_one_midpoint_a_loop():
+    """An annulus has two boundary loops: one half-edge of each is tested, each on its loop."""
+    from uvtool.metrics.injectivity import _one_per_loop, _oriented_boundary
+
+    UV, F = annulus(n=12)
+    _, C, border = _oriented_boundary(UV[F], F)
+    picked = _one_per_loop(C, border, len(UV))
+    sources = [C[i // 3, i % 3] for i in picked]
+    assert len(picked) == 2 and sorted(s < 12 for s in sources) == [False, True]  # one inner, one outer
+
+
+def test_a_fan_around_a_hub_is_certified_and_a_wedge_on_top_is_not():
+    """A hub vertex with thousands of half-edges (faces shuffled): each is counted by binary
+    search in its sorted row; a copy of one wedge laid over the disc is caught."""
+    k = 2000
+    t = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    UV = np.vstack([[0.0, 0.0], np.column_stack([np.cos(t), np.sin(t)])])
+    F = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k)])[np.random.default_rng(3).permutation(k)]
+    assert certified(UV, F)
+    UV2 = np.vstack([UV, [[0.5, 0.1], [0.6, 0.1], [0.55, 0.2]]])  # a small separate triangle inside the disc
+    assert not certified(UV2, np.vstack([F, [[k + 1, k + 2, k + 3]]]))

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..csr import outgoing
+from ..csr import SHORT_ROW, outgoing
 from .grid import FaceGrid, bin_boxes, face_grid
 
 __all__ = ["flipped_per_chart", "certify_injective"]
@@ -68,13 +68,14 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
     half-edge (a boundary edge) or by one in each direction, (2) every boundary
     vertex starts one boundary edge and ends one, (3) no two boundary edges
     cross or touch beyond neighbours sharing their endpoint, and (4) the
-    midpoint of every boundary edge lies in no triangle but its own. Then the
+    midpoint of a boundary edge of every loop lies in no triangle but its own. Then the
     number ``c(p)`` of triangles covering a UV point ``p`` is the sum of the
     winding numbers of the boundary loops around ``p`` (interior edges cancel
     in pairs), so it changes by one across a loop and by nothing elsewhere;
     (1)-(3) make the loops disjoint simple curves. Where ``c`` is largest it
     drops across every loop bounding that region, so the region lies just
-    inside (left of) each of them, where (4) found ``c = 1``. Hence ``c <= 1``
+    inside (left of) each of them, where (4) found ``c = 1`` (``c`` is the same
+    all along the inner side of a loop, so one midpoint a loop tells). Hence ``c <= 1``
     everywhere. Linear in the triangles (grid-binned segment and point tests).
     A chart mirrored as a whole, several charts, holes and charts nested in
     the holes of others are all certified; flips, pinched vertices, touching
@@ -92,7 +93,34 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
         return False
     grid = grid if grid is not None else face_grid(T)
     eps = eps_rel * grid.diag * grid.diag
-    return not _midpoints_covered(UV, C, border, grid.starts, grid.items, grid.origin, grid.h, grid.nx, grid.ny, eps)
+    return not _midpoints_covered(UV, C, _one_per_loop(C, border, len(UV)), grid.starts, grid.items, grid.origin,
+                                  grid.h, grid.nx, grid.ny, eps)
+
+
+@numba.njit(cache=True, nogil=True)
+def _one_per_loop(C, border, n):
+    """One boundary half-edge (``3 * face + corner``) of every boundary loop: with (1)-(3)
+    of :func:`certify_injective` the loops are disjoint simple curves, so the number of
+    triangles just left of a loop is the same all along it, and (4) need test one midpoint
+    a loop (testing every one was quadratic on a fan: 40k rim midpoints, each in a grid
+    cell that 40k slivers from the hub reach)."""
+    nxt = np.full(n, -1, np.int64)  # the boundary half-edge out of each vertex (one, by (2))
+    for i in border:
+        nxt[C[i // 3, i % 3]] = i
+    seen = np.zeros(n, np.bool_)
+    out = np.empty(len(border), np.int64)
+    k = 0
+    for i in border:
+        v = C[i // 3, i % 3]
+        if seen[v]:
+            continue
+        out[k] = i
+        k += 1
+        while not seen[v]:  # walk the loop, marking its vertices
+            seen[v] = True
+            h = nxt[v]
+            v = C[h // 3, (h % 3 + 1) % 3]
+    return out[:k]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -127,7 +155,10 @@ def _oriented_boundary(T, corners):
         for j in range(3):
             UV[corners[f, j], 0] = T[f, j, 0]
             UV[corners[f, j], 1] = T[f, j, 1]
-    start, dst = outgoing(C, n)  # half-edges listed per source vertex
+    start, dst = outgoing(C, n)  # half-edges listed per source vertex; a hub's long row sorted, so its
+    for v in range(n):  # thousands of half-edges are counted by binary search, not scanned each time
+        if start[v + 1] - start[v] > SHORT_ROW:
+            dst[start[v]:start[v + 1]].sort()
     out_b = np.zeros(n, np.int64)
     in_b = np.zeros(n, np.int64)
     border = np.empty(3 * k, np.int64)
@@ -135,12 +166,8 @@ def _oriented_boundary(T, corners):
     for f in range(k):
         for j in range(3):
             a, b = C[f, j], C[f, (j + 1) % 3]
-            same = 0
-            for s in range(start[a], start[a + 1]):
-                same += dst[s] == b
-            reverse = 0
-            for s in range(start[b], start[b + 1]):
-                reverse += dst[s] == a
+            same = _count(dst[start[a]:start[a + 1]], b)
+            reverse = _count(dst[start[b]:start[b + 1]], a)
             if same > 1 or reverse > 1:
                 return UV, C, None  # an edge used twice one way: a fold or a non-manifold edge
             if reverse == 0:
@@ -152,6 +179,17 @@ def _oriented_boundary(T, corners):
         if out_b[v] > 1 or out_b[v] != in_b[v]:
             return UV, C, None  # a pinched vertex: the boundary passes it twice
     return UV, C, border[:nb]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _count(row, x):  # pragma: no cover - numba
+    """How often ``x`` is in ``row`` (sorted when longer than :data:`~uvtool.csr.SHORT_ROW`)."""
+    if len(row) > SHORT_ROW:
+        return np.searchsorted(row, x, side="right") - np.searchsorted(row, x)
+    c = 0
+    for y in row:
+        c += y == x
+    return c
 
 
 @numba.njit(cache=True, nogil=True)
