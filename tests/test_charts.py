@@ -165,6 +165,12 @@ def test_edge_summary_by_hand():
     assert _edges(np.array([[0, 1, 2], [0, 1, 3]])) is None  # 0 -> 1 twice
     assert _edges(np.array([[0, 1, 3]])) is None  # vertex 2 unused
     assert _edges(np.zeros((0, 3), np.int64)) is None
+    k = 100  # a hub's row longer than csr.SHORT_ROW: sorted and binary-searched
+    fan = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k - 1)])[np.random.default_rng(0).permutation(k - 1)]
+    n, edges, boundary = _edges(fan)
+    assert (n, edges) == (k + 1, 2 * k - 1) and len(boundary) == k + 1  # k spokes, k - 1 rim edges; the rim
+    # and the two outer spokes are boundary
+    assert _edges(np.vstack([fan, fan[:1]])) is None  # a face twice: its hub half-edge repeats
 
 
 def test_slim_steps_back_where_it_overlaps_a_rough_chart(monkeypatch):

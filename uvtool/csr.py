@@ -8,7 +8,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["outgoing", "both_ways", "by_key", "sort_row", "SHORT_ROW"]
+__all__ = ["outgoing", "both_ways", "by_key", "sort_row", "sort_long_rows", "occurrences", "SHORT_ROW"]
 
 SHORT_ROW = 32  # rows up to this long are insertion-sorted; longer ones (a hub vertex's) merge-sorted
 
@@ -101,3 +101,24 @@ def sort_row(row, key):  # pragma: no cover - numba
             row[j] = row[j - 1]
             j -= 1
         row[j] = t
+
+
+@numba.njit(cache=True, nogil=True)
+def sort_long_rows(start, values):  # pragma: no cover - numba
+    """Every row ``values[start[v]:start[v + 1]]`` longer than :data:`SHORT_ROW` sorted in
+    place, so that :func:`occurrences` finds a value there by binary search."""
+    for v in range(len(start) - 1):
+        if start[v + 1] - start[v] > SHORT_ROW:
+            values[start[v]:start[v + 1]].sort()
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def occurrences(row, x):  # pragma: no cover - numba
+    """How often ``x`` is in ``row`` (a row of :func:`sort_long_rows`): counted along a short
+    row, by binary search in a long one, so a hub's thousands of lookups stay linear overall."""
+    if len(row) > SHORT_ROW:
+        return np.searchsorted(row, x, side="right") - np.searchsorted(row, x)
+    c = 0
+    for y in row:
+        c += y == x
+    return c

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..csr import SHORT_ROW, outgoing
+from ..csr import occurrences, outgoing, sort_long_rows
 from .grid import FaceGrid, bin_boxes, face_grid
 
 __all__ = ["flipped_per_chart", "certify_injective"]
@@ -155,10 +155,8 @@ def _oriented_boundary(T, corners):
         for j in range(3):
             UV[corners[f, j], 0] = T[f, j, 0]
             UV[corners[f, j], 1] = T[f, j, 1]
-    start, dst = outgoing(C, n)  # half-edges listed per source vertex; a hub's long row sorted, so its
-    for v in range(n):  # thousands of half-edges are counted by binary search, not scanned each time
-        if start[v + 1] - start[v] > SHORT_ROW:
-            dst[start[v]:start[v + 1]].sort()
+    start, dst = outgoing(C, n)  # half-edges listed per source vertex
+    sort_long_rows(start, dst)  # a hub's half-edges counted by binary search, not scanned each time
     out_b = np.zeros(n, np.int64)
     in_b = np.zeros(n, np.int64)
     border = np.empty(3 * k, np.int64)
@@ -166,8 +164,8 @@ def _oriented_boundary(T, corners):
     for f in range(k):
         for j in range(3):
             a, b = C[f, j], C[f, (j + 1) % 3]
-            same = _count(dst[start[a]:start[a + 1]], b)
-            reverse = _count(dst[start[b]:start[b + 1]], a)
+            same = occurrences(dst[start[a]:start[a + 1]], b)
+            reverse = occurrences(dst[start[b]:start[b + 1]], a)
             if same > 1 or reverse > 1:
                 return UV, C, None  # an edge used twice one way: a fold or a non-manifold edge
             if reverse == 0:
@@ -179,17 +177,6 @@ def _oriented_boundary(T, corners):
         if out_b[v] > 1 or out_b[v] != in_b[v]:
             return UV, C, None  # a pinched vertex: the boundary passes it twice
     return UV, C, border[:nb]
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _count(row, x):  # pragma: no cover - numba
-    """How often ``x`` is in ``row`` (sorted when longer than :data:`~uvtool.csr.SHORT_ROW`)."""
-    if len(row) > SHORT_ROW:
-        return np.searchsorted(row, x, side="right") - np.searchsorted(row, x)
-    c = 0
-    for y in row:
-        c += y == x
-    return c
 
 
 @numba.njit(cache=True, nogil=True)

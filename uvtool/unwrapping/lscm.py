@@ -32,7 +32,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg, splu
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
-from ..csr import by_key, sort_row
+from ..csr import by_key, occurrences, sort_long_rows, sort_row
 from ..geometry import bounds, double_areas
 from .boundary import boundary_edges
 
@@ -208,16 +208,14 @@ def _energy_rows(V, F, n):  # pragma: no cover - numba
     target = np.empty(3 * m, np.int64)  # where the half-edge out of corners[j] ends
     for j in range(3 * m):
         target[j] = F[corners[j] // 3, (corners[j] % 3 + 1) % 3]
+    lookup = target.copy()  # target's rows, a hub's sorted (target itself keeps the corners' order)
+    sort_long_rows(vstart, lookup)
     boundary = np.zeros(3 * m, np.bool_)  # half-edge j with no half-edge back
     k = 0
     for v in range(n):
         for j in range(vstart[v], vstart[v + 1]):
-            w = target[j]
-            back = False
-            for d in range(vstart[w], vstart[w + 1]):
-                back = back or target[d] == v
-            boundary[j] = not back
-            k += not back
+            boundary[j] = occurrences(lookup[vstart[target[j]]:vstart[target[j] + 1]], v) == 0
+            k += boundary[j]
     arow = np.empty(4 * k, np.int64)  # -2 times the vector area matrix
     acol = np.empty(4 * k, np.int64)
     aval = np.empty(4 * k)

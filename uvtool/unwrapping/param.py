@@ -24,7 +24,7 @@ from ..metrics.overlap import find_overlaps
 from ..geometry import double_areas, face_areas, stretch_l2
 from ..metrics.distortion import face_distortion
 from . import slim
-from ..csr import outgoing
+from ..csr import occurrences, outgoing, sort_long_rows
 from .boundary import boundary_loop
 from .lscm import lscm
 
@@ -43,7 +43,7 @@ def _edges(F: np.ndarray):
     half-edge from a vertex to itself counts as boundary, an edge of one face), or None
     when a half-edge repeats (inconsistent orientation or a non-manifold edge) or a vertex
     below ``F.max()`` is unused. One numba pass over the half-edges by source vertex (numpy's
-    sorts cost 140 µs a call on a chart of a few faces)."""
+    sorts cost 140 µs a call on a chart of a few faces), a hub's row binary-searched."""
     F = np.ascontiguousarray(F, dtype=np.int64)
     if len(F) == 0:
         return None
@@ -55,22 +55,17 @@ def _edges(F: np.ndarray):
 @numba.njit(cache=True, nogil=True)
 def _edge_summary(F, n):  # pragma: no cover - numba
     start, target = outgoing(F, n)
-    for v in range(n):  # each vertex's targets sorted: a repeat is a neighbour, a twin a binary search
-        if start[v + 1] == start[v]:
-            return False, 0, np.zeros((0, 2), np.int64)
-        row = target[start[v]:start[v + 1]]
-        row.sort()
-        for j in range(1, len(row)):
-            if row[j] == row[j - 1]:
-                return False, 0, np.zeros((0, 2), np.int64)
+    sort_long_rows(start, target)
     is_boundary = np.zeros(len(target), np.bool_)
     k = 0
     for v in range(n):
+        if start[v + 1] == start[v]:  # an unused vertex
+            return False, 0, np.zeros((0, 2), np.int64)
         for j in range(start[v], start[v + 1]):
             w = target[j]
-            row = target[start[w]:start[w + 1]]
-            i = np.searchsorted(row, v)
-            is_boundary[j] = w == v or i == len(row) or row[i] != v
+            if occurrences(target[start[v]:start[v + 1]], w) > 1:  # a repeated half-edge
+                return False, 0, np.zeros((0, 2), np.int64)
+            is_boundary[j] = w == v or occurrences(target[start[w]:start[w + 1]], v) == 0
             k += is_boundary[j]
     boundary = np.empty((k, 2), np.int64)
     i = 0
