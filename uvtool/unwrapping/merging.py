@@ -220,18 +220,19 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
                                        method, min_area)
             return unions[i]
 
-        ahead = 0  # positions below have been considered for a worker
+        big = np.flatnonzero(size[tries[:, 0]] + size[tries[:, 1]] >= SPECULATE_FACES)  # worth a worker
+        ahead = 0  # big[:ahead] have been considered for a worker
 
         def speculate(i: int, left: float) -> None:
             """Hand idle workers later pairs that no trial in flight touches, within the budget ``left``."""
             nonlocal ahead
             busy = set(tries[i]).union(*(tries[j] for j in workers.pending.values()))
             left -= sum(len(unions[j][0].F) for j in workers.pending.values())
-            ahead = max(ahead, i + 1)
-            while workers.idle() and ahead < len(tries) and left > 0:
-                j, ahead = ahead, ahead + 1
+            ahead = max(ahead, int(np.searchsorted(big, i, side="right")))
+            while workers.idle() and ahead < len(big) and left > 0:
+                j, ahead = big[ahead], ahead + 1
                 a, b = tries[j]
-                if taken[a] or taken[b] or a in busy or b in busy or size[a] + size[b] < SPECULATE_FACES:
+                if taken[a] or taken[b] or a in busy or b in busy:
                     continue
                 if (u := union(j)) is not None:
                     workers.submit(j, _trial, *u[1])
