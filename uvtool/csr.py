@@ -1,4 +1,5 @@
-"""Adjacency lists built by counting (compressed rows), in numba: linear, no sort.
+"""Adjacency lists built by counting (compressed rows), in numba: linear; a row is sorted only
+where it is long (a hub vertex's), and looked up by binary search there.
 
 Half-edge ``j`` of face ``f`` runs from ``F[f, j]`` to ``F[f, (j + 1) % 3]``.
 """
@@ -8,7 +9,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["outgoing", "both_ways", "by_key", "sort_row", "sort_long_rows", "occurrences", "SHORT_ROW"]
+__all__ = ["half_edges", "outgoing", "both_ways", "by_key", "sort_row", "sort_long_rows", "occurrences", "SHORT_ROW"]
 
 SHORT_ROW = 32  # rows up to this long are insertion-sorted; longer ones (a hub vertex's) merge-sorted
 
@@ -37,20 +38,30 @@ def by_key(key, n):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, nogil=True)
-def outgoing(F, n):  # pragma: no cover - numba
+def half_edges(F, n):  # pragma: no cover - numba
     """The half-edges out of every vertex of the faces ``F`` (q, 3) on ``n`` vertices.
 
     Returns
     -------
     start : (n + 1,) int64
+    corners : (3q,) int64
+        ``corners[start[v]:start[v + 1]]``: the corners ``3 f + j`` at ``v``, in face order.
     target : (3q,) int64
-        The half-edges out of ``v`` end at ``target[start[v]:start[v + 1]]``, in face order.
+        Where the half-edge out of each of those corners ends.
     """
-    start, items = by_key(F.ravel(), n)
-    target = np.empty(len(items), np.int64)
-    for i in range(len(items)):
-        h = items[i]
+    start, corners = by_key(F.ravel(), n)
+    target = np.empty(len(corners), np.int64)
+    for i in range(len(corners)):
+        h = corners[i]
         target[i] = F[h // 3, (h % 3 + 1) % 3]
+    return start, corners, target
+
+
+@numba.njit(cache=True, nogil=True)
+def outgoing(F, n):  # pragma: no cover - numba
+    """:func:`half_edges` without the corners: the half-edges out of ``v`` end at
+    ``target[start[v]:start[v + 1]]``, in face order."""
+    start, _, target = half_edges(F, n)
     return start, target
 
 

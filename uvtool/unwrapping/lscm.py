@@ -32,7 +32,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg, splu
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
-from ..csr import by_key, occurrences, sort_long_rows, sort_row
+from ..csr import by_key, half_edges, occurrences, sort_long_rows, sort_row
 from ..geometry import bounds, double_areas
 from .boundary import boundary_edges
 
@@ -154,7 +154,7 @@ def _energy(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
     ``vector_area_matrix``), bit for bit: ``x^T Q x`` with ``x = (u, v)`` is the
     Dirichlet energy minus twice the signed area the boundary encloses.
 
-    One pass (0.1 against 0.55 s for a 458k-face chart): the cotangents as libigl
+    One pass (0.22 against 0.41 s of CPU for a 458k-face chart): the cotangents as libigl
     computes them (squared edge lengths, Kahan's Heron area) summed in the order its
     triplets sum; the area part, -1/4 at ``(a + n, b)``, ``(b, a + n)`` and 1/4 at
     ``(a, b + n)``, ``(b + n, a)`` for every boundary half-edge ``a -> b``, from the
@@ -204,10 +204,7 @@ def _energy_rows(V, F, n):  # pragma: no cover - numba
         for e in range(3):
             diag[F[i, (e + 1) % 3]] += -C[i, e]
             diag[F[i, (e + 2) % 3]] += -C[i, e]
-    vstart, corners = by_key(F.ravel(), n)  # each vertex's corners in face order
-    target = np.empty(3 * m, np.int64)  # where the half-edge out of corners[j] ends
-    for j in range(3 * m):
-        target[j] = F[corners[j] // 3, (corners[j] % 3 + 1) % 3]
+    vstart, corners, target = half_edges(F, n)  # each vertex's corners in face order, their half-edges' ends
     lookup = target.copy()  # target's rows, a hub's sorted (target itself keeps the corners' order)
     sort_long_rows(vstart, lookup)
     boundary = np.zeros(3 * m, np.bool_)  # half-edge j with no half-edge back
