@@ -56,3 +56,17 @@ def hog_on_bad(job):
         time.sleep(30)
         return {"never": block.sum()}
     return run_job(job)
+
+
+def crash_mid_write_on_bad(job):
+    """Batch job: on inputs named *bad*, write a first output and half of a second one
+    (an atomic write's temporary file), then segfault; else the real work."""
+    from uvtool.batch.asset import run_job
+
+    if "bad" in os.path.basename(job.input):
+        folder = os.path.join(job.outdir, job.rel)
+        os.makedirs(folder, exist_ok=True)
+        open(os.path.join(folder, "project.glb"), "wb").close()
+        open(os.path.join(folder, ".analyze.json.k3j9x2.uvtool-tmp"), "wb").close()
+        segfault()
+    return run_job(job)

@@ -123,6 +123,24 @@ def test_crash_timeout_and_memory_fail_only_their_asset(library, tmp_path):
     validate(out)
 
 
+def test_a_crash_mid_write_and_a_killed_run_leave_no_files(library, tmp_path):
+    bad = library / "b" / "bad.obj"
+    shutil.copy(DATA / "spot.obj", bad)
+    out = tmp_path / "out"
+    recs = {Path(r["input"]).name: r for r in run([str(library / "a"), str(bad)], QUICK, str(out), jobs=1,
+                                                   job_function=crashers.crash_mid_write_on_bad)}
+    assert recs["bad.obj"]["status"] == "crashed" and recs["spot.obj"]["status"] == "ok"
+    assert list((out / "bad.obj").iterdir()) == []  # neither the whole output nor the torn one
+    # A run killed mid-write leaves a temporary file and a first step's output: the next run
+    # (resumed or not) starts the asset from a clean folder, and keeps the user's own files.
+    (out / "spot.obj" / ".project.glb.Zq81_a.uvtool-tmp").write_bytes(b"torn")
+    (out / "spot.obj" / "mine.txt").write_text("a user's note")
+    (out / "spot.obj" / "analyze.json").unlink()
+    recs = list(run([str(library / "a")], QUICK, str(out), jobs=1, resume=True))
+    assert recs[0]["status"] == "ok" and not recs[0].get("resumed")
+    assert sorted(p.name for p in (out / "spot.obj").iterdir()) == ["analyze.json", "mine.txt", "project.glb", "project.json"]
+
+
 def test_gates_mark_assets(library, tmp_path):
     out = tmp_path / "out"
     recs = list(run([str(library / "a")], QUICK, str(out), fail_if=("mesh.faces > 100",)))

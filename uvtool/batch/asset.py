@@ -17,9 +17,11 @@ import click
 
 from .._version import __version__
 from ..errors import GateFailed, UVToolError
+from ..files import TEMP_SUFFIX
 from .steps import Step, run_step
 
-__all__ = ["Job", "job_key", "run_job", "SCRATCH", "analyze_summary", "peak_rss_mb", "reset_peak_rss"]
+__all__ = ["Job", "job_key", "run_job", "discard_outputs", "SCRATCH", "analyze_summary", "peak_rss_mb",
+           "reset_peak_rss"]
 
 SCRATCH = ".uvtool-scratch"  # OUTDIR/.uvtool-scratch: the Dask executor's status files
 
@@ -110,8 +112,10 @@ def run_job(job: Job) -> dict:
     ``OUTDIR/rel/`` (each file atomically), reading the previous step's output
     by its path relative to OUTDIR: so every report names the same paths in
     every run, wherever OUTDIR is. An asset that fails leaves none of its
-    files behind. Crashes and time-outs cannot be reported from inside: the
-    executor that notices them writes those records.
+    files behind, and one starts from a clean folder (:func:`discard_outputs`:
+    a run killed mid-write leaves a temporary file). Crashes and time-outs
+    cannot be reported from inside: the executor that notices them writes
+    those records and discards the files.
     """
     import json
 
@@ -122,6 +126,7 @@ def run_job(job: Job) -> dict:
     notes: list[str] = []
     summary_report = None
     cwd = os.getcwd()
+    discard_outputs(job)
     try:
         os.chdir(job.outdir)
         os.makedirs(job.rel, exist_ok=True)
@@ -159,9 +164,7 @@ def run_job(job: Job) -> dict:
         record["error"] = f"unexpected {type(exc).__name__}: {exc} (a bug in uvtool)"
     finally:
         if record["status"] == "failed":
-            for name in written:
-                with contextlib.suppress(OSError):
-                    os.unlink(name)
+            discard_outputs(job)
             written = []
         os.chdir(cwd)
     record["outputs"] = written
@@ -170,6 +173,22 @@ def run_job(job: Job) -> dict:
     record["seconds"] = round(time.perf_counter() - start, 3)
     record["peak_rss_mb"] = peak_rss_mb()
     return record
+
+
+def discard_outputs(job: Job) -> None:
+    """Remove what ``job``'s steps leave in ``OUTDIR/rel/``: their outputs, and the
+    temporary files of writes that were cut off (``.NAME.XXXXXX.uvtool-tmp``, left
+    when a worker is killed or crashes mid-write). Other files there stay."""
+    folder = os.path.join(job.outdir, job.rel)
+    ours = {os.path.basename(p) for step in job.steps for p in step.argv("input", folder)[1:] if p}
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        if entry.name in ours or (entry.name.startswith(".") and entry.name.endswith(TEMP_SUFFIX)):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
 
 
 def _files_of(step: Step, folder: str) -> list[str]:

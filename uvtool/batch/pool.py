@@ -17,7 +17,7 @@ from collections import deque
 from multiprocessing.connection import wait
 
 from ..isolation import main_left_out
-from .asset import Job
+from .asset import Job, discard_outputs
 
 __all__ = ["run_processes", "failure_record", "rss_bytes"]
 
@@ -66,7 +66,9 @@ def rss_bytes(pid: int) -> int | None:
 
 
 def failure_record(job: Job, status: str, error: str, seconds: float, peak_mb: float | None = None) -> dict:
-    """The record of an asset that could not report itself (crash, time-out, memory)."""
+    """The record of an asset that could not report itself (crash, time-out, memory); the
+    files its steps had written are discarded, as a failing asset's are."""
+    discard_outputs(job)
     return {"input": job.input, "output_dir": job.rel, "status": status, "error": error, "key": job.key,
             "outputs": [], "warnings": [], "summary": None, "seconds": round(seconds, 3), "peak_rss_mb": peak_mb}
 
