@@ -30,6 +30,26 @@ def test_rasterize_covers_the_unit_square_once():
     assert P[31, 31, 3, :2] == pytest.approx([1 - 0.25 / 32, 0.25 / 32])
 
 
+def test_rasterizing_in_runs_of_rows_side_by_side_changes_nothing():
+    """Overlapping faces (last drawn wins, earlier strict claims kept in ``other``) drawn as
+    1, 2, 3 or 7 runs of rows, as the threads split a band: the same arrays."""
+    from uvtool.texture.raster import _raster_rows
+
+    rng = np.random.default_rng(3)
+    T = rng.random((400, 1, 2)) + rng.normal(scale=0.05, size=(400, 3, 2))  # small faces, many overlaps
+    results = []
+    for chunks in (1, 2, 3, 7):
+        face, other = np.full((37, 64, 4), -1), np.full((37, 64, 4), -1)
+        bary, strict = np.zeros((37, 64, 4, 3)), np.zeros((37, 64, 4), dtype=bool)
+        _raster_rows(T, 64, 64, 2, 11, 48, face, bary, other, strict, True, chunks)
+        results.append((face, other, bary))
+    assert (results[0][0] >= 0).mean() > 0.5 and (results[0][1] >= 0).any()
+    for face, other, bary in results[1:]:
+        np.testing.assert_array_equal(face, results[0][0])
+        np.testing.assert_array_equal(other, results[0][1])
+        np.testing.assert_array_equal(bary, results[0][2])
+
+
 def test_checker_on_a_planar_square_equals_the_analytic_checker():
     m = unit_square()
     r = bake(m, "checker", size=64, samples=1, padding=0, params={"frequency": 4.0})
@@ -53,6 +73,36 @@ def test_perlin_noise_properties():
     assert np.abs(procedural.noise(P + 1e-6, seed=3) - n).max() < 1e-4
     assert not np.allclose(procedural.noise(P, seed=4), n)  # the seed matters
     assert np.abs(procedural.noise(P, fade="hermite") - procedural.noise(P)).max() > 0
+
+
+def test_noise_is_perlins_reference_improved_noise():
+    """Against a transcription of Perlin's reference code (2002): nested hashes of
+    the cube's corners, grad()'s branches, trilinear lerps of the fade; numpy over
+    points, so it shares no code with the kernel. uvtool picks the direction by
+    hash % 12 (the twelve edge midpoints), the reference by hash & 15 (four of
+    them twice): the transcription takes uvtool's choice."""
+    rng = np.random.default_rng(5)
+    P = np.concatenate([rng.random((20000, 3)) * 600 - 300, rng.random((2000, 3)) * 3])
+    p = procedural.permutation(7)
+
+    def grad(h, x, y, z):  # the reference's branches
+        h = h % 12
+        u = np.where(h < 8, x, y)
+        v = np.where(h < 4, y, np.where((h == 12) | (h == 14), x, z))
+        return np.where(h & 1, -u, u) + np.where(h & 2, -v, v)
+
+    ijk = np.floor(P).astype(np.int64) & 255
+    x, y, z = (P - np.floor(P)).T
+    u, v, w = (t * t * t * (t * (t * 6 - 15) + 10) for t in (x, y, z))
+    X, Y, Z = ijk.T
+    A, B = p[X] + Y, p[X + 1] + Y
+    AA, AB, BA, BB = p[A] + Z, p[A + 1] + Z, p[B] + Z, p[B + 1] + Z
+    lerp = lambda t, a, b: a + t * (b - a)  # noqa: E731
+    ref = lerp(w, lerp(v, lerp(u, grad(p[AA], x, y, z), grad(p[BA], x - 1, y, z)),
+                       lerp(u, grad(p[AB], x, y - 1, z), grad(p[BB], x - 1, y - 1, z))),
+               lerp(v, lerp(u, grad(p[AA + 1], x, y, z - 1), grad(p[BA + 1], x - 1, y, z - 1)),
+                       lerp(u, grad(p[AB + 1], x, y - 1, z - 1), grad(p[BB + 1], x - 1, y - 1, z - 1))))
+    np.testing.assert_allclose(procedural.noise(P, seed=7), ref, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("fade", ["quintic", "hermite"])

@@ -39,8 +39,12 @@ def permutation(seed: int = 0) -> np.ndarray:
 @numba.njit(cache=True, parallel=True)
 def _noise(P, perm, quintic, out, grad):
     """Noise at every point into ``out`` (n,); with ``grad`` (n, 3) (not (0, 3)) its
-    exact gradient too, from the same eight corners (no finite differences)."""
+    exact gradient too, from the same eight corners (no finite differences).
+
+    The corners' hashes share their first lookups as in Perlin's reference code
+    (14 table reads, not 24), and ``perm % 12`` is a table of its own."""
     with_grad = grad.shape[0] > 0
+    grad12 = _GRAD[perm % 12]  # (512, 3): the gradient of the final lookup
     for n in numba.prange(P.shape[0]):
         x, y, z = P[n, 0], P[n, 1], P[n, 2]
         X, Y, Z = np.floor(x), np.floor(y), np.floor(z)
@@ -54,18 +58,21 @@ def _noise(P, perm, quintic, out, grad):
         else:
             u, v, w = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy), fz * fz * (3 - 2 * fz)
             du, dv, dw = 6 * fx * (1 - fx), 6 * fy * (1 - fy), 6 * fz * (1 - fz)
+        a, b = perm[ix] + iy, perm[ix + 1] + iy  # corner hash: perm[perm[perm[ix + ox] + iy + oy] + iz + oz]
+        yz = (perm[a] + iz, perm[b] + iz, perm[a + 1] + iz, perm[b + 1] + iz)  # by ox + 2 oy
         total, gx, gy, gz = 0.0, 0.0, 0.0, 0.0
         for corner in range(8):
             ox, oy, oz = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1
-            h = perm[perm[perm[ix + ox] + iy + oy] + iz + oz] % 12
-            ramp = _GRAD[h, 0] * (fx - ox) + _GRAD[h, 1] * (fy - oy) + _GRAD[h, 2] * (fz - oz)
+            h = yz[corner & 3] + oz  # grad12[h] = _GRAD[perm[h] % 12]
+            g0, g1, g2 = grad12[h, 0], grad12[h, 1], grad12[h, 2]
+            ramp = g0 * (fx - ox) + g1 * (fy - oy) + g2 * (fz - oz)
             wx, wy, wz = (u if ox else 1 - u), (v if oy else 1 - v), (w if oz else 1 - w)
             total += wx * wy * wz * ramp
             if with_grad:  # d(weight * ramp): the fades' slopes times the ramp, plus the weight times g
                 sx, sy, sz = (du if ox else -du), (dv if oy else -dv), (dw if oz else -dw)
-                gx += sx * wy * wz * ramp + wx * wy * wz * _GRAD[h, 0]
-                gy += wx * sy * wz * ramp + wx * wy * wz * _GRAD[h, 1]
-                gz += wx * wy * sz * ramp + wx * wy * wz * _GRAD[h, 2]
+                gx += sx * wy * wz * ramp + wx * wy * wz * g0
+                gy += wx * sy * wz * ramp + wx * wy * wz * g1
+                gz += wx * wy * sz * ramp + wx * wy * wz * g2
         out[n] = total
         if with_grad:
             grad[n, 0], grad[n, 1], grad[n, 2] = gx, gy, gz

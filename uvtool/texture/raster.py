@@ -76,8 +76,21 @@ def _interpolate(idx, face, bary, X, FX, out):
 INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a second claim counts)
 
 
+@numba.njit(cache=True, parallel=True)
+def _raster_rows(T, W, H, s, r0, r1, face, bary, other, strict, want_bary, chunks):
+    """:func:`_raster` of rows ``[r0, r1)`` as ``chunks`` runs of rows, side by side:
+    runs share no sample and each draws the faces in order, so the result is the same."""
+    step = -(-(r1 - r0) // chunks)
+    for c in numba.prange(chunks):
+        a = r0 + c * step
+        b = min(r1, a + step)
+        if a < b:
+            _raster(T, W, H, s, a, b, r0, face, bary, other, strict, want_bary)
+
+
 @numba.njit(cache=True, nogil=True)
-def _raster(T, W, H, s, r0, r1, face, bary, other, strict, want_bary):
+def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
+    """Draw every face into texel rows ``[r0, r1)`` of arrays whose row 0 is texel row ``base``."""
     for f in range(T.shape[0]):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
@@ -92,7 +105,7 @@ def _raster(T, W, H, s, r0, r1, face, bary, other, strict, want_bary):
         j1 = int(min(np.floor(max(y0, y1, y2)), r1 - 1.0))
         tol = -1e-12 * abs(area)
         for j in range(j0, j1 + 1):
-            r = j - r0
+            r = j - base
             for i in range(i0, i1 + 1):
                 for b in range(s):
                     for a in range(s):
@@ -144,7 +157,8 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
     bary = np.zeros((r1 - r0, width, samples, 3) if barycentric else (1, 1, 1, 3))
     strict = np.zeros((r1 - r0, width, samples), dtype=np.bool_)
     T = corners if corners is not None else np.ascontiguousarray(UV[FUV], dtype=np.float64)
-    _raster(T, width, height, s, r0, r1, face, bary, other, strict, barycentric)
+    chunks = max(1, min(numba.get_num_threads(), (r1 - r0) // 16))  # a run of fewer rows costs more than it gains
+    _raster_rows(T, width, height, s, r0, r1, face, bary, other, strict, barycentric, chunks)
     return Samples(face, bary if barycentric else None, other)
 
 
