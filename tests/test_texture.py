@@ -147,6 +147,35 @@ def test_a_noise_bump_bakes_the_normals_of_its_exact_gradient():
         np.testing.assert_allclose(exact, fd, atol=2e-4)
 
 
+def test_tangent_colours_are_the_composition_of_bump_basis_change_and_encoding():
+    """One pass per sample (no intermediate normalisations) against encode(to_tangent_space(
+    bumped_normals(N_i, g, h), T_i, w, N_i)) in numpy steps, with singular bases (zero
+    tangents, tangents along the normal) and mirrored ones (w = -1) among the samples."""
+    from uvtool.texture import normalmap
+    from uvtool.texture.raster import Samples
+
+    rng = np.random.default_rng(11)
+    n, m, k = 300, 200, 5000
+    N = normalmap.unit(rng.normal(size=(n, 3)))
+    T = np.column_stack([rng.normal(size=(n, 3)), np.where(rng.random(n) < 0.3, -1.0, 1.0)])
+    T[:10, :3] = 0.0
+    T[10:20, :3] = N[10:20] * 2.0
+    FN = rng.integers(0, n, (m, 3))
+    FT = FN.copy()
+    FT[:40] = rng.integers(0, 20, (40, 3))  # faces whose tangents are all singular
+    face = rng.integers(0, m, k)
+    bary = rng.dirichlet([1, 1, 1], k)
+    grad = rng.normal(size=(k, 3)) * 5
+    S = Samples(face.reshape(1, k, 1), bary.reshape(1, k, 1, 3))
+    got = normalmap.tangent_colours(S, N, FN, T, FT, grad, 0.3)
+    Ni = S.interpolate(N, FN)
+    Ti = S.interpolate(T[:, :3], FT)
+    want = normalmap.encode(normalmap.to_tangent_space(normalmap.bumped_normals(Ni, grad, 0.3), Ti, T[FT[face, 0], 3], Ni))
+    flat = np.all(want == normalmap.FLAT, axis=1)
+    assert 100 < flat.sum() < k - 1000
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+
+
 def test_stripes_width():
     P = np.column_stack([np.linspace(0, 1, 100001), np.zeros(100001), np.zeros(100001)])
     c = procedural.stripes(P, frequency=4, width=0.25, smooth=0.0, c0=(0, 0, 0), c1=(1, 1, 1))

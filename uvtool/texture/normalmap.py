@@ -26,8 +26,10 @@ import numba
 import numpy as np
 
 from ..geometry import unit
+from . import procedural
 
-__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "tangent_colours", "encode",
+__all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "tangent_colours",
+           "noise_bump_colours", "encode",
            "decode", "renormalise"]
 
 FLAT = (0.5, 0.5, 1.0)  # the encoded unperturbed normal
@@ -165,7 +167,7 @@ def tangent_colours(S, N: np.ndarray, FN: np.ndarray, T: np.ndarray, FT: np.ndar
     """Encoded tangent-space normals (k, 3) of the bump ``grad`` (k, 3) at the covered
     samples of ``S`` (:class:`~uvtool.texture.raster.Samples`): ``encode(to_tangent_space(
     bumped_normals(N_i, grad, height), T_i, w, N_i))`` with ``N_i``, ``T_i`` the
-    interpolated normals and tangents, in one pass (the same bits; six passes over
+    interpolated normals and tangents, in one pass (equal to rounding; six passes over
     the samples took 2.5 s of a 2048^2 four-sample bake at 1.3M faces).
 
     Parameters
@@ -182,21 +184,96 @@ def tangent_colours(S, N: np.ndarray, FN: np.ndarray, T: np.ndarray, FT: np.ndar
     return out
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _tangent_colour(f, b0, b1, b2, N, FN, T, FT, g0, g1, g2, height):  # pragma: no cover - numba
+    """One sample of :func:`tangent_colours`: face ``f``, barycentrics ``b``, bump gradient ``g``.
+
+    Only the direction of the coefficients is stored, so the bumped normal is not
+    normalised and Cramer's rule keeps only the sign of its determinant: two square
+    roots and one division, not five and thirteen (0.114 -> 0.065 s per 2M samples),
+    equal to the composition to rounding (tests: 1e-15)."""
+    a, b, c = FN[f, 0], FN[f, 1], FN[f, 2]  # interpolated as raster.Samples.interpolate does
+    m0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
+    m1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
+    m2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
+    a, b, c = FT[f, 0], FT[f, 1], FT[f, 2]
+    t0 = b0 * T[a, 0] + b1 * T[b, 0] + b2 * T[c, 0]
+    t1 = b0 * T[a, 1] + b1 * T[b, 1] + b2 * T[c, 1]
+    t2 = b0 * T[a, 2] + b1 * T[b, 2] + b2 * T[c, 2]
+    x, y, z = _unit(m0, m1, m2)
+    d = (g0 * x + g1 * y) + g2 * z
+    p0, p1, p2 = x - height * (g0 - d * x), y - height * (g1 - d * y), z - height * (g2 - d * z)  # bumped, unnormalised
+    n0, n1, n2 = m1 * t2 - m2 * t1, m2 * t0 - m0 * t2, m0 * t1 - m1 * t0  # N x T
+    w = T[a, 3]
+    e0, e1, e2 = w * n0, w * n1, w * n2  # the bitangent B = w N x T
+    c0, c1, c2 = e1 * m2 - e2 * m1, e2 * m0 - e0 * m2, e0 * m1 - e1 * m0  # B x N
+    det = t0 * c0 + t1 * c1 + t2 * c2
+    mm = m0 * m0 + m1 * m1 + m2 * m2
+    if not det * det > 1e-24 * (t0 * t0 + t1 * t1 + t2 * t2) * mm * mm:  # _in_basis's test, squared
+        return FLAT[0], FLAT[1], FLAT[2]
+    q0 = p0 * c0 + p1 * c1 + p2 * c2
+    q1 = p0 * n0 + p1 * n1 + p2 * n2
+    q2 = p0 * (t1 * e2 - t2 * e1) + p1 * (t2 * e0 - t0 * e2) + p2 * (t0 * e1 - t1 * e0)  # T x B
+    r = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+    if not r > 1e-300:  # as geometry.unit: a zero vector stays zero
+        return 0.5, 0.5, 0.5
+    k = 0.5 / r if det > 0 else -0.5 / r
+    return k * q0 + 0.5, k * q1 + 0.5, k * q2 + 0.5  # encode
+
+
 @numba.njit(cache=True, parallel=True)
 def _tangent_colours(idx, face, bary, N, FN, T, FT, grad, height, out):  # pragma: no cover - numba
     for n in numba.prange(len(idx)):
         k = idx[n]
+        out[n, 0], out[n, 1], out[n, 2] = _tangent_colour(face[k], bary[k, 0], bary[k, 1], bary[k, 2], N, FN, T, FT,
+                                                          grad[n, 0], grad[n, 1], grad[n, 2], height)
+
+
+def noise_bump_colours(S, Vn: np.ndarray, F: np.ndarray, frequency: float, octaves: int | None, seed: int,
+                       N: np.ndarray, FN: np.ndarray, T: np.ndarray, FT: np.ndarray, height: float) -> np.ndarray:
+    """:func:`tangent_colours` of a noise (``octaves`` None: height ``0.5 + 0.5 noise(f p)``)
+    or turbulence (``clip(turbulence(f p, octaves), 0, 1)``) bump at the covered
+    samples of ``S``, the points ``p`` interpolated from ``Vn[F]``: one pass from
+    barycentrics to colours, the same bits as interpolating, taking
+    :func:`~uvtool.texture.procedural.noise_gradient` or
+    :func:`~uvtool.texture.procedural.turbulence_gradient` and then
+    :func:`tangent_colours` (which wrote and read five (k, 3) arrays)."""
+    face = S.face.ravel()
+    idx = np.flatnonzero(face >= 0)
+    out = np.empty((len(idx), 3))
+    f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+    perm = procedural.permutation(seed)
+    _noise_bump_colours(idx, face, S.bary.reshape(-1, 3), f64(Vn), i64(F), float(frequency), -1 if octaves is None else int(octaves), perm,
+                        procedural.gradient_table(perm), f64(N), i64(FN), f64(T), i64(FT), float(height), out)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _noise_bump_colours(idx, face, bary, Vn, F, freq, octaves, perm, grad12, N, FN, T, FT, height,
+                        out):  # pragma: no cover - numba
+    half = 0.5 * freq
+    for n in numba.prange(len(idx)):
+        k = idx[n]
         f = face[k]
         b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]
-        a, b, c = FN[f, 0], FN[f, 1], FN[f, 2]  # interpolated as raster.Samples.interpolate does
-        m0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
-        m1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
-        m2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
-        a, b, c = FT[f, 0], FT[f, 1], FT[f, 2]
-        t0 = b0 * T[a, 0] + b1 * T[b, 0] + b2 * T[c, 0]
-        t1 = b0 * T[a, 1] + b1 * T[b, 1] + b2 * T[c, 1]
-        t2 = b0 * T[a, 2] + b1 * T[b, 2] + b2 * T[c, 2]
-        p0, p1, p2 = _bump(m0, m1, m2, grad[n, 0], grad[n, 1], grad[n, 2], height)
-        q0, q1, q2 = _in_basis(p0, p1, p2, t0, t1, t2, T[a, 3], m0, m1, m2)
-        x, y, z = _unit(q0, q1, q2)
-        out[n, 0], out[n, 1], out[n, 2] = 0.5 * x + 0.5, 0.5 * y + 0.5, 0.5 * z + 0.5  # encode
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        x = (b0 * Vn[a, 0] + b1 * Vn[b, 0] + b2 * Vn[c, 0]) * freq
+        y = (b0 * Vn[a, 1] + b1 * Vn[b, 1] + b2 * Vn[c, 1]) * freq
+        z = (b0 * Vn[a, 2] + b1 * Vn[b, 2] + b2 * Vn[c, 2]) * freq
+        if octaves < 0:  # noise: d(0.5 + 0.5 noise(f p)) / dp
+            _, g0, g1, g2 = procedural.noise_at(x, y, z, perm, grad12, True, True)
+            g0, g1, g2 = half * g0, half * g1, half * g2
+        else:  # sum of sign(noise) grad noise over octaves, as turbulence_gradient; flat where the height clips
+            t, g0, g1, g2 = 0.0, 0.0, 0.0, 0.0
+            for o in range(octaves):
+                scale = 2.0 ** o
+                v, h0, h1, h2 = procedural.noise_at(x * scale, y * scale, z * scale, perm, grad12, True, True)
+                t += abs(v) / scale
+                sign = np.sign(v)
+                g0, g1, g2 = g0 + sign * h0, g1 + sign * h1, g2 + sign * h2
+            if t > 0 and t < 1:
+                g0, g1, g2 = freq * g0, freq * g1, freq * g2
+            else:
+                g0, g1, g2 = 0.0, 0.0, 0.0
+        out[n, 0], out[n, 1], out[n, 2] = _tangent_colour(f, b0, b1, b2, N, FN, T, FT, g0, g1, g2, height)

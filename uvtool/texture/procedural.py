@@ -36,43 +36,54 @@ def permutation(seed: int = 0) -> np.ndarray:
     return np.concatenate([p, p]).astype(np.int64)
 
 
-@numba.njit(cache=True, parallel=True)
-def _noise(P, perm, quintic, out, grad):
-    """Noise at every point into ``out`` (n,); with ``grad`` (n, 3) (not (0, 3)) its
-    exact gradient too, from the same eight corners (no finite differences).
+def gradient_table(perm: np.ndarray) -> np.ndarray:
+    """(512, 3): the gradient direction a final corner hash ``h`` picks, ``_GRAD[perm[h] % 12]``."""
+    return _GRAD[perm % 12]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def noise_at(x, y, z, perm, grad12, quintic, with_grad):  # pragma: no cover - numba
+    """Noise at one point and (``with_grad``) its exact gradient, from the same
+    eight corners: ``(value, gx, gy, gz)``.
 
     The corners' hashes share their first lookups as in Perlin's reference code
-    (14 table reads, not 24), and ``perm % 12`` is a table of its own."""
+    (14 table reads, not 24); ``grad12`` is :func:`gradient_table`."""
+    X, Y, Z = np.floor(x), np.floor(y), np.floor(z)
+    fx, fy, fz = x - X, y - Y, z - Z
+    ix, iy, iz = int(X) & 255, int(Y) & 255, int(Z) & 255
+    if quintic:
+        u = fx * fx * fx * (fx * (fx * 6 - 15) + 10)
+        v = fy * fy * fy * (fy * (fy * 6 - 15) + 10)
+        w = fz * fz * fz * (fz * (fz * 6 - 15) + 10)
+        du, dv, dw = 30 * fx * fx * (fx - 1) ** 2, 30 * fy * fy * (fy - 1) ** 2, 30 * fz * fz * (fz - 1) ** 2
+    else:
+        u, v, w = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy), fz * fz * (3 - 2 * fz)
+        du, dv, dw = 6 * fx * (1 - fx), 6 * fy * (1 - fy), 6 * fz * (1 - fz)
+    a, b = perm[ix] + iy, perm[ix + 1] + iy  # corner hash: perm[perm[perm[ix + ox] + iy + oy] + iz + oz]
+    yz = (perm[a] + iz, perm[b] + iz, perm[a + 1] + iz, perm[b + 1] + iz)  # by ox + 2 oy
+    total, gx, gy, gz = 0.0, 0.0, 0.0, 0.0
+    for corner in range(8):
+        ox, oy, oz = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1
+        h = yz[corner & 3] + oz
+        g0, g1, g2 = grad12[h, 0], grad12[h, 1], grad12[h, 2]
+        ramp = g0 * (fx - ox) + g1 * (fy - oy) + g2 * (fz - oz)
+        wx, wy, wz = (u if ox else 1 - u), (v if oy else 1 - v), (w if oz else 1 - w)
+        total += wx * wy * wz * ramp
+        if with_grad:  # d(weight * ramp): the fades' slopes times the ramp, plus the weight times g
+            sx, sy, sz = (du if ox else -du), (dv if oy else -dv), (dw if oz else -dw)
+            gx += sx * wy * wz * ramp + wx * wy * wz * g0
+            gy += wx * sy * wz * ramp + wx * wy * wz * g1
+            gz += wx * wy * sz * ramp + wx * wy * wz * g2
+    return total, gx, gy, gz
+
+
+@numba.njit(cache=True, parallel=True)
+def _noise(P, perm, grad12, quintic, out, grad):  # pragma: no cover - numba
+    """:func:`noise_at` of every point into ``out`` (n,), and with ``grad`` (n, 3)
+    (not (0, 3)) its gradient."""
     with_grad = grad.shape[0] > 0
-    grad12 = _GRAD[perm % 12]  # (512, 3): the gradient of the final lookup
     for n in numba.prange(P.shape[0]):
-        x, y, z = P[n, 0], P[n, 1], P[n, 2]
-        X, Y, Z = np.floor(x), np.floor(y), np.floor(z)
-        fx, fy, fz = x - X, y - Y, z - Z
-        ix, iy, iz = int(X) & 255, int(Y) & 255, int(Z) & 255
-        if quintic:
-            u = fx * fx * fx * (fx * (fx * 6 - 15) + 10)
-            v = fy * fy * fy * (fy * (fy * 6 - 15) + 10)
-            w = fz * fz * fz * (fz * (fz * 6 - 15) + 10)
-            du, dv, dw = 30 * fx * fx * (fx - 1) ** 2, 30 * fy * fy * (fy - 1) ** 2, 30 * fz * fz * (fz - 1) ** 2
-        else:
-            u, v, w = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy), fz * fz * (3 - 2 * fz)
-            du, dv, dw = 6 * fx * (1 - fx), 6 * fy * (1 - fy), 6 * fz * (1 - fz)
-        a, b = perm[ix] + iy, perm[ix + 1] + iy  # corner hash: perm[perm[perm[ix + ox] + iy + oy] + iz + oz]
-        yz = (perm[a] + iz, perm[b] + iz, perm[a + 1] + iz, perm[b + 1] + iz)  # by ox + 2 oy
-        total, gx, gy, gz = 0.0, 0.0, 0.0, 0.0
-        for corner in range(8):
-            ox, oy, oz = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1
-            h = yz[corner & 3] + oz  # grad12[h] = _GRAD[perm[h] % 12]
-            g0, g1, g2 = grad12[h, 0], grad12[h, 1], grad12[h, 2]
-            ramp = g0 * (fx - ox) + g1 * (fy - oy) + g2 * (fz - oz)
-            wx, wy, wz = (u if ox else 1 - u), (v if oy else 1 - v), (w if oz else 1 - w)
-            total += wx * wy * wz * ramp
-            if with_grad:  # d(weight * ramp): the fades' slopes times the ramp, plus the weight times g
-                sx, sy, sz = (du if ox else -du), (dv if oy else -dv), (dw if oz else -dw)
-                gx += sx * wy * wz * ramp + wx * wy * wz * g0
-                gy += wx * sy * wz * ramp + wx * wy * wz * g1
-                gz += wx * wy * sz * ramp + wx * wy * wz * g2
+        total, gx, gy, gz = noise_at(P[n, 0], P[n, 1], P[n, 2], perm, grad12, quintic, with_grad)
         out[n] = total
         if with_grad:
             grad[n, 0], grad[n, 1], grad[n, 2] = gx, gy, gz
@@ -89,7 +100,8 @@ def noise(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> np.ndarray:
     quintic = _fade(fade)
     P = np.ascontiguousarray(P, dtype=np.float64)
     out = np.empty(len(P))
-    _noise(P, permutation(seed), quintic, out, np.empty((0, 3)))
+    perm = permutation(seed)
+    _noise(P, perm, gradient_table(perm), quintic, out, np.empty((0, 3)))
     return out
 
 
@@ -98,7 +110,8 @@ def noise_gradient(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> tuple
     quintic = _fade(fade)
     P = np.ascontiguousarray(P, dtype=np.float64)
     out, grad = np.empty(len(P)), np.empty((len(P), 3))
-    _noise(P, permutation(seed), quintic, out, grad)
+    perm = permutation(seed)
+    _noise(P, perm, gradient_table(perm), quintic, out, grad)
     return out, grad
 
 

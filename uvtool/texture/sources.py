@@ -172,6 +172,10 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
     if name == "ao":
         return np.repeat(_occlusion(source, S, ctx)[:, None], 3, axis=1)
     height = float(ctx.params.get("bump_height", 0.01))
+    if source.bump is not None and space != "object" and source.bump.name in ("noise", "turbulence"):
+        octaves = None if source.bump.name == "noise" else int(ctx.params.get("octaves", 4))
+        return normalmap.noise_bump_colours(S, ctx.Vn, ctx.F, float(ctx.params.get("frequency", 4.0)), octaves,
+                                            int(ctx.params.get("seed", 0)), ctx.N, ctx.FN, ctx.T, ctx.FT, height)
     if source.bump is not None and space != "object":
         return normalmap.tangent_colours(S, ctx.N, ctx.FN, ctx.T, ctx.FT, _height_gradient(source.bump, S, ctx), height)
     Ni = S.interpolate(ctx.N, ctx.FN)
