@@ -189,6 +189,20 @@ def test_mip_of_a_constant_is_that_constant():
     assert len(mip_chain(img)) == 7
 
 
+def test_mip_halving_is_the_mean_of_two_by_two_blocks():
+    from uvtool.texture.mips import _halve
+
+    rng = np.random.default_rng(2)
+    for shape in [(64, 16, 3), (8, 1, 3), (1, 8, 3), (2, 2, 3), (4, 8, 1), (4, 4, 4)]:
+        a = rng.random(shape)
+        hh, ww = max(shape[0] // 2, 1), max(shape[1] // 2, 1)
+        ref = a.reshape(hh, shape[0] // hh, ww, shape[1] // ww, -1).mean(axis=(1, 3))
+        np.testing.assert_allclose(_halve(a), ref, rtol=1e-15, atol=0)
+        if shape[2] == 3:
+            np.testing.assert_array_equal(_halve(a), ref)
+    assert _halve(np.array([[[1.0], [3.0]], [[5.0], [7.0]]]))[0, 0, 0] == 4.0
+
+
 def test_mips_average_in_linear_light():
     img = np.zeros((2, 2, 3))
     img[0, 0] = img[1, 1] = 1.0  # half white, half black

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..errors import MeshDataError
@@ -147,27 +148,28 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     tiled = len(face_of) != (len(uv.FUV) if baked is None else len(baked))
     if baked is not None:
         face_of = baked[face_of]
+    remapped = tiled or baked is not None  # else face_of is the identity
     # Band by band (rows of texels), so memory is bounded by BAND_SAMPLES, not by the resolution squared.
     corners = np.ascontiguousarray(UVc[FUVc], dtype=np.float64)
     img = np.zeros((n, n, 3))
     cov = np.zeros((n, n))
     contested = 0
     rows = max(1, BAND_SAMPLES // (n * samples))
+    drawn = None
     for r0 in range(0, n, rows):
         r1 = min(n, r0 + rows)
-        drawn = rasterize(UVc, FUVc, n, n, samples, rows=(r0, r1), corners=corners)
-        sample = np.flatnonzero(drawn.face.reshape(-1) >= 0)  # covered samples, in evaluate's order
+        drawn = rasterize(UVc, FUVc, n, n, samples, rows=(r0, r1), corners=corners, reuse=drawn)
+        face = drawn.face.reshape(-1)
+        sample = np.flatnonzero(face >= 0)  # covered samples, in evaluate's order
         if not len(sample):
             continue
-        face = drawn.face.reshape(-1)
-        face[sample] = face_of[face[sample]]  # copies -> the faces they come from
+        if remapped:
+            face[sample] = face_of[face[sample]]  # copies -> the faces they come from
         context = Context(**{**ctx, "params": {**params, "_offset": r0}})
         vals = evaluate(src, Samples(drawn.face, drawn.bary), context, space)
         contested += contested_texels(src, drawn, face_of, UVc, FUVc, sample, vals, context, space)
-        texel = sample // samples
-        counts = np.bincount(texel, minlength=(r1 - r0) * n)
-        band = np.column_stack([np.bincount(texel, weights=vals[:, c], minlength=(r1 - r0) * n) for c in range(3)])
-        img[r0:r1] = (band / np.maximum(counts, 1)[:, None]).reshape(r1 - r0, n, 3)
+        counts = np.count_nonzero(drawn.face >= 0, axis=2).ravel()
+        _average(counts, np.cumsum(counts) - counts, vals, img[r0:r1].reshape(-1, 3))
         cov[r0:r1] = (counts / samples).reshape(r1 - r0, n)
     if contested and not allow_shared_texels:
         raise MeshDataError(
@@ -210,6 +212,23 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         info["instanced_faces_skipped"] = int(len(mesh.F) - len(baked))
     levels = [_to8(x) for x in levels]
     return BakeResult(levels[0], levels, kind, info, computed_normals)
+
+
+@numba.njit(cache=True, parallel=True)
+def _average(counts, first, vals, out):  # pragma: no cover - numba
+    """Texel ``t`` of ``out`` (T, 3) is the mean of ``vals[first[t]:first[t] + counts[t]]``
+    (its covered samples), summed in order as ``np.bincount`` sums (the same bits);
+    texels without samples are left as they are (zero)."""
+    for t in numba.prange(len(counts)):
+        c = counts[t]
+        if c == 0:
+            continue
+        s0, s1, s2 = 0.0, 0.0, 0.0
+        for i in range(first[t], first[t] + c):
+            s0 += vals[i, 0]
+            s1 += vals[i, 1]
+            s2 += vals[i, 2]
+        out[t, 0], out[t, 1], out[t, 2] = s0 / c, s1 / c, s2 / c
 
 
 def _to8(a: np.ndarray) -> np.ndarray:

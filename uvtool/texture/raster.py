@@ -129,7 +129,7 @@ def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
 
 
 def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples: int = 1, rows=None,
-              corners: np.ndarray | None = None, barycentric: bool = True) -> Samples:
+              corners: np.ndarray | None = None, barycentric: bool = True, reuse: Samples | None = None) -> Samples:
     """Find, for every texel sample, the face covering it and its barycentric point.
 
     Parameters
@@ -147,15 +147,29 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
     barycentric : bool
         False when only the faces are wanted (a picture of the layout): no
         (h, w, s, 3) array is filled.
+    reuse : Samples, optional
+        A previous result with at least as many rows, drawn again in place
+        (band after band, without fresh memory: 80 MB a band at 2048^2 x 4
+        samples, whose page faults cost more than the drawing of some); its
+        barycentrics of uncovered samples are then left as they were.
     """
     s = int(round(np.sqrt(samples)))
     if s * s != samples or s < 1:
         raise ValueError("samples must be a square number: 1, 4, 9, 16, ...")
     r0, r1 = rows if rows is not None else (0, height)
-    face = np.full((r1 - r0, width, samples), -1, dtype=np.int64)
-    other = np.full((r1 - r0, width, samples), -1, dtype=np.int64)
-    bary = np.zeros((r1 - r0, width, samples, 3) if barycentric else (1, 1, 1, 3))
-    strict = np.zeros((r1 - r0, width, samples), dtype=np.bool_)
+    shape = (r1 - r0, width, samples)
+    fits = reuse is not None and reuse.other is not None and reuse.face.shape[1:] == shape[1:] \
+        and len(reuse.face) >= shape[0] and (reuse.bary is not None) == barycentric
+    if fits:
+        face, other = reuse.face[:shape[0]], reuse.other[:shape[0]]
+        face.fill(-1)
+        other.fill(-1)
+        bary = reuse.bary[:shape[0]] if barycentric else np.zeros((1, 1, 1, 3))
+    else:
+        face = np.full(shape, -1, dtype=np.int64)
+        other = np.full(shape, -1, dtype=np.int64)
+        bary = np.zeros((*shape, 3) if barycentric else (1, 1, 1, 3))
+    strict = np.zeros(shape, dtype=np.bool_)
     T = corners if corners is not None else np.ascontiguousarray(UV[FUV], dtype=np.float64)
     chunks = max(1, min(numba.get_num_threads(), (r1 - r0) // 16))  # a run of fewer rows costs more than it gains
     _raster_rows(T, width, height, s, r0, r1, face, bary, other, strict, barycentric, chunks)
