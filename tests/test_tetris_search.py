@@ -32,3 +32,35 @@ def test_trying_ahead_on_a_thread_gives_the_same_result(lo, hi):
 
 def test_nothing_fits():
     assert _largest_fitting(lambda s: None, 0.5, 0.9, 1.0, 14, 5e-3) is None
+
+
+def test_giving_up_when_the_free_area_runs_short_gives_the_same_answer():
+    """_pack's area bound (the charts left need more texels than the bin has free) only
+    ends failing packs early: at every scale, the same answer and placement as without it."""
+    from uvtool.unwrapping import tetris
+
+    rng = np.random.default_rng(4)
+    shapes = []
+    for _ in range(400):  # small triangles and quads, some long
+        w, h = rng.uniform(0.2, 1.0), rng.uniform(0.05, 1.0)
+        P = np.array([[0, 0], [w, 0], [w, h], [0, h]], dtype=float)
+        shapes.append((P, np.array([[0, 1, 2], [0, 2, 3]]) if rng.random() < 0.7 else np.array([[0, 1, 2]])))
+    P_all = np.vstack([P for P, _ in shapes])
+    F_all = np.vstack([F for _, F in shapes]).astype(np.int64)
+    p_off = np.concatenate([[0], np.cumsum([len(P) for P, _ in shapes])]).astype(np.int64)
+    f_off = np.concatenate([[0], np.cumsum([len(F) for _, F in shapes])]).astype(np.int64)
+    sizes = np.array([P.max(axis=0) for P, _ in shapes])
+    order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
+    answers = []
+    for scale in np.linspace(3, 9, 13):
+        runs = []
+        for bound in (False, True):
+            out = np.zeros((len(shapes), 4), dtype=np.int64)
+            ok = tetris._pack(P_all, F_all, p_off, f_off, sizes, order, scale, 1, 126, 126, tetris.HOLES, 4, 1, 1,
+                              bound, out)
+            runs.append((ok, out))
+        assert runs[0][0] == runs[1][0]
+        if runs[0][0]:
+            np.testing.assert_array_equal(runs[0][1], runs[1][1])
+        answers.append(runs[0][0])
+    assert answers[0] and not answers[-1]  # the scales span fitting and not fitting

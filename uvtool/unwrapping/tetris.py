@@ -204,8 +204,11 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
 def _occupy(starts, ends, count, col, lo, hi):
     """Add the occupied rows [lo, hi) to a column's sorted, disjoint intervals; when
     the column is full, the two intervals with the smallest gap between them merge
-    (the gap is given up)."""
+    (the gap is given up). Returns how many rows the column's intervals grew by."""
     n = count[col]
+    before = 0
+    for k in range(n):
+        before += ends[col, k] - starts[col, k]
     # Merge with every interval touching [lo, hi).
     out_s = np.empty(n + 1, np.int64)
     out_e = np.empty(n + 1, np.int64)
@@ -238,18 +241,52 @@ def _occupy(starts, ends, count, col, lo, hi):
         for k in range(g + 1, m - 1):
             out_s[k], out_e[k] = out_s[k + 1], out_e[k + 1]
         m -= 1
+    after = 0
     for k in range(m):
         starts[col, k], ends[col, k] = out_s[k], out_e[k]
+        after += out_e[k] - out_s[k]
     count[col] = m
+    return after - before
+
+
+@numba.njit(cache=True)
+def _area(lo, hi):
+    """Texels of a (dilated) profile: the rows it spans, summed over its columns."""
+    a = 0
+    for c in range(len(lo)):
+        if hi[c] > -_BIG:
+            a += hi[c] - lo[c] + 1
+    return a
 
 
 @numba.njit(cache=True, nogil=True)
-def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, out):
-    """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit."""
+def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, bound,
+          out):
+    """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit.
+
+    Placed charts occupy disjoint texels of the bin, so once the charts still to place
+    need more texels (each at least the area of its smaller dilated profile) than the
+    bin has free, one of them will not fit: the pack gives up there (with many charts,
+    where a failing pack used to fail only at its last, tiny charts). The same answer."""
     starts = np.zeros((width, cap), dtype=np.int64)
     ends = np.zeros((width, cap), dtype=np.int64)
     count = np.zeros(width, dtype=np.int64)
-    for k in order:
+    need = np.zeros(len(order) + 1, dtype=np.int64)  # need[i]: least texels the charts order[i:] take
+    if bound:
+        for i in range(len(order) - 1, -1, -1):
+            k = order[i]
+            P = P_all[p_off[k] : p_off[k + 1]] * scale
+            F = F_all[f_off[k] : f_off[k + 1]]
+            cb, ct, rl, rr = _profiles(P, F, int(np.floor(sizes[k, 0] * scale)) + 1,
+                                       int(np.floor(sizes[k, 1] * scale)) + 1)
+            cb, ct = _dilate(cb, ct, p)
+            rl, rr = _dilate(rl, rr, p)
+            need[i] = need[i + 1] + min(_area(cb, ct), _area(rl, rr))
+    free = width * height
+    for i in range(len(order)):
+        if need[i] > free:
+            return False
+        k = order[i]
         P = P_all[p_off[k] : p_off[k + 1]] * scale
         F = F_all[f_off[k] : f_off[k + 1]]
         ncols = int(np.floor(sizes[k, 0] * scale)) + 1
@@ -280,7 +317,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
         b, t = _oriented(rot, cb, ct, rl, rr)
         for c in range(len(t)):
             if t[c] > -_BIG:
-                _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
+                free -= _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
     return True
 
 
@@ -376,7 +413,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     def fits(scale):
         out = np.zeros((len(shapes), 4), dtype=np.int64)
         ok = _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
-                   max(1, size // COARSE_PROBES) if many else 1, out)
+                   max(1, size // COARSE_PROBES) if many else 1, many, out)
         return out if ok else None
 
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
