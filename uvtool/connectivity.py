@@ -128,7 +128,9 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
     if kernels is not None:
         count, labels = kernels.components(n, np.ascontiguousarray(a), np.ascontiguousarray(b))
         return int(count), labels
-    parent = np.arange(n, dtype=np.int64)
+    index = np.int32 if n < 2**31 else np.int64  # half the memory of every round's arrays
+    a, b = a.astype(index), b.astype(index)
+    parent = np.arange(n, dtype=index)
     while len(a):
         pa, pb = parent[a], parent[b]  # roots: parent is compressed after every round
         apart = pa != pb
@@ -144,7 +146,7 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
                 break
             parent = grand
     root = parent == np.arange(n)  # parent[v] <= v: the roots, ascending, are the components' smallest nodes
-    return int(np.count_nonzero(root)), (np.cumsum(root) - 1)[parent]
+    return int(np.count_nonzero(root)), (np.cumsum(root, dtype=np.int64) - 1)[parent]
 
 
 def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -> tuple[int, np.ndarray]:

@@ -89,31 +89,47 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     Fw = topo.Fw
     Tw = uv_weld[FUV]
     et = topo.edges
-    a, b = Fw.ravel(), Fw[:, [1, 2, 0]].ravel()
-    p, q = Tw.ravel(), Tw[:, [1, 2, 0]].ravel()
-    # The half-edge's UV pair in the edge's canonical vertex order (smaller vertex first), as one key.
+    m = len(Fw)
+    # The half-edge's UV pair in the edge's canonical vertex order (smaller vertex first), as one key,
+    # built corner by corner (m-sized temporaries, not 3m-sized ones: a third of the memory).
     k = np.int64(len(UV))
-    key = np.where(a > b, q, p)  # the smaller vertex's UV, then in place: key * k + the other's
-    other = np.add(p, q)
-    other -= key
-    key *= k
-    key += other
-    del other
+    key = np.empty((m, 3), dtype=np.int64)
+    degenerate = []
+    for j in range(3):
+        a, b, p, q = Fw[:, j], Fw[:, (j + 1) % 3], Tw[:, j], Tw[:, (j + 1) % 3]
+        first = np.where(a > b, q, p)  # the smaller vertex's UV
+        col = key[:, j]
+        np.add(p, q, out=col)
+        col -= first
+        first *= k
+        col += first
+        same = np.flatnonzero(a == b)
+        if len(same):  # an edge (a, a) has no order: compare its UV pair as a set
+            degenerate.append((3 * same + j, np.minimum(p[same], q[same]) * k + np.maximum(p[same], q[same])))
+    del Tw
+    key = key.ravel()
     h0 = et.he_first
     agree = key == key[h0]
-    degenerate = np.flatnonzero(a == b)
-    if len(degenerate):  # an edge (a, a) has no order: compare its UV pair as a set
-        pair = np.minimum(p, q) * k + np.maximum(p, q)
-        agree[degenerate] = pair[degenerate] == pair[h0[degenerate]]
+    if degenerate:
+        pair = np.full(3 * m, -1, dtype=np.int64)
+        for h, pr in degenerate:
+            pair[h] = pr
+        h = np.concatenate([h for h, _ in degenerate])
+        agree[h] = pair[h] == pair[h0[h]]
+        del pair
     # Join each half-edge to the first half-edge of its edge; on an edge of more than two faces (a sheet stored
     # twice, a fin), to the first half-edge of its edge with the same UV pair, so that every side keeps its chart.
     # A seam edge has a half-edge that no other half-edge of the edge shares its UV pair with.
-    he = np.arange(len(key))
-    partner = np.where(agree, h0, he)
+    partner = h0.copy()
+    kept = ~agree  # half-edges that stay their own partner: those that disagree, and (below) each edge's first
+    alone = np.flatnonzero(kept)
+    partner[alone] = alone
     seam = np.zeros(len(et.edges), dtype=bool)
     fans = len(et.count) and et.count.max() > 2
     if not fans:
-        seam[et.he_edge[~agree]] = True
+        seam[et.he_edge[alone]] = True
+        kept[h0] = True
+        joined = np.flatnonzero(~kept)
     else:
         fan = et.count[et.he_edge] > 2
         seam[et.he_edge[~agree & ~fan]] = True
@@ -123,13 +139,14 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
                               | (key[order[1:]] != key[order[:-1]])])
         starts = np.flatnonzero(run)
         partner[order] = order[starts][np.cumsum(run) - 1]
-        alone = np.diff(np.append(starts, len(order))) == 1
-        seam[et.he_edge[order[starts[alone]]]] = True
-    joined = np.flatnonzero(partner != he)
+        single = np.diff(np.append(starts, len(order))) == 1
+        seam[et.he_edge[order[starts[single]]]] = True
+        joined = np.flatnonzero(partner != np.arange(3 * m))
+    del key, agree, alone, kept
     across = partner[joined]
     joined //= 3
     across //= 3
-    count, labels = graph_components(len(Fw), joined, across)
+    count, labels = graph_components(m, joined, across)
     return Charts(count, labels, et.edges[seam], topo.weld_first, topo.weld, seam[et.he_edge], uv_weld, partner)
 
 
