@@ -57,10 +57,41 @@ def test_giving_up_when_the_free_area_runs_short_gives_the_same_answer():
         for bound in (False, True):
             out = np.zeros((len(shapes), 4), dtype=np.int64)
             ok = tetris._pack(P_all, F_all, p_off, f_off, sizes, order, scale, 1, 126, 126, tetris.HOLES, 4, 1, 1,
-                              bound, out)
+                              bound, out) >= 0
             runs.append((ok, out))
         assert runs[0][0] == runs[1][0]
         if runs[0][0]:
             np.testing.assert_array_equal(runs[0][1], runs[1][1])
         answers.append(runs[0][0])
     assert answers[0] and not answers[-1]  # the scales span fitting and not fitting
+
+
+def _filling(power, threshold=THRESHOLD, calls=None):
+    """fits() whose placements fill (scale / t)^power of the height below the threshold t."""
+    def f(scale):
+        if calls is not None:
+            calls.append(scale)
+        return (np.array([scale]), (scale / threshold) ** power) if scale <= threshold else None
+    return f
+
+
+@pytest.mark.parametrize("power", [1.0, 1.3, 2.0, 0.3, 5.0])  # smooth fills, and misleading ones
+@pytest.mark.parametrize("lo,hi", [(0.5, 0.9), (0.7, 0.9), (0.1, 0.3), (0.2, 0.95)])
+def test_the_fill_guided_search_ends_just_below_the_threshold(power, lo, hi):
+    calls = []
+    scale, (placed, _) = _largest_fitting(_filling(power, calls=calls), lo, hi, 1.0, 14, 5e-3,
+                                          fill=lambda p: p[1])
+    assert scale <= THRESHOLD and placed[0] == scale
+    assert THRESHOLD - scale < 5e-3 * 1.0 or scale == hi
+    with ThreadPoolExecutor(2) as pool:
+        ahead = _largest_fitting(_filling(power), lo, hi, 1.0, 14, 5e-3, pool, fill=lambda p: p[1])
+    assert ahead[0] == scale
+    if power == 1.3 and lo < THRESHOLD < hi:  # a fill that follows the guess's model: two rounds after the bracket
+        assert len(calls) <= 2 + 4
+
+
+def test_the_fill_guided_search_takes_fewer_rounds_than_bisection():
+    plain, guided = [], []
+    _largest_fitting(lambda s: _filling(1.5, calls=plain)(s), 0.55, 0.92, 1.0, 14, 5e-3)
+    _largest_fitting(_filling(1.5, calls=guided), 0.55, 0.92, 1.0, 14, 5e-3, fill=lambda p: p[1])
+    assert len(guided) <= len(plain) - 3

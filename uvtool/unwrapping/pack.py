@@ -5,7 +5,8 @@
    (rotating calipers on the convex hull), lying landscape.
 2. Charts are packed by their exact texel profiles (:mod:`.tetris`), at
    least ``padding`` texels apart and from the border, so no texel holds two
-   charts; a binary search finds the largest texel density that fits.
+   charts, at the largest texel density found to fit
+   (:func:`~uvtool.unwrapping.tetris._largest_fitting`).
 
 With ``mip_safe=K`` the packing runs on the grid of mip level K (blocks of
 2^K texels), with at least one free block between charts, so no texel of mip

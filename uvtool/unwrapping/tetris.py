@@ -53,6 +53,7 @@ MANY_CHARTS = 300
 COARSE_PROBES = 256  # beyond MANY_CHARTS, the coarse pass tries at most about this many offsets per chart
 REFINE = 3  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
 SMALL = 12  # texels (dilated): charts this small try two orientations, not four
+FILL_POWER = 1.3  # the search's first guess: a packing's used height ~ scale^1.3 (benchmark meshes: 1.2-1.5)
 
 
 @numba.njit(cache=True)
@@ -262,7 +263,8 @@ def _area(lo, hi):
 @numba.njit(cache=True, nogil=True)
 def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, bound,
           out):
-    """Place every chart; out[k] = (x0, y0, rotation, base). False if one does not fit.
+    """Place every chart; out[k] = (x0, y0, rotation, base). Returns the rows of the bin
+    the placement uses, or -1 if a chart does not fit.
 
     Placed charts occupy disjoint texels of the bin, so once the charts still to place
     need more texels (each at least the area of its smaller dilated profile) than the
@@ -283,9 +285,10 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
             rl, rr = _dilate(rl, rr, p)
             need[i] = need[i + 1] + min(_area(cb, ct), _area(rl, rr))
     free = width * height
+    rows = 0
     for i in range(len(order)):
         if need[i] > free:
-            return False
+            return -1
         k = order[i]
         P = P_all[p_off[k] : p_off[k + 1]] * scale
         F = F_all[f_off[k] : f_off[k + 1]]
@@ -312,13 +315,14 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
                 best_top, best = res[rot, 2], (res[rot, 0], res[rot, 1], rot, res[rot, 3])
         x, y, rot, base = best
         if x < 0 or best_top >= height:
-            return False
+            return -1
+        rows = max(rows, best_top + 1)
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = x, y, rot, base
         b, t = _oriented(rot, cb, ct, rl, rr)
         for c in range(len(t)):
             if t[c] > -_BIG:
                 free -= _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
-    return True
+    return rows
 
 
 def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: np.ndarray, resolution: int):
@@ -338,15 +342,26 @@ def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: 
     return np.column_stack([X + x0 + p, Y - base + y0 + p]) / resolution
 
 
-def _largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, tol: float, pool=None):
+def _largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, tol: float, pool=None, fill=None):
     """(scale, placement) for the largest scale ``fits`` accepts (``fits(scale)``: the
     placement, or None), searched from the bracket [lo, hi] (widened to [0, lo] or
-    [hi, top] when it does not hold) by bisection to a relative width ``tol``; None if
-    nothing tried fits.
+    [hi, top] when it does not hold) to a relative width ``tol``; None if nothing
+    tried fits.
 
-    With a thread ``pool``, the scale the bisection would try next should this one fit
-    is tried beside it (``fits`` must release the GIL): about a third fewer rounds, the
-    very same decisions and result as without it."""
+    Each round tries two scales ``a < b``. Without ``fill``, bisection: ``a`` the
+    midpoint and ``b`` the midpoint above it (the next one should ``a`` fit). With
+    ``fill`` (``fill(placement)``: the fraction of the bin's height a placement
+    uses), ``a`` is a little below (``1 - tol / 4``) the scale where the height would
+    reach the bin's, the used height of the two largest fitting scales taken as a
+    power of the scale (``fill ~ s^k``, k in [1, 2]; :data:`FILL_POWER`
+    from 1.3), at least ``tol / 2`` above the largest fitting one, and ``b = a (1 +
+    tol / 2)``: if ``a`` fits and ``b`` does not, the search is done. A guess at or
+    past the bracket's top, or the round after a guess that did not fit, bisects
+    instead. A packing's height follows its scale smoothly, so this mostly ends in
+    two to five rounds where bisection took seven.
+
+    With a thread ``pool`` (``fits`` must release the GIL) ``a`` and ``b`` are tried
+    side by side; without, ``b`` only if ``a`` fits. The same result either way."""
     tried: dict = {}
 
     def ask(scale):
@@ -358,28 +373,54 @@ def _largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, to
         future = tried.get(scale)
         return future.result() if future is not None else fits(scale)
 
+    fitting: list = []  # (scale, fill) of the scales that fit, ascending
+
+    def take(scale, placed):
+        if fill is not None:
+            fitting.append((scale, max(float(fill(placed)), 1e-12)))
+            fitting.sort()
+        return scale, placed
+
     best = None
     ask(lo), ask(hi)
     if (placed := answer(lo)) is not None:
-        best = (lo, placed)
+        best = take(lo, placed)
         if (placed := answer(hi)) is not None:
-            lo, hi, best = hi, top, (hi, placed)
+            lo, hi, best = hi, top, take(hi, placed)
     else:
         lo, hi = 0.0, lo
+    overshot = False  # the last guess did not fit: bisect once before guessing again
     for _ in range(iterations):
-        mid = ask((lo + hi) / 2)
-        ask((mid + hi) / 2)  # the next scale if this one fits
-        if (placed := answer(mid)) is not None:
-            lo, best = mid, (mid, placed)
-        else:
-            hi = mid
         if best is not None and hi - lo < tol * hi:
             break
+        a = b = None
+        if fitting and lo > 0 and not overshot:
+            s1, f1 = fitting[-1]
+            s0, f0 = fitting[-2] if len(fitting) > 1 else (0.0, 0.0)
+            k = min(max(np.log(f1 / f0) / np.log(s1 / s0), 1.0), 2.0) if s0 > 0 and f1 > f0 and s1 > s0 else FILL_POWER
+            a = max(s1 * f1 ** (-1.0 / k) * (1 - tol / 4), lo * (1 + tol / 2))
+            b = a * (1 + tol / 2)
+            if b >= hi:
+                a = None
+        guessed = a is not None
+        if a is None:
+            a = (lo + hi) / 2
+            b = (a + hi) / 2
+        ask(a), ask(b)
+        overshot = False
+        if (placed := answer(a)) is None:
+            hi, overshot = a, guessed
+            continue
+        lo, best = a, take(a, placed)
+        if (placed := answer(b)) is not None:
+            lo, best = b, take(b, placed)
+        else:
+            hi = b
     return best
 
 
 def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, iterations: int = 14):
-    """Pack shapes at the largest texel density that fits (binary search).
+    """Pack shapes at the largest texel density that fits (:func:`_largest_fitting`).
 
     Parameters
     ----------
@@ -411,15 +452,16 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     size = resolution - 2 * p
 
     def fits(scale):
+        """(placement, fraction of the bin's height it uses), or None."""
         out = np.zeros((len(shapes), 4), dtype=np.int64)
-        ok = _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
-                   max(1, size // COARSE_PROBES) if many else 1, many, out)
-        return out if ok else None
+        rows = _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
+                     max(1, size // COARSE_PROBES) if many else 1, many, out)
+        return (out, rows / size) if rows >= 0 else None
 
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
     pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
     try:
-        best = _largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool)
+        best = _largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1])
     finally:
         if pool is not None:  # a scale tried ahead and not needed finishes on its own
             pool.shutdown(wait=False, cancel_futures=True)
@@ -428,6 +470,6 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
         if placed is None:
             return None
         best = (1e-9, placed)
-    scale, placement = best
+    scale, (placement, _) = best
     uvs = [_final_uv(P, sizes[k], scale, p, placement[k], resolution) for k, (P, _) in enumerate(shapes)]
     return uvs, scale
