@@ -275,8 +275,9 @@ class _Reader(MaterialReading):
                 face0 = sum(len(f) for f in Fs)
                 records.append(Primitive(node_index, mesh_index, prim_index, face0, face0 + len(tri), offset, len(P),
                                          flipped, world))
-                Vs.append(P @ lin.T + world[:3, 3])
-                Fs.append(tri + offset)
+                moved = not np.array_equal(world, np.eye(4))  # most files place their meshes as they are
+                Vs.append(P @ lin.T + world[:3, 3] if moved else P)
+                Fs.append(tri + offset if offset else tri)
                 if "NORMAL" in attrs:
                     nrm = self.accessor(attrs["NORMAL"])[:, :3] @ np.linalg.inv(lin)
                     length = np.linalg.norm(nrm, axis=1, keepdims=True)
@@ -296,14 +297,15 @@ class _Reader(MaterialReading):
                 UVs.append(sets)
                 # A "material" present must be an index (null too is refused: the editor keeps the member).
                 material = gltf_index(prim["material"], "material") if "material" in prim else None
-                FMs.append(np.full(len(tri), self.material(material), dtype=np.int64))
+                FMs.append((len(tri), self.material(material)))
                 offset += len(P)
         if skipped:
             warnings.warn(f"{self.name}: {skipped} point/line primitive(s) skipped", UVToolWarning, stacklevel=3)
         if not Fs or sum(len(f) for f in Fs) == 0:
             raise MeshReadError(f"{self.name}: the scene has no triangles")
-        V = np.vstack(Vs)
-        F = np.vstack(Fs)
+        # One primitive (the usual case) is used as it is: no second copy of a 5M-face mesh's arrays.
+        V = np.ascontiguousarray(Vs[0]) if len(Vs) == 1 else np.vstack(Vs)
+        F = np.ascontiguousarray(Fs[0]) if len(Fs) == 1 else np.vstack(Fs)
         uv_sets = []
         for k in range(n_sets):
             parts, lacking = [], 0
@@ -321,7 +323,8 @@ class _Reader(MaterialReading):
         N = FN = None
         if all(n is not None for n in Ns):
             N, FN = np.vstack(Ns), F
-        FM = np.concatenate(FMs) if len(self.materials) > 1 else None
+        FM = np.repeat(np.array([k for _, k in FMs], dtype=np.int64), [n for n, _ in FMs]) \
+            if len(self.materials) > 1 else None
         mesh = Mesh(V, F, tuple(uv_sets), N, FN, tuple(self.materials), FM, name=os.path.splitext(os.path.basename(self.name))[0])
         try:
             source = self.source(mesh, records)
