@@ -228,6 +228,30 @@ def test_dilation_and_leaks():
     assert leaks_per_level(filled.astype(float), mask)[:3] == [0, 0, 1]
 
 
+@pytest.mark.parametrize("padding", [1, 2, 4, 7])
+def test_dilation_takes_a_nearest_filled_texel(padding):
+    """Against scipy's exact Euclidean distance transform on random charts: the same
+    texels filled, each with the colour of a filled texel at the least distance."""
+    from scipy.ndimage import distance_transform_edt
+
+    rng = np.random.default_rng(padding)
+    filled = rng.random((60, 70)) < 0.02
+    filled[20:30, 10:40] = True
+    img = np.zeros((60, 70, 2))
+    img[..., 0], img[..., 1] = np.mgrid[0:60, 0:70]  # each texel's colour names it
+    img[~filled] = -1
+    out, mask = dilate(img, filled, padding)
+    dist = distance_transform_edt(~filled)
+    np.testing.assert_array_equal(mask, filled | (dist <= padding))
+    grown = mask & ~filled
+    src = out[grown].astype(int)
+    assert (filled[src[:, 0], src[:, 1]]).all()
+    jj, ii = np.nonzero(grown)
+    np.testing.assert_allclose(np.hypot(src[:, 0] - jj, src[:, 1] - ii), dist[grown])
+    np.testing.assert_array_equal(out[filled], img[filled])
+    assert (out[~mask] == -1).all()
+
+
 def test_bake_cli_writes_valid_glb(tmp_path, validate_gltf):
     out = tmp_path / "b.glb"
     r = run_cli(*["bake", str(DATA / "spot.obj"), "-o", str(out), "--source", "noise", "--resolution", "100",

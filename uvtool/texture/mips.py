@@ -1,7 +1,7 @@
 """Gutter filling and mip chains.
 
 * ``dilate``: every empty texel within ``padding`` texels of a chart takes the
-  colour of the nearest chart texel (Euclidean distance transform), so
+  colour of the nearest chart texel (Euclidean distance), so
   bilinear and mipmapped lookups near chart borders fetch chart colours
   instead of the background.
 * ``mip_chain``: level k + 1 averages 2 x 2 texels of level k, in linear
@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from .normalmap import renormalise
@@ -35,20 +36,51 @@ def next_pow2(n: int) -> int:
 
 def dilate(image: np.ndarray, filled: np.ndarray, padding: int) -> tuple[np.ndarray, np.ndarray]:
     """Fill empty texels within ``padding`` texels (Euclidean) of a filled one with
-    the colour of the nearest filled texel.
+    the colour of the nearest filled texel (among equally near ones, the first in
+    :func:`_offsets`' order).
 
     Returns the image (h, w, c) float64 and the new filled mask (h, w).
-    """
-    from scipy.ndimage import distance_transform_edt
 
-    filled = filled.astype(bool)
+    Each empty texel looks through the offsets of the disc of radius ``padding``,
+    nearest first, until one is filled: linear in the texels, on every thread
+    (a distance transform of the whole image took 0.5 s of a 2048^2 bake, and
+    0.3 s more to gather its answer).
+    """
+    filled = np.ascontiguousarray(filled, dtype=bool)
+    out = np.array(image, dtype=np.float64)  # a copy
     if padding <= 0 or filled.all() or not filled.any():
-        return image.astype(np.float64), filled.copy()
-    dist, (rows, cols) = distance_transform_edt(~filled, return_indices=True)
-    grow = ~filled & (dist <= padding)
-    out = image.astype(np.float64)  # a copy
-    out[grow] = image[rows[grow], cols[grow]]
-    return out, filled | grow
+        return out, filled.copy()
+    h, w = filled.shape
+    grown = filled.copy()
+    _dilate(out.reshape(h, w, -1), filled, _offsets(int(padding)), grown)
+    return out, grown
+
+
+def _offsets(padding: int) -> np.ndarray:
+    """(k, 2) int64 offsets (dy, dx) of the disc ``dy^2 + dx^2 <= padding^2`` without
+    (0, 0), by distance, then dy, then dx."""
+    r = np.arange(-padding, padding + 1)
+    dy, dx = (a.ravel() for a in np.meshgrid(r, r, indexing="ij"))
+    d = dy * dy + dx * dx
+    keep = (d > 0) & (d <= padding * padding)
+    order = np.lexsort((dx[keep], dy[keep], d[keep]))
+    return np.column_stack([dy[keep][order], dx[keep][order]]).astype(np.int64)
+
+
+@numba.njit(cache=True, parallel=True)
+def _dilate(img, filled, offsets, grown):  # pragma: no cover - numba
+    h, w, c = img.shape
+    for y in numba.prange(h):
+        for x in range(w):
+            if filled[y, x]:
+                continue
+            for k in range(len(offsets)):
+                yy, xx = y + offsets[k, 0], x + offsets[k, 1]
+                if 0 <= yy < h and 0 <= xx < w and filled[yy, xx]:
+                    for ch in range(c):
+                        img[y, x, ch] = img[yy, xx, ch]
+                    grown[y, x] = True
+                    break
 
 
 def _halve(a: np.ndarray) -> np.ndarray:
