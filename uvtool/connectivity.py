@@ -92,9 +92,12 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     key = np.minimum(src, dst, out=dst)  # in place: fewer fresh 3m-sized temporaries (page faults)
     key *= n
     key += hi
+    del hi
     keys, he_edge, he_order, start = unique_keys(key, n * n)
-    edges = np.stack(np.divmod(keys, n), axis=1) if len(keys) else np.zeros((0, 2), np.int64)
-    count = np.diff(start, append=len(src)).astype(np.int64)
+    del key
+    edges = np.empty((len(keys), 2), dtype=np.int64)
+    np.divmod(keys, n, out=(edges[:, 0], edges[:, 1]))  # in place: no two temporaries and a stack
+    count = np.diff(start, append=len(src))
     he_first = he_order[start][he_edge]
     return EdgeTopology(edges, he_edge, he_order, start, count, he_first)
 

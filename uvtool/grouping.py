@@ -28,7 +28,8 @@ def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
     if bound.bit_length() + shift <= 63:
         mask = np.int64((1 << shift) - 1)
         packed = np.left_shift(keys, np.int64(shift), dtype=np.int64)
-        packed |= np.arange(r, dtype=np.int64)
+        for s0 in range(0, r, 1 << 20):  # the indices in chunks: no r-sized temporary (page faults)
+            packed[s0:s0 + (1 << 20)] |= np.arange(s0, min(r, s0 + (1 << 20)), dtype=np.int64)
         packed.sort()  # in place: each 3.9M-key temporary costs page faults on a first call
         order = packed & mask
         packed >>= np.int64(shift)
