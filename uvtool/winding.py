@@ -63,13 +63,26 @@ def winding_parity(F: np.ndarray, partner: np.ndarray) -> np.ndarray:
     (m,) bool; all False, without a search, when no join runs the same way.
     """
     m = len(F)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    partner = np.ascontiguousarray(partner, dtype=np.int64)
+    if not _any_same_way(F.ravel(), partner):  # the usual case, found without five (3m,) temporaries
+        return np.zeros(m, bool)
     he = np.arange(3 * m)
     src, dst = F.ravel(), F[:, [1, 2, 0]].ravel()
     keep = (partner != he) & (src != dst)
     same = src == src[partner]
-    if not (keep & same).any():
-        return np.zeros(m, bool)
     return _parity(*both_ways(he[keep] // 3, partner[keep] // 3, m), same[keep])
+
+
+@numba.njit(cache=True, nogil=True)
+def _any_same_way(src, partner):  # pragma: no cover - numba
+    """Whether a join (a half-edge ``h`` with ``partner[h] != h`` on a non-degenerate edge)
+    has both half-edges leaving the same vertex: :func:`winding_parity`'s ``keep & same``."""
+    for h in range(len(src)):
+        p = partner[h]
+        if p != h and src[h] != src[h - h % 3 + (h % 3 + 1) % 3] and src[h] == src[p]:
+            return True
+    return False
 
 
 def consistent_winding(F: np.ndarray, et: EdgeTopology) -> np.ndarray:
