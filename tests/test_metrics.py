@@ -236,3 +236,29 @@ def test_corpus_figures_agree_with_a_direct_computation(corpus, name):
     }
     for k, v in d.items():
         assert got[k] == pytest.approx(v, rel=1e-9), k
+
+
+@pytest.mark.parametrize("n", [1, 3, 48, 76, 3000])
+def test_face_grid_cells_are_twice_the_median_extent_within_four_per_face(n):
+    """The grid's parameters against their definition in numpy; every box is listed in
+    every cell it covers, and only there."""
+    from uvtool.metrics.grid import face_grid
+
+    rng = np.random.default_rng(n)
+    T = rng.random((n, 1, 2)) * [3.0, 1.0] + rng.normal(scale=0.01, size=(n, 3, 2))
+    g = face_grid(T)
+    lo, hi = T.min(axis=1), T.max(axis=1)
+    origin, extent = lo.min(axis=0), hi.max(axis=0) - lo.min(axis=0)
+    diag = float(np.hypot(*extent)) or 1.0
+    h = max(2.0 * float(np.median(np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]))), extent.max() / 4096, diag * 1e-9)
+    while (int(extent[0] / h) + 1) * (int(extent[1] / h) + 1) > 4 * n + 1024:
+        h *= 1.5
+    assert (g.h, g.diag, g.nx, g.ny) == (h, diag, int(extent[0] / h) + 1, int(extent[1] / h) + 1)
+    np.testing.assert_array_equal(g.origin, origin)
+    np.testing.assert_array_equal(g.lo, lo)
+    for cell in range(g.nx * g.ny):
+        x, y = cell % g.nx, cell // g.nx
+        listed = set(g.items[g.starts[cell]:g.starts[cell + 1]].tolist())
+        covers = {f for f in range(n) if g.c0[f, 0] <= x <= g.c1[f, 0] and g.c0[f, 1] <= y <= g.c1[f, 1]}
+        assert listed == covers
+    assert np.array_equal(g.c0, np.minimum(((lo - origin) / h).astype(int), [g.nx - 1, g.ny - 1]))

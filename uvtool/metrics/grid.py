@@ -8,8 +8,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..geometry import bounds
-
 __all__ = ["bin_boxes", "face_boxes", "FaceGrid", "face_grid"]
 
 
@@ -82,21 +80,37 @@ class FaceGrid:
 
 
 def face_grid(T: np.ndarray) -> FaceGrid:
-    """Bin triangles ``T`` (k, 3, 2) into cells about twice their median extent
+    """Bin triangles ``T`` (k, 3, 2), k > 0, into cells about twice their median extent
     (and no more than about four cells per triangle)."""
-    lo, hi = face_boxes(np.ascontiguousarray(T, dtype=np.float64))
-    origin = bounds(lo)[0]
-    extent = bounds(hi)[1] - origin
-    diag = float(np.hypot(*extent)) or 1.0
-    size = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
-    h = max(2.0 * float(np.median(size)), float(extent.max()) / 4096, diag * 1e-9)
-    while (int(extent[0] / h) + 1) * (int(extent[1] / h) + 1) > 4 * len(T) + 1024:
+    return FaceGrid(*_face_grid(np.ascontiguousarray(T, dtype=np.float64)))
+
+
+@numba.njit(cache=True, nogil=True)
+def _face_grid(T):  # pragma: no cover - numba
+    """:func:`face_grid`'s fields in one call (a chart of 76 faces spent 120 µs in the
+    numpy calls around the kernels, checked once or twice per chart and merge trial)."""
+    lo, hi = face_boxes(T)
+    k = len(T)
+    origin = np.empty(2)
+    top = np.empty(2)
+    size = np.empty(k)
+    for c in range(2):
+        origin[c] = lo[:, c].min()
+        top[c] = hi[:, c].max()
+    for f in range(k):
+        size[f] = max(hi[f, 0] - lo[f, 0], hi[f, 1] - lo[f, 1])
+    ex, ey = top[0] - origin[0], top[1] - origin[1]
+    diag = np.hypot(ex, ey)
+    if diag == 0.0:
+        diag = 1.0
+    h = max(2.0 * np.median(size), max(ex, ey) / 4096, diag * 1e-9)
+    while (int(ex / h) + 1) * (int(ey / h) + 1) > 4 * k + 1024:
         h *= 1.5
-    nx = int(extent[0] / h) + 1
-    ny = int(extent[1] / h) + 1
+    nx = int(ex / h) + 1
+    ny = int(ey / h) + 1
     c0, c1 = _cells(lo, hi, origin, h, nx, ny)
     starts, items = bin_boxes(c0, c1, nx, nx * ny)
-    return FaceGrid(lo, hi, origin, h, nx, ny, c0, c1, starts, items, diag)
+    return lo, hi, origin, h, nx, ny, c0, c1, starts, items, diag
 
 
 @numba.njit(cache=True, nogil=True)
