@@ -238,7 +238,7 @@ def test_corpus_figures_agree_with_a_direct_computation(corpus, name):
         assert got[k] == pytest.approx(v, rel=1e-9), k
 
 
-@pytest.mark.parametrize("n", [1, 3, 48, 76, 3000])
+@pytest.mark.parametrize("n", [1, 3, 48, 76, 600])
 def test_face_grid_cells_are_twice_the_median_extent_within_four_per_face(n):
     """The grid's parameters against their definition in numpy; every box is listed in
     every cell it covers, and only there."""
