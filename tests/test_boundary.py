@@ -90,3 +90,24 @@ def test_packing_by_outlines_places_charts_exactly_as_packing_by_triangles():
     outline = pack_charts(charts, resolution=256, padding=2, one_to_one=True)
     assert full.texels_per_unit == outline.texels_per_unit
     assert all(np.array_equal(a, b) for a, b in zip(full.uv, outline.uv, strict=True))
+
+
+def test_many_tiny_charts_warn_that_the_gaps_take_the_texture():
+    """200 unit squares at 128 texels with padding 2: a few texels each, the gaps around them
+    take much of the texture: a warning naming --resolution and --padding; at 1024, none."""
+    import warnings
+
+    from uvtool.errors import UVToolWarning
+    from uvtool.unwrapping.pack import pack_charts
+
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    charts = [(square.copy(), np.array([[0, 1, 2], [0, 2, 3]]), 1.0) for _ in range(200)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        pack_charts(charts, resolution=128, padding=2, one_to_one=True)
+        gaps = [str(w.message) for w in caught if issubclass(w.category, UVToolWarning)]
+    assert len(gaps) == 1 and "--resolution" in gaps[0] and "--padding" in gaps[0] and "200 charts" in gaps[0]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        pack_charts(charts, resolution=1024, padding=2, one_to_one=True)
+    assert not [w for w in caught if issubclass(w.category, UVToolWarning)]

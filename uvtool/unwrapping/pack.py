@@ -16,12 +16,13 @@ into a neighbour.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from ..errors import MeshDataError
+from ..errors import MeshDataError, UVToolWarning
 from ..geometry import double_areas
 from .boundary import boundary_edges
 from .tetris import tetris_pack
@@ -232,4 +233,25 @@ def pack_charts(
             "raise the resolution or lower the padding"
         )
     uvs, scale = packed
+    _warn_if_gaps_dominate([float(a) for _, _, a in charts], scale, grid, gap, resolution, padding)
     return PackResult(uvs, float(scale * block))
+
+
+GAPS_WARN_SHARE = 0.4  # warn when the gaps between charts take about this share of the texture, or more
+GAPS_WARN_CHARTS = 100
+
+
+def _warn_if_gaps_dominate(areas: list[float], scale: float, grid: int, gap: int, resolution: int,
+                           padding: int) -> None:
+    """Warn when most of the texture goes to the gaps between many small charts (3,000 CAD parts
+    in 17,857 charts of a median 9 texels at 1024 with padding 2: utilization 0.35): each chart
+    of ``a`` texels takes about ``(sqrt(a) + gap)^2`` of them."""
+    if len(areas) < GAPS_WARN_CHARTS or gap <= 0:
+        return
+    texels = np.asarray(areas) * scale**2  # UV area = 3D area before scaling
+    share = 1.0 - texels.sum() / ((np.sqrt(texels) + gap) ** 2).sum()
+    if share >= GAPS_WARN_SHARE:
+        warnings.warn(
+            f"{len(areas)} charts of a median {float(np.median(texels)):.0f} texels at {resolution}x{resolution}: the "
+            f"{padding}-texel gaps between them take about {share:.0%} of the texture; a higher --resolution or a lower "
+            "--padding gives the surface more of it", UVToolWarning, stacklevel=3)
