@@ -262,3 +262,45 @@ def test_face_grid_cells_are_twice_the_median_extent_within_four_per_face(n):
         covers = {f for f in range(n) if g.c0[f, 0] <= x <= g.c1[f, 0] and g.c0[f, 1] <= y <= g.c1[f, 1]}
         assert listed == covers
     assert np.array_equal(g.c0, np.minimum(((lo - origin) / h).astype(int), [g.nx - 1, g.ny - 1]))
+
+
+def test_chart_l2_is_the_numpy_measure_bit_for_bit():
+    """One compiled call against face_distortion + stretch_l2 on random charts (NaN UVs, degenerate
+    and collapsed faces, charts past numpy's 128-value summation blocks), and numpy's pairwise sum."""
+    from uvtool.geometry import stretch_l2
+    from uvtool.metrics.distortion import _pairwise, chart_l2, face_distortion
+
+    rng = np.random.default_rng(12)
+    for n in list(range(0, 300, 7)) + [1024, 4097, 70001]:
+        a = rng.normal(size=n) * 10 ** rng.uniform(-8, 8, size=n)
+        assert _pairwise(a, 0, n) == a.sum()
+    for trial in range(400):
+        n = int(rng.integers(3, 700))
+        m = int(rng.integers(1, 2 * n))
+        V = rng.normal(size=(n, 3)) * 10 ** rng.uniform(-3, 3)
+        F = rng.integers(0, n, (m, 3))
+        UV = V[:, :2] @ rng.normal(size=(2, 2)) + rng.normal(scale=10 ** rng.uniform(-4, 0), size=(n, 2))
+        if trial % 10 == 1:
+            UV[rng.integers(0, n)] = np.nan
+        if trial % 10 == 2:
+            F[: m // 3, 1] = F[: m // 3, 0]
+        if trial % 10 == 3:
+            UV[:] = 0.0
+        fd = face_distortion(V, F, UV, F)
+        w = fd.area_3d[fd.measured]
+        want = stretch_l2(fd.s1[fd.measured], fd.s2[fd.measured], w) if w.sum() > 0 else 1.0
+        assert chart_l2(V, F, UV) == want
+
+
+def test_compiled_measures_load_from_numbas_cache_in_a_new_process():
+    """A recursive numba function crashed the process when loaded from the on-disk cache (not when
+    compiled): the measures run in two fresh processes, the second loading what the first cached."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from uvtool.metrics.distortion import chart_l2; "
+            "r = np.random.default_rng(0); V = r.normal(size=(400, 3)); F = r.integers(0, 400, (700, 3)); "
+            "print(chart_l2(V, F, V[:, :2]))")
+    outs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120) for _ in range(2)]
+    assert [o.returncode for o in outs] == [0, 0], [o.stderr[-500:] for o in outs]
+    assert outs[0].stdout == outs[1].stdout

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..geometry import DEGENERATE_AREA, bbox_diagonal, stretch_l2, usable_uvs
+from ..geometry import DEGENERATE_AREA, UV_LIMIT, bbox_diagonal, stretch_l2, usable_uvs
 
-__all__ = ["FaceDistortion", "face_distortion", "weighted_quantile", "distortion_summary"]
+__all__ = ["FaceDistortion", "face_distortion", "chart_l2", "weighted_quantile", "distortion_summary"]
 
 
 @dataclass(frozen=True)
@@ -148,6 +148,139 @@ def _jacobians(V, F, UV, FUV, finite):
         if big > 0:
             s2[f] = abs(m00 * m11 - m01 * m10) / big
     return area_3d, area_uv, s1, s2
+
+
+def chart_l2(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
+    """L2 stretch of one chart, normalised within it (1 for an isometry up to scale):
+    ``stretch_l2`` of :func:`face_distortion`'s measured faces, 1 when none is measured.
+
+    One compiled call with numpy's own summation order (:func:`_pairwise`), so the same
+    value as the numpy steps (a chart is measured for every candidate map and merge trial:
+    those steps cost 160 µs a call, 4.6 s of a 3,000-part unwrap). The bounding-box
+    diagonals behind the degeneracy thresholds are summed directly rather than by BLAS,
+    which could differ in the last bit, deciding only for a face whose area lies within a
+    rounding of the threshold.
+    """
+    return float(_chart_l2(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
+                           np.ascontiguousarray(UV, dtype=np.float64), DEGENERATE_AREA, UV_LIMIT))
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise(a, lo, n):  # pragma: no cover - numba
+    """numpy's pairwise sum of ``a[lo:lo + n]`` (its ``pairwise_sum``: blocks of at most 128
+    values summed by :func:`_block`, split in halves at multiples of 8 beyond, the halves'
+    sums added): the same bits as ``sum()``. The halving runs on an explicit stack (a
+    recursive function in numba's on-disk cache crashed the process on loading)."""
+    if n <= 128:
+        return _block(a, lo, n)
+    frames = np.empty((64, 3), np.int64)  # (start, count, stage); depth is log2(n / 128) + 1
+    sums = np.empty(64)
+    depth, top = 1, 0
+    frames[0, 0], frames[0, 1], frames[0, 2] = lo, n, 0
+    while depth:
+        start, count, stage = frames[depth - 1, 0], frames[depth - 1, 1], frames[depth - 1, 2]
+        if count <= 128:
+            depth -= 1
+            sums[top] = _block(a, start, count)
+            top += 1
+            continue
+        half = count // 2
+        half -= half % 8
+        if stage == 0:  # the first half
+            frames[depth - 1, 2] = 1
+            frames[depth, 0], frames[depth, 1], frames[depth, 2] = start, half, 0
+            depth += 1
+        elif stage == 1:  # then the second
+            frames[depth - 1, 2] = 2
+            frames[depth, 0], frames[depth, 1], frames[depth, 2] = start + half, count - half, 0
+            depth += 1
+        else:  # both summed: their sum replaces them
+            depth -= 1
+            top -= 1
+            sums[top - 1] = sums[top - 1] + sums[top]
+    return sums[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _block(a, lo, n):  # pragma: no cover - numba
+    """numpy's sum of at most 128 values: plain below 8, else eight accumulators."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True, nogil=True)
+def _diagonal(X, rows):  # pragma: no cover - numba
+    """Bounding-box diagonal of the rows of ``X`` marked in ``rows``; 0 when none is."""
+    d = X.shape[1]
+    lo = np.full(d, np.inf)
+    hi = np.full(d, -np.inf)
+    any_row = False
+    for i in range(len(X)):
+        if rows[i]:
+            any_row = True
+            for c in range(d):
+                lo[c] = min(lo[c], X[i, c])
+                hi[c] = max(hi[c], X[i, c])
+    if not any_row:
+        return 0.0
+    total = 0.0
+    for c in range(d):
+        total += (hi[c] - lo[c]) * (hi[c] - lo[c])
+    return np.sqrt(total)
+
+
+@numba.njit(cache=True, nogil=True)
+def _chart_l2(V, F, UV, rel_tol, uv_limit):  # pragma: no cover - numba
+    m, k = len(F), len(UV)
+    ok = np.empty(k, np.bool_)
+    for i in range(k):
+        ok[i] = abs(UV[i, 0]) <= uv_limit and abs(UV[i, 1]) <= uv_limit
+    finite = np.empty(m, np.bool_)
+    used = np.zeros(k, np.bool_)
+    for f in range(m):
+        finite[f] = ok[F[f, 0]] and ok[F[f, 1]] and ok[F[f, 2]]
+        if finite[f]:
+            used[F[f, 0]] = used[F[f, 1]] = used[F[f, 2]] = True
+    area_3d, area_uv, s1, s2 = _jacobians(V, F, UV, F, finite)
+    t3 = rel_tol * _diagonal(V, np.ones(len(V), np.bool_)) ** 2
+    tuv = rel_tol * _diagonal(UV, used) ** 2
+    w = np.empty(m)
+    a = np.empty(m)
+    n = 0
+    for f in range(m):
+        if finite[f] and area_3d[f] > t3 and abs(area_uv[f]) > tuv:
+            w[n], a[n] = area_3d[f], abs(area_uv[f])
+            s1[n], s2[n] = s1[f], s2[f]  # compacted in place: n <= f
+            n += 1
+    total3, total_uv = _pairwise(w, 0, n), _pairwise(a, 0, n)
+    if not total3 > 0:
+        return 1.0
+    scale = np.sqrt(total_uv / total3) if total_uv > 0 else 1.0
+    for i in range(n):
+        x, y = s1[i] * scale, s2[i] * scale
+        a[i] = w[i] * (x * x + y * y) / 2
+    return np.sqrt(_pairwise(a, 0, n) / total3)
 
 
 def weighted_quantile(x: np.ndarray, w: np.ndarray, q):

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..projection.frames import frame
 from ..metrics.overlap import find_overlaps
-from ..geometry import double_areas, face_areas, stretch_l2
-from ..metrics.distortion import face_distortion
+from ..geometry import double_areas, face_areas
+from ..metrics.distortion import chart_l2
 from . import slim
 from ..csr import occurrences, outgoing, sort_long_rows
 from .boundary import boundary_loop
@@ -258,12 +258,9 @@ class Candidate:
 
 
 def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
-    """L2 stretch of one chart (normalised within the chart; 1 for an isometry up to scale)."""
-    fd = face_distortion(V, F, UV, F)
-    w = fd.area_3d[fd.measured]
-    if not w.sum() > 0:
-        return 1.0
-    return stretch_l2(fd.s1[fd.measured], fd.s2[fd.measured], w)
+    """L2 stretch of one chart (normalised within the chart; 1 for an isometry up to scale):
+    :func:`~uvtool.metrics.distortion.chart_l2`."""
+    return chart_l2(V, F, UV)
 
 
 def candidates(chart: Chart, methods, skip_isometric: bool = False):
