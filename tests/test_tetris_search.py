@@ -1,4 +1,4 @@
-"""The packer's search for the largest density that fits (uvtool.unwrapping.tetris._largest_fitting):
+"""The packer's search for the largest density that fits (uvtool.unwrapping.density_search.largest_fitting):
 bisection to a known threshold, and trying the next scale ahead on a second thread changes nothing."""
 
 from concurrent.futures import ThreadPoolExecutor
@@ -6,7 +6,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from uvtool.unwrapping.tetris import _largest_fitting
+from uvtool.unwrapping.density_search import largest_fitting
 
 THRESHOLD = 0.6123
 
@@ -17,21 +17,21 @@ def fits(scale):
 
 @pytest.mark.parametrize("lo,hi", [(0.5, 0.9), (0.7, 0.9), (0.1, 0.3)])  # bracket holding, too high, too low
 def test_the_search_ends_just_below_the_threshold(lo, hi):
-    scale, placed = _largest_fitting(fits, lo, hi, 1.0, 14, 5e-3)
+    scale, placed = largest_fitting(fits, lo, hi, 1.0, 14, 5e-3)
     assert scale <= THRESHOLD and placed[0] == scale
     assert THRESHOLD - scale < 5e-3 * 1.0 or scale == hi  # within the tolerance of the bracket's top
 
 
 @pytest.mark.parametrize("lo,hi", [(0.5, 0.9), (0.7, 0.9), (0.1, 0.3), (0.55, 0.92)])
 def test_trying_ahead_on_a_thread_gives_the_same_result(lo, hi):
-    alone = _largest_fitting(fits, lo, hi, 1.0, 14, 5e-3)
+    alone = largest_fitting(fits, lo, hi, 1.0, 14, 5e-3)
     with ThreadPoolExecutor(2) as pool:
-        ahead = _largest_fitting(fits, lo, hi, 1.0, 14, 5e-3, pool)
+        ahead = largest_fitting(fits, lo, hi, 1.0, 14, 5e-3, pool)
     assert alone[0] == ahead[0] and np.array_equal(alone[1], ahead[1])
 
 
 def test_nothing_fits():
-    assert _largest_fitting(lambda s: None, 0.5, 0.9, 1.0, 14, 5e-3) is None
+    assert largest_fitting(lambda s: None, 0.5, 0.9, 1.0, 14, 5e-3) is None
 
 
 def test_giving_up_when_the_free_area_runs_short_gives_the_same_answer():
@@ -79,12 +79,12 @@ def _filling(power, threshold=THRESHOLD, calls=None):
 @pytest.mark.parametrize("lo,hi", [(0.5, 0.9), (0.7, 0.9), (0.1, 0.3), (0.2, 0.95)])
 def test_the_fill_guided_search_ends_just_below_the_threshold(power, lo, hi):
     calls = []
-    scale, (placed, _) = _largest_fitting(_filling(power, calls=calls), lo, hi, 1.0, 14, 5e-3,
+    scale, (placed, _) = largest_fitting(_filling(power, calls=calls), lo, hi, 1.0, 14, 5e-3,
                                           fill=lambda p: p[1])
     assert scale <= THRESHOLD and placed[0] == scale
     assert THRESHOLD - scale < 5e-3 * 1.0 or scale == hi
     with ThreadPoolExecutor(2) as pool:
-        ahead = _largest_fitting(_filling(power), lo, hi, 1.0, 14, 5e-3, pool, fill=lambda p: p[1])
+        ahead = largest_fitting(_filling(power), lo, hi, 1.0, 14, 5e-3, pool, fill=lambda p: p[1])
     assert ahead[0] == scale
     if power == 1.3 and lo < THRESHOLD < hi:  # a fill that follows the guess's model: two rounds after the bracket
         assert len(calls) <= 2 + 4
@@ -92,6 +92,6 @@ def test_the_fill_guided_search_ends_just_below_the_threshold(power, lo, hi):
 
 def test_the_fill_guided_search_takes_fewer_rounds_than_bisection():
     plain, guided = [], []
-    _largest_fitting(lambda s: _filling(1.5, calls=plain)(s), 0.55, 0.92, 1.0, 14, 5e-3)
-    _largest_fitting(_filling(1.5, calls=guided), 0.55, 0.92, 1.0, 14, 5e-3, fill=lambda p: p[1])
+    largest_fitting(lambda s: _filling(1.5, calls=plain)(s), 0.55, 0.92, 1.0, 14, 5e-3)
+    largest_fitting(_filling(1.5, calls=guided), 0.55, 0.92, 1.0, 14, 5e-3, fill=lambda p: p[1])
     assert len(guided) <= len(plain) - 3

@@ -103,20 +103,20 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
         col -= first
         first *= k
         col += first
-        same = np.flatnonzero(a == b)
-        if len(same):  # an edge (a, a) has no order: compare its UV pair as a set
-            degenerate.append((3 * same + j, np.minimum(p[same], q[same]) * k + np.maximum(p[same], q[same])))
-    del Tw
+        degenerate.append(3 * np.flatnonzero(a == b) + j)
     key = key.ravel()
     h0 = et.he_first
     agree = key == key[h0]
-    if degenerate:
-        pair = np.full(3 * m, -1, dtype=np.int64)
-        for h, pr in degenerate:
-            pair[h] = pr
-        h = np.concatenate([h for h, _ in degenerate])
-        agree[h] = pair[h] == pair[h0[h]]
-        del pair
+    degenerate = np.concatenate(degenerate)
+    if len(degenerate):  # an edge (a, a) has no order: its UV pairs compared as sets (its first half-edge is one too)
+        Tf = Tw.ravel()
+
+        def pair(h):
+            p, q = Tf[h], Tf[h - h % 3 + (h + 1) % 3]
+            return np.minimum(p, q) * k + np.maximum(p, q)
+
+        agree[degenerate] = pair(degenerate) == pair(h0[degenerate])
+    del Tw
     # Join each half-edge to the first half-edge of its edge; on an edge of more than two faces (a sheet stored
     # twice, a fin), to the first half-edge of its edge with the same UV pair, so that every side keeps its chart.
     # A seam edge has a half-edge that no other half-edge of the edge shares its UV pair with.

@@ -108,12 +108,16 @@ def parse_source(spec: str) -> Source:
     raise MeshDataError(f"unknown source {spec!r}: one of {', '.join(NAMES)}")
 
 
+def _pattern(params: dict) -> tuple[float, int, int]:
+    """The procedural patterns' frequency, seed and octaves (defaults 4, 0 and 4)."""
+    return float(params.get("frequency", 4.0)), int(params.get("seed", 0)), int(params.get("octaves", 4))
+
+
 def solid(name: str, P: np.ndarray, params: dict) -> np.ndarray:
     """(n, 3) colours of a solid texture at normalised points ``P`` (n, 3)."""
     from . import procedural  # numba-compiled: imported where evaluated, not where a spec is parsed
 
-    seed = int(params.get("seed", 0))
-    freq = float(params.get("frequency", 4.0))
+    freq, seed, octaves = _pattern(params)
     if name == "checker":
         return procedural.checker(P, freq)
     if name == "stripes":
@@ -122,10 +126,10 @@ def solid(name: str, P: np.ndarray, params: dict) -> np.ndarray:
     if name == "noise":
         return np.repeat((0.5 + 0.5 * procedural.noise(P * freq, seed))[:, None], 3, axis=1)
     if name == "turbulence":
-        v = np.clip(procedural.turbulence(P * freq, int(params.get("octaves", 4)), seed), 0, 1)
+        v = np.clip(procedural.turbulence(P * freq, octaves, seed), 0, 1)
         return np.repeat(v[:, None], 3, axis=1)
     return procedural.marble(P, params.get("direction", (1.0, 0.0, 0.0)), freq,
-                             float(params.get("amount", 2.0)), int(params.get("octaves", 4)), seed)
+                             float(params.get("amount", 2.0)), octaves, seed)
 
 
 @dataclass(frozen=True)
@@ -173,9 +177,9 @@ def evaluate(source: Source, S, ctx: Context, space: str = "tangent") -> np.ndar
         return np.repeat(_occlusion(source, S, ctx)[:, None], 3, axis=1)
     height = float(ctx.params.get("bump_height", 0.01))
     if source.bump is not None and space != "object" and source.bump.name in ("noise", "turbulence"):
-        octaves = None if source.bump.name == "noise" else int(ctx.params.get("octaves", 4))
-        return normalmap.noise_bump_colours(S, ctx.Vn, ctx.F, float(ctx.params.get("frequency", 4.0)), octaves,
-                                            int(ctx.params.get("seed", 0)), ctx.N, ctx.FN, ctx.T, ctx.FT, height)
+        freq, seed, octaves = _pattern(ctx.params)
+        return normalmap.noise_bump_colours(S, ctx.Vn, ctx.F, freq, None if source.bump.name == "noise" else octaves,
+                                            seed, ctx.N, ctx.FN, ctx.T, ctx.FT, height)
     if source.bump is not None and space != "object":
         return normalmap.tangent_colours(S, ctx.N, ctx.FN, ctx.T, ctx.FT, _height_gradient(source.bump, S, ctx), height)
     Ni = S.interpolate(ctx.N, ctx.FN)
@@ -203,10 +207,10 @@ def _height_gradient(bump: Source, S, ctx: Context) -> np.ndarray:
         from . import procedural
 
         P = S.interpolate(ctx.Vn, ctx.F)
-        seed, freq = int(ctx.params.get("seed", 0)), float(ctx.params.get("frequency", 4.0))
+        freq, seed, octaves = _pattern(ctx.params)
         if bump.name == "noise":  # height 0.5 + 0.5 noise(f p)
             return 0.5 * freq * procedural.noise_gradient(P * freq, seed)[1]
-        t, g = procedural.turbulence_gradient(P * freq, int(ctx.params.get("octaves", 4)), seed)
+        t, g = procedural.turbulence_gradient(P * freq, octaves, seed)
         return np.where(((t > 0) & (t < 1))[:, None], freq * g, 0.0)  # height clip(t, 0, 1): flat where clipped
     if bump.name in SOLID:
         def height(P):

@@ -6,7 +6,7 @@
 2. Charts are packed by their exact texel profiles (:mod:`.tetris`), at
    least ``padding`` texels apart and from the border, so no texel holds two
    charts, at the largest texel density found to fit
-   (:func:`~uvtool.unwrapping.tetris._largest_fitting`).
+   (:func:`~uvtool.unwrapping.density_search.largest_fitting`).
 
 With ``mip_safe=K`` the packing runs on the grid of mip level K (blocks of
 2^K texels), with at least one free block between charts, so no texel of mip

@@ -43,6 +43,7 @@ import numba
 import numpy as np
 
 from ..threads import thread_budget
+from .density_search import largest_fitting
 
 __all__ = ["tetris_pack"]
 
@@ -53,7 +54,6 @@ MANY_CHARTS = 300
 COARSE_PROBES = 256  # beyond MANY_CHARTS, the coarse pass tries at most about this many offsets per chart
 REFINE = 3  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
 SMALL = 12  # texels (dilated): charts this small try two orientations, not four
-FILL_POWER = 1.3  # the search's first guess: a packing's used height ~ scale^1.3 (benchmark meshes: 1.2-1.5)
 
 
 @numba.njit(cache=True)
@@ -342,85 +342,8 @@ def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: 
     return np.column_stack([X + x0 + p, Y - base + y0 + p]) / resolution
 
 
-def _largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, tol: float, pool=None, fill=None):
-    """(scale, placement) for the largest scale ``fits`` accepts (``fits(scale)``: the
-    placement, or None), searched from the bracket [lo, hi] (widened to [0, lo] or
-    [hi, top] when it does not hold) to a relative width ``tol``; None if nothing
-    tried fits.
-
-    Each round tries two scales ``a < b``. Without ``fill``, bisection: ``a`` the
-    midpoint and ``b`` the midpoint above it (the next one should ``a`` fit). With
-    ``fill`` (``fill(placement)``: the fraction of the bin's height a placement
-    uses), ``a`` is a little below (``1 - tol / 4``) the scale where the height would
-    reach the bin's, the used height of the two largest fitting scales taken as a
-    power of the scale (``fill ~ s^k``, k in [1, 2]; :data:`FILL_POWER`
-    from 1.3), at least ``tol / 2`` above the largest fitting one, and ``b = a (1 +
-    tol / 2)``: if ``a`` fits and ``b`` does not, the search is done. A guess at or
-    past the bracket's top, or the round after a guess that did not fit, bisects
-    instead. A packing's height follows its scale smoothly, so this mostly ends in
-    two to five rounds where bisection took seven.
-
-    With a thread ``pool`` (``fits`` must release the GIL) ``a`` and ``b`` are tried
-    side by side; without, ``b`` only if ``a`` fits. The same result either way."""
-    tried: dict = {}
-
-    def ask(scale):
-        if scale not in tried:
-            tried[scale] = pool.submit(fits, scale) if pool is not None else None
-        return scale
-
-    def answer(scale):
-        future = tried.get(scale)
-        return future.result() if future is not None else fits(scale)
-
-    fitting: list = []  # (scale, fill) of the scales that fit, ascending
-
-    def take(scale, placed):
-        if fill is not None:
-            fitting.append((scale, max(float(fill(placed)), 1e-12)))
-            fitting.sort()
-        return scale, placed
-
-    best = None
-    ask(lo), ask(hi)
-    if (placed := answer(lo)) is not None:
-        best = take(lo, placed)
-        if (placed := answer(hi)) is not None:
-            lo, hi, best = hi, top, take(hi, placed)
-    else:
-        lo, hi = 0.0, lo
-    overshot = False  # the last guess did not fit: bisect once before guessing again
-    for _ in range(iterations):
-        if best is not None and hi - lo < tol * hi:
-            break
-        a = b = None
-        if fitting and lo > 0 and not overshot:
-            s1, f1 = fitting[-1]
-            s0, f0 = fitting[-2] if len(fitting) > 1 else (0.0, 0.0)
-            k = min(max(np.log(f1 / f0) / np.log(s1 / s0), 1.0), 2.0) if s0 > 0 and f1 > f0 and s1 > s0 else FILL_POWER
-            a = max(s1 * f1 ** (-1.0 / k) * (1 - tol / 4), lo * (1 + tol / 2))
-            b = a * (1 + tol / 2)
-            if b >= hi:
-                a = None
-        guessed = a is not None
-        if a is None:
-            a = (lo + hi) / 2
-            b = (a + hi) / 2
-        ask(a), ask(b)
-        overshot = False
-        if (placed := answer(a)) is None:
-            hi, overshot = a, guessed
-            continue
-        lo, best = a, take(a, placed)
-        if (placed := answer(b)) is not None:
-            lo, best = b, take(b, placed)
-        else:
-            hi = b
-    return best
-
-
 def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, iterations: int = 14):
-    """Pack shapes at the largest texel density that fits (:func:`_largest_fitting`).
+    """Pack shapes at the largest texel density that fits (:func:`~uvtool.unwrapping.density_search.largest_fitting`).
 
     Parameters
     ----------
@@ -461,7 +384,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
     pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
     try:
-        best = _largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1])
+        best = largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1])
     finally:
         if pool is not None:  # a scale tried ahead and not needed finishes on its own
             pool.shutdown(wait=False, cancel_futures=True)
