@@ -1,4 +1,4 @@
-"""The reduced (Galerkin) LSCM of large charts against libigl's exact solve."""
+"""The dense LSCM of tiny charts and the reduced (Galerkin) LSCM of large ones against libigl's exact solve."""
 
 import igl
 import numpy as np
@@ -70,6 +70,65 @@ def test_a_chart_that_folds_over_its_projection_is_solved_exactly():
     assert L.reduced_lscm(V, F, pins, pinned, P, loop) is None
     UV = L.lscm(V, F, pins, pinned, P, loop)
     np.testing.assert_allclose(UV, igl.lscm(V, F, pins, pinned)[0][:, :2])
+
+
+def _small_charts():
+    """Caps of a few faces to the most the dense solve takes, even and uneven, on a
+    sphere, a noisy sphere and a torus."""
+    rng = np.random.default_rng(7)
+    for cos_limit in (0.97, 0.9, 0.8, 0.6):
+        V, F = _cap(cos_limit, subdivisions=3)
+        yield V, F
+        yield V * (1 + 0.05 * rng.standard_normal((len(V), 1))), F
+    t = trimesh.creation.torus(1.0, 0.3, major_sections=12, minor_sections=8)
+    V, F = np.asarray(t.vertices), np.asarray(t.faces, dtype=np.int64)
+    keep = np.flatnonzero(V[F].mean(axis=1)[:, 0] > 0.9)  # a patch of the outer side
+    used = np.unique(F[keep])
+    local = np.full(len(V), -1)
+    local[used] = np.arange(len(used))
+    yield V[used], local[F[keep]]
+
+
+def test_the_dense_solve_of_tiny_charts_is_libigls():
+    """Up to DENSE_VERTICES vertices ``lscm`` solves densely: libigl's minimiser to rounding,
+    the pins exactly where they were put, and the pins those an SVD of the boundary picks."""
+    sizes = []
+    for V, F in _small_charts():
+        chart = Chart(V, F, np.array([0.0, 0.0, 1.0]), face_areas(V, F))
+        P, loop = chart.projection, chart.loop
+        pins = L.principal_pins(P, loop)
+        d = P[loop] - P[loop].mean(axis=0)
+        t = d @ np.linalg.svd(d, full_matrices=False)[2][0]
+        assert sorted(pins) == sorted([loop[np.argmin(t)], loop[np.argmax(t)]])
+        exact = igl.lscm(V, F, pins, P[pins])[0][:, :2]
+        UV = L._dense_lscm(V, F, pins, P[pins])
+        assert UV is not None
+        np.testing.assert_allclose(UV, exact, rtol=0, atol=1e-10 * np.abs(exact).max())
+        np.testing.assert_array_equal(UV[pins], P[pins])
+        sizes.append(len(V))
+        if len(V) <= L.DENSE_VERTICES:
+            np.testing.assert_array_equal(L.lscm(V, F, pins, P[pins], P, loop), UV)
+    assert min(sizes) < 20 and max(sizes) > L.DENSE_VERTICES  # both sides of the switch were tried
+
+
+def test_the_dense_solve_leaves_what_it_cannot_take_to_libigl():
+    """A face repeating a vertex gives None (:func:`_energy` assembles those from libigl's matrices)."""
+    V, F = _cap(0.9, subdivisions=3)
+    loop = igl.boundary_loop(F)
+    pins = np.array([loop[0], loop[len(loop) // 2]])
+    assert L._dense_lscm(V, F, pins, V[pins, :2]) is not None
+    assert L._dense_lscm(V, np.vstack([F, [[F[0, 0], F[0, 0], F[0, 1]]]]), pins, V[pins, :2]) is None
+
+
+def test_principal_pins_by_hand():
+    """A hexagon 4 long and 1 wide: the pins are its two tips, whichever way it lies."""
+    P = np.array([[0.0, 0.5], [1, 0], [3, 0], [4, 0.5], [3, 1], [1, 1]])
+    loop = np.arange(6)
+    assert sorted(L.principal_pins(P, loop)) == [0, 3]
+    assert sorted(L.principal_pins(P[:, ::-1].copy(), loop)) == [0, 3]  # along y
+    turned = P @ np.array([[np.cos(1.0), np.sin(1.0)], [-np.sin(1.0), np.cos(1.0)]])
+    assert sorted(L.principal_pins(turned, loop)) == [0, 3]
+    assert sorted(L.principal_pins(P, loop[::-1].copy())) == [0, 3]
 
 
 def test_candidates_compute_each_check_once():

@@ -176,6 +176,26 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
 FEW_FACES = 48  # up to this many faces every pair is examined (1,128 pairs): building a grid costs more
 
 
+@numba.njit(cache=True, nogil=True)
+def _few(T, eps_rel, per_face, stop):  # pragma: no cover - numba
+    """:func:`_scan` of faces ``T`` (k, 3, 2) all in one cell, every pair examined, with the
+    tolerance ``eps_rel`` times the diagonal of their bounding box (1 when it is a point): one
+    call, as charts' validity tests ask it of thousands of small charts (the numpy set-up
+    around :func:`_scan` cost 50 µs a call)."""
+    k = len(T)
+    lo, hi = face_boxes(T)
+    x0, y0, x1, y1 = np.inf, np.inf, -np.inf, -np.inf
+    for f in range(k):
+        x0, y0 = min(x0, lo[f, 0]), min(y0, lo[f, 1])
+        x1, y1 = max(x1, hi[f, 0]), max(y1, hi[f, 1])
+    diag = np.hypot(x1 - x0, y1 - y0)
+    if diag == 0.0:
+        diag = 1.0
+    cell = np.zeros((k, 2), np.int64)
+    return _scan(T, lo, hi, cell, cell, np.array([0, k]), np.arange(k), np.array([x0, y0]), 1.0, 1,
+                 eps_rel * diag, per_face, stop)
+
+
 def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None = None,
                   eps_rel: float = 1e-12, stop: int = 0) -> Overlaps:
     """Find face pairs whose UV interiors intersect.
@@ -212,14 +232,8 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
     every = len(idx) == m  # the usual case: no copy of the corners (63 MB at 1.3M faces)
     Tv = np.ascontiguousarray(T if every else T[idx], dtype=np.float64)
     local = per_face if every else np.zeros(len(idx), dtype=np.int64)
-    if len(idx) <= FEW_FACES:  # one cell holding every face: each pair examined, no grid built
-        k = len(idx)
-        lo, hi = face_boxes(Tv)
-        origin = lo.min(axis=0)
-        diag = float(np.hypot(*(hi.max(axis=0) - origin))) or 1.0
-        cell = np.zeros((k, 2), dtype=np.int64)
-        pairs, area = _scan(Tv, lo, hi, cell, cell, np.array([0, k]), np.arange(k), origin, 1.0, 1,
-                            eps_rel * diag, local, stop)
+    if len(idx) <= FEW_FACES:  # every pair examined, no grid built
+        pairs, area = _few(Tv, eps_rel, local, stop)
         if not every:
             per_face[idx] = local
         return Overlaps(int(pairs), float(area), per_face)

@@ -1,5 +1,13 @@
-"""Least-squares conformal maps (Lévy et al. 2002): libigl's exact solve for
-small charts, a reduced (Galerkin) solve for large ones.
+"""Least-squares conformal maps (Lévy et al. 2002): a dense solve in numba for
+tiny charts, libigl's exact sparse solve for the next sizes, a reduced (Galerkin)
+solve for large ones.
+
+Tiny charts (at most :data:`DENSE_VERTICES` vertices: a kitbashed or CAD mesh has
+thousands, and merging tries thousands of unions of them) get the energy assembled
+as libigl's (:func:`_energy`) and a dense Cholesky solve in one numba call: 15-80
+µs against libigl's 90-270 µs, most of which is its Python wrapping (the energy
+matrix it hands back as a scipy matrix). The same minimiser, to rounding (1e-13
+relative on 10,000 merge trials of the 3,000-part benchmark).
 
 The exact solve factors a sparse system of two unknowns per vertex; its cost
 grows faster than the chart (measured here with libigl: 8 µs per face at 6.5k
@@ -36,8 +44,9 @@ from ..csr import by_key, half_edges, occurrences, sort_long_rows, sort_row
 from ..geometry import bounds, double_areas
 from .boundary import boundary_edges
 
-__all__ = ["lscm", "reduced_lscm", "REDUCED_FACES", "COARSE_VERTICES"]
+__all__ = ["lscm", "reduced_lscm", "principal_pins", "REDUCED_FACES", "COARSE_VERTICES", "DENSE_VERTICES"]
 
+DENSE_VERTICES = 80  # charts with at most this many vertices get the dense solve
 REDUCED_FACES = 20_000  # charts with more faces get the reduced solve
 COARSE_VERTICES = 1_000  # interior samples of the coarse space (plus the projection's hull and the pins)
 SMOOTHING_ITERATIONS = 20
@@ -52,12 +61,119 @@ def lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: 
     solve used above :data:`REDUCED_FACES` faces, and ``loop`` its boundary
     (vertex ids in order). Returns (p, 2) float64.
     """
+    if len(V) <= DENSE_VERTICES:
+        UV = _dense_lscm(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
+                         np.ascontiguousarray(pins, dtype=np.int64), np.ascontiguousarray(pinned, dtype=np.float64))
+        if UV is not None:
+            return UV
     if len(F) > REDUCED_FACES:
         UV = reduced_lscm(V, F, pins, pinned, P, loop)
         if UV is not None:
             return UV
     UV, _ = igl.lscm(V, F, pins, pinned)
     return UV[:, :2]
+
+
+@numba.njit(cache=True, nogil=True)
+def principal_pins(P, loop):  # pragma: no cover - numba
+    """(2,) int64: the two vertices of ``loop`` (k,) farthest apart along the main axis of
+    their projections ``P[loop]`` (``P`` (p, 2)), the first minimum and first maximum along it:
+    the pins of an LSCM map. The axis is the leading eigenvector of the 2x2 scatter matrix
+    of the centred points (what an SVD of them gives, without its cost: 50 µs a chart)."""
+    k = len(loop)
+    cx = cy = 0.0
+    for i in range(k):
+        cx += P[loop[i], 0]
+        cy += P[loop[i], 1]
+    cx, cy = cx / k, cy / k
+    sxx = sxy = syy = 0.0
+    for i in range(k):
+        dx, dy = P[loop[i], 0] - cx, P[loop[i], 1] - cy
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    half = 0.5 * (sxx - syy)
+    root = np.sqrt(half * half + sxy * sxy)
+    if half >= 0.0:  # the better conditioned of the two forms of the eigenvector for the eigenvalue
+        ax, ay = half + root, sxy  # (sxx + syy) / 2 + root
+    else:
+        ax, ay = sxy, root - half
+    if ax == 0.0 and ay == 0.0:  # no spread, or an isotropic one: any axis
+        ax = 1.0
+    lo, hi = 0, 0
+    tlo = thi = (P[loop[0], 0] - cx) * ax + (P[loop[0], 1] - cy) * ay
+    for i in range(1, k):
+        t = (P[loop[i], 0] - cx) * ax + (P[loop[i], 1] - cy) * ay
+        if t < tlo:
+            lo, tlo = i, t
+        if t > thi:
+            hi, thi = i, t
+    return np.array([loop[lo], loop[hi]])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _dense_lscm(V, F, pins, pinned):  # pragma: no cover - numba
+    """LSCM of a tiny chart: the energy rows of :func:`_energy`, the pinned unknowns moved
+    to the right-hand side, the rest solved by a dense Cholesky factorisation. (p, 2), or
+    None when a face repeats a vertex (:func:`_energy` assembles those from libigl's
+    matrices) or the system is not positive definite (left to libigl)."""
+    n = V.shape[0]
+    for i in range(F.shape[0]):
+        if F[i, 0] == F[i, 1] or F[i, 1] == F[i, 2] or F[i, 2] == F[i, 0]:
+            return None
+    indptr, indices, data = _energy_rows(V, F, n)
+    value = np.zeros(2 * n)
+    slot = np.full(2 * n, -1, np.int64)  # each unknown's row in the free system, -2 when pinned
+    for k in range(2):
+        for d in range(2):
+            value[pins[k] + d * n] = pinned[k, d]
+            slot[pins[k] + d * n] = -2
+    m = 0
+    for r in range(2 * n):
+        if slot[r] == -1:
+            slot[r] = m
+            m += 1
+    A = np.zeros((m, m))
+    x = np.zeros(m)  # the right-hand side, then the solution
+    for r in range(2 * n):
+        i = slot[r]
+        if i < 0:
+            continue
+        for j in range(indptr[r], indptr[r + 1]):
+            c = slot[indices[j]]
+            if c >= 0:
+                A[i, c] += data[j]
+            else:
+                x[i] -= data[j] * value[indices[j]]
+    for j in range(m):  # Cholesky, A = L L^T in the lower triangle
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        if not d > 0.0:
+            return None
+        d = np.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(m):  # L y = b
+        s = x[i]
+        for k in range(i):
+            s -= A[i, k] * x[k]
+        x[i] = s / A[i, i]
+    for i in range(m - 1, -1, -1):  # L^T x = y
+        s = x[i]
+        for k in range(i + 1, m):
+            s -= A[k, i] * x[k]
+        x[i] = s / A[i, i]
+    UV = np.empty((n, 2))
+    for v in range(n):
+        for d in range(2):
+            r = v + d * n
+            UV[v, d] = value[r] if slot[r] < 0 else x[slot[r]]
+    return UV
 
 
 def _spread(P: np.ndarray, samples: int) -> np.ndarray:

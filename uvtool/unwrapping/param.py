@@ -26,7 +26,7 @@ from ..metrics.distortion import chart_l2
 from . import slim
 from ..csr import occurrences, outgoing, sort_long_rows
 from .boundary import boundary_loop
-from .lscm import lscm
+from .lscm import lscm, principal_pins
 
 __all__ = ["METHODS", "ChartFailed", "Chart", "Candidate", "candidates", "parametrize", "chart_ok", "chart_stretch", "is_disk", "is_manifold"]
 
@@ -128,11 +128,7 @@ def _lscm(chart: "Chart") -> np.ndarray:
     if len(bnd) < 2:
         raise ChartFailed("no boundary")
     P = chart.projection
-    # Pin the two boundary vertices farthest apart along the chart's main direction.
-    d = P[bnd] - P[bnd].mean(axis=0)
-    _, _, vt = np.linalg.svd(d, full_matrices=False)
-    t = d @ vt[0]
-    b = np.array([bnd[np.argmin(t)], bnd[np.argmax(t)]], dtype=np.int64)
+    b = principal_pins(P, np.ascontiguousarray(bnd, dtype=np.int64))  # farthest apart along the main direction
     if b[0] == b[1]:
         raise ChartFailed("degenerate boundary")
     return lscm(chart.flat_V, chart.F, b, P[b], P, bnd)
