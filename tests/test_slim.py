@@ -67,14 +67,15 @@ def test_proxy_weights_and_rotations_match_an_svd():
 
 
 def test_flip_free_step_is_the_first_zero_of_the_area():
-    T = np.array([[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]])
-    d = np.array([[[0.0, 0.0], [0.0, 0.0], [0.0, -2.0]]])  # the apex reaches the base at t = 0.5
-    assert abs(slim._flip_free_step(T, d) - 0.5) < 1e-12
-    d = np.array([[[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]])  # sliding parallel to the base never flips
-    assert slim._flip_free_step(T, d) == np.inf
+    F = np.array([[0, 1, 2]])
+    x = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    d = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, -2.0]])  # the apex reaches the base at t = 0.5
+    assert abs(slim._flip_free_step(F, x, d) - 0.5) < 1e-12
+    d = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])  # sliding parallel to the base never flips
+    assert slim._flip_free_step(F, x, d) == np.inf
     # Both far corners moving: twice the area is (1 - t)(1 - 2t), first zero at t = 0.5.
-    d = np.array([[[0.0, 0.0], [-1.0, 0.0], [0.0, -2.0]]])
-    assert abs(slim._flip_free_step(T, d) - 0.5) < 1e-12
+    d = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, -2.0]])
+    assert abs(slim._flip_free_step(F, x, d) - 0.5) < 1e-12
 
 
 def test_the_global_step_reaches_the_exact_minimiser_of_the_proxy():
@@ -105,3 +106,62 @@ def test_the_global_step_reaches_the_exact_minimiser_of_the_proxy():
     # equal up to a translation (the CG does not hold vertex 0)
     drift = (iterative - step).mean(axis=0)
     assert np.linalg.norm(iterative - drift - step) < 0.01 * np.linalg.norm(step)
+
+
+def _distorted(n, seed=0):
+    V, F = grid(n)
+    rng = np.random.default_rng(seed)
+    inner = (V[:, 0] > 0) & (V[:, 0] < n) & (V[:, 1] > 0) & (V[:, 1] < n)
+    UV = V[:, :2].copy()
+    UV[inner] += rng.uniform(-0.2, 0.2, (int(inner.sum()), 2))  # every face stays counter-clockwise
+    UV[:, 0] *= 1.5
+    return V, F, UV
+
+
+def test_the_dense_step_is_the_exactly_solved_iteration(monkeypatch):
+    """dense_slim is slim_step with its conjugate gradients run to convergence (the same
+    proxy, line search and scale), on a distorted 6 x 6 grid; an isometry stays."""
+    V, F, UV = _distorted(6)
+    dense = slim.dense_slim(V, F, UV)
+    monkeypatch.setattr(slim, "CG_TOLERANCE", 1e-28)
+    iterative = slim.slim_step(V, F, UV, cg_iterations=10_000)
+    drift = (iterative - dense).mean(axis=0)  # the CG does not hold vertex 0: a translation apart at most
+    assert np.abs(iterative - drift - dense).max() < 1e-8
+    assert energy(V, F, dense)[0] < energy(V, F, UV)[0]
+    turned = V[:, :2] @ np.array([[0.6, 0.8], [-0.8, 0.6]])
+    np.testing.assert_allclose(slim.dense_slim(V, F, turned), turned, atol=1e-9)
+
+
+def test_the_dense_step_is_as_good_as_libigls_on_small_charts():
+    """On distorted small grids and harmonic maps of caps, one dense iteration lowers the L2
+    stretch about as much as one of libigl's (the mean no more than 1e-4 above; here it is
+    2e-4 below), never flipping a face."""
+    import igl
+    import trimesh
+
+    from uvtool.geometry import double_areas
+    from uvtool.metrics.distortion import chart_l2
+
+    charts = [_distorted(n, seed) for n, seed in ((3, 1), (4, 2), (5, 3), (7, 4))]
+    s = trimesh.creation.icosphere(2)
+    V, F = np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64)
+    for z in (0.6, 0.4, 0.2):
+        keep = V[F].mean(axis=1)[:, 2] > z
+        used = np.unique(F[keep])
+        local = np.full(len(V), -1)
+        local[used] = np.arange(len(used))
+        Vc, Fc = V[used], local[F[keep]]
+        bnd = igl.boundary_loop(Fc)
+        UV = igl.harmonic(Vc, Fc, bnd, igl.map_vertices_to_circle(Vc, bnd), 1)[:, :2]
+        charts.append((Vc, Fc, UV))
+    ours, theirs = [], []
+    for V, F, UV in charts:
+        assert len(V) <= slim.DENSE_VERTICES
+        out = slim.dense_slim(V, F, UV)
+        assert (double_areas(out, F) > 0).all()
+        data = igl.slim_precompute(V, F.astype(np.int32), UV, igl.MappingEnergyType.SYMMETRIC_DIRICHLET,
+                                   np.zeros(0, dtype=np.int32), np.zeros((0, 2)), 0.0)
+        ours.append(chart_l2(V, F, out))
+        theirs.append(chart_l2(V, F, np.asarray(igl.slim_solve(data, 1))[:, :2]))
+        assert ours[-1] < chart_l2(V, F, UV)
+    assert np.mean(ours) < np.mean(theirs) + 1e-4

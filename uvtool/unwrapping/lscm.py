@@ -43,6 +43,7 @@ from scipy.spatial import ConvexHull, Delaunay, QhullError
 from ..csr import by_key, half_edges, occurrences, sort_long_rows, sort_row
 from ..geometry import bounds, double_areas
 from .boundary import boundary_edges
+from .dense import cholesky_solve
 
 __all__ = ["lscm", "reduced_lscm", "principal_pins", "REDUCED_FACES", "COARSE_VERTICES", "DENSE_VERTICES"]
 
@@ -114,7 +115,8 @@ def principal_pins(P, loop):  # pragma: no cover - numba
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _dense_lscm(V, F, pins, pinned):  # pragma: no cover - numba
     """LSCM of a tiny chart: the energy rows of :func:`_energy`, the pinned unknowns moved
-    to the right-hand side, the rest solved by a dense Cholesky factorisation. (p, 2), or
+    to the right-hand side, the rest solved by a dense Cholesky factorisation
+    (:func:`~uvtool.unwrapping.dense.cholesky_solve`). (p, 2), or
     None when a face repeats a vertex (:func:`_energy` assembles those from libigl's
     matrices) or the system is not positive definite (left to libigl)."""
     n = V.shape[0]
@@ -145,29 +147,8 @@ def _dense_lscm(V, F, pins, pinned):  # pragma: no cover - numba
                 A[i, c] += data[j]
             else:
                 x[i] -= data[j] * value[indices[j]]
-    for j in range(m):  # Cholesky, A = L L^T in the lower triangle
-        d = A[j, j]
-        for k in range(j):
-            d -= A[j, k] * A[j, k]
-        if not d > 0.0:
-            return None
-        d = np.sqrt(d)
-        A[j, j] = d
-        for i in range(j + 1, m):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
-    for i in range(m):  # L y = b
-        s = x[i]
-        for k in range(i):
-            s -= A[i, k] * x[k]
-        x[i] = s / A[i, i]
-    for i in range(m - 1, -1, -1):  # L^T x = y
-        s = x[i]
-        for k in range(i + 1, m):
-            s -= A[k, i] * x[k]
-        x[i] = s / A[i, i]
+    if not cholesky_solve(A, x):
+        return None
     UV = np.empty((n, 2))
     for v in range(n):
         for d in range(2):

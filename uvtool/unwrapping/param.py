@@ -162,7 +162,17 @@ def _slim(V, F, UV0, iterations=1):
     1e-4 and cost 5-20% of their unwrap (the precomputation is about half of one call).
     Charts over :data:`~uvtool.unwrapping.slim.LARGE_FACES` faces take
     :func:`uvtool.unwrapping.slim.slim` (libigl's factors its system exactly: 4-6x the cost
-    there, and more than linear in the chart)."""
+    there, and more than linear in the chart); charts of at most
+    :data:`~uvtool.unwrapping.slim.DENSE_VERTICES` vertices
+    :func:`uvtool.unwrapping.slim.dense_slim` (the same iteration solved densely in one
+    numba call: on the 10,203 SLIM charts of the 3,000-part benchmark 2.6 -> 0.5 s, mean L2
+    1.003424 -> 1.003441 from 1.008455, 99% of the charts within 8e-5 of libigl's)."""
+    if len(V) <= slim.DENSE_VERTICES:
+        UV = slim.dense_slim(V, F, UV0)
+        for _ in range(iterations - 1):
+            UV = UV if UV is None else slim.dense_slim(V, F, UV)
+        if UV is not None:
+            return UV
     if len(F) > slim.LARGE_FACES:
         return slim.slim(V, F, UV0)
     data = igl.slim_precompute(

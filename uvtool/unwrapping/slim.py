@@ -23,9 +23,13 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["slim", "slim_step", "cg_budget", "LARGE_FACES", "STEPS", "CG_TOLERANCE", "CG_WORK"]
+from .dense import cholesky_solve
 
-LARGE_FACES = 1000  # charts with more faces take this SLIM; smaller ones libigl's (cheap there)
+__all__ = ["slim", "slim_step", "dense_slim", "cg_budget", "LARGE_FACES", "DENSE_VERTICES", "STEPS", "CG_TOLERANCE",
+           "CG_WORK"]
+
+LARGE_FACES = 1000  # charts with more faces take this SLIM; smaller ones libigl's (cheap there) ...
+DENSE_VERTICES = 80  # ... but for charts of at most this many vertices: dense_slim
 # Measured against libigl's exact iteration and this step's global system solved exactly (sparse LU):
 # solved to CG_TOLERANCE, the step is within 0.001 L2 of the exact one on every chart of a noisy kitten
 # (106k faces, noise half an edge, charts of 1-15k faces) and below libigl's on each of them (15,078
@@ -51,6 +55,57 @@ def slim(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, steps: int = STEPS) -> n
     return UV
 
 
+def dense_slim(V: np.ndarray, F: np.ndarray, UV0: np.ndarray) -> np.ndarray | None:
+    """One SLIM iteration from the flip-free map ``UV0`` (p, 2) of a tiny chart ``V`` (p, 3),
+    ``F`` (q, 3), its global step solved exactly (dense Cholesky, vertex 0 held: the proxy
+    does not see translations), all in one numba call: 20-40 µs against libigl's 290 µs a
+    call on the charts of kitbashed meshes. As :func:`slim_step` otherwise; None when the
+    system is singular to rounding (a collapsed face)."""
+    return _dense_step(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
+                       np.ascontiguousarray(UV0, dtype=np.float64))
+
+
+@numba.njit(cache=True, nogil=True)
+def _dense_step(V, F, x):  # pragma: no cover - numba
+    D, area = _gradients(V, F)
+    J = _jacobians(D, F, x)
+    x, J = _best_scale(x, J, area)
+    energy0 = _energy(J, area)
+    q, p = F.shape[0], x.shape[0]
+    M = np.empty((q, 3))
+    R = np.empty((q, 2, 2))
+    _proxy_faces(J, area, M, R)
+    rhs = np.zeros_like(x)
+    _rhs(F, D, M, R, rhs)
+    m = 2 * p - 2  # unknowns 2 v + c of vertices 1.. (vertex 0 held where it is)
+    A = np.zeros((m, m))
+    b = np.empty(m)
+    for i in range(m):
+        b[i] = rhs[(i + 2) // 2, (i + 2) % 2]
+    for f in range(q):
+        for j in range(2):
+            for k in range(3):
+                rk = 2 * F[f, k] - 2
+                if rk < 0:
+                    continue
+                for l in range(3):
+                    w = D[f, j, k] * D[f, j, l]
+                    rl = 2 * F[f, l] - 2
+                    for c in range(2):
+                        for e in range(2):  # H's (u, u), (u, v), (v, u), (v, v) entries: M's xx, xy, xy, yy
+                            value = w * M[f, c + e]
+                            if rl < 0:
+                                b[rk + c] -= value * x[0, e]
+                            else:
+                                A[rk + c, rl + e] += value
+    if not cholesky_solve(A, b):
+        return None
+    step = np.zeros_like(x)
+    for i in range(m):
+        step[(i + 2) // 2, (i + 2) % 2] = b[i] - x[(i + 2) // 2, (i + 2) % 2]
+    return _line_search(D, F, area, x, step, energy0)
+
+
 def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int | None = None) -> np.ndarray:
     """One SLIM iteration from the flip-free map ``UV0``.
 
@@ -73,7 +128,7 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
         A flip-free map whose symmetric Dirichlet energy is at most that of ``UV0``.
     """
     F = np.ascontiguousarray(F, dtype=np.int64)
-    D, area = _gradients(V, F)
+    D, area = _gradients(np.ascontiguousarray(V, dtype=np.float64), F)
     x = np.ascontiguousarray(UV0, dtype=np.float64)
     J = _jacobians(D, F, x)
     x, J = _best_scale(x, J, area)
@@ -87,7 +142,15 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
         cg_iterations = cg_budget(len(F))
     target = _cg(F, D, M, rhs, diag, x, cg_iterations)
     step = target - x
-    t = min(1.0, STEP_SAFETY * _flip_free_step(x[F], step[F]))
+    return _line_search(D, F, area, x, step, energy0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _line_search(D, F, area, x, step, energy0):  # pragma: no cover - numba
+    """``x + t step`` for the first ``t`` from ``min(1, STEP_SAFETY`` times the largest
+    flip-free step) halved up to :data:`HALVINGS` times whose energy is below ``energy0``;
+    ``x`` if none is."""
+    t = min(1.0, STEP_SAFETY * _flip_free_step(F, x, step))
     for _ in range(HALVINGS):
         trial = x + t * step
         if _energy(_jacobians(D, F, trial), area) < energy0:
@@ -102,46 +165,68 @@ def cg_budget(faces: int) -> int:
     return max(CG_MIN_ITERATIONS, CG_WORK // max(faces, 1))
 
 
-def _gradients(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@numba.njit(cache=True, nogil=True)
+def _gradients(V, F):  # pragma: no cover - numba
     """(q, 2, 3) coefficients of the x and y gradient of a linear function on each
     face (in a frame with x along its first edge) on its three corner values, and
     (q,) face areas."""
-    p0, p1, p2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    e1, e2 = p1 - p0, p2 - p0
-    a = np.linalg.norm(e1, axis=1)
-    bx = np.einsum("ij,ij->i", e2, e1) / a
-    by = np.linalg.norm(np.cross(e1, e2), axis=1) / a
-    D = np.zeros((len(F), 2, 3))
-    D[:, 0, 0], D[:, 0, 1] = -1 / a, 1 / a
-    D[:, 1, 0], D[:, 1, 1], D[:, 1, 2] = (bx - a) / (a * by), -bx / (a * by), 1 / by
-    return D, 0.5 * a * by
+    q = F.shape[0]
+    D = np.zeros((q, 2, 3))
+    area = np.empty(q)
+    for f in range(q):
+        p0, p1, p2 = V[F[f, 0]], V[F[f, 1]], V[F[f, 2]]
+        e1x, e1y, e1z = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+        e2x, e2y, e2z = p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]
+        a = np.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+        bx = (e2x * e1x + e2y * e1y + e2z * e1z) / a
+        cx, cy, cz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        by = np.sqrt(cx * cx + cy * cy + cz * cz) / a
+        D[f, 0, 0], D[f, 0, 1] = -1 / a, 1 / a
+        D[f, 1, 0], D[f, 1, 1], D[f, 1, 2] = (bx - a) / (a * by), -bx / (a * by), 1 / by
+        area[f] = 0.5 * a * by
+    return D, area
 
 
-def _jacobians(D: np.ndarray, F: np.ndarray, x: np.ndarray) -> np.ndarray:
+@numba.njit(cache=True, nogil=True)
+def _jacobians(D, F, x):  # pragma: no cover - numba
     """(q, 2, 2): rows u and v, columns their x and y derivatives."""
-    return np.einsum("fjk,fkc->fcj", D, x[F])
+    J = np.empty((F.shape[0], 2, 2))
+    for f in range(F.shape[0]):
+        for c in range(2):
+            for j in range(2):
+                J[f, c, j] = D[f, j, 0] * x[F[f, 0], c] + D[f, j, 1] * x[F[f, 1], c] + D[f, j, 2] * x[F[f, 2], c]
+    return J
 
 
-def _best_scale(x: np.ndarray, J: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@numba.njit(cache=True, nogil=True)
+def _best_scale(x, J, area):  # pragma: no cover - numba
     """``x`` and ``J`` scaled by the ``c`` minimising the energy ``Σ A (c² ‖J‖² + c⁻² ‖J⁻¹‖²)``:
     ``c⁴ = Σ A ‖J⁻¹‖² / Σ A ‖J‖²``. The map's overall size is its slowest mode, which a few
     gradient steps barely move; a start mapped on the smoothed surface is smaller than the
     rough one it stands for."""
-    det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
-    frob = np.einsum("fij,fij->f", J, J)
-    c = (np.sum(area * frob / det**2) / np.sum(area * frob)) ** 0.25
+    inverse = direct = 0.0
+    for f in range(J.shape[0]):
+        det = J[f, 0, 0] * J[f, 1, 1] - J[f, 0, 1] * J[f, 1, 0]
+        frob = J[f, 0, 0] ** 2 + J[f, 0, 1] ** 2 + J[f, 1, 0] ** 2 + J[f, 1, 1] ** 2
+        inverse += area[f] * frob / det**2
+        direct += area[f] * frob
+    c = (inverse / direct) ** 0.25
     if not (np.isfinite(c) and c > 0):  # a collapsed face: left to the energy test, which refuses it
         return x, J
     return x * c, J * c
 
 
-def _energy(J: np.ndarray, area: np.ndarray) -> float:
+@numba.njit(cache=True, nogil=True)
+def _energy(J, area):  # pragma: no cover - numba
     """Symmetric Dirichlet energy ``Σ A (‖J‖² + ‖J⁻¹‖²)``; infinite if a face flipped or collapsed."""
-    det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
-    if not (det > 0).all():
-        return np.inf
-    frob = np.einsum("fij,fij->f", J, J)
-    return float(np.sum(area * frob * (1 + 1 / det**2)))
+    total = 0.0
+    for f in range(J.shape[0]):
+        det = J[f, 0, 0] * J[f, 1, 1] - J[f, 0, 1] * J[f, 1, 0]
+        if not det > 0:
+            return np.inf
+        frob = J[f, 0, 0] ** 2 + J[f, 0, 1] ** 2 + J[f, 1, 0] ** 2 + J[f, 1, 1] ** 2
+        total += area[f] * frob * (1 + 1 / det**2)
+    return total
 
 
 def _proxy(J: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -242,27 +327,26 @@ def _cg(F, D, M, b, diag, x0, iterations):
     return x
 
 
-def _flip_free_step(T: np.ndarray, d: np.ndarray) -> float:
-    """The largest ``t`` in (0, inf] for which no face of the triangles ``T`` (q, 3, 2)
-    moved along ``d`` (q, 3, 2) by ``t`` flips: the smallest positive root of the
-    quadratic signed areas (Smith and Schaefer 2015)."""
-    e1, e2 = T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]
-    d1, d2 = d[:, 1] - d[:, 0], d[:, 2] - d[:, 0]
-
-    def cross(a, b):
-        return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-
-    a2 = cross(d1, d2)
-    a1 = cross(e1, d2) + cross(d1, e2)
-    a0 = cross(e1, e2)
-    roots = np.full(len(T), np.inf)
-    quad = np.abs(a2) > 1e-300
-    disc = a1**2 - 4 * a2 * a0
-    ok = quad & (disc >= 0)
-    sq = np.sqrt(np.where(ok, disc, 0))
-    for sign in (-1.0, 1.0):
-        t = np.where(ok, (-a1 + sign * sq) / np.where(quad, 2 * a2, 1), np.inf)
-        roots = np.minimum(roots, np.where(t > 0, t, np.inf))
-    lin = ~quad & (a1 < 0)  # a0 + a1 t with a0 > 0 crosses zero at -a0 / a1
-    roots[lin] = np.minimum(roots[lin], -a0[lin] / a1[lin])
-    return float(roots.min()) if len(roots) else np.inf
+@numba.njit(cache=True, nogil=True)
+def _flip_free_step(F, x, d):  # pragma: no cover - numba
+    """The largest ``t`` in (0, inf] for which no face ``F`` (q, 3) of the map ``x`` (p, 2)
+    moved along ``d`` (p, 2) by ``t`` flips: the smallest positive root of the quadratic
+    signed areas (Smith and Schaefer 2015)."""
+    best = np.inf
+    for f in range(F.shape[0]):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        e1x, e1y, e2x, e2y = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[c, 0] - x[a, 0], x[c, 1] - x[a, 1]
+        d1x, d1y, d2x, d2y = d[b, 0] - d[a, 0], d[b, 1] - d[a, 1], d[c, 0] - d[a, 0], d[c, 1] - d[a, 1]
+        a2 = d1x * d2y - d1y * d2x
+        a1 = (e1x * d2y - e1y * d2x) + (d1x * e2y - d1y * e2x)
+        a0 = e1x * e2y - e1y * e2x
+        if abs(a2) > 1e-300:
+            disc = a1 * a1 - 4 * a2 * a0
+            if disc >= 0:
+                sq = np.sqrt(disc)
+                for t in ((-a1 - sq) / (2 * a2), (-a1 + sq) / (2 * a2)):
+                    if t > 0:
+                        best = min(best, t)
+        elif a1 < 0:  # a0 + a1 t with a0 > 0 crosses zero at -a0 / a1
+            best = min(best, -a0 / a1)
+    return best
