@@ -174,3 +174,16 @@ def test_graph_components_with_and_without_numba_agree(monkeypatch):
     path = np.arange(999)  # a long chain, numbered from its far end
     count, labels = connectivity.graph_components(1000, path[::-1] + 1, path[::-1])
     assert count == 1 and not labels.any()
+
+
+def test_compact_labels_is_np_unique():
+    from uvtool.grouping import compact_labels
+
+    rng = np.random.default_rng(4)
+    for labels in (np.zeros(0, np.int64), np.array([5]), rng.integers(0, 50, 300), rng.integers(0, 5, 40) * 7,
+                   np.array([3, 3, 0, 9, 0])):
+        used, dense = compact_labels(labels)
+        want_used, want_dense = np.unique(labels, return_inverse=True)
+        np.testing.assert_array_equal(used, want_used)
+        np.testing.assert_array_equal(dense, want_dense)
+        assert dense.dtype == np.int64

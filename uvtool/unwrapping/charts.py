@@ -48,6 +48,7 @@ from ..csr import both_ways
 from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals, group_normals
+from ..grouping import compact_labels
 from .borders import straighten_borders
 from .roughness import growth_normals
 
@@ -255,7 +256,7 @@ def segment(
     count = _grow(start, nbr, grow_on, areas, seeds, float(np.cos(np.radians(angle_limit))), labels, chart_normals)
     if BORDER_PASSES:
         _smooth_borders(start, nbr, grow_on, areas, labels, count, float(np.cos(np.radians(angle_limit))), BORDER_PASSES)
-        _, labels = np.unique(labels, return_inverse=True)  # charts emptied by the moves
+        _, labels = compact_labels(labels)  # charts emptied by the moves
         count = int(labels.max()) + 1 if len(labels) else 0
     relaxed = relaxed_limit(angle_limit)
     labels, _ = straighten_borders(labels, start, nbr, Fw, V[topo.weld_first], grow_on, areas,
@@ -317,7 +318,7 @@ def merge_fragments(labels, count, start, nbr, unit, areas, relaxed_limit, min_f
         mapping = np.arange(count)
         mapping[small[ok]] = target[ok]
         labels = mapping[labels]
-        uniq, labels = np.unique(labels, return_inverse=True)
+        uniq, labels = compact_labels(labels)
         count = len(uniq)
     return labels.astype(np.int64), int(count)
 

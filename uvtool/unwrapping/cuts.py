@@ -9,6 +9,7 @@ import numpy as np
 
 from ..breadth_first import hops, side_components
 from ..geometry import double_areas
+from ..grouping import compact_labels
 from .charts import ChartMesh, face_adjacency
 from .pack import min_box, turned
 
@@ -71,7 +72,7 @@ def _absorb_specks(rows: np.ndarray, nbr: np.ndarray, labels: np.ndarray, min_fa
             break
         labels = labels.copy()
         labels[rows[edge]] = labels[nbr[edge]]
-    uniq, labels = np.unique(labels, return_inverse=True)
+    uniq, labels = compact_labels(labels)
     return len(uniq), labels
 
 

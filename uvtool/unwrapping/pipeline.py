@@ -23,7 +23,7 @@ from ..mesh import UVSet
 from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, face_areas
 from ..connectivity import Topology, face_layers, separate_layers, topology
-from ..grouping import weld_exact
+from ..grouping import compact_labels, weld_exact
 from .charts import ChartMesh, chart_meshes, mean_normal, relaxed_limit, segment
 from .cuts import cut_for_packing, split
 from .merging import merge_charts
@@ -105,7 +105,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         k = np.flatnonzero(degenerate)
         labels[k] = cs.count + np.arange(len(k))
         normals += [np.array([0.0, 0.0, 1.0])] * len(k)
-    uniq, labels = np.unique(labels, return_inverse=True)
+    uniq, labels = compact_labels(labels)
     normals = [normals[u] for u in uniq]
     queue = [(c, normals[i]) for i, c in enumerate(chart_meshes(Vn, F, labels, len(uniq), topo))]
     # A rough surface: starting maps on the smooth shape under the noise, SLIM on the real one.
