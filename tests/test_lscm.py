@@ -228,3 +228,46 @@ def test_held_rows_are_the_identity_in_the_system():
         np.testing.assert_array_equal(getattr(ours, k), getattr(theirs, k))
     x = np.arange(Q.shape[0], dtype=np.float64)
     np.testing.assert_array_equal((ours @ x)[held], x[held])
+
+
+def _numpy_chart_ok_areas(double, area_3d, min_area):
+    """chart_ok's area tests as numpy steps (what the one-call kernel must decide alike)."""
+    a = double / 2
+    real = area_3d > 0
+    if (a[real] <= 0).any():
+        return False
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_ratio = a[real].sum() / area_3d[real].sum()
+        if (a[real] < area_3d[real] * mean_ratio / 1e4).any():
+            return False
+        return not (a[real] / mean_ratio < min_area).any()
+
+
+def test_candidate_areas_and_checks_are_the_numpy_ones():
+    """The candidate's signed areas, their sum's sign and the chart_ok area tests, each in one
+    numba call, are the numpy expressions' bits and decisions: on random charts with
+    collapsed, flipped, tiny and 3D-degenerate faces (NaN and zero 3D areas) and sizes
+    beyond numpy's 128-value summation blocks."""
+    from uvtool.unwrapping import param
+
+    rng = np.random.default_rng(9)
+    decisions = set()
+    for trial in range(3000):
+        q = int(rng.integers(1, 400))
+        UV = rng.random((q + 2, 2)) * rng.choice([1e-6, 1.0, 1e6])
+        F = np.column_stack([np.arange(q), np.arange(q) + 1, np.arange(q) + 2])
+        collapsed = rng.random(q) < 0.05
+        F[collapsed, 2] = F[collapsed, 1]
+        areas, total, finite = param._signed_double_areas(UV, F)
+        np.testing.assert_array_equal(areas, double_areas(UV, F))
+        assert total == areas.sum() and finite
+        area_3d = rng.random(q) * rng.choice([0.0, 1.0], size=q, p=[0.1, 0.9])
+        area_3d[rng.random(q) < 0.02] = np.nan
+        for min_area in (0.0, 1e-3):
+            ok = param._areas_ok(areas, area_3d, min_area, param.MAX_COMPRESSION)
+            assert ok == _numpy_chart_ok_areas(areas, area_3d, min_area), trial
+            decisions.add(ok)
+    assert decisions == {True, False}
+    UV[0, 0] = np.nan
+    assert not param._signed_double_areas(UV, F)[2]
+    assert param._areas_ok(np.ones(3), np.zeros(3), 0.0, param.MAX_COMPRESSION)  # no face with 3D area: no test fails

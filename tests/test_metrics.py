@@ -268,12 +268,12 @@ def test_chart_l2_is_the_numpy_measure_bit_for_bit():
     """One compiled call against face_distortion + stretch_l2 on random charts (NaN UVs, degenerate
     and collapsed faces, charts past numpy's 128-value summation blocks), and numpy's pairwise sum."""
     from uvtool.geometry import stretch_l2
-    from uvtool.metrics.distortion import _pairwise, chart_l2, face_distortion
+    from uvtool.metrics.distortion import chart_l2, face_distortion, pairwise_sum
 
     rng = np.random.default_rng(12)
     for n in list(range(0, 300, 7)) + [1024, 4097, 70001]:
         a = rng.normal(size=n) * 10 ** rng.uniform(-8, 8, size=n)
-        assert _pairwise(a, 0, n) == a.sum()
+        assert pairwise_sum(a, 0, n) == a.sum()
     for trial in range(400):
         n = int(rng.integers(3, 700))
         m = int(rng.integers(1, 2 * n))

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..geometry import DEGENERATE_AREA, UV_LIMIT, bbox_diagonal, stretch_l2, usable_uvs
 
-__all__ = ["FaceDistortion", "face_distortion", "chart_l2", "weighted_quantile", "distortion_summary"]
+__all__ = ["FaceDistortion", "face_distortion", "chart_l2", "pairwise_sum", "weighted_quantile", "distortion_summary"]
 
 
 @dataclass(frozen=True)
@@ -154,7 +154,7 @@ def chart_l2(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
     """L2 stretch of one chart, normalised within it (1 for an isometry up to scale):
     ``stretch_l2`` of :func:`face_distortion`'s measured faces, 1 when none is measured.
 
-    One compiled call with numpy's own summation order (:func:`_pairwise`), so the same
+    One compiled call with numpy's own summation order (:func:`pairwise_sum`), so the same
     value as the numpy steps (a chart is measured for every candidate map and merge trial:
     those steps cost 160 µs a call, 4.6 s of a 3,000-part unwrap). The bounding-box
     diagonals behind the degeneracy thresholds are summed directly rather than by BLAS,
@@ -166,7 +166,7 @@ def chart_l2(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
-def _pairwise(a, lo, n):  # pragma: no cover - numba
+def pairwise_sum(a, lo, n):  # pragma: no cover - numba
     """numpy's pairwise sum of ``a[lo:lo + n]`` (its ``pairwise_sum``: blocks of at most 128
     values summed by :func:`_block`, split in halves at multiples of 8 beyond, the halves'
     sums added): the same bits as ``sum()``. The halving runs on an explicit stack (a
@@ -273,14 +273,14 @@ def _chart_l2(V, F, UV, rel_tol, uv_limit):  # pragma: no cover - numba
             w[n], a[n] = area_3d[f], abs(area_uv[f])
             s1[n], s2[n] = s1[f], s2[f]  # compacted in place: n <= f
             n += 1
-    total3, total_uv = _pairwise(w, 0, n), _pairwise(a, 0, n)
+    total3, total_uv = pairwise_sum(w, 0, n), pairwise_sum(a, 0, n)
     if not total3 > 0:
         return 1.0
     scale = np.sqrt(total_uv / total3) if total_uv > 0 else 1.0
     for i in range(n):
         x, y = s1[i] * scale, s2[i] * scale
         a[i] = w[i] * (x * x + y * y) / 2
-    return np.sqrt(_pairwise(a, 0, n) / total3)
+    return np.sqrt(pairwise_sum(a, 0, n) / total3)
 
 
 def weighted_quantile(x: np.ndarray, w: np.ndarray, q):

@@ -44,10 +44,11 @@ def _merged_map(chart: Chart, method: str):
     return c if c.stretch <= MERGE_STRETCH else None
 
 
-def _fill(UV: np.ndarray, F: np.ndarray) -> float:
-    """The share of its minimal bounding rectangle a chart's UV triangles cover."""
+def _fill(UV: np.ndarray, areas: np.ndarray) -> float:
+    """The share of its minimal bounding rectangle a chart's UV triangles cover
+    (``areas``: their :func:`~uvtool.geometry.double_areas`)."""
     box = min_box(UV)[1]
-    return float(np.abs(double_areas(UV, F)).sum()) / 2 / box if box > 0 else 1.0
+    return float(np.abs(areas).sum()) / 2 / box if box > 0 else 1.0
 
 
 def _half_edge_lengths(topo: Topology, Vn: np.ndarray) -> np.ndarray:
@@ -136,7 +137,7 @@ def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray
     A pure function of its arguments, so it may run on a worker."""
     c = _merged_map(Chart(V, F, normal, area_3d, start_V), method)
     if c is not None and chart_ok(c, min_area=min_area):
-        return c.UV, _fill(c.UV, F)
+        return c.UV, _fill(c.UV, c.double_areas)
     return None
 
 
@@ -189,7 +190,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     def fill(k: int) -> float:
         chart, UV = done[k]
         if id(chart) not in fills:
-            fills[id(chart)] = _fill(UV, chart.F)
+            fills[id(chart)] = _fill(UV, double_areas(UV, chart.F))
         return fills[id(chart)]
 
     for _ in range(MERGE_ROUNDS):

@@ -22,7 +22,7 @@ import numpy as np
 from ..projection.frames import frame
 from ..metrics.overlap import find_overlaps
 from ..geometry import double_areas, face_areas
-from ..metrics.distortion import chart_l2
+from ..metrics.distortion import pairwise_sum, chart_l2
 from . import slim
 from ..csr import occurrences, outgoing, sort_long_rows
 from .boundary import boundary_loop
@@ -336,14 +336,32 @@ def _relaxed_part(c: Candidate, start: Candidate) -> Candidate:
 
 
 def _finish(method: str, UV: np.ndarray, chart: Chart) -> Candidate:
-    UV = np.asarray(UV, dtype=np.float64)
-    if not np.isfinite(UV).all():
+    UV = np.ascontiguousarray(UV, dtype=np.float64)
+    areas, total, finite = _signed_double_areas(UV, np.ascontiguousarray(chart.F, dtype=np.int64))
+    if not finite:
         raise ChartFailed("solver produced non-finite UVs")
+    if total < 0:  # mirrored but valid: mirror u back
+        UV, areas = UV * [-1.0, 1.0], -areas
     c = Candidate(method, UV, chart)
-    if c.double_areas.sum() < 0:  # mirrored but valid: mirror u back
-        c = Candidate(method, UV * [-1.0, 1.0], chart)
-        c.double_areas = -double_areas(UV, chart.F)
+    c.double_areas = areas
     return c
+
+
+@numba.njit(cache=True, nogil=True)
+def _signed_double_areas(UV, F):  # pragma: no cover - numba
+    """:func:`~uvtool.geometry.double_areas` of ``UV`` (p, 2) on ``F`` (q, 3) (the same
+    bits), their sum as numpy sums them (:func:`~uvtool.metrics.distortion.pairwise_sum`), and
+    whether every UV is finite: a candidate's set-up in one call (the numpy steps cost
+    40 µs a chart, and a 3,000-part unwrap finishes 50k candidate maps)."""
+    finite = True
+    for i in range(UV.shape[0]):
+        finite &= np.isfinite(UV[i, 0]) and np.isfinite(UV[i, 1])
+    q = F.shape[0]
+    areas = np.empty(q)
+    for f in range(q):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        areas[f] = (UV[b, 0] - UV[a, 0]) * (UV[c, 1] - UV[a, 1]) - (UV[b, 1] - UV[a, 1]) * (UV[c, 0] - UV[a, 0])
+    return areas, pairwise_sum(areas, 0, q), finite
 
 
 _BASIC = {
@@ -379,14 +397,28 @@ def chart_ok(candidate: Candidate, min_area: float = 0.0) -> bool:
     ratio, or smaller than ``min_area`` once the chart is scaled to UV area =
     3D area (packing would collapse it), and no two of its faces overlap
     (:attr:`Candidate.overlap_free`)."""
-    a = candidate.double_areas / 2
-    area_3d = candidate.chart.area_3d
-    real = area_3d > 0
-    if (a[real] <= 0).any():
-        return False
-    mean_ratio = a[real].sum() / area_3d[real].sum()
-    if (a[real] < area_3d[real] * mean_ratio / MAX_COMPRESSION).any():
-        return False
-    if (a[real] / mean_ratio < min_area).any():
-        return False
-    return candidate.overlap_free
+    areas = np.ascontiguousarray(candidate.double_areas, dtype=np.float64)
+    area_3d = np.ascontiguousarray(candidate.chart.area_3d, dtype=np.float64)
+    return _areas_ok(areas, area_3d, float(min_area), MAX_COMPRESSION) and candidate.overlap_free
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _areas_ok(double_areas, area_3d, min_area, max_compression):  # pragma: no cover - numba
+    """:func:`chart_ok`'s area tests in one call, the mean ratio summed as numpy sums
+    (:func:`~uvtool.metrics.distortion.pairwise_sum`: the same decisions as the numpy steps,
+    which cost 25 µs a chart). No face with 3D area: the ratio is NaN and nothing fails."""
+    q = len(double_areas)
+    a = np.empty(q)  # the UV and 3D areas of the faces with 3D area
+    w = np.empty(q)
+    n = 0
+    for f in range(q):
+        if area_3d[f] > 0:
+            a[n], w[n] = double_areas[f] / 2, area_3d[f]
+            if a[n] <= 0:
+                return False
+            n += 1
+    mean_ratio = pairwise_sum(a, 0, n) / pairwise_sum(w, 0, n)
+    for i in range(n):
+        if a[i] < w[i] * mean_ratio / max_compression or a[i] / mean_ratio < min_area:
+            return False
+    return True
