@@ -271,3 +271,20 @@ def test_candidate_areas_and_checks_are_the_numpy_ones():
     UV[0, 0] = np.nan
     assert not param._signed_double_areas(UV, F)[2]
     assert param._areas_ok(np.ones(3), np.zeros(3), 0.0, param.MAX_COMPRESSION)  # no face with 3D area: no test fails
+
+
+def test_the_in_cone_projection_is_frames():
+    """planar_chart (one numba call) is the projection on frame()'s axes, bit for bit: random
+    and axis-aligned normals (ties between coordinates), a zero normal, strided positions."""
+    from uvtool.projection.frames import frame
+    from uvtool.unwrapping.param import planar_chart
+
+    rng = np.random.default_rng(12)
+    normals = [rng.normal(size=3) for _ in range(300)] + [np.array(v, float) for v in
+                                                           ([0, 0, 1], [0, -1, 0], [1, 1, 0], [1, 1, 1], [0, 0, 0])]
+    for n in normals:
+        n = n / (np.linalg.norm(n) or 1.0)
+        for p in (1, 2, 3, int(rng.integers(4, 300))):  # one row: numpy sums it without BLAS
+            V = rng.normal(size=(p, 6))[:, ::2] * rng.choice([1e-3, 1.0, 1e3])  # not contiguous
+            e1, e2 = frame(n)
+            np.testing.assert_array_equal(planar_chart(V, n), np.column_stack([V @ e1, V @ e2]))

@@ -115,6 +115,22 @@ def test_few_faces_examined_pair_by_pair_agree_with_the_grid(monkeypatch):
         assert k < 7 or few.pairs > 0
 
 
+def test_overlap_free_is_find_overlaps_answer():
+    """The one-call validity test says what find_overlaps says, either side of FEW_FACES."""
+    import uvtool.metrics.overlap as overlap
+
+    rng = np.random.default_rng(8)
+    answers = set()
+    for q in (1, 2, 5, 20, overlap.FEW_FACES, overlap.FEW_FACES + 1, 120):
+        for spread in (0.2, 3.0, 30.0):
+            UV = rng.random((q + 2, 2)) * spread
+            F = np.column_stack([np.arange(q), np.arange(q) + 1, np.arange(q) + 2])
+            want = find_overlaps(UV[F], np.ones(q, bool), corners=F, stop=1).pairs == 0
+            assert overlap.overlap_free(UV, F) == want
+            answers.add(want)
+    assert answers == {True, False}
+
+
 def test_shared_edges_and_vertices_do_not_overlap():
     T = np.array([[[0, 0], [1, 0], [0, 1]], [[1, 0], [1, 1], [0, 1]], [[1, 1], [2, 1], [1, 2]]], dtype=float)
     assert find_overlaps(T, np.ones(3, bool)).pairs == 0

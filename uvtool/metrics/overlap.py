@@ -26,7 +26,7 @@ import numpy as np
 from .grid import face_boxes, face_grid
 from .injectivity import certify_injective
 
-__all__ = ["Overlaps", "find_overlaps", "triangle_overlap_area"]
+__all__ = ["Overlaps", "find_overlaps", "overlap_free", "triangle_overlap_area"]
 
 
 @dataclass(frozen=True)
@@ -247,6 +247,27 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
     if not every:
         per_face[idx] = local
     return Overlaps(int(pairs), float(area), per_face)
+
+
+def overlap_free(UV: np.ndarray, F: np.ndarray, eps_rel: float = 1e-12) -> bool:
+    """Whether no two faces ``F`` (q, 3) of the map ``UV`` (p, 2) overlap: ``find_overlaps(UV[F],
+    every face, corners=F, stop=1).pairs == 0``, in one call up to :data:`FEW_FACES` faces
+    (a chart's validity test, asked of every candidate map: the set-up around the scan cost
+    30 µs a chart)."""
+    if len(F) <= FEW_FACES:
+        return bool(_few_free(np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
+                              eps_rel))
+    return find_overlaps(UV[F], np.ones(len(F), dtype=bool), corners=F, eps_rel=eps_rel, stop=1).pairs == 0
+
+
+@numba.njit(cache=True, nogil=True)
+def _few_free(UV, F, eps_rel):  # pragma: no cover - numba
+    q = F.shape[0]
+    T = np.empty((q, 3, 2))
+    for f in range(q):
+        for k in range(3):
+            T[f, k, 0], T[f, k, 1] = UV[F[f, k], 0], UV[F[f, k], 1]
+    return _few(T, eps_rel, np.zeros(q, np.int64), 1)[0] == 0
 
 
 def triangle_overlap_area(A: np.ndarray, B: np.ndarray) -> float:

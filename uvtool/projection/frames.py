@@ -18,7 +18,7 @@ from ..geometry import bbox_diagonal, bounds, double_areas, used_vertices
 __all__ = ["parse_axis", "frame", "default_up", "principal_axes", "center_of", "scale_of"]
 
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-_NEXT_AXIS = np.roll(np.eye(3), -1, axis=0)  # row k: the coordinate axis after axis k, cyclically
+NEXT_AXIS = np.roll(np.eye(3), -1, axis=0)  # row k: the coordinate axis after axis k, cyclically
 
 
 def parse_axis(axis, what: str = "axis") -> np.ndarray:
@@ -44,7 +44,7 @@ def frame(axis: np.ndarray, up: np.ndarray | None = None) -> tuple[np.ndarray, n
     if up is None:
         # e1 is the coordinate axis after the dominant one, cyclically (about y: z,
         # about z: x, about x: y), made perpendicular to the axis.
-        ref = _NEXT_AXIS[int(np.argmax(np.abs(axis)))]
+        ref = NEXT_AXIS[int(np.argmax(np.abs(axis)))]
         e1 = ref - axis * (ref @ axis)
         e1 /= np.linalg.norm(e1)
         return e1, _cross(axis, e1)

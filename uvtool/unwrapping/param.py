@@ -19,8 +19,8 @@ import igl
 import numba
 import numpy as np
 
-from ..projection.frames import frame
-from ..metrics.overlap import find_overlaps
+from ..projection.frames import NEXT_AXIS
+from ..metrics.overlap import overlap_free
 from ..geometry import double_areas, face_areas
 from ..metrics.distortion import pairwise_sum, chart_l2
 from . import slim
@@ -109,9 +109,35 @@ def is_disk(V: np.ndarray, F: np.ndarray) -> bool:
 
 
 def planar_chart(V: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """Orthographic projection onto the plane perpendicular to ``normal``."""
-    e1, e2 = frame(np.asarray(normal, dtype=np.float64))
-    return np.column_stack([V @ e1, V @ e2])
+    """Orthographic projection (p, 2) of ``V`` (p, 3) onto the plane perpendicular to the
+    unit ``normal``, on the axes of :func:`~uvtool.projection.frames.frame`."""
+    return _projected(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(normal, dtype=np.float64),
+                      NEXT_AXIS)
+
+
+@numba.njit(cache=True, nogil=True)
+def _projected(V, axis, next_axis):  # pragma: no cover - numba
+    """:func:`planar_chart` in one call (the frame and the two products in numpy cost 17 µs a
+    chart, 1.7 here; every chart and merge trial is projected): the frame's rule restated
+    (e1 the coordinate axis after the dominant one, made perpendicular to ``axis``; e2 =
+    axis x e1), with the same BLAS dot products, so the same bits (a test compares them)."""
+    k = 0
+    for i in range(1, 3):
+        if abs(axis[i]) > abs(axis[k]):
+            k = i
+    ref = next_axis[k].copy()
+    e1 = ref - axis * np.dot(ref, axis)
+    e1 = e1 / np.sqrt(np.dot(e1, e1))
+    e2 = np.array([axis[1] * e1[2] - axis[2] * e1[1], axis[2] * e1[0] - axis[0] * e1[2],
+                   axis[0] * e1[1] - axis[1] * e1[0]])
+    out = np.empty((V.shape[0], 2))
+    if V.shape[0] == 1:  # numpy's product of one row is a plain sum, not BLAS's
+        out[0, 0] = V[0, 0] * e1[0] + V[0, 1] * e1[1] + V[0, 2] * e1[2]
+        out[0, 1] = V[0, 0] * e2[0] + V[0, 1] * e2[1] + V[0, 2] * e2[2]
+        return out
+    out[:, 0] = np.dot(V, e1)
+    out[:, 1] = np.dot(V, e2)
+    return out
 
 
 def _orient(UV: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -259,8 +285,7 @@ class Candidate:
     def overlap_free(self) -> bool:
         """No two faces overlap (certified from the chart's boundary when it can be,
         else by the pairwise test)."""
-        F = self.chart.F
-        return find_overlaps(self.UV[F], np.ones(len(F), dtype=bool), corners=F, stop=1).pairs == 0
+        return overlap_free(self.UV, self.chart.F)
 
 
 def chart_stretch(V: np.ndarray, F: np.ndarray, UV: np.ndarray) -> float:
