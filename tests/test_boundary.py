@@ -111,3 +111,38 @@ def test_many_tiny_charts_warn_that_the_gaps_take_the_texture():
         warnings.simplefilter("always")
         pack_charts(charts, resolution=1024, padding=2, one_to_one=True)
     assert not [w for w in caught if issubclass(w.category, UVToolWarning)]
+
+
+def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
+    """pack._shapes (one numba pass over all charts) gives, chart by chart, what the numpy
+    steps give: moved to the origin, turned by min_box's angle, scaled to UV area = 3D area,
+    as boundary edges (a, b, b) or as faces; on random fans, single faces, line-like and
+    point-like charts, with and without turning."""
+    from uvtool.geometry import double_areas
+    from uvtool.unwrapping.pack import _shapes, min_box, turned
+
+    rng = np.random.default_rng(6)
+    charts = []
+    for k in range(300):
+        q = int(rng.integers(1, 30))
+        UV = rng.random((q + 2, 2)) * rng.choice([1e-4, 1.0, 1e4]) + rng.normal(size=2) * 10
+        if k % 17 == 0:
+            UV[:, 1] = 2 * UV[:, 0]  # all on a line: min_box's own fallback
+        if k % 23 == 0:
+            UV[:] = UV[0]  # all on a point
+        F = np.column_stack([np.zeros(q, np.int64), np.arange(1, q + 1), np.arange(2, q + 2)])  # a fan
+        charts.append((UV, F, float(rng.choice([0.0, rng.random() * 5]))))
+    for rotate in (True, False):
+        for one_to_one in (True, False):
+            P, F, p_off, f_off, sizes = _shapes(charts, rotate, one_to_one)
+            for k, (UV, Fk, area3d) in enumerate(charts):
+                Q = UV - UV.min(axis=0)
+                if rotate:
+                    Q = turned(Q, min_box(Q)[0])
+                uv_area = float(np.abs(double_areas(Q, Fk)).sum()) / 2
+                density = np.sqrt(area3d / uv_area) if uv_area > 0 and area3d > 0 else 1.0
+                want_F = boundary_edges(Fk)[:, [0, 1, 1]] if one_to_one else Fk
+                want_P = (Q - Q.min(axis=0)) * density
+                np.testing.assert_array_equal(P[p_off[k]:p_off[k + 1]], want_P)
+                np.testing.assert_array_equal(F[f_off[k]:f_off[k + 1]], want_F)
+                np.testing.assert_array_equal(sizes[k], want_P.max(axis=0))

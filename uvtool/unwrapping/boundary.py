@@ -15,7 +15,7 @@ import numpy as np
 
 from ..csr import outgoing
 
-__all__ = ["boundary_loop", "boundary_edges"]
+__all__ = ["boundary_loop", "boundary_edges", "boundary_half_edges"]
 
 
 def boundary_loop(F: np.ndarray) -> np.ndarray:
@@ -55,12 +55,12 @@ def boundary_edges(F: np.ndarray) -> np.ndarray:
     F = np.ascontiguousarray(F, dtype=np.int64)
     if F.size == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    out, ends = _boundary_half_edges(F, int(F.max()) + 1)
+    out, ends = boundary_half_edges(F, int(F.max()) + 1)
     return np.column_stack([np.repeat(np.arange(len(out) - 1), np.diff(out)), ends])
 
 
 @numba.njit(cache=True, nogil=True)
-def _boundary_half_edges(F, n):  # pragma: no cover - numba
+def boundary_half_edges(F, n):  # pragma: no cover - numba
     """CSR of the boundary half-edges by source vertex: those out of ``v`` end at
     ``ends[out[v]:out[v + 1]]``."""
     q = F.shape[0]
@@ -92,7 +92,7 @@ def _boundary_half_edges(F, n):  # pragma: no cover - numba
 
 @numba.njit(cache=True, nogil=True)
 def _longest_loop(F, n):  # pragma: no cover - numba
-    out, ends = _boundary_half_edges(F, n)
+    out, ends = boundary_half_edges(F, n)
     used = np.zeros(out[n], np.bool_)
     walk = np.empty(out[n], np.int64)
     best = np.empty(0, np.int64)

@@ -23,8 +23,8 @@ import numba
 import numpy as np
 
 from ..errors import MeshDataError, UVToolWarning
-from ..geometry import double_areas
-from .boundary import boundary_edges
+from ..metrics.distortion import pairwise_sum
+from .boundary import boundary_half_edges
 from .tetris import tetris_pack
 
 __all__ = ["PackResult", "pack_charts", "min_box", "turned"]
@@ -210,31 +210,113 @@ def pack_charts(
     # Mip-safe: pack on the level's coarser grid, at least one free block apart.
     grid = resolution // block
     gap = max(-(-padding // block), 1 if mip_safe else 0)
-    shapes, total = [], 0.0
-    for UV, F, area3d in charts:
-        P = UV - UV.min(axis=0)
-        if rotate:
-            P = turned(P, min_box(P)[0])
-        uv_area = float(np.abs(double_areas(P, F)).sum()) / 2
-        density = np.sqrt(area3d / uv_area) if uv_area > 0 and area3d > 0 else 1.0
-        if one_to_one:  # its boundary edges, as triangles (a, b, b): the extent of a segment
-            F = boundary_edges(F)[:, [0, 1, 1]]
-        shapes.append(((P - P.min(axis=0)) * density, np.asarray(F, dtype=np.int64)))  # UV area = 3D area
-        total += float(area3d)
+    shapes = _shapes(charts, rotate, one_to_one)
+    total = float(sum(float(area3d) for _, _, area3d in charts))
     # Upper bound on the density: utilization 1, and every chart within the texture.
-    largest = max(float(P.max()) for P, _ in shapes) if shapes else 0.0
+    largest = float(shapes[4].max()) if len(charts) else 0.0
     bound = max(np.sqrt(total), largest)
     if not bound > 0:  # only degenerate charts: each becomes a point
         bound = 1.0
-    packed = tetris_pack(shapes, grid, gap, scale_hi=grid / bound)
+    packed = tetris_pack(*shapes, grid, gap, scale_hi=grid / bound)
     if packed is None:
         raise MeshDataError(
-            f"{len(shapes)} charts do not fit in a {resolution}x{resolution} texture with padding {padding}; "
+            f"{len(charts)} charts do not fit in a {resolution}x{resolution} texture with padding {padding}; "
             "raise the resolution or lower the padding"
         )
-    uvs, scale = packed
+    uv, scale = packed
     _warn_if_gaps_dominate([float(a) for _, _, a in charts], scale, grid, gap, resolution, padding)
-    return PackResult(uvs, float(scale * block))
+    return PackResult(np.split(uv, shapes[2][1:-1]), float(scale * block))
+
+
+def _shapes(charts: list, rotate: bool, one_to_one: bool):
+    """The charts (UV, F, area_3d) as :func:`~uvtool.unwrapping.tetris.tetris_pack` takes them:
+    each moved to the origin, turned to its minimal rectangle (with ``rotate``), scaled to UV
+    area = 3D area and, with ``one_to_one``, given as its boundary edges as triangles
+    ``(a, b, b)`` (the extent of a segment), all charts in one array.
+
+    One numba pass over every chart (17,857 charts of a kitbashed mesh cost 2.7 s of numpy
+    calls a chart at a time) with the same arithmetic: the rectangles' angles from
+    :func:`_min_box` (the rare line-like chart from :func:`min_box`), their cosines and sines
+    from numpy, the turn by the same BLAS product as :func:`turned`, the areas summed as numpy
+    sums (:func:`~uvtool.metrics.distortion.pairwise_sum`).
+
+    Returns
+    -------
+    P : (p, 2) float64, F : (k, 3) int64 (local to each chart), p_off : (n + 1,) int64,
+    f_off : (n + 1,) int64, sizes : (n, 2) float64 (each chart's extent)
+    """
+    UV = np.ascontiguousarray(np.vstack([UV for UV, _, _ in charts]), dtype=np.float64)
+    F = np.ascontiguousarray(np.vstack([F for _, F, _ in charts]), dtype=np.int64)
+    p_off = np.concatenate([[0], np.cumsum([len(UV) for UV, _, _ in charts])]).astype(np.int64)
+    f_off = np.concatenate([[0], np.cumsum([len(F) for _, F, _ in charts])]).astype(np.int64)
+    area3d = np.array([float(a) for _, _, a in charts], dtype=np.float64)
+    angles = np.zeros(len(charts))
+    if rotate:
+        angles, found = _box_angles(UV, p_off)
+        for k in np.flatnonzero(~found):  # fewer than three points, or all on a line
+            part = UV[p_off[k]:p_off[k + 1]]
+            angles[k] = min_box(part - part.min(axis=0))[0]
+    return _shaped(UV, F, p_off, f_off, area3d, rotate, np.cos(angles), np.sin(angles), one_to_one)
+
+
+@numba.njit(cache=True, nogil=True)
+def _box_angles(UV, p_off):  # pragma: no cover - numba
+    """Each chart's :func:`min_box` angle by :func:`_min_box` (on its UVs moved to the origin),
+    and whether that found one (three or more points, not all on a line)."""
+    n = len(p_off) - 1
+    angles = np.zeros(n)
+    found = np.zeros(n, np.bool_)
+    for k in range(n):
+        P = UV[p_off[k]:p_off[k + 1]]
+        if len(P) < 3:
+            continue
+        Q = np.empty_like(P)
+        for c in range(2):
+            Q[:, c] = P[:, c] - P[:, c].min()
+        angle, area = _min_box(Q)
+        if area >= 0:
+            angles[k], found[k] = angle, True
+    return angles, found
+
+
+@numba.njit(cache=True, nogil=True)
+def _shaped(UV, F, p_off, f_off, area3d, rotate, cos, sin, one_to_one):  # pragma: no cover - numba
+    n = len(p_off) - 1
+    P_out = np.empty_like(UV)
+    F_out = np.empty((3 * len(F) if one_to_one else len(F), 3), np.int64)
+    out_off = np.zeros(n + 1, np.int64)
+    sizes = np.empty((n, 2))
+    R = np.empty((2, 2))
+    for k in range(n):
+        p0, p1, f0, f1 = p_off[k], p_off[k + 1], f_off[k], f_off[k + 1]
+        P = np.empty((p1 - p0, 2))
+        for c in range(2):
+            P[:, c] = UV[p0:p1, c] - UV[p0:p1, c].min()
+        if rotate:  # turned(P, angle): the same product
+            R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cos[k], sin[k], -sin[k], cos[k]
+            P = np.dot(P, R)
+        Fk = F[f0:f1]
+        twice = np.empty(f1 - f0)
+        for f in range(f1 - f0):
+            a, b, c = Fk[f, 0], Fk[f, 1], Fk[f, 2]
+            twice[f] = abs((P[b, 0] - P[a, 0]) * (P[c, 1] - P[a, 1]) - (P[b, 1] - P[a, 1]) * (P[c, 0] - P[a, 0]))
+        uv_area = pairwise_sum(twice, 0, f1 - f0) / 2
+        density = np.sqrt(area3d[k] / uv_area) if uv_area > 0 and area3d[k] > 0 else 1.0
+        for c in range(2):
+            P_out[p0:p1, c] = (P[:, c] - P[:, c].min()) * density
+            sizes[k, c] = P_out[p0:p1, c].max()
+        j = out_off[k]
+        if one_to_one and f1 > f0:
+            out, ends = boundary_half_edges(Fk, Fk.max() + 1)
+            for v in range(len(out) - 1):
+                for e in range(out[v], out[v + 1]):
+                    F_out[j, 0], F_out[j, 1], F_out[j, 2] = v, ends[e], ends[e]
+                    j += 1
+        elif not one_to_one:
+            F_out[j:j + f1 - f0] = Fk
+            j += f1 - f0
+        out_off[k + 1] = j
+    return P_out, F_out[:out_off[n]].copy(), p_off, out_off, sizes
 
 
 GAPS_WARN_SHARE = 0.4  # warn when the gaps between charts take about this share of the texture, or more

@@ -325,29 +325,44 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
     return rows
 
 
-def _final_uv(P: np.ndarray, size: np.ndarray, scale: float, p: int, placement: np.ndarray, resolution: int):
-    x0, y0, rot, base = (int(v) for v in placement)
-    Q = P * scale
-    Wd = int(np.floor(size[0] * scale)) + 1 + 2 * p
-    Hd = int(np.floor(size[1] * scale)) + 1 + 2 * p
-    x, y = Q[:, 0], Q[:, 1]
-    if rot == 0:
-        X, Y = x + p, y
-    elif rot == 1:
-        X, Y = Hd - p - y, x
-    elif rot == 2:
-        X, Y = Wd - p - x, 1 - y
-    else:
-        X, Y = y + p, 1 - x
-    return np.column_stack([X + x0 + p, Y - base + y0 + p]) / resolution
+@numba.njit(cache=True, nogil=True)
+def _final_uv(P, p_off, sizes, scale, p, placement, resolution):  # pragma: no cover - numba
+    """Every chart's UVs (p, 2) in [0,1]^2 from its placement ``(x0, y0, rot, base)``
+    (module docstring's table), all charts in one call."""
+    out = np.empty_like(P)
+    for k in range(len(p_off) - 1):
+        x0, y0, rot, base = placement[k, 0], placement[k, 1], placement[k, 2], placement[k, 3]
+        Wd = int(np.floor(sizes[k, 0] * scale)) + 1 + 2 * p
+        Hd = int(np.floor(sizes[k, 1] * scale)) + 1 + 2 * p
+        for i in range(p_off[k], p_off[k + 1]):
+            x, y = P[i, 0] * scale, P[i, 1] * scale
+            if rot == 0:
+                X, Y = x + p, y
+            elif rot == 1:
+                X, Y = (Hd - p) - y, x
+            elif rot == 2:
+                X, Y = (Wd - p) - x, 1 - y
+            else:
+                X, Y = y + p, 1 - x
+            out[i, 0] = (X + x0 + p) / resolution
+            out[i, 1] = (Y - base + y0 + p) / resolution
+    return out
 
 
-def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, iterations: int = 14):
+def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: np.ndarray, sizes: np.ndarray,
+                resolution: int, padding: int, scale_hi: float, iterations: int = 14):
     """Pack shapes at the largest texel density that fits (:func:`~uvtool.unwrapping.density_search.largest_fitting`).
 
     Parameters
     ----------
-    shapes : list of (P (p_i, 2) float64 with its minimum at the origin, F (q_i, 3) int64)
+    P_all : (p, 2) float64
+        Every shape's points, each shape's minimum at the origin: shape ``k``'s are
+        ``P_all[p_off[k]:p_off[k + 1]]``.
+    F_all : (q, 3) int64
+        Every shape's triangles, ``F_all[f_off[k]:f_off[k + 1]]`` indexing shape ``k``'s points.
+    p_off, f_off : (n + 1,) int64
+    sizes : (n, 2) float64
+        Each shape's extent (its points' maximum).
     resolution : int
     padding : int
     scale_hi : float
@@ -355,20 +370,16 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
 
     Returns
     -------
-    (uvs, scale) : list of (p_i, 2) UVs in [0,1]^2 and the density used, or None if
-    nothing fits even at the smallest density.
+    (uv, scale) : (p, 2) UVs in [0,1]^2, rows as ``P_all``'s, and the density used, or
+    None if nothing fits even at the smallest density.
     """
-    P_all = np.ascontiguousarray(np.vstack([P for P, _ in shapes]), dtype=np.float64)
-    F_all = np.ascontiguousarray(np.vstack([F for _, F in shapes]), dtype=np.int64)
-    p_off = np.concatenate([[0], np.cumsum([len(P) for P, _ in shapes])]).astype(np.int64)
-    f_off = np.concatenate([[0], np.cumsum([len(F) for _, F in shapes])]).astype(np.int64)
-    sizes = np.array([P.max(axis=0) for P, _ in shapes], dtype=np.float64)
+    n = len(p_off) - 1
     # Largest first by half-perimeter (w + h): on the benchmark meshes never below ordering by the
     # longer side, up to 0.03 above it.
     order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
     # Offsets every w/16 columns and three local searches; with many charts (boot's 643), w/4 (at least
     # width/COARSE_PROBES: tiny charts no longer try every column of the texture) and one.
-    many = len(shapes) > MANY_CHARTS
+    many = n > MANY_CHARTS
     stride_div, refine = (STRIDE_DIV // 4, 1) if many else (STRIDE_DIV, REFINE)
 
     p = -(-padding // 2)
@@ -376,7 +387,7 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
 
     def fits(scale):
         """(placement, fraction of the bin's height it uses), or None."""
-        out = np.zeros((len(shapes), 4), dtype=np.int64)
+        out = np.zeros((n, 4), dtype=np.int64)
         rows = _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, size, size, HOLES, stride_div, refine,
                      max(1, size // COARSE_PROBES) if many else 1, many, out)
         return (out, rows / size) if rows >= 0 else None
@@ -394,5 +405,4 @@ def tetris_pack(shapes: list, resolution: int, padding: int, scale_hi: float, it
             return None
         best = (1e-9, placed)
     scale, (placement, _) = best
-    uvs = [_final_uv(P, sizes[k], scale, p, placement[k], resolution) for k, (P, _) in enumerate(shapes)]
-    return uvs, scale
+    return _final_uv(P_all, p_off, sizes, float(scale), p, placement, resolution), scale
