@@ -36,14 +36,12 @@ SMOOTHING_ITERATIONS = 20
 CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def _neighbour_mean(start, nbr, x, weights, cos_near, out):  # pragma: no cover - numba
     """out[f] = unit(w_f x_f + sum of w_g x_g over the edge neighbours g of f), ``x`` (m, 3),
     ``weights`` (m,); with ``cos_near`` > -1 only the neighbours whose ``x`` lies within
-    that cosine of f's (the same side of a crease). Zero where the sum cancels. Faces in
-    parallel (each is its own sum: the same bits on any number of threads; 1.3M faces 43 ->
-    22 ms a round on two cores, and a rough mesh smooths 20 rounds)."""
-    for f in numba.prange(len(start) - 1):
+    that cosine of f's (the same side of a crease). Zero where the sum cancels."""
+    for f in range(len(start) - 1):
         tx, ty, tz = weights[f] * x[f, 0], weights[f] * x[f, 1], weights[f] * x[f, 2]
         for k in range(start[f], start[f + 1]):
             g = nbr[k]
@@ -129,11 +127,10 @@ def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np
     return X
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def _halfway_to_mean(start, nbr, X, out):  # pragma: no cover - numba
-    """out[v] = (X[v] + mean of X over v's neighbours) / 2; X[v] for a vertex on no edge.
-    Vertices in parallel (the same bits on any number of threads)."""
-    for v in numba.prange(len(start) - 1):
+    """out[v] = (X[v] + mean of X over v's neighbours) / 2; X[v] for a vertex on no edge."""
+    for v in range(len(start) - 1):
         k = start[v + 1] - start[v]
         if k == 0:
             out[v, 0], out[v, 1], out[v, 2] = X[v, 0], X[v, 1], X[v, 2]
