@@ -134,3 +134,39 @@ def test_the_cone_prefilter_by_hand():
         unit = np.array([[0.0, 0.0, 1.0], [np.sin(t), 0.0, np.cos(t)]])
         out = _outside_the_cone(np.array([[0, 1]]), np.array([0, 1]), 2, unit, unit, np.cos(np.radians(80.0)))
         assert out.tolist() == [outside]
+
+
+def test_a_union_in_one_call_is_the_numpy_steps():
+    """merging._union decides the cone test and builds the union's mesh as the numpy steps do,
+    bit for bit: random normals (signed zeros, all equal, 1e-6 to 1e6 long), cones from none to
+    narrow, faces over repeated vertices."""
+    from uvtool.unwrapping.merging import _union
+
+    rng = np.random.default_rng(3)
+    decided = set()
+    for trial in range(2000):
+        m = int(rng.integers(2, 200))
+        n = rng.normal(size=(m, 3)) * rng.choice([1e-6, 1.0, 1e6])
+        n[rng.random(m) < 0.1] *= -0.0
+        if trial % 3 == 0:
+            n[:] = n[0]
+        unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+        Fw = rng.integers(0, 2 * m, (m, 3))
+        k = int(rng.integers(2, min(m, 60) + 1))
+        pick = rng.permutation(m)[:k]
+        split = int(rng.integers(1, k))
+        fa, fb = pick[:split].astype(np.int64), pick[split:].astype(np.int64)
+        cos_cone = float(rng.choice([-1.0, 0.0, 0.5, 0.99]))
+        faces = np.concatenate([fa, fb])
+        mean = n[faces].sum(axis=0)
+        norm = np.linalg.norm(mean)
+        want = bool(norm > 0 and (unit[faces] @ mean >= cos_cone * norm).all())
+        within, got_faces, verts, local, normal = _union(fa, fb, Fw, n, unit, cos_cone)
+        assert within == want and np.array_equal(got_faces, faces)
+        if want:
+            want_verts, want_local = np.unique(Fw[faces], return_inverse=True)
+            np.testing.assert_array_equal(verts, want_verts)
+            np.testing.assert_array_equal(local, want_local.reshape(-1, 3))
+            np.testing.assert_array_equal(normal, mean / norm)
+        decided.add(want)
+    assert decided == {True, False}

@@ -130,6 +130,40 @@ def _outside(pairs, start, faces, n, unit, cos_cone):  # pragma: no cover - numb
     return out
 
 
+@numba.njit(cache=True, nogil=True)
+def _union(fa, fb, Fw, n, unit, cos_cone):  # pragma: no cover - numba
+    """The union of two charts' faces ``fa``, ``fb`` and whether all of them lie within the
+    cone (``unit`` normals within ``arccos(cos_cone)`` of the area-weighted mean of ``n``),
+    as a small mesh: ``(within, faces, vertices, local faces, unit mean normal)``. One call
+    (its numpy steps cost 170 µs a trial) with numpy's arithmetic: the mean summed face by
+    face as numpy sums along axis 0, its norm and the cone test by the same BLAS products,
+    the vertices as ``np.unique`` numbers them."""
+    faces = np.concatenate((fa, fb))
+    mean = n[faces[0]].copy()  # numpy's axis-0 sum: the first row, then each next one added
+    for f in faces[1:]:
+        for c in range(3):
+            mean[c] += n[f, c]
+    norm = np.sqrt(np.dot(mean, mean))
+    empty = np.zeros(0, np.int64)
+    if not norm > 0:
+        return False, faces, empty, np.zeros((0, 3), np.int64), mean
+    U = np.empty((len(faces), 3))
+    for i in range(len(faces)):
+        U[i] = unit[faces[i]]
+    dots = np.dot(U, mean)
+    bound = cos_cone * norm
+    for i in range(len(faces)):
+        if not dots[i] >= bound:
+            return False, faces, empty, np.zeros((0, 3), np.int64), mean
+    corners = np.empty(3 * len(faces), np.int64)
+    for i in range(len(faces)):
+        for c in range(3):
+            corners[3 * i + c] = Fw[faces[i], c]
+    verts = np.unique(corners)
+    local = np.searchsorted(verts, corners).reshape(len(faces), 3)
+    return True, faces, verts, local, mean / norm
+
+
 def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray, start_V: np.ndarray | None,
            method: str, min_area: float) -> tuple[np.ndarray, float] | None:
     """A union's UVs (p, 2) and how much of its rectangle they fill (:func:`_fill`) when its
@@ -179,7 +213,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
     if budget <= 0 or len(done) < 2:
         return done, 0
-    Vw = Vn[topo.weld_first]
+    Vw, Fw = Vn[topo.weld_first], np.ascontiguousarray(topo.Fw, dtype=np.int64)
     n = cross_normals(Vw, topo.Fw)  # (m, 3), length twice the area: summed, the area-weighted normal
     unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     cos_cone = np.cos(np.radians(cone_degrees))
@@ -210,14 +244,11 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         def union(i: int) -> tuple | None:
             if i not in unions:
                 a, b = tries[i]
-                faces = np.concatenate([done[a][0].faces, done[b][0].faces])
-                mean = n[faces].sum(axis=0)  # the union's area-weighted normal
-                norm = np.linalg.norm(mean)
+                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, n, unit, cos_cone)
                 unions[i] = None
-                if norm > 0 and (unit[faces] @ mean >= cos_cone * norm).all():
-                    verts, local = np.unique(topo.Fw[faces], return_inverse=True)
-                    mesh = ChartMesh(Vw[verts], local.reshape(-1, 3), faces, verts)
-                    unions[i] = mesh, (mesh.V, mesh.F, mean / norm, area[faces], smooth_start(smooth, verts, mesh.V),
+                if within:
+                    mesh = ChartMesh(Vw[verts], local, faces, verts)
+                    unions[i] = mesh, (mesh.V, mesh.F, normal, area[faces], smooth_start(smooth, verts, mesh.V),
                                        method, min_area)
             return unions[i]
 
