@@ -146,3 +146,33 @@ def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
                 np.testing.assert_array_equal(P[p_off[k]:p_off[k + 1]], want_P)
                 np.testing.assert_array_equal(F[f_off[k]:f_off[k + 1]], want_F)
                 np.testing.assert_array_equal(sizes[k], want_P.max(axis=0))
+
+
+def test_the_cut_measures_in_one_pass_are_the_per_chart_numpy_steps():
+    """cuts._measures (UV area, min_box, turned extent of every chart, a few numba passes) is
+    what the numpy steps give chart by chart, on fans at any offset and scale and line-like
+    charts (min_box's own fallback)."""
+    from types import SimpleNamespace
+
+    from uvtool.geometry import double_areas
+    from uvtool.unwrapping.cuts import CUT_MIN_FACES, _measures
+    from uvtool.unwrapping.pack import min_box, turned
+
+    rng = np.random.default_rng(10)
+    charts = []
+    for k in range(200):
+        q = int(rng.integers(1, 60))
+        UV = rng.random((q + 2, 2)) * rng.choice([1e-4, 1.0, 1e4]) + rng.normal(size=2) * 100
+        if k % 13 == 0:
+            UV[:, 1] = 3 * UV[:, 0]
+        F = np.column_stack([np.zeros(q, np.int64), np.arange(1, q + 1), np.arange(2, q + 2)])
+        charts.append((SimpleNamespace(F=F), UV))
+    got = _measures(charts)
+    assert len(got) == sum(len(c.F) >= CUT_MIN_FACES for c, _ in charts)
+    for chart, UV in charts:
+        if len(chart.F) < CUT_MIN_FACES:
+            continue
+        a2, angle, box, extent = got[id(chart)]
+        assert a2 == float(np.abs(double_areas(UV, chart.F)).sum()) / 2
+        assert (angle, box) == min_box(UV)
+        np.testing.assert_array_equal(extent, np.ptp(turned(UV, angle), axis=0))

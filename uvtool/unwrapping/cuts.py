@@ -8,10 +8,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..breadth_first import hops, side_components
-from ..geometry import double_areas
 from ..grouping import compact_labels
 from .charts import ChartMesh, face_adjacency
-from .pack import min_box, turned
+from .pack import min_box, min_boxes, turned, turned_extents, uv_areas
 
 __all__ = ["split", "far_apart", "chart_pieces", "cut_for_packing"]
 
@@ -112,6 +111,24 @@ ASPECT = 4.0  # ... when it is also this many times longer than wide
 CUT_MIN_FACES = 16
 
 
+def _measures(charts: list[tuple[ChartMesh, np.ndarray]]) -> dict:
+    """By id of a chart's ChartMesh, for those of at least :data:`CUT_MIN_FACES` faces: its UV
+    area, :func:`~uvtool.unwrapping.pack.min_box` (angle, area) and the extent of its UVs turned
+    by that angle, computed for all charts in a few numba passes (a chart at a time they cost
+    60 µs, and a kitbashed mesh has thousands) with the same arithmetic."""
+    charts = [(c, UV) for c, UV in charts if len(c.F) >= CUT_MIN_FACES]
+    if not charts:
+        return {}
+    UV = np.ascontiguousarray(np.vstack([UV for _, UV in charts]), dtype=np.float64)
+    F = np.ascontiguousarray(np.vstack([c.F for c, _ in charts]), dtype=np.int64)
+    p_off = np.concatenate([[0], np.cumsum([len(UV) for _, UV in charts])]).astype(np.int64)
+    f_off = np.concatenate([[0], np.cumsum([len(c.F) for c, _ in charts])]).astype(np.int64)
+    angles, boxes = min_boxes(UV, p_off)
+    extents = turned_extents(UV, p_off, np.cos(angles), np.sin(angles))
+    areas = uv_areas(UV, F, p_off, f_off)
+    return {id(c): (float(areas[k]), float(angles[k]), float(boxes[k]), extents[k]) for k, (c, _) in enumerate(charts)}
+
+
 def cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
                      area: np.ndarray) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
     """Cut the charts a packer cannot place well: pieces keep the chart's UVs
@@ -142,14 +159,14 @@ def cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
     """
     total = float(sum(area[c.faces].sum() for c, _ in done))
     side = np.sqrt(total / 0.7)  # the atlas's side at a typical utilization
+    known = _measures(done)
     out, stack, cuts = [], list(done), 0
     while stack:
         chart, UV = stack.pop()
         if len(chart.F) >= CUT_MIN_FACES:
-            a2 = float(np.abs(double_areas(UV, chart.F)).sum()) / 2
+            a2, angle, box, extent = known.pop(id(chart), None) or _measures([(chart, UV)])[id(chart)]
             scale = np.sqrt(float(area[chart.faces].sum()) / a2) if a2 > 0 else 0.0
-            angle, box = min_box(UV)
-            extent = np.ptp(turned(UV, angle), axis=0) * scale  # (length, width) at the common density
+            extent = extent * scale  # (length, width) at the common density
             pieces = None
             if extent[0] > LONG * side and extent[0] > ASPECT * extent[1]:
                 pieces = _cut_across(chart, UV, angle, int(np.ceil(extent[0] / (LONG * side))))

@@ -27,7 +27,7 @@ from ..metrics.distortion import pairwise_sum
 from .boundary import boundary_half_edges
 from .tetris import tetris_pack
 
-__all__ = ["PackResult", "pack_charts", "min_box", "turned"]
+__all__ = ["PackResult", "pack_charts", "min_box", "min_boxes", "turned", "turned_extents", "uv_areas"]
 
 
 @dataclass(frozen=True)
@@ -250,21 +250,27 @@ def _shapes(charts: list, rotate: bool, one_to_one: bool):
     p_off = np.concatenate([[0], np.cumsum([len(UV) for UV, _, _ in charts])]).astype(np.int64)
     f_off = np.concatenate([[0], np.cumsum([len(F) for _, F, _ in charts])]).astype(np.int64)
     area3d = np.array([float(a) for _, _, a in charts], dtype=np.float64)
-    angles = np.zeros(len(charts))
-    if rotate:
-        angles, found = _box_angles(UV, p_off)
-        for k in np.flatnonzero(~found):  # fewer than three points, or all on a line
-            part = UV[p_off[k]:p_off[k + 1]]
-            angles[k] = min_box(part - part.min(axis=0))[0]
+    angles = min_boxes(UV, p_off, to_origin=True)[0] if rotate else np.zeros(len(charts))
     return _shaped(UV, F, p_off, f_off, area3d, rotate, np.cos(angles), np.sin(angles), one_to_one)
 
 
+def min_boxes(UV: np.ndarray, p_off: np.ndarray, to_origin: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`min_box` of every chart ``UV[p_off[k]:p_off[k + 1]]`` (moved to the origin first
+    with ``to_origin``): (n,) angles and (n,) areas, the same values, in one numba pass but
+    for the rare chart of fewer than three points or all on a line."""
+    angles, areas, found = _boxes(UV, p_off, to_origin)
+    for k in np.flatnonzero(~found):
+        part = UV[p_off[k]:p_off[k + 1]]
+        angles[k], areas[k] = min_box(part - part.min(axis=0) if to_origin else part)
+    return angles, areas
+
+
 @numba.njit(cache=True, nogil=True)
-def _box_angles(UV, p_off):  # pragma: no cover - numba
-    """Each chart's :func:`min_box` angle by :func:`_min_box` (on its UVs moved to the origin),
-    and whether that found one (three or more points, not all on a line)."""
+def _boxes(UV, p_off, to_origin):  # pragma: no cover - numba
+    """Each chart's :func:`_min_box`, and whether it found one (three or more points, not all on a line)."""
     n = len(p_off) - 1
     angles = np.zeros(n)
+    areas = np.zeros(n)
     found = np.zeros(n, np.bool_)
     for k in range(n):
         P = UV[p_off[k]:p_off[k + 1]]
@@ -272,11 +278,44 @@ def _box_angles(UV, p_off):  # pragma: no cover - numba
             continue
         Q = np.empty_like(P)
         for c in range(2):
-            Q[:, c] = P[:, c] - P[:, c].min()
+            Q[:, c] = P[:, c] - P[:, c].min() if to_origin else P[:, c]
         angle, area = _min_box(Q)
         if area >= 0:
-            angles[k], found[k] = angle, True
-    return angles, found
+            angles[k], areas[k], found[k] = angle, area, True
+    return angles, areas, found
+
+
+@numba.njit(cache=True, nogil=True)
+def uv_areas(UV, F, p_off, f_off):  # pragma: no cover - numba
+    """(n,) ``np.abs(double_areas(UV_k, F_k)).sum() / 2`` of every chart (``F_k`` local to its
+    UVs), summed as numpy sums."""
+    n = len(p_off) - 1
+    out = np.zeros(n)
+    for k in range(n):
+        P, Fk = UV[p_off[k]:p_off[k + 1]], F[f_off[k]:f_off[k + 1]]
+        twice = np.empty(len(Fk))
+        for f in range(len(Fk)):
+            a, b, c = Fk[f, 0], Fk[f, 1], Fk[f, 2]
+            twice[f] = abs((P[b, 0] - P[a, 0]) * (P[c, 1] - P[a, 1]) - (P[b, 1] - P[a, 1]) * (P[c, 0] - P[a, 0]))
+        out[k] = pairwise_sum(twice, 0, len(Fk)) / 2
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def turned_extents(UV, p_off, cos, sin):  # pragma: no cover - numba
+    """(n, 2) ``np.ptp(turned(UV_k, angle_k), axis=0)`` of every chart (cosines and sines of the
+    angles given), the turn by :func:`turned`'s product."""
+    n = len(p_off) - 1
+    out = np.zeros((n, 2))
+    R = np.empty((2, 2))
+    for k in range(n):
+        if p_off[k + 1] == p_off[k]:
+            continue
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cos[k], sin[k], -sin[k], cos[k]
+        T = np.dot(np.ascontiguousarray(UV[p_off[k]:p_off[k + 1]]), R)
+        for c in range(2):
+            out[k, c] = T[:, c].max() - T[:, c].min()
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
