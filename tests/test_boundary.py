@@ -113,6 +113,19 @@ def test_many_tiny_charts_warn_that_the_gaps_take_the_texture():
     assert not [w for w in caught if issubclass(w.category, UVToolWarning)]
 
 
+def _random_fans(rng, count: int, most_faces: int):
+    """``count`` fans (UV, F) of 1 to ``most_faces`` faces at any offset and scale; every 17th
+    on a line (min_box's own fallback), every 23rd on a point."""
+    for k in range(count):
+        q = int(rng.integers(1, most_faces))
+        UV = rng.random((q + 2, 2)) * rng.choice([1e-4, 1.0, 1e4]) + rng.normal(size=2) * 100
+        if k % 17 == 0:
+            UV[:, 1] = 2 * UV[:, 0]
+        if k % 23 == 0:
+            UV[:] = UV[0]
+        yield UV, np.column_stack([np.zeros(q, np.int64), np.arange(1, q + 1), np.arange(2, q + 2)])
+
+
 def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
     """pack._shapes (one numba pass over all charts) gives, chart by chart, what the numpy
     steps give: moved to the origin, turned by min_box's angle, scaled to UV area = 3D area,
@@ -122,16 +135,7 @@ def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
     from uvtool.unwrapping.pack import _shapes, min_box, turned
 
     rng = np.random.default_rng(6)
-    charts = []
-    for k in range(300):
-        q = int(rng.integers(1, 30))
-        UV = rng.random((q + 2, 2)) * rng.choice([1e-4, 1.0, 1e4]) + rng.normal(size=2) * 10
-        if k % 17 == 0:
-            UV[:, 1] = 2 * UV[:, 0]  # all on a line: min_box's own fallback
-        if k % 23 == 0:
-            UV[:] = UV[0]  # all on a point
-        F = np.column_stack([np.zeros(q, np.int64), np.arange(1, q + 1), np.arange(2, q + 2)])  # a fan
-        charts.append((UV, F, float(rng.choice([0.0, rng.random() * 5]))))
+    charts = [(UV, F, float(rng.choice([0.0, rng.random() * 5]))) for UV, F in _random_fans(rng, 300, 30)]
     for rotate in (True, False):
         for one_to_one in (True, False):
             P, F, p_off, f_off, sizes = _shapes(charts, rotate, one_to_one)
@@ -158,15 +162,7 @@ def test_the_cut_measures_in_one_pass_are_the_per_chart_numpy_steps():
     from uvtool.unwrapping.cuts import CUT_MIN_FACES, _measures
     from uvtool.unwrapping.pack import min_box, turned
 
-    rng = np.random.default_rng(10)
-    charts = []
-    for k in range(200):
-        q = int(rng.integers(1, 60))
-        UV = rng.random((q + 2, 2)) * rng.choice([1e-4, 1.0, 1e4]) + rng.normal(size=2) * 100
-        if k % 13 == 0:
-            UV[:, 1] = 3 * UV[:, 0]
-        F = np.column_stack([np.zeros(q, np.int64), np.arange(1, q + 1), np.arange(2, q + 2)])
-        charts.append((SimpleNamespace(F=F), UV))
+    charts = [(SimpleNamespace(F=F), UV) for UV, F in _random_fans(np.random.default_rng(10), 200, 60)]
     got = _measures(charts)
     assert len(got) == sum(len(c.F) >= CUT_MIN_FACES for c, _ in charts)
     for chart, UV in charts:
