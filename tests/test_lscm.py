@@ -258,9 +258,12 @@ def test_candidate_areas_and_checks_are_the_numpy_ones():
         F = np.column_stack([np.arange(q), np.arange(q) + 1, np.arange(q) + 2])
         collapsed = rng.random(q) < 0.05
         F[collapsed, 2] = F[collapsed, 1]
-        areas, total, finite = param._signed_double_areas(UV, F)
+        areas, total, finite, positive, negative = param._signed_double_areas(UV, F)
         np.testing.assert_array_equal(areas, double_areas(UV, F))
         assert total == areas.sum() and finite
+        assert positive == (areas > 0).all() and negative == (areas < 0).all()
+        mirrored = UV * [-1.0, 1.0]
+        assert param._signed_double_areas(mirrored, F)[3] == (double_areas(mirrored, F) > 0).all() == negative
         area_3d = rng.random(q) * rng.choice([0.0, 1.0], size=q, p=[0.1, 0.9])
         area_3d[rng.random(q) < 0.02] = np.nan
         for min_area in (0.0, 1e-3):

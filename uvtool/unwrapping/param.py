@@ -362,31 +362,35 @@ def _relaxed_part(c: Candidate, start: Candidate) -> Candidate:
 
 def _finish(method: str, UV: np.ndarray, chart: Chart) -> Candidate:
     UV = np.ascontiguousarray(UV, dtype=np.float64)
-    areas, total, finite = _signed_double_areas(UV, np.ascontiguousarray(chart.F, dtype=np.int64))
+    areas, total, finite, positive, negative = _signed_double_areas(UV, np.ascontiguousarray(chart.F, dtype=np.int64))
     if not finite:
         raise ChartFailed("solver produced non-finite UVs")
     if total < 0:  # mirrored but valid: mirror u back
-        UV, areas = UV * [-1.0, 1.0], -areas
+        UV, areas, positive = UV * [-1.0, 1.0], -areas, negative
     c = Candidate(method, UV, chart)
-    c.double_areas = areas
+    c.double_areas, c.flip_free = areas, positive
     return c
 
 
 @numba.njit(cache=True, nogil=True)
 def _signed_double_areas(UV, F):  # pragma: no cover - numba
     """:func:`~uvtool.geometry.double_areas` of ``UV`` (p, 2) on ``F`` (q, 3) (the same
-    bits), their sum as numpy sums them (:func:`~uvtool.metrics.distortion.pairwise_sum`), and
-    whether every UV is finite: a candidate's set-up in one call (the numpy steps cost
-    40 µs a chart, and a 3,000-part unwrap finishes 50k candidate maps)."""
+    bits), their sum as numpy sums them (:func:`~uvtool.metrics.distortion.pairwise_sum`),
+    whether every UV is finite, and whether every area is positive, and every one negative:
+    a candidate's set-up and flip test in one call (the numpy steps cost 50 µs a chart, and a
+    3,000-part unwrap finishes 50k candidate maps)."""
     finite = True
     for i in range(UV.shape[0]):
         finite &= np.isfinite(UV[i, 0]) and np.isfinite(UV[i, 1])
     q = F.shape[0]
     areas = np.empty(q)
+    positive = negative = True
     for f in range(q):
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
         areas[f] = (UV[b, 0] - UV[a, 0]) * (UV[c, 1] - UV[a, 1]) - (UV[b, 1] - UV[a, 1]) * (UV[c, 0] - UV[a, 0])
-    return areas, pairwise_sum(areas, 0, q), finite
+        positive &= areas[f] > 0
+        negative &= areas[f] < 0
+    return areas, pairwise_sum(areas, 0, q), finite, positive, negative
 
 
 _BASIC = {
