@@ -1,5 +1,7 @@
 """SLIM iterations (Rabinovich et al. 2017) on the symmetric Dirichlet energy
-for charts of more than :data:`LARGE_FACES` faces, linear in the chart.
+for charts of more than :data:`LARGE_FACES` faces, linear in the chart, and for
+tiny charts (:data:`DENSE_VERTICES`) the same iteration solved densely in one
+numba call (:func:`dense_slim`); libigl's iteration takes the sizes between.
 
 libigl's SLIM factors its global system exactly: 20 µs a face on the 8k-face
 charts of a noisy icosphere, 40 µs at 45k faces and more beyond (a 1.3M-face
