@@ -130,7 +130,7 @@ def test_rough_charts_are_mapped_on_the_smoothed_surface_first(monkeypatch):
 @pytest.mark.parametrize("case,disk", [("fan", True), ("bowtie", False), ("tetrahedron", False), ("annulus", False),
                                        ("flipped", False), ("fin", False)])
 def test_is_disk(case, disk):
-    from uvtool.unwrapping.param import is_disk
+    from uvtool.unwrapping.chart_checks import is_disk
 
     ring = np.array([[np.cos(a), np.sin(a), 0.0] for a in np.linspace(0, 2 * np.pi, 7)[:-1]])
     if case == "fan":  # a hexagon around a centre vertex
@@ -156,7 +156,7 @@ def test_edge_summary_by_hand():
     """Two triangles on a square: 5 edges, the 4 sides as boundary half-edges in the faces'
     direction; a face from a vertex to itself counts its self-edge as boundary; a repeated
     half-edge or an unused vertex is refused."""
-    from uvtool.unwrapping.param import _edges
+    from uvtool.unwrapping.chart_checks import _edges
 
     n, edges, boundary = _edges(np.array([[0, 1, 2], [0, 2, 3]]))
     assert (n, edges) == (4, 5) and sorted(map(tuple, boundary)) == [(0, 1), (1, 2), (2, 3), (3, 0)]

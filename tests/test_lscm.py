@@ -248,7 +248,7 @@ def test_candidate_areas_and_checks_are_the_numpy_ones():
     numba call, are the numpy expressions' bits and decisions: on random charts with
     collapsed, flipped, tiny and 3D-degenerate faces (NaN and zero 3D areas) and sizes
     beyond numpy's 128-value summation blocks."""
-    from uvtool.unwrapping import param
+    from uvtool.unwrapping import chart_checks, param
 
     rng = np.random.default_rng(9)
     decisions = set()
@@ -267,13 +267,13 @@ def test_candidate_areas_and_checks_are_the_numpy_ones():
         area_3d = rng.random(q) * rng.choice([0.0, 1.0], size=q, p=[0.1, 0.9])
         area_3d[rng.random(q) < 0.02] = np.nan
         for min_area in (0.0, 1e-3):
-            ok = param._areas_ok(areas, area_3d, min_area, param.MAX_COMPRESSION)
+            ok = chart_checks._areas_ok(areas, area_3d, min_area, chart_checks.MAX_COMPRESSION)
             assert ok == _numpy_chart_ok_areas(areas, area_3d, min_area), trial
             decisions.add(ok)
     assert decisions == {True, False}
     UV[0, 0] = np.nan
     assert not param._signed_double_areas(UV, F)[2]
-    assert param._areas_ok(np.ones(3), np.zeros(3), 0.0, param.MAX_COMPRESSION)  # no face with 3D area: no test fails
+    assert chart_checks._areas_ok(np.ones(3), np.zeros(3), 0.0, chart_checks.MAX_COMPRESSION)  # no face with 3D area: no test fails
 
 
 def test_the_in_cone_projection_is_frames():

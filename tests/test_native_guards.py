@@ -6,11 +6,11 @@ native call                                  guard
 xatlas (the whole mesh)                      isolated: a spawned worker (uvtool.isolation); a crash is an
                                              error naming it (test_unwrap.py::
                                              test_xatlas_known_crasher_is_a_clear_error)
-igl.lscm, igl.slim_precompute/solve,         validated: param.is_manifold (every half-edge once, every
+igl.lscm, igl.slim_precompute/solve,         validated: chart_checks.is_manifold (every half-edge once, every
 igl.cotmatrix, igl.vector_area_matrix        edge in <= 2 faces, every vertex used). Unguarded, igl.lscm
                                              segfaulted or hung here on a chart of three faces round one
                                              edge and hung on a triangle beside an unused vertex.
-igl.boundary_loop, igl.harmonic,             validated: param.is_disk (manifold, one boundary loop,
+igl.boundary_loop, igl.harmonic,             validated: chart_checks.is_disk (manifold, one boundary loop,
 igl.map_vertices_to_circle, igl.arap_*       Euler characteristic 1)
 numba kernels (rasterisers, overlap test,    validated: faces with NaN, infinite or huge UVs (beyond
 certificate, texel maps)                     geometry.UV_LIMIT) never reach them; positions beyond

@@ -25,7 +25,7 @@ def boundary_loop(F: np.ndarray) -> np.ndarray:
     ----------
     F : (q, 3) int
         Faces of a manifold, consistently oriented chart (what LSCM and SLIM
-        take; see :func:`~uvtool.unwrapping.param.is_manifold`).
+        take; see :func:`~uvtool.unwrapping.chart_checks.is_manifold`).
 
     Returns
     -------

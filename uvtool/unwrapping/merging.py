@@ -12,7 +12,8 @@ from ..geometry import cross_normals, double_areas
 from ..progress import Progress
 from .charts import ChartMesh
 from .pack import min_box
-from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates, chart_ok
+from .chart_checks import chart_ok
+from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates
 from .roughness import smooth_start
 from .workers import ChartWorkers
 
@@ -167,7 +168,7 @@ def _union(fa, fb, Fw, n, unit, cos_cone):  # pragma: no cover - numba
 def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray, start_V: np.ndarray | None,
            method: str, min_area: float) -> tuple[np.ndarray, float] | None:
     """A union's UVs (p, 2) and how much of its rectangle they fill (:func:`_fill`) when its
-    map (:func:`_merged_map`) passes :func:`~uvtool.unwrapping.param.chart_ok`, else None.
+    map (:func:`_merged_map`) passes :func:`~uvtool.unwrapping.chart_checks.chart_ok`, else None.
     A pure function of its arguments, so it may run on a worker."""
     c = _merged_map(Chart(V, F, normal, area_3d, start_V), method)
     if c is not None and chart_ok(c, min_area=min_area):
@@ -192,7 +193,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     tried (every chart keeps a flip-free in-cone projection, and a union that
     curved would not flatten within the bound anyway); the union is
     mapped (:func:`_merged_map`) and kept when it passes
-    :func:`~uvtool.unwrapping.param.chart_ok` within L2 :data:`MERGE_STRETCH`
+    :func:`~uvtool.unwrapping.chart_checks.chart_ok` within L2 :data:`MERGE_STRETCH`
     and fills its rectangle at least :data:`MERGE_FILL` as well as the emptier
     chart did (so packing keeps its density). Each chart merges at most once a
     round, for :data:`MERGE_ROUNDS` rounds, and the trials parametrise at most

@@ -29,7 +29,8 @@ from .cuts import cut_for_packing, split
 from .merging import merge_charts
 from .options import UnwrapOptions
 from .pack import pack_charts
-from .param import Chart, candidates, chart_ok, parametrize
+from .chart_checks import chart_ok
+from .param import Chart, candidates, parametrize
 from .roughness import smooth_start, smoothed_positions
 from .workers import ChartWorkers
 
@@ -70,7 +71,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
 
     Every chart is parametrised by each of ``prefix`` (shortcuts such as
     ``flat``), then ``method``, then each of ``fallbacks``,
-    and split in two when none passes (:func:`uvtool.unwrapping.param.chart_ok`:
+    and split in two when none passes (:func:`uvtool.unwrapping.chart_checks.chart_ok`:
     no flipped, collapsed or overlapping faces). Degenerate faces (zero 3D
     area) become one-face charts of their own. Faces wound against their
     neighbours are unwrapped reversed (``Topology.reversed_faces``), so charts
@@ -200,7 +201,7 @@ def parametrise_chart(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d:
                       start_V: np.ndarray | None, methods: tuple, method: str, max_stretch: float | None,
                       min_area: float) -> tuple[np.ndarray | None, str | None]:
     """One chart's map: the first of ``methods`` (:func:`~uvtool.unwrapping.param.candidates`) that
-    passes :func:`~uvtool.unwrapping.param.chart_ok` (a chart of degenerate faces only passes as it
+    passes :func:`~uvtool.unwrapping.chart_checks.chart_ok` (a chart of degenerate faces only passes as it
     is), unless it is a fallback stretched beyond ``max_stretch`` (L2): then, as when none passes,
     ``(None, None)`` and the chart is split. A single face always gets its planar map.
 
