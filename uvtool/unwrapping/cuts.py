@@ -10,7 +10,7 @@ import numpy as np
 from ..breadth_first import hops, side_components
 from ..grouping import compact_labels
 from .charts import ChartMesh, face_adjacency
-from .pack import min_box, min_boxes, turned, turned_extents, uv_areas
+from .pack import concatenated, min_box, min_boxes, turned, turned_extents, uv_areas
 
 __all__ = ["split", "far_apart", "chart_pieces", "cut_for_packing"]
 
@@ -119,10 +119,7 @@ def _measures(charts: list[tuple[ChartMesh, np.ndarray]]) -> dict:
     charts = [(c, UV) for c, UV in charts if len(c.F) >= CUT_MIN_FACES]
     if not charts:
         return {}
-    UV = np.ascontiguousarray(np.vstack([UV for _, UV in charts]), dtype=np.float64)
-    F = np.ascontiguousarray(np.vstack([c.F for c, _ in charts]), dtype=np.int64)
-    p_off = np.concatenate([[0], np.cumsum([len(UV) for _, UV in charts])]).astype(np.int64)
-    f_off = np.concatenate([[0], np.cumsum([len(c.F) for c, _ in charts])]).astype(np.int64)
+    UV, F, p_off, f_off = concatenated([UV for _, UV in charts], [c.F for c, _ in charts])
     angles, boxes = min_boxes(UV, p_off)
     extents = turned_extents(UV, p_off, np.cos(angles), np.sin(angles))
     areas = uv_areas(UV, F, p_off, f_off)

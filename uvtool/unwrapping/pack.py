@@ -27,7 +27,7 @@ from ..metrics.distortion import pairwise_sum
 from .boundary import boundary_half_edges
 from .tetris import tetris_pack
 
-__all__ = ["PackResult", "pack_charts", "min_box", "min_boxes", "turned", "turned_extents", "uv_areas"]
+__all__ = ["PackResult", "pack_charts", "concatenated", "min_box", "min_boxes", "turned", "turned_extents", "uv_areas"]
 
 
 @dataclass(frozen=True)
@@ -245,13 +245,21 @@ def _shapes(charts: list, rotate: bool, one_to_one: bool):
     P : (p, 2) float64, F : (k, 3) int64 (local to each chart), p_off : (n + 1,) int64,
     f_off : (n + 1,) int64, sizes : (n, 2) float64 (each chart's extent)
     """
-    UV = np.ascontiguousarray(np.vstack([UV for UV, _, _ in charts]), dtype=np.float64)
-    F = np.ascontiguousarray(np.vstack([F for _, F, _ in charts]), dtype=np.int64)
-    p_off = np.concatenate([[0], np.cumsum([len(UV) for UV, _, _ in charts])]).astype(np.int64)
-    f_off = np.concatenate([[0], np.cumsum([len(F) for _, F, _ in charts])]).astype(np.int64)
+    UV, F, p_off, f_off = concatenated([UV for UV, _, _ in charts], [F for _, F, _ in charts])
     area3d = np.array([float(a) for _, _, a in charts], dtype=np.float64)
     angles = min_boxes(UV, p_off, to_origin=True)[0] if rotate else np.zeros(len(charts))
     return _shaped(UV, F, p_off, f_off, area3d, rotate, np.cos(angles), np.sin(angles), one_to_one)
+
+
+def concatenated(UVs: list, Fs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Charts' UVs (p_k, 2) and local faces (q_k, 3) as one array each and the offsets
+    ``p_off``, ``f_off`` (n + 1,) where each chart's rows begin: what the batched kernels
+    here take."""
+    UV = np.ascontiguousarray(np.vstack(UVs), dtype=np.float64)
+    F = np.ascontiguousarray(np.vstack(Fs), dtype=np.int64)
+    p_off = np.concatenate([[0], np.cumsum([len(x) for x in UVs])]).astype(np.int64)
+    f_off = np.concatenate([[0], np.cumsum([len(x) for x in Fs])]).astype(np.int64)
+    return UV, F, p_off, f_off
 
 
 def min_boxes(UV: np.ndarray, p_off: np.ndarray, to_origin: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -292,13 +300,26 @@ def uv_areas(UV, F, p_off, f_off):  # pragma: no cover - numba
     n = len(p_off) - 1
     out = np.zeros(n)
     for k in range(n):
-        P, Fk = UV[p_off[k]:p_off[k + 1]], F[f_off[k]:f_off[k + 1]]
-        twice = np.empty(len(Fk))
-        for f in range(len(Fk)):
-            a, b, c = Fk[f, 0], Fk[f, 1], Fk[f, 2]
-            twice[f] = abs((P[b, 0] - P[a, 0]) * (P[c, 1] - P[a, 1]) - (P[b, 1] - P[a, 1]) * (P[c, 0] - P[a, 0]))
-        out[k] = pairwise_sum(twice, 0, len(Fk)) / 2
+        out[k] = _uv_area(UV[p_off[k]:p_off[k + 1]], F[f_off[k]:f_off[k + 1]])
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _uv_area(P, F):  # pragma: no cover - numba
+    """``np.abs(double_areas(P, F)).sum() / 2``, the same bits."""
+    twice = np.empty(len(F))
+    for f in range(len(F)):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        twice[f] = abs((P[b, 0] - P[a, 0]) * (P[c, 1] - P[a, 1]) - (P[b, 1] - P[a, 1]) * (P[c, 0] - P[a, 0]))
+    return pairwise_sum(twice, 0, len(F)) / 2
+
+
+@numba.njit(cache=True, nogil=True)
+def _turned(P, cos, sin):  # pragma: no cover - numba
+    """:func:`turned` by the angle of ``cos`` and ``sin``: the same BLAS product, the same bits."""
+    R = np.empty((2, 2))
+    R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cos, sin, -sin, cos
+    return np.dot(np.ascontiguousarray(P), R)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -307,12 +328,10 @@ def turned_extents(UV, p_off, cos, sin):  # pragma: no cover - numba
     angles given), the turn by :func:`turned`'s product."""
     n = len(p_off) - 1
     out = np.zeros((n, 2))
-    R = np.empty((2, 2))
     for k in range(n):
         if p_off[k + 1] == p_off[k]:
             continue
-        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cos[k], sin[k], -sin[k], cos[k]
-        T = np.dot(np.ascontiguousarray(UV[p_off[k]:p_off[k + 1]]), R)
+        T = _turned(UV[p_off[k]:p_off[k + 1]], cos[k], sin[k])
         for c in range(2):
             out[k, c] = T[:, c].max() - T[:, c].min()
     return out
@@ -325,21 +344,15 @@ def _shaped(UV, F, p_off, f_off, area3d, rotate, cos, sin, one_to_one):  # pragm
     F_out = np.empty((3 * len(F) if one_to_one else len(F), 3), np.int64)
     out_off = np.zeros(n + 1, np.int64)
     sizes = np.empty((n, 2))
-    R = np.empty((2, 2))
     for k in range(n):
         p0, p1, f0, f1 = p_off[k], p_off[k + 1], f_off[k], f_off[k + 1]
         P = np.empty((p1 - p0, 2))
         for c in range(2):
             P[:, c] = UV[p0:p1, c] - UV[p0:p1, c].min()
-        if rotate:  # turned(P, angle): the same product
-            R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cos[k], sin[k], -sin[k], cos[k]
-            P = np.dot(P, R)
+        if rotate:
+            P = _turned(P, cos[k], sin[k])
         Fk = F[f0:f1]
-        twice = np.empty(f1 - f0)
-        for f in range(f1 - f0):
-            a, b, c = Fk[f, 0], Fk[f, 1], Fk[f, 2]
-            twice[f] = abs((P[b, 0] - P[a, 0]) * (P[c, 1] - P[a, 1]) - (P[b, 1] - P[a, 1]) * (P[c, 0] - P[a, 0]))
-        uv_area = pairwise_sum(twice, 0, f1 - f0) / 2
+        uv_area = _uv_area(P, Fk)
         density = np.sqrt(area3d[k] / uv_area) if uv_area > 0 and area3d[k] > 0 else 1.0
         for c in range(2):
             P_out[p0:p1, c] = (P[:, c] - P[:, c].min()) * density
