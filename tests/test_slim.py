@@ -165,3 +165,14 @@ def test_the_dense_step_is_as_good_as_libigls_on_small_charts():
         theirs.append(chart_l2(V, F, np.asarray(igl.slim_solve(data, 1))[:, :2]))
         assert ours[-1] < chart_l2(V, F, UV)
     assert np.mean(ours) < np.mean(theirs) + 1e-4
+
+
+def test_a_collapsed_face_is_refused_not_raised():
+    """A face of no area (two corners on one vertex) makes the proxy singular: the dense step
+    leaves the chart to libigl (None) and the large-chart step keeps the start, as the numpy
+    version did, rather than raising ZeroDivisionError from the compiled kernels."""
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [2, 0, 0]])
+    F = np.array([[0, 1, 2], [1, 3, 2], [1, 4, 4]])
+    UV = V[:, :2].copy()
+    assert slim.dense_slim(V, F, UV) is None
+    np.testing.assert_array_equal(slim.slim_step(V, F, UV), UV)

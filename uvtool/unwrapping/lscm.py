@@ -75,7 +75,7 @@ def lscm(V: np.ndarray, F: np.ndarray, pins: np.ndarray, pinned: np.ndarray, P: 
     return UV[:, :2]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def principal_pins(P, loop):  # pragma: no cover - numba
     """(2,) int64: the two vertices of ``loop`` (k,) farthest apart along the main axis of
     their projections ``P[loop]`` (``P`` (p, 2)), the first minimum and first maximum along it:

@@ -45,7 +45,7 @@ def planar_chart(V: np.ndarray, normal: np.ndarray) -> np.ndarray:
                       NEXT_AXIS)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _projected(V, axis, next_axis):  # pragma: no cover - numba
     """:func:`planar_chart` in one call (the frame and the two products in numpy cost 17 µs a
     chart, 1.7 here; every chart and merge trial is projected): the frame's rule restated

@@ -67,7 +67,7 @@ def dense_slim(V: np.ndarray, F: np.ndarray, UV0: np.ndarray) -> np.ndarray | No
                        np.ascontiguousarray(UV0, dtype=np.float64))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _dense_step(V, F, x):  # pragma: no cover - numba
     D, area = _gradients(V, F)
     J = _jacobians(D, F, x)
@@ -147,7 +147,7 @@ def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int 
     return _line_search(D, F, area, x, step, energy0)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _line_search(D, F, area, x, step, energy0):  # pragma: no cover - numba
     """``x + t step`` for the first ``t`` from ``min(1, STEP_SAFETY`` times the largest
     flip-free step) halved up to :data:`HALVINGS` times whose energy is below ``energy0``;
@@ -167,7 +167,7 @@ def cg_budget(faces: int) -> int:
     return max(CG_MIN_ITERATIONS, CG_WORK // max(faces, 1))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _gradients(V, F):  # pragma: no cover - numba
     """(q, 2, 3) coefficients of the x and y gradient of a linear function on each
     face (in a frame with x along its first edge) on its three corner values, and
@@ -189,7 +189,7 @@ def _gradients(V, F):  # pragma: no cover - numba
     return D, area
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _jacobians(D, F, x):  # pragma: no cover - numba
     """(q, 2, 2): rows u and v, columns their x and y derivatives."""
     J = np.empty((F.shape[0], 2, 2))
@@ -200,7 +200,7 @@ def _jacobians(D, F, x):  # pragma: no cover - numba
     return J
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _best_scale(x, J, area):  # pragma: no cover - numba
     """``x`` and ``J`` scaled by the ``c`` minimising the energy ``Σ A (c² ‖J‖² + c⁻² ‖J⁻¹‖²)``:
     ``c⁴ = Σ A ‖J⁻¹‖² / Σ A ‖J‖²``. The map's overall size is its slowest mode, which a few
@@ -218,7 +218,7 @@ def _best_scale(x, J, area):  # pragma: no cover - numba
     return x * c, J * c
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _energy(J, area):  # pragma: no cover - numba
     """Symmetric Dirichlet energy ``Σ A (‖J‖² + ‖J⁻¹‖²)``; infinite if a face flipped or collapsed."""
     total = 0.0
@@ -239,7 +239,7 @@ def _proxy(J: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return M, R
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _proxy_faces(J, area, M, R):
     """Closed-form SVD of each 2x2 ``J = rot(φ) diag(s1, s2) rot(θ)`` (det > 0): with
     ``E, F, G, H = (a + d) / 2, (a - d) / 2, (c + b) / 2, (c - b) / 2``, ``s1, s2 = Q ± P``
@@ -262,7 +262,7 @@ def _proxy_faces(J, area, M, R):
         R[f, 0, 0], R[f, 0, 1], R[f, 1, 0], R[f, 1, 1] = ct, -st, st, ct
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _apply(F, D, M, x, out):
     """out = H x, H the proxy's Hessian (matrix-free: one pass over the faces)."""
     out[:] = 0.0
@@ -277,7 +277,7 @@ def _apply(F, D, M, x, out):
                 out[F[f, k], 1] += D[f, j, k] * sv
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _rhs(F, D, M, R, out):
     """out = the proxy's linear term ``Dᵀ (A Wᵀ W R)``."""
     for f in range(F.shape[0]):
@@ -289,7 +289,7 @@ def _rhs(F, D, M, R, out):
                 out[F[f, k], 1] += D[f, j, k] * sv
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _diagonal(F, D, M, out):
     """out = the diagonal of H (the preconditioner)."""
     for f in range(F.shape[0]):
@@ -329,7 +329,7 @@ def _cg(F, D, M, b, diag, x0, iterations):
     return x
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _flip_free_step(F, x, d):  # pragma: no cover - numba
     """The largest ``t`` in (0, inf] for which no face ``F`` (q, 3) of the map ``x`` (p, 2)
     moved along ``d`` (p, 2) by ``t`` flips: the smallest positive root of the quadratic
