@@ -83,6 +83,23 @@ def test_face_layers_and_separate_layers():
     assert topo.counts.non_manifold_edges == 0 and topo.counts.components == 3
 
 
+def test_face_layers_from_edges_agree_with_sorting_the_faces():
+    """The edge test (no two faces of an edge share their third vertex) against the sort,
+    on surfaces with and without repeated faces, fans of three faces on an edge and
+    faces that repeat a vertex; and the face count ``info`` reports."""
+    V, F = grid(5)
+    rng = np.random.default_rng(3)
+    cases = {"clean": F, "one repeat": np.vstack([F, F[7:8, [1, 2, 0]]]),
+             "reversed copy": np.vstack([F, F[:3, ::-1]]), "fan": np.vstack([F, [[0, 7, 20]]]),
+             "degenerate": np.vstack([F, [[0, 0, 1]]]), "shuffled repeats": rng.permutation(np.vstack([F, F[::4]]))}
+    for name, faces in cases.items():
+        topo = topology(V, faces)
+        assert np.array_equal(face_layers(topo.Fw, topo.edges), face_layers(topo.Fw)), name
+        Fs = np.sort(topo.Fw[(topo.Fw[:, 0] != topo.Fw[:, 1]) & (topo.Fw[:, 1] != topo.Fw[:, 2])
+                             & (topo.Fw[:, 2] != topo.Fw[:, 0])], axis=1)
+        assert topo.counts.duplicate_faces == len(Fs) - len(np.unique(Fs, axis=0)), name
+
+
 def test_a_double_sided_sheet_gets_one_chart_a_side():
     V, F = grid(6)
     mesh = Mesh(V, np.vstack([F, F[:, ::-1]]))

@@ -85,7 +85,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     progress("growing charts", 0, None)
     Vn = normalise(V)
     topo = _normalised_topology(V, Vn, F, topo)  # the normalised positions' weld: what charts are grown and cut on
-    layer = face_layers(topo.Fw)
+    layer = face_layers(topo.Fw, topo.edges)
     if layer.any():  # faces stored twice (double-sided sheets): each copy a surface of its own
         topo = separate_layers(topo, layer)
         Vn, F = topo.V, topo.F
