@@ -52,18 +52,25 @@ def _fill(UV: np.ndarray, areas: np.ndarray) -> float:
     return float(np.abs(areas).sum()) / 2 / box if box > 0 else 1.0
 
 
-def _half_edge_lengths(topo: Topology, Vn: np.ndarray) -> np.ndarray:
-    """(3m,) 3D length of every half-edge (corner k of face f to corner k + 1: slot 3 f + k),
-    measured once per undirected edge."""
-    Vw, et = Vn[topo.weld_first], topo.edges
-    d = Vw[et.edges[:, 1]] - Vw[et.edges[:, 0]]
-    return np.sqrt(np.einsum("ij,ij->i", d, d))[et.he_edge]
+def _edge_lengths(topo: Topology, Vn: np.ndarray) -> np.ndarray:
+    """(e,) 3D length of every edge of ``topo.edges`` (positions ``Vn``)."""
+    return _lengths(np.ascontiguousarray(Vn, dtype=np.float64), topo.weld_first, topo.edges.edges)
+
+
+@numba.njit(cache=True, nogil=True)
+def _lengths(Vn, first, edges):  # pragma: no cover - numba
+    out = np.empty(len(edges))
+    for e in range(len(edges)):
+        a, b = first[edges[e, 0]], first[edges[e, 1]]
+        d0, d1, d2 = Vn[b, 0] - Vn[a, 0], Vn[b, 1] - Vn[a, 1], Vn[b, 2] - Vn[a, 2]
+        out[e] = np.sqrt((d0 * d0 + d2 * d2) + d1 * d1)  # numpy's einsum("ij,ij->i") order, which this replaced
+    return out
 
 
 def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray,
                   length: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The seams between charts and every chart's border length (``length``: the half-edge
-    lengths, if already known).
+    """The seams between charts and every chart's border length (``length``: the edge
+    lengths, :func:`_edge_lengths`, if already known).
 
     Returns
     -------
@@ -71,21 +78,38 @@ def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray,
     shared : (k,) float64 the 3D length they share
     border : (count,) float64 each chart's border length (seams and mesh boundary)
     """
-    et, Fw = topo.edges, topo.Fw
-    length = _half_edge_lengths(topo, Vn) if length is None else length
-    he = np.arange(3 * len(Fw))
-    h0 = et.he_first
-    two = (et.count[et.he_edge] == 2) & (he != h0)
-    a, b = labels[he[two] // 3], labels[h0[two] // 3]
-    cross = a != b
-    lo, hi = np.minimum(a[cross], b[cross]), np.maximum(a[cross], b[cross])
+    et = topo.edges
+    length = _edge_lengths(topo, Vn) if length is None else length
     count = int(labels.max()) + 1
-    key, inv = np.unique(lo * count + hi, return_inverse=True)
-    shared = np.bincount(inv, weights=length[he[two][cross]], minlength=len(key))
-    inside = np.zeros(3 * len(Fw), bool)
-    inside[he[two][~cross]] = inside[h0[two][~cross]] = True  # both half-edges of an edge inside a chart
-    border = np.bincount(labels[he // 3], weights=np.where(inside, 0.0, length), minlength=count)
+    border = np.zeros(count)
+    keys, seam = _borders(et.he_edge, et.he_order, et.start, et.count, labels, count, length, border)
+    key, inv = np.unique(keys, return_inverse=True)
+    shared = np.bincount(inv, weights=seam, minlength=len(key))
     return np.stack([key // count, key % count], axis=1), shared, border
+
+
+@numba.njit(cache=True, nogil=True)
+def _borders(he_edge, he_order, start, count, labels, n, length, border):  # pragma: no cover - numba
+    """One pass over the half-edges in order: ``border[c]`` sums the lengths of chart c's
+    half-edges but those of edges with two faces of c; every manifold edge between two
+    charts gives its key ``a * n + b`` (a < b) and length, once (from its later half-edge)."""
+    keys = np.empty(len(he_edge), np.int64)
+    seam = np.empty(len(he_edge))
+    k = 0
+    for h in range(len(he_edge)):
+        e = he_edge[h]
+        a = labels[h // 3]
+        if count[e] == 2:
+            h0, h1 = he_order[start[e]], he_order[start[e] + 1]
+            b = labels[(h1 if h == h0 else h0) // 3]
+            if a == b:
+                continue  # inside the chart
+            if h != min(h0, h1):
+                keys[k] = min(a, b) * n + max(a, b)
+                seam[k] = length[e]
+                k += 1
+        border[a] += length[e]
+    return keys[:k], seam[:k]
 
 
 def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, n: np.ndarray, unit: np.ndarray,
@@ -219,7 +243,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     cos_cone = np.cos(np.radians(cone_degrees))
     merges = 0
-    length = _half_edge_lengths(topo, Vn)
+    length = _edge_lengths(topo, Vn)
     fills: dict[int, float] = {}  # by id of a chart's ChartMesh (alive in ``done``)
 
     def fill(k: int) -> float:
