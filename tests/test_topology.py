@@ -7,7 +7,7 @@ import pytest
 
 from uvtool.io import read_mesh
 from uvtool.connectivity import edge_topology, face_components, topology
-from uvtool.grouping import unique_rows, weld_exact
+from uvtool.grouping import sort_keys, unique_rows, weld_exact
 
 from conftest import corpus_manifest
 
@@ -187,3 +187,16 @@ def test_compact_labels_is_np_unique():
         np.testing.assert_array_equal(used, want_used)
         np.testing.assert_array_equal(dense, want_dense)
         assert dense.dtype == np.int64
+
+
+@pytest.mark.parametrize("bound", [2**20, 2**45, 2**58, 2**62])
+def test_sort_keys_matches_a_stable_argsort_for_narrow_and_wide_keys(bound):
+    """Keys that carry their index in 63 bits, keys split by their top bits first
+    (8- and 16-bit parts) and keys too wide for either: the same order, ties by index."""
+    rng = np.random.default_rng(bound % 1000)
+    for r in (1, 2, 1000, 300_000):
+        keys = rng.integers(0, bound, r, dtype=np.int64)
+        keys[rng.integers(0, r, r // 3)] = keys[rng.integers(0, r, r // 3)]  # ties
+        values, order = sort_keys(keys, bound)
+        expected = np.argsort(keys, kind="stable")
+        assert np.array_equal(order, expected) and np.array_equal(values, keys[expected])

@@ -22,10 +22,17 @@ def argsort_keys(keys: np.ndarray, bound: int) -> np.ndarray:
 
 def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
     """``keys`` sorted and the permutation that sorts them (equal keys in index
-    order), as :func:`argsort_keys`: ``(keys[order], order)``."""
+    order), as :func:`argsort_keys`: ``(keys[order], order)``.
+
+    Keys too wide to carry their index in 63 bits (an edge key of a mesh over
+    about 2M vertices) are first split by their top bits, in one radix pass
+    (numpy's stable sort of 8- or 16-bit integers), and each part sorted with the
+    indices packed in (5M faces' 15.7M edge keys: 1.3 -> 0.8 s, against a stable
+    argsort)."""
     r = len(keys)
     shift = max(r - 1, 1).bit_length()
-    if bound.bit_length() + shift <= 63:
+    room = 63 - shift  # key bits that fit beside an index
+    if bound.bit_length() <= room:
         mask = np.int64((1 << shift) - 1)
         packed = np.left_shift(keys, np.int64(shift), dtype=np.int64)
         for s0 in range(0, r, 1 << 20):  # the indices in chunks: no r-sized temporary (page faults)
@@ -34,8 +41,28 @@ def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
         order = packed & mask
         packed >>= np.int64(shift)
         return packed, order
-    order = np.argsort(keys, kind="stable")
-    return keys[order], order
+    parts = ((bound - 1) >> room) + 1
+    if room < 8 or parts > 1 << 16:
+        order = np.argsort(keys, kind="stable")
+        return keys[order], order
+    top = np.right_shift(keys, np.int64(room)).astype(np.uint8 if parts <= 1 << 8 else np.uint16)
+    order = np.argsort(top, kind="stable")  # a radix sort: by part, each in index order
+    ends = np.cumsum(np.bincount(top, minlength=parts))
+    packed = keys[order]
+    packed &= np.int64((1 << room) - 1)
+    packed <<= np.int64(shift)
+    packed |= order
+    begin = 0
+    for end in ends:
+        packed[begin:end].sort()
+        begin = end
+    order = packed & np.int64((1 << shift) - 1)
+    packed >>= np.int64(shift)
+    begin = 0
+    for part, end in enumerate(ends):
+        packed[begin:end] += np.int64(part << room)
+        begin = end
+    return packed, order
 
 
 def unique_keys(keys: np.ndarray, bound: int):
