@@ -234,9 +234,10 @@ def _normalised_topology(V: np.ndarray, Vn: np.ndarray, F: np.ndarray, known: To
     positions') with ``Vn`` in it when rounding merged no two distinct
     positions (rounding never separates equal ones, so equal counts mean equal
     welds, and :func:`weld_exact` numbers by first occurrence, so equal
-    arrays), else built anew."""
+    arrays), else built anew. Only the distinct positions are welded again (a file
+    storing a vertex per corner has three times as many)."""
     if known is not None and known.describes(V, F):
-        first, _ = weld_exact(Vn)
+        first, _ = weld_exact(Vn[known.weld_first])
         if len(first) == len(known.weld_first):
             return dataclasses.replace(known, V=Vn, _charts={})
     return topology(Vn, F)
