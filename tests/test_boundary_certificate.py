@@ -127,7 +127,7 @@ def test_one_midpoint_a_loop():
     from uvtool.metrics.injectivity import _one_per_loop, _oriented_boundary
 
     UV, F = annulus(n=12)
-    _, C, border = _oriented_boundary(UV[F], F)
+    C, border = _oriented_boundary(UV, F)
     picked = _one_per_loop(C, border, len(UV))
     sources = [C[i // 3, i % 3] for i in picked]
     assert len(picked) == 2 and sorted(s < 12 for s in sources) == [False, True]  # one inner, one outer

@@ -13,9 +13,9 @@ import numba
 import numpy as np
 
 from ..csr import occurrences, outgoing, sort_long_rows
-from .grid import FaceGrid, bin_boxes, face_grid
+from .grid import FaceGrid, bin_boxes, map_grid
 
-__all__ = ["flipped_per_chart", "certify_injective"]
+__all__ = ["flipped_per_chart", "certify_injective", "certify_map"]
 
 
 def flipped_per_chart(area_uv: np.ndarray, labels: np.ndarray, measured: np.ndarray) -> np.ndarray:
@@ -83,15 +83,27 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
     """
     if len(T) == 0:
         return True
-    UV, C, border = _oriented_boundary(np.ascontiguousarray(T, dtype=np.float64),
-                                       np.ascontiguousarray(corners, dtype=np.int64))
+    corners = np.asarray(corners, dtype=np.int64)
+    UV = np.zeros((int(corners.max()) + 1, 2))
+    UV[corners.ravel()] = np.asarray(T, dtype=np.float64).reshape(-1, 2)
+    return certify_map(UV, corners, grid, eps_rel)
+
+
+def certify_map(UV: np.ndarray, F: np.ndarray, grid: FaceGrid | None = None, eps_rel: float = 1e-12) -> bool:
+    """:func:`certify_injective` of the triangles ``UV[F]`` (UV (n, 2) float64, F (k, 3)
+    int64: triangles that list the same two vertices share that edge), without building
+    them; ``grid``: :func:`~uvtool.metrics.grid.map_grid` of ``UV``, ``F``, if built."""
+    if len(F) == 0:
+        return True
+    UV = np.ascontiguousarray(UV, dtype=np.float64)
+    C, border = _oriented_boundary(UV, np.ascontiguousarray(F, dtype=np.int64))
     if border is None:
         return False
     f, j = np.divmod(border, 3)
     sa, sb = C[f, j], C[f, (j + 1) % 3]
     if _segments_touch(UV, sa, sb):
         return False
-    grid = grid if grid is not None else face_grid(T)
+    grid = grid if grid is not None else map_grid(UV, C)
     eps = eps_rel * grid.diag * grid.diag
     return not _midpoints_covered(UV, C, _one_per_loop(C, border, len(UV)), grid.starts, grid.items, grid.origin,
                                   grid.h, grid.nx, grid.ny, eps)
@@ -124,37 +136,29 @@ def _one_per_loop(C, border, n):
 
 
 @numba.njit(cache=True, nogil=True)
-def _oriented_boundary(T, corners):
-    """The triangles made counter-clockwise and their boundary half-edges
+def _oriented_boundary(UV, corners):
+    """The triangles ``UV[corners]`` made counter-clockwise and their boundary half-edges
     (conditions 1 and 2 of :func:`certify_injective`), linear in the triangles.
 
     Returns
     -------
-    UV : (n, 2) float64
-        The UV of every vertex.
     C : (k, 3) int64
         ``corners`` with two corners of every clockwise triangle swapped.
     border : (b,) int64 or None
         Boundary half-edges ``3 * face + corner`` (from ``C[face, corner]`` to the
         next corner); None when a triangle has no area or a condition fails.
     """
-    k = len(T)
-    n = 0
-    for f in range(k):
-        for j in range(3):
-            n = max(n, corners[f, j] + 1)
-    UV = np.zeros((n, 2))
+    k = len(corners)
+    n = len(UV)
     C = np.empty((k, 3), np.int64)
     for f in range(k):
-        d = (T[f, 1, 0] - T[f, 0, 0]) * (T[f, 2, 1] - T[f, 0, 1]) - (T[f, 1, 1] - T[f, 0, 1]) * (T[f, 2, 0] - T[f, 0, 0])
+        p, q, r = corners[f, 0], corners[f, 1], corners[f, 2]
+        d = (UV[q, 0] - UV[p, 0]) * (UV[r, 1] - UV[p, 1]) - (UV[q, 1] - UV[p, 1]) * (UV[r, 0] - UV[p, 0])
         if not d != 0.0 or not np.isfinite(d):
-            return UV, C, None
-        C[f, 0] = corners[f, 0]
-        C[f, 1] = corners[f, 1] if d > 0 else corners[f, 2]
-        C[f, 2] = corners[f, 2] if d > 0 else corners[f, 1]
-        for j in range(3):
-            UV[corners[f, j], 0] = T[f, j, 0]
-            UV[corners[f, j], 1] = T[f, j, 1]
+            return C, None
+        C[f, 0] = p
+        C[f, 1] = q if d > 0 else r
+        C[f, 2] = r if d > 0 else q
     start, dst = outgoing(C, n)  # half-edges listed per source vertex
     sort_long_rows(start, dst)  # a hub's half-edges counted by binary search, not scanned each time
     out_b = np.zeros(n, np.int64)
@@ -167,7 +171,7 @@ def _oriented_boundary(T, corners):
             same = occurrences(dst[start[a]:start[a + 1]], b)
             reverse = occurrences(dst[start[b]:start[b + 1]], a)
             if same > 1 or reverse > 1:
-                return UV, C, None  # an edge used twice one way: a fold or a non-manifold edge
+                return C, None  # an edge used twice one way: a fold or a non-manifold edge
             if reverse == 0:
                 out_b[a] += 1
                 in_b[b] += 1
@@ -175,8 +179,8 @@ def _oriented_boundary(T, corners):
                 nb += 1
     for v in range(n):
         if out_b[v] > 1 or out_b[v] != in_b[v]:
-            return UV, C, None  # a pinched vertex: the boundary passes it twice
-    return UV, C, border[:nb]
+            return C, None  # a pinched vertex: the boundary passes it twice
+    return C, border[:nb].copy()  # a copy: the 3k-long scratch is let go
 
 
 @numba.njit(cache=True, nogil=True)

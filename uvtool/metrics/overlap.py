@@ -23,10 +23,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .grid import face_boxes, face_grid
-from .injectivity import certify_injective
+from .grid import FaceGrid, face_boxes, face_grid, map_grid
+from .injectivity import certify_injective, certify_map
 
-__all__ = ["Overlaps", "find_overlaps", "overlap_free", "triangle_overlap_area"]
+__all__ = ["Overlaps", "find_overlaps", "map_overlaps", "overlap_free", "triangle_overlap_area"]
 
 
 @dataclass(frozen=True)
@@ -231,8 +231,8 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
         return Overlaps(0, 0.0, per_face)
     every = len(idx) == m  # the usual case: no copy of the corners (63 MB at 1.3M faces)
     Tv = np.ascontiguousarray(T if every else T[idx], dtype=np.float64)
-    local = per_face if every else np.zeros(len(idx), dtype=np.int64)
     if len(idx) <= FEW_FACES:  # every pair examined, no grid built
+        local = per_face if every else np.zeros(len(idx), dtype=np.int64)
         pairs, area = _few(Tv, eps_rel, local, stop)
         if not every:
             per_face[idx] = local
@@ -242,9 +242,37 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
         corners = np.asarray(corners, dtype=np.int64)
         if certify_injective(Tv, corners if every else corners[idx], grid, eps_rel):
             return Overlaps(0, 0.0, per_face)
+    return _scanned(Tv, grid, eps_rel, stop, per_face, None if every else idx)
+
+
+def map_overlaps(UV: np.ndarray, F: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12, stop: int = 0) -> Overlaps:
+    """``find_overlaps(UV[F], valid, corners=F, eps_rel, stop)``, the triangles ``UV[F]`` built
+    only if the boundary certificate fails (48 bytes a face: 63 MB and 0.1-0.2 s at 1.3M
+    faces). ``UV`` (n, 2) float64, ``F`` (m, 3) int64: faces that list the same two
+    vertices share that edge (welded UVs)."""
+    m = len(F)
+    per_face = np.zeros(m, dtype=np.int64)
+    idx = np.flatnonzero(valid)
+    if len(idx) <= FEW_FACES:
+        few = find_overlaps(UV[F[idx]], np.ones(len(idx), dtype=bool), None, eps_rel, stop)
+        per_face[idx] = few.per_face
+        return Overlaps(few.pairs, few.area, per_face)
+    every = len(idx) == m
+    UV = np.ascontiguousarray(UV, dtype=np.float64)
+    Fv = np.ascontiguousarray(F if every else F[idx], dtype=np.int64)
+    grid = map_grid(UV, Fv)
+    if certify_map(UV, Fv, grid, eps_rel):
+        return Overlaps(0, 0.0, per_face)
+    return _scanned(np.ascontiguousarray(UV[Fv]), grid, eps_rel, stop, per_face, None if every else idx)
+
+
+def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face: np.ndarray,
+             idx: np.ndarray | None) -> Overlaps:
+    """The grid scan of the triangles ``Tv`` (the faces ``idx`` of ``per_face``'s, or all)."""
+    local = per_face if idx is None else np.zeros(len(idx), dtype=np.int64)
     pairs, area = _scan(Tv, grid.lo, grid.hi, grid.c0, grid.c1, grid.starts, grid.items, grid.origin, grid.h,
                         grid.nx, eps_rel * grid.diag, local, stop)
-    if not every:
+    if idx is not None:
         per_face[idx] = local
     return Overlaps(int(pairs), float(area), per_face)
 
@@ -257,7 +285,7 @@ def overlap_free(UV: np.ndarray, F: np.ndarray, eps_rel: float = 1e-12) -> bool:
     if len(F) <= FEW_FACES:
         return bool(_few_free(np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
                               eps_rel))
-    return find_overlaps(UV[F], np.ones(len(F), dtype=bool), corners=F, eps_rel=eps_rel, stop=1).pairs == 0
+    return map_overlaps(UV, F, np.ones(len(F), dtype=bool), eps_rel, stop=1).pairs == 0
 
 
 @numba.njit(cache=True, nogil=True)

@@ -19,7 +19,7 @@ from ..connectivity import Topology, topology
 from ..threads import side_thread
 from .distortion import distortion_summary, face_distortion
 from .injectivity import flipped_per_chart
-from .overlap import find_overlaps
+from .overlap import map_overlaps
 from .texels import chart_map, texel_summary
 
 __all__ = ["REPORT_SCHEMA_VERSION", "Analysis", "Injectivity", "injectivity", "analyze"]
@@ -87,7 +87,9 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=No
     charts = uv_charts(topo, uv)
     against = chart_winding(topo, uv)  # faces wound against their chart: their UVs must run clockwise
     flipped = flipped_per_chart(np.where(against, -fd.area_uv, fd.area_uv), charts.labels, fd.measured)
-    overlaps = find_overlaps(uv.corners(), finite & (np.abs(fd.area_uv) > 0) & ~zero_uv, charts.uv_weld[uv.FUV])
+    welded = np.empty((int(charts.uv_weld.max(initial=-1)) + 1, 2))  # the UVs by welded index: equal UVs are one
+    welded[charts.uv_weld] = uv.UV
+    overlaps = map_overlaps(welded, charts.uv_weld[uv.FUV], finite & (np.abs(fd.area_uv) > 0) & ~zero_uv)
     total_uv = float(np.abs(fd.area_uv[finite]).sum())
     summary = {
         "flipped_faces": int(flipped.sum()),
