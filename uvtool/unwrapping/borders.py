@@ -269,17 +269,36 @@ def straighten_borders(labels: np.ndarray, start: np.ndarray, nbr: np.ndarray, F
 def _round(labels, count, start, nbr, Fw, Vw, normals, areas, cos_limit, rings) -> int:
     """One pass over every pair of neighbouring charts, ``labels`` updated in place; returns the borders redrawn."""
     chart_n = group_normals(labels, count, normals, areas)  # zero where they cancel: no face may join
-    rows = np.repeat(np.arange(len(labels)), np.diff(start))
-    cross = labels[rows] < labels[nbr]
-    key = labels[rows][cross] * count + labels[nbr][cross]
+    key, faces = _border_faces(start, nbr, labels, count)
     if not len(key):  # no two charts meet
         return 0
     order = np.argsort(key, kind="stable")
-    key, faces = key[order], np.stack([rows[cross], nbr[cross]], axis=1)[order].ravel()  # border faces, by pair
+    key, faces = key[order], faces[order].ravel()  # border faces, by pair
     first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
     pair = key[first]
     return _pairs(start, nbr, labels, pair // count, pair % count, faces, 2 * np.append(first, len(key)), Fw, Vw,
                   normals, chart_n, cos_limit, rings)
+
+
+@numba.njit(cache=True, nogil=True)
+def _border_faces(start, nbr, labels, count):  # pragma: no cover - numba
+    """Every adjacency ``(f, g)`` between charts, ``labels[f] < labels[g]``, in adjacency
+    order: its pair's key ``labels[f] * count + labels[g]`` (k,) and the faces (k, 2)."""
+    k = 0
+    for f in range(len(start) - 1):
+        for i in range(start[f], start[f + 1]):
+            k += labels[f] < labels[nbr[i]]
+    key = np.empty(k, np.int64)
+    faces = np.empty((k, 2), np.int64)
+    k = 0
+    for f in range(len(start) - 1):
+        for i in range(start[f], start[f + 1]):
+            g = nbr[i]
+            if labels[f] < labels[g]:
+                key[k] = labels[f] * count + labels[g]
+                faces[k, 0], faces[k, 1] = f, g
+                k += 1
+    return key, faces
 
 
 @numba.njit(cache=True)
