@@ -33,7 +33,7 @@ def test_rasterize_covers_the_unit_square_once():
 def test_rasterizing_in_runs_of_rows_side_by_side_changes_nothing():
     """Overlapping faces (last drawn wins, earlier strict claims kept in ``other``) drawn as
     1, 2, 3 or 7 runs of rows, as the threads split a band: the same arrays."""
-    from uvtool.texture.raster import _raster_rows
+    from uvtool.texture.raster import _raster
 
     rng = np.random.default_rng(3)
     T = rng.random((400, 1, 2)) + rng.normal(scale=0.05, size=(400, 3, 2))  # small faces, many overlaps
@@ -41,7 +41,9 @@ def test_rasterizing_in_runs_of_rows_side_by_side_changes_nothing():
     for chunks in (1, 2, 3, 7):
         face, other = np.full((37, 64, 4), -1), np.full((37, 64, 4), -1)
         bary, strict = np.zeros((37, 64, 4, 3)), np.zeros((37, 64, 4), dtype=bool)
-        _raster_rows(T, 64, 64, 2, 11, 48, face, bary, other, strict, True, chunks)
+        cuts = np.linspace(11, 48, chunks + 1).astype(int)
+        for a, b in zip(cuts[::-1][1:], cuts[::-1][:-1]):  # the runs in any order: they share no sample
+            _raster(T, 64, 64, 2, a, b, 11, face, bary, other, strict, True)
         results.append((face, other, bary))
     assert (results[0][0] >= 0).mean() > 0.5 and (results[0][1] >= 0).any()
     for face, other, bary in results[1:]:

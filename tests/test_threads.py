@@ -8,6 +8,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 
 CHECK = """
 import json
@@ -71,3 +73,41 @@ def test_thread_budget_follows_numba_num_threads_and_one_thread_runs_inline(monk
     assert thread_budget() == len(os.sched_getaffinity(0))  # never more than the CPUs this process may use
     monkeypatch.delenv("NUMBA_NUM_THREADS")
     assert thread_budget() == len(os.sched_getaffinity(0))
+
+
+def test_a_forked_pool_runs_the_kernels_the_parent_ran():
+    """A library user bakes, then forks a pool whose workers bake too (multiprocessing's
+    default on Linux): every worker answers, with the parent's numbers. (With numba's
+    parallel regions on GNU OpenMP the children aborted and the pool hung.)"""
+    script = """
+import multiprocessing, numpy as np
+from uvtool.texture.procedural import noise
+P = np.random.default_rng(0).random((50000, 3))
+first = noise(P)
+with multiprocessing.get_context("fork").Pool(2) as pool:
+    again = pool.map(noise, [P, P])
+print(all(np.array_equal(first, a) for a in again))
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "True", done.stderr[-2000:]
+
+
+def test_over_rows_covers_every_row_once_and_raises_a_thread_error(monkeypatch):
+    from uvtool.threads import over_rows
+
+    seen = []
+    over_rows(10_001, lambda lo, hi: seen.append((lo, hi)), least=10)
+    assert sorted(seen)[0][0] == 0 and sorted(seen)[-1][1] == 10_001
+    assert all(a[1] == b[0] for a, b in zip(sorted(seen), sorted(seen)[1:]))  # contiguous, disjoint
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "1")
+    seen.clear()
+    over_rows(10_001, lambda lo, hi: seen.append((lo, hi)), least=10)
+    assert seen == [(0, 10_001)]  # a budget of one: one call, in the caller's thread
+    monkeypatch.delenv("NUMBA_NUM_THREADS")
+
+    def fail(lo, hi):
+        if lo == 0:  # the first range: another thread's, when there are two
+            raise ValueError("row 0")
+
+    with pytest.raises(ValueError, match="row 0"):
+        over_rows(100, fail, least=10)

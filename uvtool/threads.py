@@ -1,12 +1,12 @@
 """How many threads uvtool's own work runs on, and one BLAS thread for it.
 
 uvtool runs a few stages beside each other on threads (the analysis's side
-thread, the layout picture's rasteriser, the ray tracer's chunks). They use
+thread, the layout picture's rasteriser, the ray tracer's chunks) and splits
+its per-texel and per-sample kernels over threads (:func:`over_rows`). They use
 :func:`thread_budget` threads: the CPUs this process may run on (its
 affinity, so ``taskset -c 0`` means one), or fewer when
-``NUMBA_NUM_THREADS`` says so, the one setting that also sizes numba's
-parallel loops. ``uvtool batch`` sets it to 1 in its workers: ``--jobs N``
-is N cores. With a budget of one, :func:`side_thread` runs the work in the
+``NUMBA_NUM_THREADS`` says so. ``uvtool batch`` sets it to 1 in its workers:
+``--jobs N`` is N cores. With a budget of one, :func:`side_thread` runs the work in the
 caller's thread instead of oversubscribing the core.
 
 uvtool's dense linear algebra is small (Delaunay barycentric transforms, 2x2
@@ -27,7 +27,7 @@ import functools
 import os
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
 
-__all__ = ["one_blas_thread", "thread_budget", "side_thread", "thread_pool"]
+__all__ = ["one_blas_thread", "thread_budget", "side_thread", "thread_pool", "over_rows"]
 
 
 def thread_budget() -> int:
@@ -67,6 +67,30 @@ def side_thread() -> Executor:
     """One thread for work beside the caller's: a second thread when the budget
     has room for it, else inline."""
     return ThreadPoolExecutor(max_workers=1) if thread_budget() > 1 else _Inline()
+
+
+def over_rows(rows: int, fn, least: int = 4096) -> None:
+    """``fn(lo, hi)`` over ``[0, rows)`` in one range per thread of the budget (ranges of at
+    least ``least`` rows), side by side; returns when all are done, re-raising the first
+    error. ``fn`` calls a numba kernel compiled ``nogil=True`` that writes only rows
+    ``lo..hi`` of its outputs, so the threads run at once.
+
+    This is how uvtool's kernels use several cores, instead of numba's ``parallel=True``:
+    numba's threading layer here is GNU OpenMP (TBB, the fork-safe one, does not load
+    with numba 0.68), and a process that has run a parallel region cannot fork a worker
+    that runs one (the child aborts: "fork() called from a process already using GNU
+    OpenMP"; a ``multiprocessing`` pool of bakes after one bake hung). Python threads
+    survive a fork: a forked child starts its own."""
+    parts = max(1, min(thread_budget(), rows // max(least, 1)))
+    if parts == 1:
+        fn(0, rows)
+        return
+    bounds = [rows * k // parts for k in range(parts + 1)]
+    with ThreadPoolExecutor(max_workers=parts - 1) as pool:  # the caller's thread takes the last range
+        jobs = [pool.submit(fn, lo, hi) for lo, hi in zip(bounds[:-2], bounds[1:-1])]
+        fn(bounds[-2], bounds[-1])
+        for job in jobs:
+            job.result()
 
 
 def one_blas_thread(fn):

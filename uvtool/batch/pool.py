@@ -73,7 +73,8 @@ def failure_record(job: Job, status: str, error: str, seconds: float, peak_mb: f
             "outputs": [], "warnings": [], "summary": None, "seconds": round(seconds, 3), "peak_rss_mb": peak_mb}
 
 
-# Every worker runs its numeric libraries (BLAS, OpenMP, numba's parallel loops) on one thread:
+# Every worker runs its numeric libraries (BLAS, OpenMP) and uvtool's own threads (their budget is
+# NUMBA_NUM_THREADS, uvtool.threads) on one thread:
 # --jobs N is N cores, not N x N threads fighting over them, and --jobs 1 leaves the other
 # cores alone (a shared build box, a CI slot). Assets are the unit of parallelism here.
 SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",

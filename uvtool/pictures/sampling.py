@@ -34,6 +34,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
+from ..threads import over_rows
 
 __all__ = ["FILTERS", "MipTexture", "lookup", "parse_filter"]
 
@@ -196,10 +197,10 @@ def _trilinear(tex, offs, ws, hs, lam, u, v, ws_mode, wt_mode, acc, weight):
     _bilinear(tex, offs, ws, hs, k + 1, u, v, ws_mode, wt_mode, acc, weight * t)
 
 
-@numba.njit(cache=True, parallel=True)
-def _lookup(tex, offs, ws, hs, ws_mode, wt_mode, uv, J, mode, probes, bias, out, lod_out):
+@numba.njit(cache=True, nogil=True)
+def _lookup(tex, offs, ws, hs, ws_mode, wt_mode, uv, J, mode, probes, bias, out, lod_out, lo, hi):
     w0, h0 = ws[0], hs[0]
-    for n in numba.prange(uv.shape[0]):
+    for n in range(lo, hi):
         acc = np.zeros(tex.shape[1], dtype=np.float64)
         u, v = uv[n, 0], uv[n, 1]
         if not (np.isfinite(u) and np.isfinite(v)):
@@ -278,6 +279,7 @@ def lookup(texture: MipTexture, uv: np.ndarray, J: np.ndarray, filter: str = "tr
     out = np.empty((len(uv), texture.channels))
     lod = np.empty(len(uv))
     if len(uv):
-        _lookup(texture.texels, texture.offsets, texture.widths, texture.heights, _WRAP_CODE[texture.wrap[0]],
+        args = (texture.texels, texture.offsets, texture.widths, texture.heights, _WRAP_CODE[texture.wrap[0]],
                 _WRAP_CODE[texture.wrap[1]], uv, J, _MODE[filter], int(probes), float(bias), out, lod)
+        over_rows(len(uv), lambda lo, hi: _lookup(*args, lo, hi))
     return out, lod

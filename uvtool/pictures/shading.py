@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..threads import over_rows
 from .camera import look_at
 from .zbuffer import rasterize_clip
 
@@ -101,14 +102,15 @@ class ShadowMap:
         tan = np.sqrt(1 - cos ** 2) / cos
         bias = self.texel_depth * np.minimum(1 + 2 * tan, 10.0)
         out = np.empty(len(P))
-        _pcf(self.depth, x, y, C[:, 2] - bias, out)
+        z = C[:, 2] - bias
+        over_rows(len(P), lambda lo, hi: _pcf(self.depth, x, y, z, out, lo, hi))
         return out
 
 
-@numba.njit(cache=True, parallel=True)
-def _pcf(depth, x, y, z, out):
+@numba.njit(cache=True, nogil=True)
+def _pcf(depth, x, y, z, out, lo, hi):
     s = depth.shape[0]
-    for n in numba.prange(len(x)):
+    for n in range(lo, hi):
         x0, y0 = math.floor(x[n]), math.floor(y[n])
         fx, fy = x[n] - x0, y[n] - y0
         total = 0.0

@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
 from ..geometry import bbox_diagonal, bounds, unit
+from ..threads import over_rows
 from ..io.images import encode_png
 from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
@@ -169,7 +170,8 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         vals = evaluate(src, Samples(drawn.face, drawn.bary), context, space)
         contested += contested_texels(src, drawn, face_of, UVc, FUVc, sample, vals, context, space)
         counts = np.count_nonzero(drawn.face >= 0, axis=2).ravel()
-        _average(counts, np.cumsum(counts) - counts, vals, img[r0:r1].reshape(-1, 3))
+        first, block = np.cumsum(counts) - counts, img[r0:r1].reshape(-1, 3)
+        over_rows(len(counts), lambda lo, hi: _average(counts, first, vals, block, lo, hi))
         cov[r0:r1] = (counts / samples).reshape(r1 - r0, n)
     if contested and not allow_shared_texels:
         raise MeshDataError(
@@ -214,12 +216,12 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     return BakeResult(levels[0], levels, kind, info, computed_normals)
 
 
-@numba.njit(cache=True, parallel=True)
-def _average(counts, first, vals, out):  # pragma: no cover - numba
-    """Texel ``t`` of ``out`` (T, 3) is the mean of ``vals[first[t]:first[t] + counts[t]]``
-    (its covered samples), summed in order as ``np.bincount`` sums (the same bits);
+@numba.njit(cache=True, nogil=True)
+def _average(counts, first, vals, out, lo, hi):  # pragma: no cover - numba
+    """Texel ``t`` (``lo <= t < hi``) of ``out`` (T, 3) is the mean of ``vals[first[t]:first[t] +
+    counts[t]]`` (its covered samples), summed in order as ``np.bincount`` sums (the same bits);
     texels without samples are left as they are (zero)."""
-    for t in numba.prange(len(counts)):
+    for t in range(lo, hi):
         c = counts[t]
         if c == 0:
             continue

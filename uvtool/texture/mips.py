@@ -15,6 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..threads import over_rows
 from .normalmap import renormalise
 
 __all__ = ["srgb_to_linear", "linear_to_srgb", "dilate", "mip_chain", "leaks_per_level", "next_pow2"]
@@ -52,7 +53,8 @@ def dilate(image: np.ndarray, filled: np.ndarray, padding: int) -> tuple[np.ndar
         return out, filled.copy()
     h, w = filled.shape
     grown = filled.copy()
-    _dilate(out.reshape(h, w, -1), filled, _offsets(int(padding)), grown)
+    img, offsets = out.reshape(h, w, -1), _offsets(int(padding))
+    over_rows(h, lambda lo, hi: _dilate(img, filled, offsets, grown, lo, hi), least=64)
     return out, grown
 
 
@@ -67,10 +69,11 @@ def _offsets(padding: int) -> np.ndarray:
     return np.column_stack([dy[keep][order], dx[keep][order]]).astype(np.int64)
 
 
-@numba.njit(cache=True, parallel=True)
-def _dilate(img, filled, offsets, grown):  # pragma: no cover - numba
+@numba.njit(cache=True, nogil=True)
+def _dilate(img, filled, offsets, grown, lo, hi):  # pragma: no cover - numba
+    """Rows ``lo..hi`` of :func:`dilate`: each empty texel takes the first filled one of ``offsets``."""
     h, w, c = img.shape
-    for y in numba.prange(h):
+    for y in range(lo, hi):
         for x in range(w):
             if filled[y, x]:
                 continue

@@ -26,6 +26,7 @@ import numba
 import numpy as np
 
 from ..geometry import unit
+from ..threads import over_rows
 from . import procedural
 
 __all__ = ["FLAT", "bumped_normals", "solid_gradient", "uv_gradients", "to_tangent_space", "tangent_colours",
@@ -95,7 +96,8 @@ def bumped_normals(N: np.ndarray, grad: np.ndarray, height: float) -> np.ndarray
     """(n, 3) unit ``normalize(n - height * grad_s)`` for interpolated normals ``N``
     (n, 3) and 3D height gradients ``grad`` (n, 3), projected on the tangent plane."""
     out = np.empty((len(N), 3))
-    _bumped(np.ascontiguousarray(N, dtype=np.float64), np.ascontiguousarray(grad, dtype=np.float64), float(height), out)
+    N, grad = np.ascontiguousarray(N, dtype=np.float64), np.ascontiguousarray(grad, dtype=np.float64)
+    over_rows(len(N), lambda lo, hi: _bumped(N, grad, float(height), out, lo, hi))
     return out
 
 
@@ -116,10 +118,11 @@ def _bump(nx, ny, nz, g0, g1, g2, height):  # pragma: no cover - numba
     return _unit(x - height * (g0 - d * x), y - height * (g1 - d * y), z - height * (g2 - d * z))
 
 
-@numba.njit(cache=True, parallel=True)
-def _bumped(N, grad, height, out):  # pragma: no cover - numba
-    """:func:`bumped_normals` one sample at a time (numpy's five (n, 3) passes took 0.5 s per 2M samples)."""
-    for k in numba.prange(len(N)):
+@numba.njit(cache=True, nogil=True)
+def _bumped(N, grad, height, out, lo, hi):  # pragma: no cover - numba
+    """:func:`bumped_normals` of samples ``lo..hi``, one at a time (numpy's five (n, 3) passes
+    took 0.5 s per 2M samples)."""
+    for k in range(lo, hi):
         out[k, 0], out[k, 1], out[k, 2] = _bump(N[k, 0], N[k, 1], N[k, 2], grad[k, 0], grad[k, 1], grad[k, 2], height)
 
 
@@ -133,7 +136,8 @@ def to_tangent_space(n: np.ndarray, T: np.ndarray, w: np.ndarray, N: np.ndarray)
     coefficients are ``(n . (B x N), n . (N x T), n . (T x B)) / d``.
     """
     out = np.empty((len(n), 3))
-    _tangent_space(*(np.ascontiguousarray(a, dtype=np.float64) for a in (n, T, w, N)), out)
+    args = [np.ascontiguousarray(a, dtype=np.float64) for a in (n, T, w, N)]
+    over_rows(len(n), lambda lo, hi: _tangent_space(*args, out, lo, hi))
     return out
 
 
@@ -155,9 +159,9 @@ def _in_basis(p0, p1, p2, t0, t1, t2, w, m0, m1, m2):  # pragma: no cover - numb
     return x, y, z
 
 
-@numba.njit(cache=True, parallel=True)
-def _tangent_space(n, T, w, N, out):  # pragma: no cover - numba
-    for k in numba.prange(len(n)):
+@numba.njit(cache=True, nogil=True)
+def _tangent_space(n, T, w, N, out, lo, hi):  # pragma: no cover - numba
+    for k in range(lo, hi):
         out[k, 0], out[k, 1], out[k, 2] = _in_basis(n[k, 0], n[k, 1], n[k, 2], T[k, 0], T[k, 1], T[k, 2], w[k],
                                                     N[k, 0], N[k, 1], N[k, 2])
 
@@ -180,7 +184,8 @@ def tangent_colours(S, N: np.ndarray, FN: np.ndarray, T: np.ndarray, FT: np.ndar
     out = np.empty((len(idx), 3))
     f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    _tangent_colours(idx, face, S.bary.reshape(-1, 3), f64(N), i64(FN), f64(T), i64(FT), f64(grad), float(height), out)
+    args = (idx, face, S.bary.reshape(-1, 3), f64(N), i64(FN), f64(T), i64(FT), f64(grad), float(height), out)
+    over_rows(len(idx), lambda lo, hi: _tangent_colours(*args, lo, hi))
     return out
 
 
@@ -221,9 +226,9 @@ def _tangent_colour(f, b0, b1, b2, N, FN, T, FT, g0, g1, g2, height):  # pragma:
     return k * q0 + 0.5, k * q1 + 0.5, k * q2 + 0.5  # encode
 
 
-@numba.njit(cache=True, parallel=True)
-def _tangent_colours(idx, face, bary, N, FN, T, FT, grad, height, out):  # pragma: no cover - numba
-    for n in numba.prange(len(idx)):
+@numba.njit(cache=True, nogil=True)
+def _tangent_colours(idx, face, bary, N, FN, T, FT, grad, height, out, lo, hi):  # pragma: no cover - numba
+    for n in range(lo, hi):
         k = idx[n]
         out[n, 0], out[n, 1], out[n, 2] = _tangent_colour(face[k], bary[k, 0], bary[k, 1], bary[k, 2], N, FN, T, FT,
                                                           grad[n, 0], grad[n, 1], grad[n, 2], height)
@@ -244,16 +249,17 @@ def noise_bump_colours(S, Vn: np.ndarray, F: np.ndarray, frequency: float, octav
     f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
     perm = procedural.permutation(seed)
-    _noise_bump_colours(idx, face, S.bary.reshape(-1, 3), f64(Vn), i64(F), float(frequency), -1 if octaves is None else int(octaves), perm,
-                        procedural.gradient_table(perm), f64(N), i64(FN), f64(T), i64(FT), float(height), out)
+    args = (idx, face, S.bary.reshape(-1, 3), f64(Vn), i64(F), float(frequency), -1 if octaves is None else int(octaves),
+            perm, procedural.gradient_table(perm), f64(N), i64(FN), f64(T), i64(FT), float(height), out)
+    over_rows(len(idx), lambda lo, hi: _noise_bump_colours(*args, lo, hi))
     return out
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def _noise_bump_colours(idx, face, bary, Vn, F, freq, octaves, perm, grad12, N, FN, T, FT, height,
-                        out):  # pragma: no cover - numba
+                        out, lo, hi):  # pragma: no cover - numba
     half = 0.5 * freq
-    for n in numba.prange(len(idx)):
+    for n in range(lo, hi):
         k = idx[n]
         f = face[k]
         b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..threads import over_rows
+
 __all__ = ["permutation", "noise", "noise_gradient", "turbulence", "turbulence_gradient", "stripes", "marble",
            "checker", "uvgrid"]
 
@@ -77,12 +79,12 @@ def noise_at(x, y, z, perm, grad12, quintic, with_grad):  # pragma: no cover - n
     return total, gx, gy, gz
 
 
-@numba.njit(cache=True, parallel=True)
-def _noise(P, perm, grad12, quintic, out, grad):  # pragma: no cover - numba
-    """:func:`noise_at` of every point into ``out`` (n,), and with ``grad`` (n, 3)
+@numba.njit(cache=True, nogil=True)
+def _noise(P, perm, grad12, quintic, out, grad, lo, hi):  # pragma: no cover - numba
+    """:func:`noise_at` of points ``lo..hi`` into ``out`` (n,), and with ``grad`` (n, 3)
     (not (0, 3)) its gradient."""
     with_grad = grad.shape[0] > 0
-    for n in numba.prange(P.shape[0]):
+    for n in range(lo, hi):
         total, gx, gy, gz = noise_at(P[n, 0], P[n, 1], P[n, 2], perm, grad12, quintic, with_grad)
         out[n] = total
         if with_grad:
@@ -100,8 +102,9 @@ def noise(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> np.ndarray:
     quintic = _fade(fade)
     P = np.ascontiguousarray(P, dtype=np.float64)
     out = np.empty(len(P))
-    perm = permutation(seed)
-    _noise(P, perm, gradient_table(perm), quintic, out, np.empty((0, 3)))
+    perm, none = permutation(seed), np.empty((0, 3))
+    table = gradient_table(perm)
+    over_rows(len(P), lambda lo, hi: _noise(P, perm, table, quintic, out, none, lo, hi))
     return out
 
 
@@ -111,7 +114,8 @@ def noise_gradient(P: np.ndarray, seed: int = 0, fade: str = "quintic") -> tuple
     P = np.ascontiguousarray(P, dtype=np.float64)
     out, grad = np.empty(len(P)), np.empty((len(P), 3))
     perm = permutation(seed)
-    _noise(P, perm, gradient_table(perm), quintic, out, grad)
+    table = gradient_table(perm)
+    over_rows(len(P), lambda lo, hi: _noise(P, perm, table, quintic, out, grad, lo, hi))
     return out, grad
 
 

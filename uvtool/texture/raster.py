@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
+from ..threads import over_rows
 
 __all__ = ["Samples", "rasterize", "barycentric_at", "tile_copies"]
 
@@ -59,13 +60,14 @@ class Samples:
         idx = np.flatnonzero(face >= 0)
         X = np.ascontiguousarray(X, dtype=np.float64)
         out = np.empty((len(idx), X.shape[1]))
-        _interpolate(idx, face, self.bary.reshape(-1, 3), X, np.ascontiguousarray(FX, dtype=np.int64), out)
+        bary, FX = self.bary.reshape(-1, 3), np.ascontiguousarray(FX, dtype=np.int64)
+        over_rows(len(idx), lambda lo, hi: _interpolate(idx, face, bary, X, FX, out, lo, hi))
         return out
 
 
-@numba.njit(cache=True, parallel=True)
-def _interpolate(idx, face, bary, X, FX, out):
-    for n in numba.prange(len(idx)):
+@numba.njit(cache=True, nogil=True)
+def _interpolate(idx, face, bary, X, FX, out, lo, hi):
+    for n in range(lo, hi):
         k = idx[n]
         f = face[k]
         for d in range(X.shape[1]):
@@ -74,18 +76,6 @@ def _interpolate(idx, face, bary, X, FX, out):
 
 
 INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a second claim counts)
-
-
-@numba.njit(cache=True, parallel=True)
-def _raster_rows(T, W, H, s, r0, r1, face, bary, other, strict, want_bary, chunks):
-    """:func:`_raster` of rows ``[r0, r1)`` as ``chunks`` runs of rows, side by side:
-    runs share no sample and each draws the faces in order, so the result is the same."""
-    step = -(-(r1 - r0) // chunks)
-    for c in numba.prange(chunks):
-        a = r0 + c * step
-        b = min(r1, a + step)
-        if a < b:
-            _raster(T, W, H, s, a, b, r0, face, bary, other, strict, want_bary)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -171,8 +161,10 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
         bary = np.zeros((*shape, 3) if barycentric else (1, 1, 1, 3))
     strict = np.zeros(shape, dtype=np.bool_)
     T = corners if corners is not None else np.ascontiguousarray(UV[FUV], dtype=np.float64)
-    chunks = max(1, min(numba.get_num_threads(), (r1 - r0) // 16))  # a run of fewer rows costs more than it gains
-    _raster_rows(T, width, height, s, r0, r1, face, bary, other, strict, barycentric, chunks)
+    # Runs of rows side by side (at least 16 rows a run: fewer cost more than they gain): runs share no
+    # sample and each draws the faces in order, so the result is the same.
+    over_rows(r1 - r0, lambda lo, hi: _raster(T, width, height, s, r0 + lo, r0 + hi, r0, face, bary, other, strict,
+                                              barycentric), least=16)
     return Samples(face, bary if barycentric else None, other)
 
 
