@@ -138,7 +138,7 @@ def run_dask(jobs: list[Job], n_workers: int, scheduler: str | None = None, time
     # tasks that run seconds (-5% of a corpus batch's summed asset time).
     # The embedded cluster's workers get the process executor's environment (one thread each) as the
     # nanny's `environ`, set in the worker only: its `pre-spawn-environ` is written into this process's
-    # own os.environ, where NUMBA_NUM_THREADS would clash with numba's threads if they already run.
+    # own os.environ, where NUMBA_NUM_THREADS would cap this process's own thread budget (uvtool.threads).
     with dask.config.set({"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
                           "distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h",
                           "distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
