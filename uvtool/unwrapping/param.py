@@ -14,7 +14,6 @@ computed once however many decisions read them.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import igl
 import numba
@@ -36,6 +35,26 @@ METHODS = ("lscm", "harmonic", "arap", "slim", "planar")
 
 class ChartFailed(Exception):
     """This method cannot parametrise this chart as it is (internal: the chart gets split)."""
+
+
+class cached_property:  # noqa: N801 (a drop-in for functools.cached_property)
+    """``functools.cached_property`` without its lock: computed on first access and kept in
+    the instance's ``__dict__``, which then shadows it (Python 3.12 dropped the lock for the
+    same reason). Python 3.11's takes one shared RLock per first access: 160k of them, one
+    per chart and candidate check, cost the 3,000-part mesh's chart jobs 0.75 s of a 10 s
+    profile. Charts and candidates live on one thread, so no access races another."""
+
+    def __init__(self, fn):
+        self.fn, self.__doc__, self.name = fn, fn.__doc__, fn.__name__
+
+    def __set_name__(self, owner, name) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.fn(obj)
+        return value
 
 
 def planar_chart(V: np.ndarray, normal: np.ndarray) -> np.ndarray:
