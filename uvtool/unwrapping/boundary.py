@@ -40,7 +40,7 @@ def boundary_loop(F: np.ndarray) -> np.ndarray:
     F = np.ascontiguousarray(F, dtype=np.int64)
     if F.size == 0:
         return np.zeros(0, dtype=np.int64)
-    return _longest_loop(F, int(F.max()) + 1)
+    return _longest_loop(F)
 
 
 def boundary_edges(F: np.ndarray) -> np.ndarray:
@@ -91,7 +91,8 @@ def boundary_half_edges(F, n):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, nogil=True)
-def _longest_loop(F, n):  # pragma: no cover - numba
+def _longest_loop(F):  # pragma: no cover - numba
+    n = F.max() + 1  # here, not in numpy: a call's overhead is most of it on a chart of a few faces
     out, ends = boundary_half_edges(F, n)
     used = np.zeros(out[n], np.bool_)
     walk = np.empty(out[n], np.int64)

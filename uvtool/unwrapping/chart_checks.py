@@ -28,24 +28,24 @@ def _edges(F: np.ndarray):
     F = np.ascontiguousarray(F, dtype=np.int64)
     if len(F) == 0:
         return None
-    n = int(F.max()) + 1
-    ok, edges, boundary = _edge_summary(F, n)
+    ok, n, edges, boundary = _edge_summary(F)
     return (n, edges, boundary) if ok else None
 
 
 @numba.njit(cache=True, nogil=True)
-def _edge_summary(F, n):  # pragma: no cover - numba
+def _edge_summary(F):  # pragma: no cover - numba
+    n = F.max() + 1  # here, not in numpy: a call's overhead is most of it on a chart of a few faces
     start, target = outgoing(F, n)
     sort_long_rows(start, target)
     is_boundary = np.zeros(len(target), np.bool_)
     k = 0
     for v in range(n):
         if start[v + 1] == start[v]:  # an unused vertex
-            return False, 0, np.zeros((0, 2), np.int64)
+            return False, n, 0, np.zeros((0, 2), np.int64)
         for j in range(start[v], start[v + 1]):
             w = target[j]
             if occurrences(target[start[v]:start[v + 1]], w) > 1:  # a repeated half-edge
-                return False, 0, np.zeros((0, 2), np.int64)
+                return False, n, 0, np.zeros((0, 2), np.int64)
             is_boundary[j] = w == v or occurrences(target[start[w]:start[w + 1]], v) == 0
             k += is_boundary[j]
     boundary = np.empty((k, 2), np.int64)
@@ -55,7 +55,7 @@ def _edge_summary(F, n):  # pragma: no cover - numba
             if is_boundary[j]:
                 boundary[i, 0], boundary[i, 1] = v, target[j]
                 i += 1
-    return True, (len(target) + k) // 2, boundary
+    return True, n, (len(target) + k) // 2, boundary
 
 
 def is_manifold(F: np.ndarray) -> bool:
