@@ -8,7 +8,7 @@ import pytest
 from conftest import DATA, corpus_file, grid
 
 from uvtool import Mesh, UVSet, analyze, topology, unwrap
-from uvtool.connectivity import face_layers, separate_layers
+from uvtool.layers import face_layers, separate_layers
 from uvtool.io import read_mesh
 from uvtool.seams import chart_winding, uv_charts
 from uvtool.unwrapping.options import UnwrapOptions

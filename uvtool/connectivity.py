@@ -1,4 +1,5 @@
-"""Combinatorics of triangle meshes: edges, components, boundaries, defects.
+"""Combinatorics of triangle meshes: edges, components and the Topology built once per mesh
+(its counts are :mod:`uvtool.surface_counts`, repeated faces :mod:`uvtool.layers`).
 
 Everything here is vectorised over half-edges. Half-edge ``h = 3 * f + j`` of
 face ``f`` runs from ``F[f, j]`` to ``F[f, (j + 1) % 3]``.
@@ -14,23 +15,16 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .geometry import DEGENERATE_AREA, bbox_diagonal, double_areas, used_vertices
-from .grouping import unique_keys, unique_rows, weld_exact
+from .grouping import unique_keys, weld_exact
 
-__all__ = [
-    "EdgeTopology",
-    "edge_topology",
-    "graph_components",
-    "face_components",
-    "TopologyCounts",
-    "Topology",
-    "topology",
-    "face_layers",
-    "separate_layers",
-]
+if TYPE_CHECKING:
+    from .surface_counts import TopologyCounts
+
+__all__ = ["EdgeTopology", "edge_topology", "graph_components", "face_components", "Topology", "topology"]
 
 
 @dataclass(frozen=True)
@@ -182,27 +176,6 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
     return int(n), labels.astype(np.int64)
 
 
-@dataclass(frozen=True)
-class TopologyCounts:
-    """Counts that describe a mesh's surface, computed on welded positions
-    (``uvtool info``'s ``mesh`` section)."""
-
-    vertices: int  # distinct positions used by faces
-    edges: int
-    faces: int
-    components: int  # edge-connected
-    euler_characteristic: int
-    genus: int | None  # only for manifold, consistently oriented meshes
-    boundary_loops: int
-    boundary_edges: int
-    non_manifold_edges: int
-    non_manifold_vertices: int
-    orientation_conflicts: int
-    degenerate_faces: int
-    duplicate_faces: int
-    unreferenced_vertices: int
-
-
 @dataclass(frozen=True, eq=False)
 class Topology:
     """The derived combinatorics of one mesh, computed once and handed to every
@@ -242,9 +215,11 @@ class Topology:
     _charts: dict = field(default_factory=dict, repr=False)  # id(UVSet) -> (UVSet, Charts), see seams.uv_charts
 
     @cached_property
-    def counts(self) -> TopologyCounts:
-        """:class:`TopologyCounts` of the surface."""
-        return _counts(self.V, self.F, self.Fw, self.edges)
+    def counts(self) -> "TopologyCounts":
+        """:class:`~uvtool.surface_counts.TopologyCounts` of the surface."""
+        from .surface_counts import surface_counts
+
+        return surface_counts(self.V, self.F, self.Fw, self.edges)
 
     @cached_property
     def reversed_faces(self) -> np.ndarray:
@@ -285,175 +260,3 @@ def topology(mesh_or_V, F: np.ndarray | None = None) -> Topology:
     first, weld = weld_exact(V)
     Fw = weld[F] if len(F) else F.reshape(0, 3)
     return Topology(V, F, first, weld, Fw, edge_topology(Fw))
-
-
-def _no_face_repeats(Fw: np.ndarray, et: EdgeTopology) -> bool:
-    """True when the edges prove that no two faces of ``Fw`` (m, 3) are on the same three
-    vertices: every edge has at most two faces, no face repeats a vertex, and the two
-    faces of every edge differ in their third vertex (two faces on vertices ``{a, b, c}``
-    would both be the faces of edge ``{a, b}``). False means: look (sort the faces).
-
-    Linear, and 10x cheaper than sorting the faces' rows (1.3M faces 0.28 -> 0.03 s)."""
-    if (et.count > 2).any() or ((Fw[:, 0] == Fw[:, 1]) | (Fw[:, 1] == Fw[:, 2]) | (Fw[:, 2] == Fw[:, 0])).any():
-        return False
-    at = et.start[et.count == 2]  # each two-face edge's half-edges: he_order[at], he_order[at + 1]
-    opposite = Fw[:, [2, 0, 1]].ravel()  # half-edge 3 f + j's opposite vertex, Fw[f, (j + 2) % 3]
-    return not (opposite[et.he_order[at]] == opposite[et.he_order[at + 1]]).any()
-
-
-def face_layers(Fw: np.ndarray, edges: EdgeTopology | None = None) -> np.ndarray:
-    """(m,) int64: 0 for the first face on each set of three (welded) vertices,
-    1 for the next face on the same vertices, and so on (in face order).
-
-    A double-sided sheet stored as every triangle twice (corpus
-    ``chair_model.obj``) is layers 0 and 1. ``edges``, the edge topology of
-    ``Fw`` if built, usually shows in linear time that no face repeats another.
-    """
-    m = len(Fw)
-    if m == 0:
-        return np.zeros(0, np.int64)
-    if edges is not None and _no_face_repeats(Fw, edges):
-        return np.zeros(m, np.int64)
-    first, group = unique_rows(np.sort(Fw, axis=1))
-    if len(first) == m:  # no face repeats another's vertices (the usual case): all layer 0, no sort
-        return np.zeros(m, np.int64)
-    order = np.argsort(group, kind="stable")
-    g = group[order]
-    run = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]]))
-    rank = np.arange(m) - np.repeat(run, np.diff(np.append(run, m)))
-    layer = np.empty(m, np.int64)
-    layer[order] = rank
-    return layer
-
-
-def separate_layers(topo: Topology, layer: np.ndarray) -> Topology:
-    """The topology of the mesh with every layer > 0 on vertices of its own.
-
-    Faces of different layers then share no vertex, so the copies of a
-    duplicated face are separate surfaces rather than a non-manifold edge
-    fan. Face order is kept; the new vertices (copies of those the faces of
-    layer k use, for each k > 0) follow the original ones, welded within their
-    layer as the originals are.
-
-    Parameters
-    ----------
-    topo : Topology
-    layer : (m,) int64, :func:`face_layers` of ``topo.Fw``
-
-    Returns
-    -------
-    Topology
-        Of ``(V', F')``: ``V'`` extends ``topo.V``; ``F'`` is ``topo.F`` with
-        the faces of layers > 0 renumbered.
-    """
-    V, F, weld, first = topo.V, topo.F.copy(), topo.weld, topo.weld_first
-    Vs, welds, firsts = [V], [weld], [first]
-    n, w = len(V), len(first)
-    for k in range(1, int(layer.max()) + 1 if len(layer) else 1):
-        faces = layer == k
-        used, local = np.unique(F[faces], return_inverse=True)
-        F[faces] = n + local.reshape(-1, 3)
-        kept, pos, wl = np.unique(weld[used], return_index=True, return_inverse=True)  # welded vertices it uses
-        Vs.append(V[used])
-        welds.append(w + wl)
-        firsts.append(n + pos)
-        n, w = n + len(used), w + len(kept)
-    V2, weld2, first2 = np.vstack(Vs), np.concatenate(welds), np.concatenate(firsts)
-    Fw = weld2[F]
-    return Topology(V2, F, first2, weld2, Fw, edge_topology(Fw))
-
-
-def _counts(V: np.ndarray, F: np.ndarray, Fw: np.ndarray, edges: EdgeTopology | None = None) -> TopologyCounts:
-    """:class:`TopologyCounts` of ``(V, F)`` with welded faces ``Fw`` (and their edges, if built).
-
-    A face is degenerate if it repeats a (welded) vertex or its area is at most
-    ``DEGENERATE_AREA * diag**2`` (``diag``: bounding-box diagonal). Faces
-    that repeat a welded vertex are left out of the surface counts (vertices,
-    edges, components, Euler characteristic), as they have no area and no
-    proper edges. ``genus`` is ``(2 C - chi - b) / 2`` and is given only when
-    there are no non-manifold edges or vertices and no orientation conflicts.
-    """
-    repeated = (Fw[:, 0] == Fw[:, 1]) | (Fw[:, 1] == Fw[:, 2]) | (Fw[:, 2] == Fw[:, 0])
-    diag = bbox_diagonal(V)
-    tiny = double_areas(V, F) <= 2 * DEGENERATE_AREA * diag**2 if len(F) else np.zeros(0, bool)
-    degenerate = int(np.count_nonzero(repeated | tiny))
-    n_used_all = int(np.count_nonzero(used_vertices(F, len(V))))
-    Fs = Fw[~repeated]
-    m = len(Fs)
-    et = edges if edges is not None and m == len(Fw) else edge_topology(Fs)  # Fs is Fw when no face repeats a vertex
-    dup_faces = 0 if not m or _no_face_repeats(Fs, et) else m - len(unique_rows(np.sort(Fs, axis=1))[0])
-    n_used = int(np.count_nonzero(used_vertices(Fs, int(Fs.max()) + 1))) if m else 0
-    n_comp, _ = face_components(m, et)
-    chi = n_used - len(et.edges) + m
-
-    boundary = et.count == 1
-    nm_edges = int(np.count_nonzero(et.count > 2))
-    b_loops = _count_loops(et.edges[boundary])
-
-    # Orientation: an edge with exactly two faces must be traversed in opposite directions.
-    src = Fs.ravel()
-    he_first = et.he_first
-    same_dir = src == src[he_first]
-    two = et.count[et.he_edge] == 2
-    conflicts = int(np.count_nonzero(two & same_dir & (np.arange(3 * m) != he_first)))
-
-    nm_vertices = _non_manifold_vertices(Fs, et)
-    manifold = nm_edges == 0 and nm_vertices == 0 and conflicts == 0
-    genus = None
-    if manifold and m:
-        g2 = 2 * n_comp - chi - b_loops
-        genus = g2 // 2 if g2 % 2 == 0 and g2 >= 0 else None
-    return TopologyCounts(
-        vertices=n_used,
-        edges=len(et.edges),
-        faces=len(F),
-        components=n_comp,
-        euler_characteristic=int(chi),
-        genus=genus,
-        boundary_loops=b_loops,
-        boundary_edges=int(np.count_nonzero(boundary)),
-        non_manifold_edges=nm_edges,
-        non_manifold_vertices=nm_vertices,
-        orientation_conflicts=conflicts,
-        degenerate_faces=degenerate,
-        duplicate_faces=int(dup_faces),
-        unreferenced_vertices=len(V) - n_used_all,
-    )
-
-
-def _count_loops(edges: np.ndarray) -> int:
-    """Connected components of the graph formed by ``edges`` (e, 2)."""
-
-    if len(edges) == 0:
-        return 0
-    verts, inv = np.unique(edges, return_inverse=True)
-    inv = inv.reshape(-1, 2)
-    return graph_components(len(verts), inv[:, 0], inv[:, 1])[0]
-
-
-def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
-    """Vertices whose incident faces form two or more fans.
-
-    A fan is a set of the vertex's corners connected through edges that two or
-    more faces share (every such face is joined to the edge's first face).
-    """
-
-    m = len(F)
-    if m == 0:
-        return 0
-    he = np.arange(3 * m)
-    h0 = et.he_first
-    keep = he != h0
-    he, h0 = he[keep], h0[keep]
-    start = he  # corner index of a half-edge's start vertex is the half-edge index
-    end = (he // 3) * 3 + (he % 3 + 1) % 3
-    start0 = h0
-    end0 = (h0 // 3) * 3 + (h0 % 3 + 1) % 3
-    corner_v = F.ravel()
-    same = corner_v[start] == corner_v[start0]
-    a = np.concatenate([start, end])
-    b = np.concatenate([np.where(same, start0, end0), np.where(same, end0, start0)])
-    _, fan = graph_components(3 * m, a, b)
-    fans = unique_rows(np.stack([corner_v, fan], axis=1))[0]
-    per_vertex = np.bincount(corner_v[fans])
-    return int(np.count_nonzero(per_vertex > 1))

@@ -22,7 +22,8 @@ from ..errors import MeshDataError, UVToolWarning
 from ..mesh import UVSet
 from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, face_areas
-from ..connectivity import Topology, face_layers, separate_layers, topology
+from ..connectivity import Topology, topology
+from ..layers import face_layers, separate_layers
 from ..grouping import compact_labels, weld_exact
 from .charts import ChartMesh, chart_meshes, mean_normal, relaxed_limit, segment
 from .cuts import cut_for_packing, split
@@ -77,7 +78,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     neighbours are unwrapped reversed (``Topology.reversed_faces``), so charts
     grow across them; their UVs then run clockwise, as the surface needs.
     A face stored twice (on the same three positions) is unwrapped apart from
-    its first copy (:func:`~uvtool.connectivity.separate_layers`): a
+    its first copy (:func:`~uvtool.layers.separate_layers`): a
     double-sided sheet gets one set of charts per side, as xatlas and Blender
     give it, rather than one chart per face. ``topo``, the topology of
     ``V``, ``F`` if known, is reused when normalising welds no more vertices.
