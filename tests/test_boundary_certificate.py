@@ -127,9 +127,10 @@ def test_one_midpoint_a_loop():
     from uvtool.metrics.injectivity import _one_per_loop, _oriented_boundary
 
     UV, F = annulus(n=12)
-    C, border = _oriented_boundary(UV, F)
-    picked = _one_per_loop(C, border, len(UV))
-    sources = [C[i // 3, i % 3] for i in picked]
+    border = _oriented_boundary(UV, F, np.empty(3 * len(F), np.int32))
+    assert len(border) == 24  # 12 rim edges, 12 hole edges, each once, counter-clockwise
+    picked = _one_per_loop(border, len(UV))
+    sources = border[picked, 1]
     assert len(picked) == 2 and sorted(s < 12 for s in sources) == [False, True]  # one inner, one outer
 
 

@@ -1,5 +1,5 @@
 """A uniform grid over boxes in the plane: the broad phase of the overlap test
-and of the injectivity certificate."""
+and of the injectivity certificate's segment test."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["bin_boxes", "face_boxes", "FaceGrid", "face_grid", "map_grid"]
+__all__ = ["bin_boxes", "face_boxes", "FaceGrid", "face_grid"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -85,30 +85,11 @@ def face_grid(T: np.ndarray) -> FaceGrid:
     return FaceGrid(*_face_grid(np.ascontiguousarray(T, dtype=np.float64)))
 
 
-def map_grid(UV: np.ndarray, F: np.ndarray) -> FaceGrid:
-    """:func:`face_grid` of the triangles ``UV[F]`` (UV (n, 2), F (k, 3) int64, k > 0),
-    without building them (48 bytes a face)."""
-    return FaceGrid(*_map_grid(np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64)))
-
-
 @numba.njit(cache=True, nogil=True)
 def _face_grid(T):  # pragma: no cover - numba
     """:func:`face_grid`'s fields in one call (a chart of 76 faces spent 120 µs in the
     numpy calls around the kernels, checked once or twice per chart and merge trial)."""
     lo, hi = face_boxes(T)
-    return _binned(lo, hi)
-
-
-@numba.njit(cache=True, nogil=True)
-def _map_grid(UV, F):  # pragma: no cover - numba
-    k = len(F)
-    lo = np.empty((k, 2))
-    hi = np.empty((k, 2))
-    for f in range(k):
-        for c in range(2):
-            a, b, d = UV[F[f, 0], c], UV[F[f, 1], c], UV[F[f, 2], c]
-            lo[f, c] = min(a, min(b, d))
-            hi[f, c] = max(a, max(b, d))
     return _binned(lo, hi)
 
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..csr import occurrences, outgoing, sort_long_rows
-from .grid import FaceGrid, bin_boxes, map_grid
+from ..csr import by_key, occurrences, sort_long_rows
+from .grid import bin_boxes
 
 __all__ = ["flipped_per_chart", "certify_injective", "certify_map"]
 
@@ -38,8 +38,7 @@ def flipped_per_chart(area_uv: np.ndarray, labels: np.ndarray, measured: np.ndar
     return np.where(chart_negative[labels], pos, neg)
 
 
-def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None = None,
-                      eps_rel: float = 1e-12) -> bool:
+def certify_injective(T: np.ndarray, corners: np.ndarray, eps_rel: float = 1e-12) -> bool:
     """True when the triangles provably have no two interiors that intersect,
     judged from their boundary instead of all candidate pairs.
 
@@ -50,8 +49,6 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
     corners : (k, 3) int64
         UV vertex of every corner; triangles listing the same two vertices share
         that edge (equal indices must hold equal UVs).
-    grid : FaceGrid, optional
-        :func:`~uvtool.metrics.grid.face_grid` of ``T``, if already built.
     eps_rel : float
         Tolerance relative to the bounding-box diagonal: contacts closer than
         it count as touching.
@@ -76,7 +73,8 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
     drops across every loop bounding that region, so the region lies just
     inside (left of) each of them, where (4) found ``c = 1`` (``c`` is the same
     all along the inner side of a loop, so one midpoint a loop tells). Hence ``c <= 1``
-    everywhere. Linear in the triangles (grid-binned segment and point tests).
+    everywhere. Linear in the triangles (grid-binned segment and point tests; the point test bins
+    the few midpoints, not the triangles, so it needs no memory beyond them).
     A chart mirrored as a whole, several charts, holes and charts nested in
     the holes of others are all certified; flips, pinched vertices, touching
     charts and faces folded over a vertex are not.
@@ -86,126 +84,182 @@ def certify_injective(T: np.ndarray, corners: np.ndarray, grid: FaceGrid | None 
     corners = np.asarray(corners, dtype=np.int64)
     UV = np.zeros((int(corners.max()) + 1, 2))
     UV[corners.ravel()] = np.asarray(T, dtype=np.float64).reshape(-1, 2)
-    return certify_map(UV, corners, grid, eps_rel)
+    return certify_map(UV, corners, eps_rel)
 
 
-def certify_map(UV: np.ndarray, F: np.ndarray, grid: FaceGrid | None = None, eps_rel: float = 1e-12) -> bool:
+def certify_map(UV: np.ndarray, F: np.ndarray, eps_rel: float = 1e-12) -> bool:
     """:func:`certify_injective` of the triangles ``UV[F]`` (UV (n, 2) float64, F (k, 3)
     int64: triangles that list the same two vertices share that edge), without building
-    them; ``grid``: :func:`~uvtool.metrics.grid.map_grid` of ``UV``, ``F``, if built."""
+    them or binning them: beyond ``UV`` and ``F`` it holds 4-8 bytes a half-edge (the
+    rows of half-edges out of each vertex) and the boundary."""
     if len(F) == 0:
         return True
     UV = np.ascontiguousarray(UV, dtype=np.float64)
-    C, border = _oriented_boundary(UV, np.ascontiguousarray(F, dtype=np.int64))
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    border = _oriented_boundary(UV, F, np.empty(3 * len(F), np.int32 if len(UV) < 2**31 else np.int64))
     if border is None:
         return False
-    f, j = np.divmod(border, 3)
-    sa, sb = C[f, j], C[f, (j + 1) % 3]
-    if _segments_touch(UV, sa, sb):
+    if _segments_touch(UV, border[:, 1], border[:, 2]):
         return False
-    grid = grid if grid is not None else map_grid(UV, C)
-    eps = eps_rel * grid.diag * grid.diag
-    return not _midpoints_covered(UV, C, _one_per_loop(C, border, len(UV)), grid.starts, grid.items, grid.origin,
-                                  grid.h, grid.nx, grid.ny, eps)
+    return not _midpoints_covered(UV, F, border[_one_per_loop(border, len(UV))], eps_rel)
 
 
 @numba.njit(cache=True, nogil=True)
-def _one_per_loop(C, border, n):
-    """One boundary half-edge (``3 * face + corner``) of every boundary loop: with (1)-(3)
+def _one_per_loop(border, n):
+    """Rows of ``border`` (:func:`_oriented_boundary`), one on every boundary loop: with (1)-(3)
     of :func:`certify_injective` the loops are disjoint simple curves, so the number of
     triangles just left of a loop is the same all along it, and (4) need test one midpoint
     a loop (testing every one was quadratic on a fan: 40k rim midpoints, each in a grid
     cell that 40k slivers from the hub reach)."""
     nxt = np.full(n, -1, np.int64)  # the boundary half-edge out of each vertex (one, by (2))
-    for i in border:
-        nxt[C[i // 3, i % 3]] = i
+    for i in range(len(border)):
+        nxt[border[i, 1]] = i
     seen = np.zeros(n, np.bool_)
     out = np.empty(len(border), np.int64)
     k = 0
-    for i in border:
-        v = C[i // 3, i % 3]
+    for i in range(len(border)):
+        v = border[i, 1]
         if seen[v]:
             continue
         out[k] = i
         k += 1
         while not seen[v]:  # walk the loop, marking its vertices
             seen[v] = True
-            h = nxt[v]
-            v = C[h // 3, (h % 3 + 1) % 3]
+            v = border[nxt[v], 2]
     return out[:k]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _ccw_corner(F, ccw, f, j):
+    """Corner ``j`` of triangle ``f`` taken counter-clockwise: a clockwise one's second and
+    third corners swapped."""
+    return F[f, j] if ccw[f] or j == 0 else F[f, 3 - j]
+
+
 @numba.njit(cache=True, nogil=True)
-def _oriented_boundary(UV, corners):
-    """The triangles ``UV[corners]`` made counter-clockwise and their boundary half-edges
+def _oriented_boundary(UV, F, target):
+    """The boundary half-edges of the triangles ``UV[F]``, each taken counter-clockwise
     (conditions 1 and 2 of :func:`certify_injective`), linear in the triangles.
+
+    Parameters
+    ----------
+    UV : (n, 2) float64
+    F : (k, 3) int64
+    target : (3k,) int32 or int64
+        Scratch for the half-edges' ends, listed by start vertex.
 
     Returns
     -------
-    C : (k, 3) int64
-        ``corners`` with two corners of every clockwise triangle swapped.
-    border : (b,) int64 or None
-        Boundary half-edges ``3 * face + corner`` (from ``C[face, corner]`` to the
-        next corner); None when a triangle has no area or a condition fails.
+    border : (b, 3) int64 or None
+        Face, start and end vertex of every boundary half-edge; None when a triangle
+        has no area or a condition fails.
     """
-    k = len(corners)
+    k = len(F)
     n = len(UV)
-    C = np.empty((k, 3), np.int64)
+    ccw = np.empty(k, np.bool_)
     for f in range(k):
-        p, q, r = corners[f, 0], corners[f, 1], corners[f, 2]
+        p, q, r = F[f, 0], F[f, 1], F[f, 2]
         d = (UV[q, 0] - UV[p, 0]) * (UV[r, 1] - UV[p, 1]) - (UV[q, 1] - UV[p, 1]) * (UV[r, 0] - UV[p, 0])
         if not d != 0.0 or not np.isfinite(d):
-            return C, None
-        C[f, 0] = p
-        C[f, 1] = q if d > 0 else r
-        C[f, 2] = r if d > 0 else q
-    start, dst = outgoing(C, n)  # half-edges listed per source vertex
-    sort_long_rows(start, dst)  # a hub's half-edges counted by binary search, not scanned each time
-    out_b = np.zeros(n, np.int64)
-    in_b = np.zeros(n, np.int64)
-    border = np.empty(3 * k, np.int64)
+            return None
+        ccw[f] = d > 0
+    start = np.zeros(n + 1, np.int64)  # the half-edges out of every vertex: a counting sort by start vertex
+    for f in range(k):
+        for j in range(3):
+            start[F[f, j] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    for f in range(k):
+        for j in range(3):
+            a = _ccw_corner(F, ccw, f, j)
+            target[fill[a]] = _ccw_corner(F, ccw, f, (j + 1) % 3)
+            fill[a] += 1
+    sort_long_rows(start, target)  # a hub's half-edges counted by binary search, not scanned each time
+    out_b = np.zeros(n, np.int32)
+    in_b = np.zeros(n, np.int32)
+    border = np.empty((max(64, k // 16), 3), np.int64)  # grows as needed: a boundary is usually short
     nb = 0
     for f in range(k):
         for j in range(3):
-            a, b = C[f, j], C[f, (j + 1) % 3]
-            same = occurrences(dst[start[a]:start[a + 1]], b)
-            reverse = occurrences(dst[start[b]:start[b + 1]], a)
+            a, b = _ccw_corner(F, ccw, f, j), _ccw_corner(F, ccw, f, (j + 1) % 3)
+            same = occurrences(target[start[a]:start[a + 1]], b)
+            reverse = occurrences(target[start[b]:start[b + 1]], a)
             if same > 1 or reverse > 1:
-                return C, None  # an edge used twice one way: a fold or a non-manifold edge
+                return None  # an edge used twice one way: a fold or a non-manifold edge
             if reverse == 0:
+                if out_b[a] or in_b[b]:
+                    return None  # a pinched vertex: the boundary passes it twice
                 out_b[a] += 1
                 in_b[b] += 1
-                border[nb] = 3 * f + j
+                if nb == len(border):
+                    grown = np.empty((2 * nb, 3), np.int64)
+                    grown[:nb] = border
+                    border = grown
+                border[nb, 0], border[nb, 1], border[nb, 2] = f, a, b
                 nb += 1
     for v in range(n):
-        if out_b[v] > 1 or out_b[v] != in_b[v]:
-            return C, None  # a pinched vertex: the boundary passes it twice
-    return C, border[:nb].copy()  # a copy: the 3k-long scratch is let go
+        if out_b[v] != in_b[v]:
+            return None  # a boundary that stops: impossible with (1), kept as a guard
+    return border[:nb].copy()
 
 
 @numba.njit(cache=True, nogil=True)
-def _midpoints_covered(UV, C, halfedges, starts, items, origin, h, nx, ny, eps):
-    """Whether the midpoint of a half-edge (``3 * face + corner``) lies in a
-    (closed, counter-clockwise) triangle other than its own."""
-    for i in halfedges:
-        f, j = i // 3, i % 3
-        p, q = C[f, j], C[f, (j + 1) % 3]
-        mx, my = (UV[p, 0] + UV[q, 0]) / 2, (UV[p, 1] + UV[q, 1]) / 2
-        cx = min(max(int((mx - origin[0]) / h), 0), nx - 1)
-        cy = min(max(int((my - origin[1]) / h), 0), ny - 1)
-        cell = cy * nx + cx
-        for s in range(starts[cell], starts[cell + 1]):
-            g = items[s]
-            if g == f:
-                continue
-            inside = True
-            for e in range(3):
-                u, w = C[g, e], C[g, (e + 1) % 3]
-                if _orient(UV[u, 0], UV[u, 1], UV[w, 0], UV[w, 1], mx, my) < -eps:
-                    inside = False
-                    break
-            if inside:
-                return True
+def _midpoints_covered(UV, F, halfedges, eps_rel):
+    """Whether the midpoint of one of ``halfedges`` (rows of :func:`_oriented_boundary`:
+    face, start, end) lies in a closed triangle ``UV[F]`` other than its own, within
+    ``eps_rel`` of the triangles' bounding-box diagonal (squared: an orientation's units).
+
+    The midpoints (one a boundary loop: few) are binned into a grid of about one a cell
+    over their bounding box, and every triangle tests those in its box (widened by
+    1e-9 of the diagonal, far beyond rounding): linear in the triangles, with no
+    per-triangle memory."""
+    q = len(halfedges)
+    if q == 0:
+        return False
+    x0, y0, x1, y1 = 1e300, 1e300, -1e300, -1e300
+    for f in range(len(F)):
+        for j in range(3):
+            x0, x1 = min(x0, UV[F[f, j], 0]), max(x1, UV[F[f, j], 0])
+            y0, y1 = min(y0, UV[F[f, j], 1]), max(y1, UV[F[f, j], 1])
+    diag = np.hypot(x1 - x0, y1 - y0)
+    if diag == 0.0:
+        diag = 1.0
+    eps = eps_rel * diag * diag
+    margin = 1e-9 * diag  # a midpoint within rounding of a triangle's box is tested against it
+    mx = np.empty(q)
+    my = np.empty(q)
+    for i in range(q):
+        p, r = halfedges[i, 1], halfedges[i, 2]
+        mx[i], my[i] = (UV[p, 0] + UV[r, 0]) / 2, (UV[p, 1] + UV[r, 1]) / 2
+    ox, oy = mx.min(), my.min()
+    g = max(1, int(np.sqrt(q)))
+    h = max(mx.max() - ox, my.max() - oy, diag * 1e-9) / g * (1 + 1e-9)
+    cell = np.empty(q, np.int64)
+    for i in range(q):
+        cell[i] = min(int((my[i] - oy) / h), g - 1) * g + min(int((mx[i] - ox) / h), g - 1)
+    starts, items = by_key(cell, g * g)
+    for f in range(len(F)):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        lx, hx = min(UV[a, 0], UV[b, 0], UV[c, 0]) - margin, max(UV[a, 0], UV[b, 0], UV[c, 0]) + margin
+        ly, hy = min(UV[a, 1], UV[b, 1], UV[c, 1]) - margin, max(UV[a, 1], UV[b, 1], UV[c, 1]) + margin
+        cx0, cx1 = int((lx - ox) / h), int((hx - ox) / h)
+        cy0, cy1 = int((ly - oy) / h), int((hy - oy) / h)
+        if hx < ox or hy < oy or cx0 >= g or cy0 >= g:
+            continue
+        d = (UV[b, 0] - UV[a, 0]) * (UV[c, 1] - UV[a, 1]) - (UV[b, 1] - UV[a, 1]) * (UV[c, 0] - UV[a, 0])
+        if d < 0:
+            b, c = c, b
+        for cy in range(max(cy0, 0), min(cy1, g - 1) + 1):
+            for cx in range(max(cx0, 0), min(cx1, g - 1) + 1):
+                for s in range(starts[cy * g + cx], starts[cy * g + cx + 1]):
+                    i = items[s]
+                    if halfedges[i, 0] == f or mx[i] < lx or mx[i] > hx or my[i] < ly or my[i] > hy:
+                        continue
+                    if _orient(UV[a, 0], UV[a, 1], UV[b, 0], UV[b, 1], mx[i], my[i]) >= -eps and \
+                            _orient(UV[b, 0], UV[b, 1], UV[c, 0], UV[c, 1], mx[i], my[i]) >= -eps and \
+                            _orient(UV[c, 0], UV[c, 1], UV[a, 0], UV[a, 1], mx[i], my[i]) >= -eps:
+                        return True
     return False
 
 

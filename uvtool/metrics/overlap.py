@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .grid import FaceGrid, face_boxes, face_grid, map_grid
+from .grid import FaceGrid, face_boxes, face_grid
 from .injectivity import certify_injective, certify_map
 
 __all__ = ["Overlaps", "find_overlaps", "map_overlaps", "overlap_free", "triangle_overlap_area"]
@@ -237,12 +237,11 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
         if not every:
             per_face[idx] = local
         return Overlaps(int(pairs), float(area), per_face)
-    grid = face_grid(Tv)
     if corners is not None:
         corners = np.asarray(corners, dtype=np.int64)
-        if certify_injective(Tv, corners if every else corners[idx], grid, eps_rel):
+        if certify_injective(Tv, corners if every else corners[idx], eps_rel):
             return Overlaps(0, 0.0, per_face)
-    return _scanned(Tv, grid, eps_rel, stop, per_face, None if every else idx)
+    return _scanned(Tv, face_grid(Tv), eps_rel, stop, per_face, None if every else idx)
 
 
 def map_overlaps(UV: np.ndarray, F: np.ndarray, valid: np.ndarray, eps_rel: float = 1e-12, stop: int = 0) -> Overlaps:
@@ -260,10 +259,10 @@ def map_overlaps(UV: np.ndarray, F: np.ndarray, valid: np.ndarray, eps_rel: floa
     every = len(idx) == m
     UV = np.ascontiguousarray(UV, dtype=np.float64)
     Fv = np.ascontiguousarray(F if every else F[idx], dtype=np.int64)
-    grid = map_grid(UV, Fv)
-    if certify_map(UV, Fv, grid, eps_rel):
+    if certify_map(UV, Fv, eps_rel):
         return Overlaps(0, 0.0, per_face)
-    return _scanned(np.ascontiguousarray(UV[Fv]), grid, eps_rel, stop, per_face, None if every else idx)
+    Tv = np.ascontiguousarray(UV[Fv])
+    return _scanned(Tv, face_grid(Tv), eps_rel, stop, per_face, None if every else idx)
 
 
 def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face: np.ndarray,
