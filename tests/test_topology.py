@@ -176,6 +176,26 @@ def test_graph_components_with_and_without_numba_agree(monkeypatch):
     assert count == 1 and not labels.any()
 
 
+def test_face_components_with_and_without_numba_agree(monkeypatch):
+    """The half-edge union-find (numba loaded) labels faces as the pair arrays' rounds do,
+    with and without a mask of the half-edges that join."""
+    import numba  # noqa: F401
+
+    from uvtool import connectivity
+
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        m = int(rng.integers(1, 80))
+        F = rng.integers(0, max(3, m // 2), (m, 3))
+        et = edge_topology(F)
+        for joins in (None, rng.random(3 * m) < 0.7):
+            fast = face_components(m, et, joins)
+            with monkeypatch.context() as patch:
+                patch.setattr(connectivity, "_union_find", lambda: None)
+                slow = face_components(m, et, joins)
+            assert fast[0] == slow[0] and np.array_equal(fast[1], slow[1])
+
+
 def test_compact_labels_is_np_unique():
     from uvtool.grouping import compact_labels
 

@@ -166,6 +166,11 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
 
     if m == 0:
         return 0, np.zeros(0, np.int64)
+    kernels = _union_find()
+    if kernels is not None:  # no pair arrays (five half-edge-sized temporaries: 600 MB at 5M faces)
+        count, labels = kernels.face_components(m, et.he_first, np.zeros(0, np.bool_) if joins is None
+                                                else np.ascontiguousarray(joins, dtype=np.bool_))
+        return int(count), labels
     he = np.arange(3 * m)
     keep = he != et.he_first
     if joins is not None:

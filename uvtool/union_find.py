@@ -9,26 +9,27 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["components"]
+__all__ = ["components", "face_components"]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _join(parent, x, y):  # pragma: no cover - numba
+    """Union of the sets of ``x`` and ``y``, the smaller root winning (path halving on the way up)."""
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    while parent[y] != y:
+        parent[y] = parent[parent[y]]
+        y = parent[y]
+    if x < y:
+        parent[y] = x
+    elif y < x:
+        parent[x] = y
 
 
 @numba.njit(cache=True, nogil=True)
-def components(n, a, b):  # pragma: no cover - numba
-    """:func:`uvtool.connectivity.graph_components` by union-find (the smaller root wins,
-    so every root is its component's smallest node): ``count, labels``."""
-    parent = np.arange(n)
-    for i in range(len(a)):
-        x, y = a[i], b[i]
-        while parent[x] != x:  # path halving
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        while parent[y] != y:
-            parent[y] = parent[parent[y]]
-            y = parent[y]
-        if x < y:
-            parent[y] = x
-        elif y < x:
-            parent[x] = y
+def _labelled(parent):  # pragma: no cover - numba
+    n = len(parent)
     labels = np.empty(n, np.int64)
     count = 0
     for v in range(n):  # parent[v] <= v: a node's root is numbered before it
@@ -38,3 +39,27 @@ def components(n, a, b):  # pragma: no cover - numba
         else:
             labels[v] = labels[parent[v]]
     return count, labels
+
+
+@numba.njit(cache=True, nogil=True)
+def components(n, a, b):  # pragma: no cover - numba
+    """:func:`uvtool.connectivity.graph_components` by union-find (the smaller root wins,
+    so every root is its component's smallest node): ``count, labels``."""
+    parent = np.arange(n)
+    for i in range(len(a)):
+        _join(parent, a[i], b[i])
+    return _labelled(parent)
+
+
+@numba.njit(cache=True, nogil=True)
+def face_components(m, he_first, joins):  # pragma: no cover - numba
+    """:func:`uvtool.connectivity.face_components` of ``m`` faces without the pair
+    arrays: every half-edge ``h`` other than its edge's first (``he_first`` (3m,)) for
+    which ``joins[h]`` holds (``joins`` empty: every one) joins face ``h // 3`` to the
+    first's face, in half-edge order, as the pairs would be joined."""
+    parent = np.arange(m)
+    check = len(joins) > 0
+    for h in range(3 * m):
+        if he_first[h] != h and (not check or joins[h]):
+            _join(parent, h // 3, he_first[h] // 3)
+    return _labelled(parent)
