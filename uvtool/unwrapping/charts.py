@@ -44,7 +44,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..csr import both_ways
 from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals, group_normals
@@ -104,20 +103,48 @@ def face_adjacency(Fw: np.ndarray, blocked_edges: np.ndarray | None = None,
     neighbours : (k,) int64
         The faces next to face ``f`` are ``neighbours[start[f]:start[f + 1]]``.
     """
-    m = len(Fw)
     et = et or edge_topology(Fw)
-    he = np.arange(3 * m)
-    h0 = et.he_first
-    src = Fw.ravel()
-    ok = (et.count[et.he_edge] == 2) & (he != h0) & (src != src[h0])  # opposite directions: consistent
-    if blocked_edges is not None:
-        ok &= ~blocked_edges[et.he_edge]
-    start, nbr, _ = both_ways(he[ok] // 3, h0[ok] // 3, m)
+    blocked = np.zeros(0, np.bool_) if blocked_edges is None else np.ascontiguousarray(blocked_edges, dtype=np.bool_)
+    return _adjacency(np.ascontiguousarray(Fw, dtype=np.int64), et.he_edge, et.he_first, et.count, blocked)
+
+
+@numba.njit(cache=True, nogil=True)
+def _adjacency(Fw, he_edge, he_first, count, blocked):  # pragma: no cover - numba
+    """:func:`face_adjacency` by counting, with no half-edge-sized temporaries: every
+    half-edge ``h`` of a two-face edge that is not its edge's first, runs against it and is
+    not blocked (``blocked`` empty: none is) joins face ``h // 3`` and the first's face;
+    each face lists first the faces its own such half-edges reach, then those reaching it,
+    each in half-edge order (what :func:`~uvtool.csr.both_ways` of the pairs gives)."""
+    m = len(Fw)
+    check = len(blocked) > 0
+    start = np.zeros(m + 1, np.int64)
+    own = np.zeros(m, np.int64)
+    for h in range(3 * m):
+        h0, e = he_first[h], he_edge[h]
+        if count[e] != 2 or h == h0 or Fw[h // 3, h % 3] == Fw[h0 // 3, h0 % 3] or (check and blocked[e]):
+            continue  # opposite directions only: consistently wound
+        start[h // 3 + 1] += 1
+        start[h0 // 3 + 1] += 1
+        own[h // 3] += 1
+    for f in range(m):
+        start[f + 1] += start[f]
+    mine = start[:-1].copy()
+    theirs = mine + own
+    nbr = np.empty(start[m], np.int64)
+    for h in range(3 * m):
+        h0, e = he_first[h], he_edge[h]
+        if count[e] != 2 or h == h0 or Fw[h // 3, h % 3] == Fw[h0 // 3, h0 % 3] or (check and blocked[e]):
+            continue
+        a, b = h // 3, h0 // 3
+        nbr[mine[a]] = b
+        mine[a] += 1
+        nbr[theirs[b]] = a
+        theirs[b] += 1
     return start, nbr
 
 
 @numba.njit(cache=True)
-def _grow(start, nbr, normals, areas, seeds, cos_limit, labels, chart_normals):
+def _grow(start, nbr, normals, areas, seeds, cos_limit, labels):
     count = 0
     queue = np.empty(len(labels), dtype=np.int64)
     for seed in seeds:
@@ -145,11 +172,6 @@ def _grow(start, nbr, normals, areas, seeds, cos_limit, labels, chart_normals):
                     nz += normals[g, 2] * areas[g]
                     queue[tail] = g
                     tail += 1
-        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
-        if norm == 0.0:
-            chart_normals[count, 0], chart_normals[count, 1], chart_normals[count, 2] = 0.0, 0.0, 1.0
-        else:
-            chart_normals[count, 0], chart_normals[count, 1], chart_normals[count, 2] = nx / norm, ny / norm, nz / norm
         count += 1
     return count
 
@@ -233,9 +255,10 @@ def segment(
         raise ValueError("angle_limit must be between 0 and 90 degrees")
     topo = topo or topology(V, F)
     Fw, et = topo.Fw, topo.edges
-    n = cross_normals(V, F)
-    areas = np.sqrt(np.einsum("ij,ij->i", n, n))
-    unit = np.divide(n, areas[:, None], out=np.zeros_like(n), where=areas[:, None] > 0)
+    unit = cross_normals(V, F)  # made unit in place: one (m, 3) array, not two
+    areas = np.sqrt(np.einsum("ij,ij->i", unit, unit))
+    np.divide(unit, areas[:, None], out=unit, where=areas[:, None] > 0)
+    unit[~(areas > 0)] = 0.0
     blocked = None
     if respect_seams:
         he = np.arange(3 * len(F))
@@ -251,9 +274,8 @@ def segment(
     start, nbr = face_adjacency(Fw, blocked, et)
     grow_on, rough_faces, smoothing, rough = growth_normals(start, nbr, unit, areas, et)
     labels = np.full(len(F), -1, dtype=np.int64)
-    chart_normals = np.zeros((len(F), 3))
     seeds = np.argsort(-areas, kind="stable")
-    count = _grow(start, nbr, grow_on, areas, seeds, float(np.cos(np.radians(angle_limit))), labels, chart_normals)
+    count = _grow(start, nbr, grow_on, areas, seeds, float(np.cos(np.radians(angle_limit))), labels)
     if BORDER_PASSES:
         _smooth_borders(start, nbr, grow_on, areas, labels, count, float(np.cos(np.radians(angle_limit))), BORDER_PASSES)
         _, labels = compact_labels(labels)  # charts emptied by the moves
@@ -342,24 +364,21 @@ def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int,
     charts are connected through equal positions.
     """
     topo = topo or topology(V, F)
-    Vw = V[topo.weld_first]
-    Fw = topo.Fw
     order = np.argsort(labels, kind="stable")
     bounds = np.searchsorted(labels[order], np.arange(count + 1))
-    local, vert_of, vstart = _local_vertices(np.ascontiguousarray(Fw, dtype=np.int64), order, bounds, len(Vw))
-    out = []
-    for c in range(count):
-        faces = order[bounds[c] : bounds[c + 1]]
-        verts = vert_of[vstart[c] : vstart[c + 1]]
-        out.append(ChartMesh(Vw[verts], local[faces], faces, verts))
-    return out
+    local, vert_of, vstart = _local_vertices(np.ascontiguousarray(topo.Fw, dtype=np.int64), order, bounds,
+                                             len(topo.weld_first))
+    Vc = V[topo.weld_first[vert_of]]  # every chart's positions, chart after chart: each chart's V is a slice
+    return [ChartMesh(Vc[vstart[c]:vstart[c + 1]], local[bounds[c]:bounds[c + 1]], order[bounds[c]:bounds[c + 1]],
+                      vert_of[vstart[c]:vstart[c + 1]]) for c in range(count)]
 
 
 @numba.njit(cache=True)
 def _local_vertices(Fw, order, bounds, n):  # pragma: no cover - numba
     """Every chart's vertices numbered 0.. in increasing welded id, chart by chart (the faces
-    of chart c are ``order[bounds[c]:bounds[c + 1]]``): (m, 3) local corners, the charts'
-    welded vertex ids one chart after the other, and where each chart's begin (count + 1,)."""
+    of chart c are ``order[bounds[c]:bounds[c + 1]]``): (m, 3) local corners in that order
+    (chart c's are rows ``bounds[c]:bounds[c + 1]``), the charts' welded vertex ids one
+    chart after the other, and where each chart's begin (count + 1,)."""
     count = len(bounds) - 1
     seen = np.full(n, -1, np.int64)  # the last chart that used each vertex
     verts = np.empty(3 * len(Fw), np.int64)
@@ -383,8 +402,8 @@ def _local_vertices(Fw, order, bounds, n):  # pragma: no cover - numba
             index[verts[t]] = t - vstart[c]
         for i in range(bounds[c], bounds[c + 1]):
             for j in range(3):
-                local[order[i], j] = index[Fw[order[i], j]]
-    return local, verts[:k], vstart
+                local[i, j] = index[Fw[order[i], j]]
+    return local, verts[:k].copy(), vstart  # a copy: the 3m-long scratch is let go
 
 
 def mean_normal(chart: ChartMesh) -> np.ndarray:
