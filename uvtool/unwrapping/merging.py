@@ -93,8 +93,8 @@ def _borders(he_edge, he_order, start, count, labels, n, length, border):  # pra
     """One pass over the half-edges in order: ``border[c]`` sums the lengths of chart c's
     half-edges but those of edges with two faces of c; every manifold edge between two
     charts gives its key ``a * n + b`` (a < b) and length, once (from its later half-edge)."""
-    keys = np.empty(len(he_edge), np.int64)
-    seam = np.empty(len(he_edge))
+    keys = np.empty(max(1024, len(he_edge) // 64), np.int64)  # grown as needed: seams are a small share
+    seam = np.empty(len(keys))
     k = 0
     for h in range(len(he_edge)):
         e = he_edge[h]
@@ -105,11 +105,21 @@ def _borders(he_edge, he_order, start, count, labels, n, length, border):  # pra
             if a == b:
                 continue  # inside the chart
             if h != min(h0, h1):
+                if k == len(keys):
+                    keys, seam = _grown(keys, k), _grown(seam, k)
                 keys[k] = min(a, b) * n + max(a, b)
                 seam[k] = length[e]
                 k += 1
         border[a] += length[e]
-    return keys[:k], seam[:k]
+    return keys[:k].copy(), seam[:k].copy()
+
+
+@numba.njit(cache=True, nogil=True)
+def _grown(a, k):  # pragma: no cover - numba
+    """``a``'s first ``k`` entries in an array twice as long."""
+    out = np.empty(2 * len(a), a.dtype)
+    out[:k] = a[:k]
+    return out
 
 
 def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, n: np.ndarray, unit: np.ndarray,
