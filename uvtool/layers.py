@@ -39,7 +39,7 @@ def face_layers(Fw: np.ndarray, edges: EdgeTopology | None = None) -> np.ndarray
     if edges is not None and no_face_repeats(Fw, edges):
         return np.zeros(m, np.int64)
     first, group = unique_rows(np.sort(Fw, axis=1))
-    if len(first) == m:  # no face repeats another's vertices (the usual case): all layer 0, no sort
+    if len(first) == m:  # no face repeats another's vertices: all layer 0, no sort
         return np.zeros(m, np.int64)
     order = np.argsort(group, kind="stable")
     g = group[order]

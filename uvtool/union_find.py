@@ -1,5 +1,5 @@
 """Connected components by union-find in numba, for
-:func:`uvtool.connectivity.graph_components` when numba is already loaded
+:func:`uvtool.connectivity.graph_components` and ``face_components`` when numba is already loaded
 (every command that unwraps, analyses or bakes loads it), so that ``uvtool
 info`` and ``project`` start without numba; both give the same labels.
 """

@@ -134,7 +134,7 @@ def _adjacency(Fw, he_edge, he_first, count, blocked):  # pragma: no cover - num
     for h in range(3 * m):
         h0, e = he_first[h], he_edge[h]
         if count[e] != 2 or h == h0 or Fw[h // 3, h % 3] == Fw[h0 // 3, h0 % 3] or (check and blocked[e]):
-            continue
+            continue  # the first loop's test, written out again: as a shared helper the kernel ran 2x slower
         a, b = h // 3, h0 // 3
         nbr[mine[a]] = b
         mine[a] += 1
