@@ -163,6 +163,33 @@ def test_texels_on_a_known_layout():
     assert t["density"]["p50"] == pytest.approx(4.0)
 
 
+def test_chart_map_of_slivers_marks_exactly_the_texel_centres_inside_them():
+    """A fan of slivers (boxes far wider than their texels) against every texel centre in
+    numpy, with the same inside test: each centre gets its faces' chart, MIXED where two
+    charts claim it (the hub's), EMPTY where none does."""
+    from uvtool.metrics.texels import EMPTY, MIXED, chart_map
+
+    k, R = 300, 48
+    t = np.sort(np.random.default_rng(6).random(k)) * 2 * np.pi
+    rim = lambda a: 0.5 + 0.45 * np.stack([np.cos(a), np.sin(a)], axis=1)  # noqa: E731
+    T = np.stack([np.full((k, 2), 24.5 / R), rim(t), rim(np.roll(t, -1))], axis=1)  # the hub on a centre
+    chart = np.arange(k) % 3
+    got = chart_map(T, chart, np.ones(k, bool), R)
+    j, i = np.meshgrid(np.arange(R), np.arange(R), indexing="ij")
+    px, py = (i + 0.5).ravel(), (j + 0.5).ravel()
+    x, y = T[:, :, 0] * R, T[:, :, 1] * R
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (y[:, 1] - y[:, 0]) * (x[:, 2] - x[:, 0])
+    sign, tol = np.sign(area)[:, None], 1e-12 * np.abs(area)[:, None]
+    w = [sign * ((x[:, b, None] - px) * (y[:, c, None] - py) - (y[:, b, None] - py) * (x[:, c, None] - px))
+         for b, c in ((1, 2), (2, 0), (0, 1))]
+    inside = (w[0] >= -tol) & (w[1] >= -tol) & (w[2] >= -tol)  # (k, R*R)
+    claims = [np.flatnonzero(inside[:, p]) for p in range(R * R)]
+    want = np.array([EMPTY if not len(c) else chart[c[0]] if (chart[c] == chart[c[0]]).all() else MIXED
+                     for c in claims]).reshape(R, R)
+    np.testing.assert_array_equal(got, want)
+    assert (want >= 0).any() and (want == MIXED).any()
+
+
 def test_clashes_per_mip_between_neighbouring_charts():
     V1, F1 = grid(1)
     V = np.vstack([V1, V1 + [3.0, 0, 0]])

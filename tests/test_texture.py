@@ -30,6 +30,34 @@ def test_rasterize_covers_the_unit_square_once():
     assert P[31, 31, 3, :2] == pytest.approx([1 - 0.25 / 32, 0.25 / 32])
 
 
+def sliver_fan(k=300, seed=5):
+    """UV corners (k, 3, 2) of slivers from a hub at (0.5, 0.5) to a circle: faces whose
+    boxes are far wider than the texels they cover (a fan-triangulated cap)."""
+    t = np.sort(np.random.default_rng(seed).random(k)) * 2 * np.pi
+    rim = lambda a: 0.5 + 0.45 * np.stack([np.cos(a), np.sin(a)], axis=1)  # noqa: E731
+    return np.stack([np.full((k, 2), 0.5), rim(t), rim(np.roll(t, -1))], axis=1)
+
+
+def test_slivers_are_drawn_on_exactly_the_samples_inside_them():
+    """Every sample of a 48x48 texture with 4 samples a texel against every sliver of a fan
+    (numpy, the same inside test): the face drawn last that covers it, or none."""
+    T = sliver_fan()
+    W = H = 48
+    s = rasterize(T.reshape(-1, 2), np.arange(3 * len(T)).reshape(-1, 3), W, H, samples=4)
+    j, i, b, a = np.meshgrid(np.arange(H), np.arange(W), np.arange(2), np.arange(2), indexing="ij")
+    px, py = (i + (a + 0.5) / 2).ravel(), (j + (b + 0.5) / 2).ravel()
+    x, y = T[:, :, 0] * W, (1 - T[:, :, 1]) * H  # (k, 3) texel coordinates, row 0 at the top
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (y[:, 1] - y[:, 0]) * (x[:, 2] - x[:, 0])
+    w0 = ((x[:, 1, None] - px) * (y[:, 2, None] - py) - (y[:, 1, None] - py) * (x[:, 2, None] - px)) / area[:, None]
+    w1 = ((x[:, 2, None] - px) * (y[:, 0, None] - py) - (y[:, 2, None] - py) * (x[:, 0, None] - px)) / area[:, None]
+    tol = -1e-12 * np.abs(area)[:, None]
+    inside = (w0 * np.abs(area)[:, None] >= tol) & (w1 * np.abs(area)[:, None] >= tol) & \
+        ((1 - w0 - w1) * np.abs(area)[:, None] >= tol)
+    last = np.where(inside.any(axis=0), len(T) - 1 - np.argmax(inside[::-1], axis=0), -1)
+    np.testing.assert_array_equal(s.face.ravel(), last)
+    assert (last >= 0).mean() > 0.5
+
+
 def test_rasterizing_in_runs_of_rows_side_by_side_changes_nothing():
     """Overlapping faces (last drawn wins, earlier strict claims kept in ``other``) drawn as
     1, 2, 3 or 7 runs of rows, as the threads split a band: the same arrays."""

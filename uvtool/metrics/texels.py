@@ -17,6 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..strips import SPAN_COLUMNS, strip_extent
 from .distortion import weighted_quantile
 
 __all__ = ["chart_map", "clash_blocks", "clash_levels", "clashes_per_mip", "covered_blocks", "texel_summary"]
@@ -44,9 +45,11 @@ def _raster(T, chart, valid, R, out):
         j0 = int(max(np.floor(min(y0, y1, y2) - 0.5), 0.0))
         j1 = int(min(np.ceil(max(y0, y1, y2) - 0.5), R - 1.0))
         c = chart[f]
+        wide = i1 - i0 > SPAN_COLUMNS
         for j in range(j0, j1 + 1):
             py = j + 0.5
-            for i in range(i0, i1 + 1):
+            a, b = _row_span(x0, y0, x1, y1, x2, y2, py, i0, i1) if wide else (i0, i1)
+            for i in range(a, b + 1):
                 px = i + 0.5
                 w0 = s * ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px))
                 w1 = s * ((x2 - px) * (y0 - py) - (y2 - py) * (x0 - px))
@@ -57,6 +60,21 @@ def _raster(T, chart, valid, R, out):
                         out[j, i] = c
                     elif cur != c:
                         out[j, i] = -2
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_span(x0, y0, x1, y1, x2, y2, py, i0, i1):  # pragma: no cover - numba
+    """The texel columns ``a..b`` (within ``i0..i1``) whose centres on the line ``y = py`` may
+    lie in the triangle: where it meets the line (:func:`~uvtool.strips.strip_extent`),
+    widened by one column, so a sliver across the texture tests the texels along it, not
+    its bounding box (a disc of 40k slivers from a hub at 1024: 8.3 -> 0.4 s). Where it
+    misses the line (a row the box adds beyond the triangle), the whole box row, as before."""
+    lo, hi = strip_extent(y0, x0, y1, x1, y2, x2, py, py)
+    if lo > hi:
+        return i0, i1
+    a = int(max(np.floor(lo - 0.5) - 1.0, float(i0)))  # floats clamped first, as the box is
+    b = int(min(np.ceil(hi - 0.5) + 1.0, float(i1)))
+    return a, b
 
 
 def chart_map(T: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
+from ..strips import SPAN_COLUMNS, strip_extent
 from ..threads import over_rows
 
 __all__ = ["Samples", "rasterize", "barycentric_at", "tile_copies"]
@@ -80,7 +81,9 @@ INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a secon
 
 @numba.njit(cache=True, nogil=True)
 def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
-    """Draw every face into texel rows ``[r0, r1)`` of arrays whose row 0 is texel row ``base``."""
+    """Draw every face into texel rows ``[r0, r1)`` of arrays whose row 0 is texel row ``base``
+    (a face wider than :data:`~uvtool.strips.SPAN_COLUMNS` texels only over the columns it
+    reaches in each row: a fan of 40k slivers no longer costs their bounding boxes)."""
     for f in range(T.shape[0]):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
@@ -94,9 +97,16 @@ def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
         j0 = int(max(np.floor(min(y0, y1, y2)), float(r0)))
         j1 = int(min(np.floor(max(y0, y1, y2)), r1 - 1.0))
         tol = -1e-12 * abs(area)
+        wide = i1 - i0 > SPAN_COLUMNS
         for j in range(j0, j1 + 1):
             r = j - base
-            for i in range(i0, i1 + 1):
+            a0, a1 = i0, i1
+            if wide:  # only the columns the face reaches within this row (one more each side)
+                lo, hi = strip_extent(y0, x0, y1, x1, y2, x2, float(j), j + 1.0)
+                if lo <= hi:
+                    a0 = int(max(np.floor(lo) - 1.0, float(i0)))
+                    a1 = int(min(np.floor(hi) + 1.0, float(i1)))
+            for i in range(a0, a1 + 1):
                 for b in range(s):
                     for a in range(s):
                         px = i + (a + 0.5) / s

@@ -42,6 +42,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numba
 import numpy as np
 
+from ..strips import strip_extent
 from ..threads import thread_budget
 from .density_search import largest_fitting
 
@@ -54,28 +55,6 @@ MANY_CHARTS = 300
 COARSE_PROBES = 256  # beyond MANY_CHARTS, the coarse pass tries at most about this many offsets per chart
 REFINE = 3  # the best coarse offsets, then searched offset by offset around (1 beyond MANY_CHARTS)
 SMALL = 12  # texels (dilated): charts this small try two orientations, not four
-
-
-@numba.njit(cache=True)
-def _strip_extent(ax, ay, bx, by, cx, cy, lo, hi):
-    """Min and max y of a triangle inside the vertical strip lo <= x <= hi."""
-    ymin, ymax = 1e300, -1e300
-    xs = (ax, bx, cx)
-    ys = (ay, by, cy)
-    for k in range(3):
-        x, y = xs[k], ys[k]
-        if lo <= x <= hi:
-            ymin = min(ymin, y)
-            ymax = max(ymax, y)
-        x2, y2 = xs[(k + 1) % 3], ys[(k + 1) % 3]
-        if x != x2:
-            for s in (lo, hi):
-                t = (s - x) / (x2 - x)
-                if 0.0 <= t <= 1.0:
-                    yy = y + t * (y2 - y)
-                    ymin = min(ymin, yy)
-                    ymax = max(ymax, yy)
-    return ymin, ymax
 
 
 @numba.njit(cache=True)
@@ -104,12 +83,12 @@ def _profiles(P, F, ncols, nrows):
         bx, by = P[F[f, 1], 0], P[F[f, 1], 1]
         cx, cy = P[F[f, 2], 0], P[F[f, 2], 1]
         for c in range(max(int(np.floor(min(ax, bx, cx))), 0), min(int(np.floor(max(ax, bx, cx))), ncols - 1) + 1):
-            y0, y1 = _strip_extent(ax, ay, bx, by, cx, cy, float(c), float(c + 1))
+            y0, y1 = strip_extent(ax, ay, bx, by, cx, cy, float(c), float(c + 1))
             if y0 <= y1:
                 bottom[c] = min(bottom[c], int(np.floor(y0)))
                 top[c] = max(top[c], int(np.floor(y1)))
         for r in range(max(int(np.floor(min(ay, by, cy))), 0), min(int(np.floor(max(ay, by, cy))), nrows - 1) + 1):
-            x0, x1 = _strip_extent(ay, ax, by, bx, cy, cx, float(r), float(r + 1))
+            x0, x1 = strip_extent(ay, ax, by, bx, cy, cx, float(r), float(r + 1))
             if x0 <= x1:
                 left[r] = min(left[r], int(np.floor(x0)))
                 right[r] = max(right[r], int(np.floor(x1)))
