@@ -261,6 +261,26 @@ def test_transform_is_written_as_khr_texture_transform(tmp_path, validate_gltf):
     assert r.exit_code == 1 and "shear" in r.stderr
 
 
+def test_a_transformed_bake_replaces_the_slot_it_fills_and_names_the_textures_it_drops(tmp_path, validate_gltf):
+    """A material whose textures are mapped without a transform gets a transformed bake in
+    the slot that already holds one (base colour: it was a crash, "multiple values for
+    'texture'"); its other textures cannot share the new mapping, so they go, by name."""
+    base, both, out = tmp_path / "base.glb", tmp_path / "both.glb", tmp_path / "t.glb"
+    assert run_cli("bake", DATA / "spot.obj", "-o", base, "--source", "checker", "--resolution", "32").exit_code == 0
+    assert run_cli("bake", base, "-o", both, "--source", "normal:noise", "--resolution", "32").exit_code == 0
+    r = run_cli("bake", both, "-o", out, "--source", "stripes", "--resolution", "32", "--transform", "rotate=90")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["dropped_textures"] == ["baked_checker: normalTexture"]
+    assert "texture(s) dropped (baked_checker: normalTexture)" in r.stderr
+    assert_valid_gltf(validate_gltf(out))
+    doc, _ = read_glb(out)
+    (material,) = doc["materials"]
+    assert "normalTexture" not in material
+    colour = material["pbrMetallicRoughness"]["baseColorTexture"]
+    assert abs(colour["extensions"]["KHR_texture_transform"]["rotation"]) == pytest.approx(math.pi / 2)
+    assert doc["images"][doc["textures"][colour["index"]]["source"]].get("name") == "baked_stripes"
+
+
 @pytest.mark.parametrize("target, channels, factors", [
     ("roughness", (None, "v", None), {"roughnessFactor": 1.0}),
     ("metallic", (None, None, "v"), {"metallicFactor": 1.0}),

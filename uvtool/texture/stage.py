@@ -262,12 +262,10 @@ def _with_material(m: Mesh, result: BakeResult, image: Image | None, target: str
 
     def baked(x: Material) -> Material:
         keep = _keeps_others(x, to_uv, transform)
-        others = {} if keep else {s.field: None for s in TEXTURE_SLOTS}
-        slots = {field: image}
-        if target in ORM_TARGETS:
-            slots = _packed(x if keep else Material(), result.image, target, orm, ktx2, image_name)
-        return dataclasses.replace(x, **others, **slots, texcoord=to_uv, sampler=sampler,
-                                   transform=transform, **factors(x))
+        slots = {} if keep else {s.field: None for s in TEXTURE_SLOTS}  # the bake's slot is set next
+        slots.update(_packed(x if keep else Material(), result.image, target, orm, ktx2, image_name)
+                     if target in ORM_TARGETS else {field: image})
+        return dataclasses.replace(x, **slots, texcoord=to_uv, sampler=sampler, transform=transform, **factors(x))
 
     out = dataclasses.replace(m, materials=tuple(baked(x) for x in (m.materials or (Material(name=name),))))
     if result.normals is not None:
