@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, REPEAT, Image, Mesh
 from ..geometry import bbox_diagonal, bounds, unit
-from ..threads import over_rows
+from ..threads import over_rows, side_thread
 from ..io.images import encode_png
 from .tangents import mikktspace, vertex_normals
 from ..transforms import apply_matrix
@@ -130,28 +130,32 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
            "uv": uv, "params": params}
     if src.name in ("transfer", "image") or (src.bump is not None and src.bump.name == "image"):
         ctx["src_uv"], ctx["image"], ctx["wrap"] = _source_layout(mesh, src, source_mesh, from_uv, image, n)
-    computed_normals = None
+    computed_normals, frames = None, None
     if src.name in ("normal", "ao"):
         N, FN = (mesh.N, mesh.FN) if mesh.N is not None else (vertex_normals(mesh.V, mesh.F), mesh.F)
         if mesh.N is None and src.name == "normal":
             computed_normals = (N, FN)
         N = unit(N)
         ctx["N"], ctx["FN"] = N, FN
-        if kind == "normal":
-            ctx["T"], ctx["FT"] = mikktspace(mesh.V, mesh.F, N, FN, uv.UV, uv.FUV)
+        if kind == "normal":  # on a side thread while the layout is tiled and the first band drawn
+            side = side_thread()
+            frames = side.submit(mikktspace, mesh.V, mesh.F, N, FN, uv.UV, uv.FUV)
+            side.shutdown(wait=False)  # its one job runs to the end
     if src.name == "ao":
         ctx["occluder"] = Occluder(mesh.V, mesh.F)  # every face occludes, instances too
 
     T = apply_matrix(uv.UV, transform) if transform is not None else uv.UV
     # A glTF mesh drawn by several nodes holds one texture: bake its first instance only.
     baked = np.flatnonzero(~mesh.document.repeated_faces(len(mesh.F))) if mesh.document is not None else None
+    if baked is not None and len(baked) == len(mesh.F):
+        baked = None  # no instances: every face is its own (no remapping of 16M samples)
     UVc, FUVc, face_of = tile_copies(T, uv.FUV if baked is None else uv.FUV[baked], wrap)
     tiled = len(face_of) != (len(uv.FUV) if baked is None else len(baked))
     if baked is not None:
         face_of = baked[face_of]
     remapped = tiled or baked is not None  # else face_of is the identity
     # Band by band (rows of texels), so memory is bounded by BAND_SAMPLES, not by the resolution squared.
-    corners = np.ascontiguousarray(UVc[FUVc], dtype=np.float64)
+    corners = UVc.reshape(-1, 3, 2)  # UVc[FUVc]: tile_copies' corners are consecutive
     img = np.zeros((n, n, 3))
     cov = np.zeros((n, n))
     contested = 0
@@ -166,13 +170,18 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
             continue
         if remapped:
             face[sample] = face_of[face[sample]]  # copies -> the faces they come from
+        if frames is not None:
+            ctx["T"], ctx["FT"] = frames.result()
+            frames = None
         context = Context(**{**ctx, "params": {**params, "_offset": r0}})
         vals = evaluate(src, Samples(drawn.face, drawn.bary), context, space)
         contested += contested_texels(src, drawn, face_of, UVc, FUVc, sample, vals, context, space)
-        counts = np.count_nonzero(drawn.face >= 0, axis=2).ravel()
+        counts = _covered(drawn.face.reshape(-1, samples))
         first, block = np.cumsum(counts) - counts, img[r0:r1].reshape(-1, 3)
         over_rows(len(counts), lambda lo, hi: _average(counts, first, vals, block, lo, hi))
         cov[r0:r1] = (counts / samples).reshape(r1 - r0, n)
+    if frames is not None:  # no band had a sample: still wait for (and re-raise from) the side thread
+        frames.result()
     if contested and not allow_shared_texels:
         raise MeshDataError(
             f"{contested} texels are claimed by several surface points whose values differ (faces overlap in the "
@@ -217,6 +226,16 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
 
 
 @numba.njit(cache=True, nogil=True)
+def _covered(face):  # pragma: no cover - numba
+    """(t,) int64 covered samples (``face >= 0``) of each texel's row of ``face`` (t, s)."""
+    out = np.zeros(face.shape[0], np.int64)
+    for t in range(face.shape[0]):
+        for k in range(face.shape[1]):
+            out[t] += face[t, k] >= 0
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
 def _average(counts, first, vals, out, lo, hi):  # pragma: no cover - numba
     """Texel ``t`` (``lo <= t < hi``) of ``out`` (T, 3) is the mean of ``vals[first[t]:first[t] +
     counts[t]]`` (its covered samples), summed in order as ``np.bincount`` sums (the same bits);
@@ -235,11 +254,22 @@ def _average(counts, first, vals, out, lo, hi):  # pragma: no cover - numba
 
 def _to8(a: np.ndarray) -> np.ndarray:
     """Values in [0, 1] to uint8, halves rounding up with a margin for float noise (the flat
-    normal 0.5 is 128 in every texel); in place on a copy (one allocation, not five)."""
-    out = np.clip(a, 0, 1)
-    out *= 255
-    out += 0.5 + 1e-6
-    return np.floor(out, out=out).astype(np.uint8)
+    normal 0.5 is 128 in every texel): ``floor(clip(a, 0, 1) * 255 + (0.5 + 1e-6))``, NaN 0, in
+    one pass over the rows (numpy's clip, two updates, floor and cast: 0.12 s for a 2048^2 level)."""
+    flat = np.ascontiguousarray(a, dtype=np.float64).reshape(-1)
+    out = np.empty(len(flat), np.uint8)
+    over_rows(len(flat), lambda lo, hi: _quantise(flat, out, lo, hi), least=1 << 18)
+    return out.reshape(np.shape(a))
+
+
+@numba.njit(cache=True, nogil=True)
+def _quantise(a, out, lo, hi):  # pragma: no cover - numba
+    for i in range(lo, hi):
+        v = a[i]
+        if v > 0.0:
+            out[i] = np.uint8(np.floor(min(v, 1.0) * 255.0 + (0.5 + 1e-6)))
+        else:  # below 0 or NaN
+            out[i] = 0
 
 
 CONTESTED = 2.0 / 255.0  # values further apart than this (any channel, 0..1) differ visibly

@@ -48,15 +48,27 @@ def decode(c: np.ndarray) -> np.ndarray:
 
 def renormalise(c: np.ndarray) -> np.ndarray:
     """Colours (..., 3) of averaged or interpolated normals back to encoded unit
-    normals; a (near) zero average becomes the flat normal."""
-    v = 2.0 * np.asarray(c, dtype=np.float64) - 1.0
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    length = np.sqrt((x * x + y * y) + z * z)[..., None]  # np.linalg.norm's sum, by components (faster)
-    out = np.divide(v, np.maximum(length, 1e-300), out=v)
-    out *= 0.5
-    out += 0.5
-    out[~(length[..., 0] > 1e-12)] = FLAT  # (near) zero or NaN: flat (np.where over a broadcast FLAT was 5x slower)
-    return out
+    normals, as a new float64 array; a (near) zero or NaN average becomes the flat normal.
+
+    ``(v / |v| + 1) / 2`` for ``v = 2 c - 1`` with ``|v|`` summed ``(x x + y y) + z z``,
+    texel by texel in one pass over the rows (numpy's five whole-image temporaries
+    took 0.30 s for a 2048^2 level; the same bits)."""
+    c = np.asarray(c, dtype=np.float64)
+    flat = np.ascontiguousarray(c).reshape(-1, 3)
+    out = np.empty_like(flat)
+    over_rows(len(flat), lambda lo, hi: _renormalise(flat, out, lo, hi), least=1 << 16)
+    return out.reshape(c.shape)
+
+
+@numba.njit(cache=True, nogil=True)
+def _renormalise(c, out, lo, hi):  # pragma: no cover - numba
+    for t in range(lo, hi):
+        x, y, z = 2.0 * c[t, 0] - 1.0, 2.0 * c[t, 1] - 1.0, 2.0 * c[t, 2] - 1.0
+        length = np.sqrt((x * x + y * y) + z * z)
+        if length > 1e-12:
+            out[t, 0], out[t, 1], out[t, 2] = x / length * 0.5 + 0.5, y / length * 0.5 + 0.5, z / length * 0.5 + 0.5
+        else:
+            out[t, 0], out[t, 1], out[t, 2] = FLAT[0], FLAT[1], FLAT[2]
 
 
 def solid_gradient(height, P: np.ndarray, step: float = 1e-4) -> np.ndarray:

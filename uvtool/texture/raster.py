@@ -224,7 +224,8 @@ def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(REPEAT, REPEAT)) -> tuple
     Returns
     -------
     UVc : (3 c, 2) float64, FUVc : (c, 3) int64
-        The copies (per-corner coordinates).
+        The copies (per-corner coordinates: ``FUVc`` is ``0 .. 3c - 1`` in rows of three,
+        so ``UVc.reshape(-1, 3, 2)`` is ``UVc[FUVc]``).
     face : (c,) int64
         The face each copy comes from; barycentric points are the same.
 
