@@ -46,10 +46,12 @@ def gradient_table(perm: np.ndarray) -> np.ndarray:
 @numba.njit(cache=True, nogil=True, inline="always")
 def noise_at(x, y, z, perm, grad12, quintic, with_grad):  # pragma: no cover - numba
     """Noise at one point and (``with_grad``) its exact gradient, from the same
-    eight corners: ``(value, gx, gy, gz)``.
+    eight corners: ``(value, gx, gy, gz)`` (the gradient 0 without ``with_grad``).
 
     The corners' hashes share their first lookups as in Perlin's reference code
-    (14 table reads, not 24); ``grad12`` is :func:`gradient_table`."""
+    (14 table reads, not 24); ``grad12`` is :func:`gradient_table`. The eight corners
+    are written out (:func:`_corner`, corner ``ox + 2 oy + 4 oz`` in order), not looped
+    over with their offsets as bits: 60 -> 39 ns a point with the gradient, the same bits."""
     X, Y, Z = np.floor(x), np.floor(y), np.floor(z)
     fx, fy, fz = x - X, y - Y, z - Z
     ix, iy, iz = int(X) & 255, int(Y) & 255, int(Z) & 255
@@ -62,20 +64,35 @@ def noise_at(x, y, z, perm, grad12, quintic, with_grad):  # pragma: no cover - n
         u, v, w = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy), fz * fz * (3 - 2 * fz)
         du, dv, dw = 6 * fx * (1 - fx), 6 * fy * (1 - fy), 6 * fz * (1 - fz)
     a, b = perm[ix] + iy, perm[ix + 1] + iy  # corner hash: perm[perm[perm[ix + ox] + iy + oy] + iz + oz]
-    yz = (perm[a] + iz, perm[b] + iz, perm[a + 1] + iz, perm[b + 1] + iz)  # by ox + 2 oy
-    total, gx, gy, gz = 0.0, 0.0, 0.0, 0.0
-    for corner in range(8):
-        ox, oy, oz = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1
-        h = yz[corner & 3] + oz
-        g0, g1, g2 = grad12[h, 0], grad12[h, 1], grad12[h, 2]
-        ramp = g0 * (fx - ox) + g1 * (fy - oy) + g2 * (fz - oz)
-        wx, wy, wz = (u if ox else 1 - u), (v if oy else 1 - v), (w if oz else 1 - w)
-        total += wx * wy * wz * ramp
-        if with_grad:  # d(weight * ramp): the fades' slopes times the ramp, plus the weight times g
-            sx, sy, sz = (du if ox else -du), (dv if oy else -dv), (dw if oz else -dw)
-            gx += sx * wy * wz * ramp + wx * wy * wz * g0
-            gy += wx * sy * wz * ramp + wx * wy * wz * g1
-            gz += wx * wy * sz * ramp + wx * wy * wz * g2
+    h0, h1, h2, h3 = perm[a] + iz, perm[b] + iz, perm[a + 1] + iz, perm[b + 1] + iz  # by ox + 2 oy
+    u0, v0, w0, gx, gy = 1 - u, 1 - v, 1 - w, fx - 1, fy - 1
+    acc = (0.0, 0.0, 0.0, 0.0)
+    acc = _corner(acc, h0, grad12, fx, fy, fz, u0, v0, w0, -du, -dv, -dw, with_grad)
+    acc = _corner(acc, h1, grad12, gx, fy, fz, u, v0, w0, du, -dv, -dw, with_grad)
+    acc = _corner(acc, h2, grad12, fx, gy, fz, u0, v, w0, -du, dv, -dw, with_grad)
+    acc = _corner(acc, h3, grad12, gx, gy, fz, u, v, w0, du, dv, -dw, with_grad)
+    gz = fz - 1
+    acc = _corner(acc, h0 + 1, grad12, fx, fy, gz, u0, v0, w, -du, -dv, dw, with_grad)
+    acc = _corner(acc, h1 + 1, grad12, gx, fy, gz, u, v0, w, du, -dv, dw, with_grad)
+    acc = _corner(acc, h2 + 1, grad12, fx, gy, gz, u0, v, w, -du, dv, dw, with_grad)
+    return _corner(acc, h3 + 1, grad12, gx, gy, gz, u, v, w, du, dv, dw, with_grad)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _corner(acc, h, grad12, px, py, pz, wx, wy, wz, sx, sy, sz, with_grad):  # pragma: no cover - numba
+    """``acc`` (value, gx, gy, gz) plus one corner's term: its fade weights ``w`` times the ramp
+    ``g . p`` (``p`` the point from the corner, ``g`` the gradient hash ``h`` picks) and, with
+    ``with_grad``, its derivative: the fades' slopes ``s`` (signed) times the ramp, plus the
+    weight times ``g``."""
+    g0, g1, g2 = grad12[h, 0], grad12[h, 1], grad12[h, 2]
+    ramp = g0 * px + g1 * py + g2 * pz
+    weight = wx * wy * wz
+    total, gx, gy, gz = acc
+    total += weight * ramp
+    if with_grad:
+        gx += sx * wy * wz * ramp + weight * g0
+        gy += wx * sy * wz * ramp + weight * g1
+        gz += wx * wy * sz * ramp + weight * g2
     return total, gx, gy, gz
 
 
