@@ -4,6 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 NODE_TOOLS := tests/js/node_modules/.package-lock.json
+NUMBA_STAMP := $(VENV)/.numba-cache
 
 .PHONY: demo test test-fast fuzz install node-tools bench clean
 
@@ -20,6 +21,13 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 install: $(STAMP)
 
+# numba's disk cache checks only each kernel's own file: a kernel that inlines or calls one from another file
+# keeps the old machine code when only that file changes. So when any uvtool source is newer than the last
+# clearing, every cached kernel goes (they recompile on first use).
+$(NUMBA_STAMP): $(STAMP) $(shell find uvtool -name '*.py')
+	@find uvtool \( -name '*.nbi' -o -name '*.nbc' \) -delete
+	@touch $@
+
 # The Khronos glTF-Validator and the MikkTSpace reference (npm). Skipped, with a note, where npm is missing:
 # their tests then skip locally and fail under CI=true. Reinstalled when the lock file changes.
 node-tools:
@@ -28,7 +36,7 @@ node-tools:
 	else echo "note: npm not found; glTF validation tests will be skipped" >&2; fi
 
 # The demo runs the whole pipeline that exists, with the commands a user would type.
-demo: $(STAMP)
+demo: $(STAMP) $(NUMBA_STAMP)
 	@mkdir -p out
 	$(BIN)/uvtool info data/spot.obj --json > out/spot.info.json
 	$(BIN)/uvtool convert data/spot.obj out/spot.glb --texture data/spot_texture.png
@@ -55,20 +63,20 @@ demo: $(STAMP)
 	    --quiet > out/batch.summary.json || test $$? -eq 1
 	@echo "demo: results in out/"; ls out
 
-test: $(STAMP) node-tools
+test: $(STAMP) $(NUMBA_STAMP) node-tools
 	$(BIN)/python -m pytest -q
 
 # Everything but the tests marked slow: under a minute, for the edit-test loop.
-test-fast: $(STAMP) node-tools
+test-fast: $(STAMP) $(NUMBA_STAMP) node-tools
 	$(BIN)/python -m pytest -q -m "not slow"
 
 # The reader fuzzer with 5,000 mutated files per format and 500 random meshes per stage property
 # (the test suite runs 60 and 25).
-fuzz: $(STAMP)
+fuzz: $(STAMP) $(NUMBA_STAMP)
 	UVTOOL_FUZZ_CASES=5000 UVTOOL_PROPERTY_EXAMPLES=500 $(BIN)/python -m pytest -q tests/test_fuzz.py \
 	    tests/test_properties.py -p no:cacheprovider
 
-bench: $(STAMP)
+bench: $(STAMP) $(NUMBA_STAMP)
 	@for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
 clean:
