@@ -318,13 +318,17 @@ def _pairs(start, nbr, labels, pa, pb, faces, bounds, Fw, Vw, normals, chart_n, 
         band = queue[:n].copy()
         may_a = np.empty(n, dtype=np.bool_)
         may_b = np.empty(n, dtype=np.bool_)
+        free = False  # a face that may end in either chart
         for i in range(n):
             f = band[i]
             da = normals[f, 0] * chart_n[a, 0] + normals[f, 1] * chart_n[a, 1] + normals[f, 2] * chart_n[a, 2]
             db = normals[f, 0] * chart_n[b, 0] + normals[f, 1] * chart_n[b, 1] + normals[f, 2] * chart_n[b, 2]
             may_a[i] = da >= cos_limit or labels[f] == a
             may_b[i] = db >= cos_limit or labels[f] == b
-        if _redraw(start, nbr, labels, band, local, Fw, Vw, a, b, may_a, may_b):
+            free = free or (may_a[i] and may_b[i])
+        # Every face held to its chart (two sides of a box: each outside the other's cone): the only
+        # cut is the border as it is, so there is nothing to redraw.
+        if free and _redraw(start, nbr, labels, band, local, Fw, Vw, a, b, may_a, may_b):
             redrawn += 1
         for i in range(n):
             local[band[i]] = -1
