@@ -8,10 +8,10 @@ import numpy as np
 
 from ..connectivity import Topology
 from ..csr import by_key
-from ..geometry import cross_normals, double_areas
+from ..geometry import cross_normals
 from ..progress import Progress
 from .charts import ChartMesh
-from .pack import min_box
+from .pack import concatenated, min_box, min_boxes, uv_areas
 from .chart_checks import chart_ok
 from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates
 from .roughness import smooth_start
@@ -50,6 +50,18 @@ def _fill(UV: np.ndarray, areas: np.ndarray) -> float:
     (``areas``: their :func:`~uvtool.geometry.double_areas`)."""
     box = min_box(UV)[1]
     return float(np.abs(areas).sum()) / 2 / box if box > 0 else 1.0
+
+
+def _fills(charts: list[tuple[ChartMesh, np.ndarray]]) -> np.ndarray:
+    """(n,) :func:`_fill` of every chart ``(mesh, UV)``, the same values, from one batched
+    pass (:func:`~uvtool.unwrapping.pack.min_boxes`, :func:`~uvtool.unwrapping.pack.uv_areas`)
+    instead of a call a chart (27 µs each; 9k of them on a 3,000-part mesh)."""
+    if not charts:
+        return np.zeros(0)
+    UV, F, p_off, f_off = concatenated([UV for _, UV in charts], [c.F for c, _ in charts])
+    box = min_boxes(UV, p_off)[1]
+    area = uv_areas(UV, F, p_off, f_off)
+    return np.where(box > 0, area / np.where(box > 0, box, 1.0), 1.0)
 
 
 def _edge_lengths(topo: Topology, Vn: np.ndarray) -> np.ndarray:
@@ -254,13 +266,10 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     cos_cone = np.cos(np.radians(cone_degrees))
     merges = 0
     length = _edge_lengths(topo, Vn)
-    fills: dict[int, float] = {}  # by id of a chart's ChartMesh (alive in ``done``)
+    fills: dict[int, tuple[ChartMesh, float]] = {}  # by id of a chart's ChartMesh, kept so the id stays its own
 
     def fill(k: int) -> float:
-        chart, UV = done[k]
-        if id(chart) not in fills:
-            fills[id(chart)] = _fill(UV, double_areas(UV, chart.F))
-        return fills[id(chart)]
+        return fills[id(done[k][0])][1]
 
     for _ in range(MERGE_ROUNDS):
         labels = np.empty(len(topo.Fw), np.int64)
@@ -272,6 +281,8 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         gain = shared / (size[pairs[:, 0]] + size[pairs[:, 1]])  # seam removed per face parametrised
         tries = pairs[np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]]
         tries = tries[~_outside_the_cone(tries, labels, len(done), n, unit, cos_cone)]
+        new = [k for k in np.unique(tries) if id(done[k][0]) not in fills]  # the charts a trial may compare with
+        fills.update((id(done[k][0]), (done[k][0], f)) for k, f in zip(new, _fills([done[k] for k in new]).tolist()))
         taken = np.zeros(len(done), bool)
         merged: list[tuple[ChartMesh, np.ndarray]] = []
         unions: dict[int, tuple | None] = {}  # by position in ``tries``: the trial's arguments, None outside the cone
