@@ -155,7 +155,12 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                     batch.append((chart, normal))
                     faces += len(chart.F)
                 workers.submit(batch, parametrise_charts, [job(c, n) for c, n in batch])
-            mine = [heapq.heappop(heap)[2:]] if heap else workers.take_back()  # else a call not yet started
+            if heap:  # the caller's share: the largest chart left, with the next ones while they are small
+                mine, faces = [heapq.heappop(heap)[2:]], 0
+                while heap and (faces := faces + len(mine[-1][0].F)) + len(heap[0][2].F) <= CALLER_FACES:
+                    mine.append(heapq.heappop(heap)[2:])
+            else:
+                mine = workers.take_back()  # a call not yet started
             for chart, normal in mine or ():
                 finish(chart, *parametrise_chart(*job(chart, normal)))
             for batch, future in workers.finished(wait=mine is None):
@@ -223,6 +228,7 @@ def parametrise_chart(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d:
 
 
 BATCH_FACES = 5000  # a worker's call takes charts up to this many faces: small charts cost their transfer
+CALLER_FACES = 500  # the caller takes small charts up to this many faces at a time, between its polls of the workers
 
 
 def parametrise_charts(jobs: list[tuple]) -> list[tuple[np.ndarray | None, str | None]]:
