@@ -111,18 +111,18 @@ def _oriented(rot, cb, ct, rl, rr):
 
 
 @numba.njit(cache=True)
-def _lowest_y(starts, ends, count, x, b, t, limit, ptr):
+def _lowest_y(starts, ends, count, x, b, t, limit, ptr, y0):
     """Lowest y at column offset x where every column c's span [y + b[c], y + t[c]]
     misses the occupied intervals of column x + c; -1 if none below ``limit``.
     ``ptr`` (len(b),) is scratch: y only rises, so each column's scan resumes where it stopped.
 
-    A fixed point from y = 0: an interval a span overlaps lifts y to just above it, every
-    lift is one the answer needs, so y never passes the answer. A column jumps over all the
-    intervals it overlaps in turn, not one a pass, and the first pass keeps no resume points:
-    most offsets are settled or over ``limit`` after it (a trial pack of 17,857 charts
-    1.85 -> 0.98 s; the same placements)."""
+    A fixed point from ``y0``, a lower bound on the answer (0, or :func:`_gap_bound`): an
+    interval a span overlaps lifts y to just above it, every lift is one the answer needs, so
+    y never passes the answer. A column jumps over all the intervals it overlaps in turn, not
+    one a pass, and the first pass keeps no resume points: most offsets are settled or over
+    ``limit`` after it (a trial pack of 17,857 charts 1.85 -> 0.98 s; the same placements)."""
     w = len(b)
-    y = 0
+    y = y0
     moved = False
     for c in range(w):  # the first pass, without the bookkeeping later ones need
         if b[c] >= _BIG:
@@ -162,11 +162,51 @@ def _lowest_y(starts, ends, count, x, b, t, limit, ptr):
     return y
 
 
+GAP_HEIGHTS = 32  # low[col, h]: the lowest start of a gap of at least h rows in column col, h < GAP_HEIGHTS
+
+
+@numba.njit(cache=True, inline="always")
+def _gap_bound(low, x, b, hcl):
+    """A lower bound on :func:`_lowest_y` at offset ``x``: every column's span of ``hcl[c]`` rows (at
+    most GAP_HEIGHTS - 1) needs a gap that long, so y >= (its lowest start) - b[c]."""
+    lb = 0
+    for c in range(len(b)):
+        if hcl[c] > 0:
+            v = low[x + c, hcl[c]] - b[c]
+            if v > lb:
+                lb = v
+    return lb
+
+
 @numba.njit(cache=True)
-def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_step):
+def _gaps(starts, ends, count, col, low):
+    """Recompute ``low[col]`` from the column's intervals (the gap above the last is endless)."""
+    covered, prev = 0, 0
+    for k in range(count[col] + 1):
+        gs = prev
+        length = (starts[col, k] - gs) if k < count[col] else GAP_HEIGHTS
+        if length > covered:
+            for h in range(covered + 1, min(length, GAP_HEIGHTS - 1) + 1):
+                low[col, h] = gs
+            covered = length
+            if covered >= GAP_HEIGHTS - 1:
+                return
+        if k < count[col]:
+            prev = ends[col, k]
+
+
+@numba.njit(cache=True)
+def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_step, low):
     """Column offset with the lowest resulting top (then leftmost); (x, y, top). Offsets
     are tried every ``max(w // stride_div, min_step)`` columns first, then one by one
-    around the ``refine`` best."""
+    around the ``refine`` best.
+
+    ``low`` (width, GAP_HEIGHTS) is :func:`_gaps` of every column: its :func:`_gap_bound` at an
+    offset costs a look-up a column, and an offset whose bound already puts the chart's top at or
+    above the worst candidate's is passed over unsearched. The coarse pass searches the offset of
+    the lowest bound first, so the others meet a good candidate early; ties between candidates
+    go to the leftmost, as when offsets were searched left to right, so the choice is the same
+    (a trial pack of 17,857 charts 0.98 -> 0.69 s)."""
     w = len(b)
     tmax = -_BIG
     for c in range(w):
@@ -178,15 +218,37 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
     # Coarse pass: the refine best offsets (lowest tops) among every step-th one.
     cand_x = np.full(refine, -1, dtype=np.int64)
     cand_top = np.full(refine, _BIG, dtype=np.int64)
-    for x in range(0, width - w + 1, step):
-        y = _lowest_y(starts, ends, count, x, b, t, min(height, cand_top[refine - 1]) - tmax, ptr)
-        if y < 0 or y + tmax >= cand_top[refine - 1]:
+    hcl = np.empty(w, np.int64)
+    for c in range(w):
+        hcl[c] = min(t[c] - b[c] + 1, GAP_HEIGHTS - 1) if b[c] < _BIG else 0
+    nx = (width - w) // step + 1 if width >= w else 0
+    lbs = np.empty(max(nx, 1), np.int64)
+    seed = -1
+    for i in range(nx):
+        lbs[i] = _gap_bound(low, i * step, b, hcl)
+        if seed < 0 or lbs[i] < lbs[seed]:
+            seed = i
+    for j in range(nx + 1):
+        i = seed if j == 0 else j - 1
+        if (j > 0 and i == seed) or i < 0:
             continue
+        x, lb = i * step, lbs[i]
+        full = cand_x[refine - 1] >= 0
+        worst, wx = cand_top[refine - 1], cand_x[refine - 1]
+        tie_ok = full and x < wx  # an earlier offset beats the worst candidate on a tie
+        bound = worst + 1 if tie_ok else worst
+        limit = min(height, bound) - tmax
+        if lb + tmax >= bound or (lb > 0 and lb >= limit):
+            continue
+        y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
+        if y < 0 or y + tmax >= bound:
+            continue
+        top = y + tmax
         k = refine - 1
-        while k > 0 and cand_top[k - 1] > y + tmax:
+        while k > 0 and (cand_top[k - 1] > top or (cand_top[k - 1] == top and cand_x[k - 1] > x)):
             cand_x[k], cand_top[k] = cand_x[k - 1], cand_top[k - 1]
             k -= 1
-        cand_x[k], cand_top[k] = x, y + tmax
+        cand_x[k], cand_top[k] = x, top
     best_x, best_y, best_top = -1, 0, _BIG
     if step == 1:
         if cand_x[0] >= 0:
@@ -198,7 +260,11 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
         if cand_x[j] < 0:
             continue
         for x in range(max(cand_x[j] - step + 1, 0), min(cand_x[j] + step, width - w + 1)):
-            y = _lowest_y(starts, ends, count, x, b, t, min(height, best_top) - tmax, ptr)
+            limit = min(height, best_top) - tmax
+            lb = _gap_bound(low, x, b, hcl)
+            if lb > 0 and lb >= limit:
+                continue
+            y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
             if y >= 0 and (y + tmax < best_top or (y + tmax == best_top and x < best_x)):
                 best_x, best_y, best_top = x, y, y + tmax
     return best_x, best_y, best_top
@@ -276,6 +342,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
     starts = np.zeros((width, cap), dtype=np.int64)
     ends = np.zeros((width, cap), dtype=np.int64)
     count = np.zeros(width, dtype=np.int64)
+    low = np.zeros((width, GAP_HEIGHTS), dtype=np.int64)  # every column empty: every gap starts at 0
     need = np.zeros(len(order) + 1, dtype=np.int64)  # need[i]: least texels the charts order[i:] take
     if bound:
         for i in range(len(order) - 1, -1, -1):
@@ -310,7 +377,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
             b, t = _oriented(rot, cb, ct, rl, rr)
             base = b.min()
             x, y, top = _place(starts, ends, count, b - base, np.where(t > -_BIG, t - base, t), width, height,
-                               stride_div, refine, min_step)
+                               stride_div, refine, min_step, low)
             res[rot, 0], res[rot, 1], res[rot, 2], res[rot, 3] = x, y, top, base
         best_top, best = _BIG, (-1, 0, 0, 0)
         for rot in range(nrot):
@@ -325,6 +392,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
         for c in range(len(t)):
             if t[c] > -_BIG:
                 free -= _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
+                _gaps(starts, ends, count, x + c, low)
     return rows
 
 
