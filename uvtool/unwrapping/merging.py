@@ -222,8 +222,15 @@ def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray
     return None
 
 
-SPECULATE_FACES = 5000  # unions this large may be tried on a worker ahead of their turn (smaller: their
-# transfer costs about what the other core saves)
+def _trials(jobs: list[tuple]) -> list:
+    """:func:`_trial` of each of ``jobs`` (its arguments), in order: a worker's call."""
+    return [_trial(*args) for args in jobs]
+
+
+SPECULATE_FACES = 5000  # unions this large may be tried on a worker ahead of their turn, one a call
+TRIAL_BATCH_FACES = 2000  # smaller ones go in calls of about this many faces (one each costs its transfer),
+CALLER_TRIAL_FACES = 500  # each after this many are left to the caller, which tries them meanwhile (3,000-part
+# kitbash: the caller tries 4.7k of 10k unions, merging 1.78 -> 1.3 s; leaving it a whole batch: 6.8k, 1.44 s)
 
 
 def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: np.ndarray, area: np.ndarray,
@@ -248,7 +255,9 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
 
     With ``workers`` (:class:`~uvtool.unwrapping.workers.ChartWorkers`), later
     pairs that no trial in flight touches are tried on the other cores while the
-    caller tries the pair whose turn it is; decisions are still taken in order,
+    caller tries the pair whose turn it is: a union of :data:`SPECULATE_FACES` or more
+    alone, smaller ones in calls of about :data:`TRIAL_BATCH_FACES` faces, each after
+    :data:`CALLER_TRIAL_FACES` left to the caller. Decisions are still taken in order,
     each from the same trial, so the charts are the same as without workers
     (a speculative trial whose pair is passed over is dropped).
 
@@ -298,46 +307,91 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
                                        method, min_area)
             return unions[i]
 
-        big = np.flatnonzero(size[tries[:, 0]] + size[tries[:, 1]] >= SPECULATE_FACES)  # worth a worker
-        ahead = 0  # big[:ahead] have been considered for a worker
+        job_of: dict[int, tuple] = {}  # pair -> the worker call (a tuple of pairs) trying it
+        live: dict[tuple, int] = {}  # a call's pairs whose turn has not come
+        results: dict[int, tuple | None] = {}  # the trials of collected calls, by pair
+        ahead = 0  # tries[:ahead] have been considered for a worker
 
         def speculate(i: int, left: float) -> None:
-            """Hand idle workers later pairs that no trial in flight touches, within the budget ``left``."""
+            """Hand idle workers later pairs that no trial in flight touches, within the budget ``left``:
+            a large union alone, small ones in batches after a batch's worth left to the caller."""
             nonlocal ahead
-            busy = set(tries[i]).union(*(tries[j] for j in workers.pending.values()))
-            left -= sum(len(unions[j][0].F) for j in workers.pending.values())
-            ahead = max(ahead, int(np.searchsorted(big, i, side="right")))
-            while workers.idle() and ahead < len(big) and left > 0:
-                j, ahead = big[ahead], ahead + 1
-                a, b = tries[j]
-                if taken[a] or taken[b] or a in busy or b in busy:
-                    continue
-                if (u := union(j)) is not None:
-                    workers.submit(j, _trial, *u[1])
+            if not workers.idle():
+                return
+            flight = [j for key in workers.pending.values() for j in key if j > i]
+            busy = set(tries[i]).union(*(tries[j] for j in flight))
+            left -= sum(len(unions[j][0].F) for j in flight)
+            ahead = max(ahead, i + 1)
+            while workers.idle() and ahead < len(tries) and left > 0:
+                batch, faces, kept = [], 0, 0
+                while ahead < len(tries) and left > 0:
+                    j, ahead = ahead, ahead + 1
+                    a, b = tries[j]
+                    if taken[a] or taken[b] or a in busy or b in busy:
+                        continue
                     busy.update((a, b))
-                    left -= len(u[0].F)
+                    big = size[a] + size[b] >= SPECULATE_FACES
+                    if not big and kept < CALLER_TRIAL_FACES:  # the caller's, while it waits for the batch
+                        kept += size[a] + size[b]
+                        continue
+                    if (u := union(j)) is not None:
+                        batch.append(j)
+                        faces += len(u[0].F)
+                        left -= len(u[0].F)
+                    if big or faces >= TRIAL_BATCH_FACES:
+                        break
+                if batch:
+                    key = tuple(batch)
+                    workers.submit(key, _trials, [unions[j][1] for j in key])
+                    live[key] = len(key)
+                    job_of.update((j, key) for j in key)
+
+        def passed(i: int) -> None:
+            """Pair ``i``'s turn is over. Its union is kept while a worker call holding it is pending (the
+            call may yet be run here); a call none of whose pairs is still to come is dropped."""
+            key = job_of.get(i)
+            if key in live:
+                live[key] -= 1
+                if live[key]:
+                    return
+                del live[key]
+                workers.drop(key)
+                for j in key:
+                    unions.pop(j, None)
+            results.pop(i, None)
+            unions.pop(i, None)
+
+        def trial(i: int, u: tuple) -> tuple | None:
+            """Pair ``i``'s trial: from its worker call (waited for, or run here if no worker started
+            it), else run here."""
+            key = job_of.get(i)
+            if key in live:
+                results.update(zip(key, workers.collect(key, _trials, [unions[j][1] for j in key])))
+                live.pop(key)
+                for j in key:
+                    if j < i:  # passed while the call was out
+                        results.pop(j)
+                        unions.pop(j, None)
+            return results[i] if key is not None else _trial(*u[1])
 
         for i, (a, b) in enumerate(tries):
             progress("merging charts", i, len(tries))
             if budget <= 0:
                 break
             if taken[a] or taken[b] or (u := union(i)) is None:
-                if workers is not None and i in workers.pending.values():
-                    workers.drop(i)
-                unions.pop(i, None)
+                passed(i)
                 continue
             budget -= len(u[0].F)
             if workers is not None:
                 speculate(i, budget)
-            on_worker = workers is not None and i in workers.pending.values()
-            mapped = workers.collect(i, _trial, *u[1]) if on_worker else _trial(*u[1])
-            unions.pop(i)
+            mapped = trial(i, u)
+            passed(i)
             if mapped is not None and mapped[1] >= MERGE_FILL * min(fill(a), fill(b)):
                 merged.append((u[0], mapped[0]))
                 taken[a] = taken[b] = True
                 merges += 1
-        for j in list(workers.pending.values()) if workers is not None else ():
-            workers.drop(j)  # passed over: the budget ran out
+        for key in list(workers.pending.values()) if workers is not None else ():
+            workers.drop(key)  # passed over: the budget ran out
         done = [d for k, d in enumerate(done) if not taken[k]] + merged
         if not taken.any() or budget <= 0:
             break

@@ -12,7 +12,8 @@ region, one BLAS thread: :func:`uvtool.threads.one_blas_thread`).
 The chart merging's trials (:func:`uvtool.unwrapping.merging.merge_charts`) go
 to the same workers: a later pair no trial in flight touches is tried there
 while the caller tries the pair whose turn it is (1.3M-face sphere: merging
-3.1 -> 1.8 s, the same charts).
+3.1 -> 1.8 s, the same charts); small unions in batches (a 3,000-part mesh's
+10k trials: merging 1.78 -> 1.3 s).
 
 A pool is used only where it pays: Linux (fork is the platform's own way
 there), :func:`~uvtool.threads.thread_budget` above one (``taskset -c 0`` or
