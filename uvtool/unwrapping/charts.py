@@ -322,7 +322,8 @@ def merge_fragments(labels, count, start, nbr, unit, areas, relaxed_limit, min_f
         if not cross.any():
             break
         # For each small chart, the large neighbour with the most shared edges.
-        keys, counts = np.unique(np.stack([la[cross], lb[cross]], axis=1), axis=0, return_counts=True)
+        pair, counts = np.unique(la[cross] * count + lb[cross], return_counts=True)  # rows (small, large) as
+        keys = np.column_stack([pair // count, pair % count])  # np.unique(axis=0) orders them, 3-5x faster
         order = np.lexsort((-counts, keys[:, 0]))
         keys = keys[order]
         first = np.concatenate([[True], keys[1:, 0] != keys[:-1, 0]])
