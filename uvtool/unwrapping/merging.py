@@ -228,9 +228,10 @@ def _trials(jobs: list[tuple]) -> list:
 
 
 SPECULATE_FACES = 5000  # unions this large may be tried on a worker ahead of their turn, one a call
-TRIAL_BATCH_FACES = 2000  # smaller ones go in calls of about this many faces (one each costs its transfer),
-CALLER_TRIAL_FACES = 500  # each after this many are left to the caller, which tries them meanwhile (3,000-part
-# kitbash: the caller tries 4.7k of 10k unions, merging 1.78 -> 1.3 s; leaving it a whole batch: 6.8k, 1.44 s)
+TRIAL_BATCH_FACES = 2000  # smaller ones go in calls of about this many faces (one a call costs its transfer)
+CALLER_TRIAL_FACES = 500  # before each such call, this many faces of small unions are left to the caller, which
+# tries them meanwhile (3,000-part kitbash: the caller tries 4.7k of 10k unions, merging 1.78 -> 1.3 s; when it
+# was left a whole call's worth, 6.8k and 1.44 s)
 
 
 def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: np.ndarray, area: np.ndarray,
@@ -314,7 +315,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
 
         def speculate(i: int, left: float) -> None:
             """Hand idle workers later pairs that no trial in flight touches, within the budget ``left``:
-            a large union alone, small ones in batches after a batch's worth left to the caller."""
+            a large union alone, small ones in batches, each after some left to the caller."""
             nonlocal ahead
             if not workers.idle():
                 return
