@@ -42,6 +42,20 @@ def test_the_frame_grows_to_the_tiles_a_layout_reaches():
         plot_layout(m, "charts", size=64)
 
 
+def test_the_charts_key_shows_the_charts_colours():
+    """Two charts (two squares apart in UV): the legend's swatch holds the colours they are
+    drawn in (it was one fixed light blue whatever the palette)."""
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [3, 0, 0], [4, 0, 0], [4, 1, 0], [3, 1, 0]], float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]])
+    UV = np.vstack([V[:4, :2] * 0.4, V[4:, :2] * 0.4 - [0.6, 0]])
+    layout = plot_layout(Mesh(V, F, (UVSet(UV, F),)), "charts", size=128)
+    assert layout.figures["charts"] == 2
+    legend = {tuple(c) for c in layout.image[:, 130:].reshape(-1, 3)}
+    colours, counts = np.unique(layout.image[-128:, :128].reshape(-1, 3), axis=0, return_counts=True)
+    fills = [tuple(c) for c in colours[np.argsort(-counts)] if len(set(c)) > 1][:2]  # the two charts' fills
+    assert len(fills) == 2 and set(fills) <= legend, fills
+
+
 def test_flipped_faces_are_outlined_in_red():
     V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
     F = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])

@@ -210,14 +210,16 @@ def _chart_colours(n: int) -> np.ndarray:
 
 def _face_colours(colour: str, pf: dict, report: dict):
     """(m, 3) uint8 face colours and the legend: ('bar', label, lo, hi, anchors, unit ticks)
-    or ('keys', [(label, rgb)])."""
+    or ('keys', [(label, rgb)]), ``rgb`` one colour or several (drawn side by side in the
+    swatch: the charts' first colours)."""
     label, kind, span = COLOURINGS[colour]
     m = len(pf["chart"])
     measured = np.asarray(pf["measured"], bool)
     grey = np.array([200, 200, 200], np.uint8)
     if colour in ("charts", "mip-clash"):
-        return _chart_colours(int(pf["chart"].max()) + 1 if m else 0)[pf["chart"]], ("keys", [
-            (f"{report['charts']['count']} charts", (160, 200, 240))])
+        palette = _chart_colours(int(pf["chart"].max()) + 1 if m else 0)
+        swatch = tuple(tuple(int(c) for c in rgb) for rgb in palette[:4]) or ((160, 200, 240),)
+        return palette[pf["chart"]], ("keys", [(f"{report['charts']['count']} charts", swatch)])
     if colour in ("flips", "overlaps"):
         flag = np.asarray(pf["flipped" if colour == "flips" else "overlaps"]) > 0
         rgb = _FLIPPED if colour == "flips" else _OVERLAP
@@ -354,7 +356,10 @@ def _decorate(picture, colour, legend, figures, ImageDraw):
         y = y0
         for text, rgb in legend[1]:
             lines = _wrap(text, max((side - 2 * fs - 6) // max((fs - 2) // 2, 1), 8))
-            d.rectangle([x0, y, x0 + fs, y + fs], fill=tuple(rgb), outline=(0, 0, 0))
+            stripes = [rgb] if isinstance(rgb[0], (int, np.integer)) else list(rgb)
+            for k, c in enumerate(stripes):
+                d.rectangle([x0 + k * fs // len(stripes), y, x0 + (k + 1) * fs // len(stripes), y + fs], fill=tuple(c))
+            d.rectangle([x0, y, x0 + fs, y + fs], outline=(0, 0, 0))
             d.text((x0 + fs + 6, y), lines, fill=(0, 0, 0), font=_font(fs - 2))
             y += (lines.count("\n") + 1) * (fs + 2) + 4
     y = canvas.size[1] - 3 * (fs + 2)
