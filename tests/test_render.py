@@ -72,6 +72,39 @@ def slanted_plane() -> Mesh:
     return quad([o, o + du, o + du + dv, o + dv])
 
 
+def test_a_fan_of_slivers_covers_exactly_the_pixel_centres_inside_them():
+    """4,000 slivers from one hub (a CAD cap): each triangle tests only the columns it reaches
+    on a row. Every pixel centre strictly inside a sliver is that sliver's, the ones outside the
+    disc are empty, and a covered centre lies in (the closure of) its face: tested in numpy."""
+    k = 4000
+    ang = np.linspace(0, 2 * np.pi, k, endpoint=False) + 0.3
+    C = np.zeros((k + 1, 4))
+    C[1:, 0], C[1:, 1], C[:, 2], C[:, 3] = 0.93 * np.cos(ang), 0.87 * np.sin(ang), 0.5, 1.0
+    F = np.column_stack([np.zeros(k, np.int64), np.arange(1, k + 1), np.roll(np.arange(1, k + 1), -1)])
+    W, H = 96, 80
+    fr = rasterize_clip(C, F, W, H)
+    x, y = (C[:, 0] * 0.5 + 0.5) * W, (0.5 - C[:, 1] * 0.5) * H  # screen positions, as the rasteriser's
+    px, py = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5)
+    P = np.column_stack([px.ravel(), py.ravel()])
+    T = np.stack([np.column_stack([x[F[:, c]], y[F[:, c]]]) for c in range(3)], axis=1)  # (k, 3, 2)
+
+    def edge(a, b):  # (pixels, k) signed area of (a, b, p)
+        return ((T[None, :, b, 0] - T[None, :, a, 0]) * (P[:, None, 1] - T[None, :, a, 1])
+                - (T[None, :, b, 1] - T[None, :, a, 1]) * (P[:, None, 0] - T[None, :, a, 0]))
+
+    e = np.stack([edge(0, 1), edge(1, 2), edge(2, 0)])  # every sliver is wound the same way
+    sign = np.sign(e[:, 0, :].sum()) or 1.0
+    inside = (sign * e > 1e-9).all(axis=0)  # strictly: no ties
+    closed = (sign * e > -1e-9).all(axis=0)
+    face = fr.face.ravel()
+    strict = inside.any(axis=1)
+    assert np.array_equal(face[strict], inside[strict].argmax(axis=1))
+    assert (face[~closed.any(axis=1)] == -1).all()
+    covered = face >= 0
+    assert closed[np.flatnonzero(covered), face[covered]].all()
+    assert covered.sum() > 0.5 * W * H
+
+
 def test_perspective_correct_uvs_match_a_ray_cast_and_affine_ones_do_not():
     mesh, cam = slanted_plane(), SLANT_CAM
     truth = ray_plane_uv(cam, **SLANT)

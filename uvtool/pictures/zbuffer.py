@@ -15,7 +15,10 @@ point and the derivatives of that point with respect to the pixel position.
 Triangles crossing the near plane (``w = near``) are clipped against it
 (Sutherland–Hodgman), so a sub-triangle's corners carry barycentric points
 ``B_i`` of the original triangle. Coverage follows a top-left-style tie rule:
-a pixel centre on an edge shared by two triangles belongs to exactly one. No
+a pixel centre on an edge shared by two triangles belongs to exactly one. A
+triangle wider than :data:`~uvtool.strips.SPAN_COLUMNS` pixels tests only the
+columns it reaches on each row (a fan of 40k slivers from one vertex, a CAD cap,
+took 16 s to render at 1024 x 768 when each tested its bounding box). No
 face is culled (glTF's single-sided faces are seen from the front anyway on
 closed meshes; open ones show both sides).
 """
@@ -26,6 +29,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+
+from ..strips import SPAN_COLUMNS, strip_extent
 
 __all__ = ["Fragments", "rasterize_clip"]
 
@@ -146,9 +151,16 @@ def _raster(C, F, W, H, near, perspective, face, depth, bary, dbdx, dbdy):
             i1 = int(min(np.ceil(max(xs[0], xs[1], xs[2])), W - 1.0))
             j0 = int(max(np.floor(min(ys[0], ys[1], ys[2])), 0.0))
             j1 = int(min(np.ceil(max(ys[0], ys[1], ys[2])), H - 1.0))
+            wide = i1 - i0 > SPAN_COLUMNS
             for j in range(j0, j1 + 1):
                 py = j + 0.5
-                for i in range(i0, i1 + 1):
+                a0, a1 = i0, i1
+                if wide:  # only the columns the triangle reaches on this row's line (one more each side)
+                    lo, hi = strip_extent(ys[0], xs[0], ys[1], xs[1], ys[2], xs[2], py, py)
+                    if lo <= hi:
+                        a0 = int(max(np.floor(lo) - 1.0, float(i0)))
+                        a1 = int(min(np.floor(hi) + 1.0, float(i1)))
+                for i in range(a0, a1 + 1):
                     px = i + 0.5
                     e0 = sgn * (A[0] * px + B[0] * py + Cc[0])
                     e1 = sgn * (A[1] * px + B[1] * py + Cc[1])
