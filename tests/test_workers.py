@@ -69,36 +69,29 @@ def sphere():
     return Mesh(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64), name="sphere")
 
 
-def test_merge_trials_on_workers_give_the_very_layout_of_one_process(sphere, monkeypatch):
+def _speculate_every_trial(monkeypatch, batched: bool) -> None:
+    """Every merge trial goes to a worker ahead of its turn: one a call, or (``batched``) as small
+    unions several to a call, each call after one face's worth left to the caller."""
+    monkeypatch.setattr(merging, "SPECULATE_FACES", 10**9 if batched else 0)
+    monkeypatch.setattr(merging, "TRIAL_BATCH_FACES", 10**6)
+    monkeypatch.setattr(merging, "CALLER_TRIAL_FACES", 1)
+
+
+@pytest.mark.parametrize("batched", [False, True])
+def test_merge_trials_on_workers_give_the_very_layout_of_one_process(sphere, monkeypatch, batched):
     """Trials handed to a worker ahead of their turn (some then passed over: a chart they
-    touch merged first) leave the decisions, taken in order, as they were."""
+    touch merged first; a call all of whose pairs are passed over is dropped) leave the
+    decisions, taken in order, as they were."""
     alone = unwrap(sphere, "auto", measure=False)
     assert alone.info["merges"] > 0
     _with_workers(monkeypatch, 2)
-    monkeypatch.setattr(merging, "SPECULATE_FACES", 0)
+    _speculate_every_trial(monkeypatch, batched)
     sent = []
     submit = workers.ChartWorkers.submit
     monkeypatch.setattr(workers.ChartWorkers, "submit", lambda self, key, work, *a: (
         sent.append(key) if work is merging._trials else None) or submit(self, key, work, *a))
     shared = unwrap(sphere, "auto", measure=False)
-    assert sent, "no merge trial went to a worker"
-    assert _digest(shared) == _digest(alone) and shared.info["merges"] == alone.info["merges"]
-
-
-def test_small_merge_trials_in_batches_on_workers_give_the_very_layout_of_one_process(sphere, monkeypatch):
-    """Small unions go to a worker several to a call, after a share left to the caller; a call
-    whose pairs are all passed over is dropped. The decisions stay as they were."""
-    alone = unwrap(sphere, "auto", measure=False)
-    _with_workers(monkeypatch, 2)
-    monkeypatch.setattr(merging, "SPECULATE_FACES", 10**9)
-    monkeypatch.setattr(merging, "TRIAL_BATCH_FACES", 10**6)
-    monkeypatch.setattr(merging, "CALLER_TRIAL_FACES", 1)
-    sent = []
-    submit = workers.ChartWorkers.submit
-    monkeypatch.setattr(workers.ChartWorkers, "submit", lambda self, key, work, *a: (
-        sent.append(key) if work is merging._trials else None) or submit(self, key, work, *a))
-    shared = unwrap(sphere, "auto", measure=False)
-    assert any(len(key) > 1 for key in sent), sent
+    assert sent and (any(len(key) > 1 for key in sent) if batched else True), sent
     assert _digest(shared) == _digest(alone) and shared.info["merges"] == alone.info["merges"]
 
 
@@ -111,15 +104,12 @@ def _trial_dies_in_a_worker(*args):
 _trial = merging._trial
 
 
-def test_a_worker_that_dies_in_a_merge_trial_leaves_it_to_the_caller(sphere, monkeypatch):
+@pytest.mark.parametrize("batched", [False, True])
+def test_a_worker_that_dies_in_a_merge_trial_leaves_it_to_the_caller(sphere, monkeypatch, batched):
     alone = unwrap(sphere, "auto", measure=False)
     _with_workers(monkeypatch, 2)
-    monkeypatch.setattr(merging, "SPECULATE_FACES", 0)
+    _speculate_every_trial(monkeypatch, batched)
     monkeypatch.setattr(merging, "_trial", _trial_dies_in_a_worker)
-    assert _digest(unwrap(sphere, "auto", measure=False)) == _digest(alone)
-    monkeypatch.setattr(merging, "SPECULATE_FACES", 10**9)  # in a batch of several
-    monkeypatch.setattr(merging, "TRIAL_BATCH_FACES", 10**6)
-    monkeypatch.setattr(merging, "CALLER_TRIAL_FACES", 1)
     assert _digest(unwrap(sphere, "auto", measure=False)) == _digest(alone)
 
 
