@@ -18,13 +18,14 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[ktx2]' --config-settings editable_mode=compat || echo "note: alktx2 not installable here; --mipmaps ktx2 is unavailable" >&2
 	$(BIN)/python -m pip install --quiet -e '.[ao]' --config-settings editable_mode=compat || echo "note: embreex not installable here; --source ao is unavailable" >&2
 	touch $(STAMP)
+	@touch $(NUMBA_STAMP)  # a fresh install has no stale kernels: what CI warms up before the tests stays
 
 install: $(STAMP)
 
 # numba's disk cache checks only each kernel's own file: a kernel that inlines or calls one from another file
 # keeps the old machine code when only that file changes. So when any uvtool source is newer than the last
-# clearing, every cached kernel goes (they recompile on first use).
-$(NUMBA_STAMP): $(STAMP) $(shell find uvtool -name '*.py')
+# clearing (or the install), every cached kernel goes (they recompile on first use).
+$(NUMBA_STAMP): $(shell find uvtool -name '*.py')
 	@find uvtool \( -name '*.nbi' -o -name '*.nbc' \) -delete
 	@touch $@
 
