@@ -69,6 +69,29 @@ def sphere():
     return Mesh(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64), name="sphere")
 
 
+def test_packed_jobs_give_each_charts_map_as_it_is_alone():
+    """A worker's call carries its charts as one array a field (packed_jobs) and sends the maps
+    back alike: the same maps as one call a chart, including a chart no method maps (None) and
+    smoothed starting shapes given for some charts only, or for all."""
+    tri = (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float), np.array([[0, 1, 2]]))
+    square = (np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0.2], [0, 1, 0]], float), np.array([[0, 1, 2], [0, 2, 3]]))
+    tet = (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float),  # closed: no flat map
+           np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]))
+    common = (("flat", "slim", "lscm", "planar"), "slim", 1.5, 1e-12)
+
+    def job(mesh, start):
+        V, F = mesh
+        return (V, F.astype(np.int64), np.array([0, 0, 1.0]), np.full(len(F), 0.5), start, *common)
+
+    for starts in ([None, None, None], [None, square[0] * 1.01, None], [tri[0], square[0], tet[0]]):
+        jobs = [job(m, s) for m, s in zip((tri, square, tet), starts)]
+        alone = pipeline.parametrise_charts(jobs)
+        assert alone[2][0] is None and alone[0][0] is not None
+        packed = pipeline.unpacked(pipeline.parametrise_packed(pipeline.packed_jobs(jobs)))
+        assert [m for _, m in packed] == [m for _, m in alone]
+        assert all((a is None and b is None) or np.array_equal(a, b) for (a, _), (b, _) in zip(alone, packed))
+
+
 def _speculate_every_trial(monkeypatch, batched: bool) -> None:
     """Every merge trial goes to a worker ahead of its turn: one a call, or (``batched``) as small
     unions several to a call, each call after one face's worth left to the caller."""

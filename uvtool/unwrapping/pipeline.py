@@ -154,7 +154,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                     _, _, chart, normal = heapq.heappop(heap)
                     batch.append((chart, normal))
                     faces += len(chart.F)
-                workers.submit(batch, parametrise_charts, [job(c, n) for c, n in batch])
+                workers.submit(batch, parametrise_packed, packed_jobs([job(c, n) for c, n in batch]))
             if heap:  # the caller's share: the largest chart left, with the next ones while they are small
                 mine, faces = [heapq.heappop(heap)[2:]], 0
                 while heap and (faces := faces + len(mine[-1][0].F)) + len(heap[0][2].F) <= CALLER_FACES:
@@ -164,7 +164,8 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
             for chart, normal in mine or ():
                 finish(chart, *parametrise_chart(*job(chart, normal)))
             for batch, future in workers.finished(wait=mine is None):
-                results = future.result() if future is not None else parametrise_charts([job(c, n) for c, n in batch])
+                results = unpacked(future.result()) if future is not None else parametrise_charts(
+                    [job(c, n) for c, n in batch])
                 for (chart, _), result in zip(batch, results, strict=True):
                     finish(chart, *result)
         done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
@@ -232,8 +233,51 @@ CALLER_FACES = 500  # the caller takes small charts up to this many faces at a t
 
 
 def parametrise_charts(jobs: list[tuple]) -> list[tuple[np.ndarray | None, str | None]]:
-    """:func:`parametrise_chart` of each of ``jobs`` (its arguments), in order: a worker's call."""
+    """:func:`parametrise_chart` of each of ``jobs`` (its arguments), in order."""
     return [parametrise_chart(*args) for args in jobs]
+
+
+def _joined(arrays: list) -> np.ndarray:
+    return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+
+def packed_jobs(jobs: list[tuple]) -> tuple:
+    """``jobs`` (:func:`parametrise_chart`'s arguments, the last four the same for all: one
+    unwrap's) as one array a field and their row offsets: what a worker's call carries. A
+    chart's five arrays each pickled on their own cost the caller 0.29 s for the 13k small
+    charts of a 3,000-part mesh."""
+    V, F = _joined([j[0] for j in jobs]), _joined([j[1] for j in jobs])
+    p_off = np.cumsum([0] + [len(j[0]) for j in jobs])
+    f_off = np.cumsum([0] + [len(j[1]) for j in jobs])
+    starts = [j[4] for j in jobs]
+    start = None if all(x is None for x in starts) else _joined(starts) if all(x is not None for x in starts) \
+        else starts
+    return V, F, np.array([j[2] for j in jobs], np.float64), _joined([j[3] for j in jobs]), start, p_off, f_off, \
+        jobs[0][5:]
+
+
+def parametrise_packed(packed: tuple) -> tuple:
+    """:func:`parametrise_charts` of :func:`packed_jobs`, its maps packed alike: ``(UV, lengths,
+    chosen)``, every chart's UVs one after another in ``UV`` (``lengths[k]`` rows; -1: none). A
+    worker's call."""
+    V, F, normals, area, start, p_off, f_off, common = packed
+    maps, chosen = [], []
+    for k in range(len(normals)):
+        p, f = slice(p_off[k], p_off[k + 1]), slice(f_off[k], f_off[k + 1])
+        s = start if start is None else start[k] if isinstance(start, list) else start[p]
+        UV, method = parametrise_chart(V[p], F[f], normals[k].copy(), area[f], s, *common)
+        maps.append(UV)
+        chosen.append(method)
+    found = [x for x in maps if x is not None]
+    return (_joined(found) if found else np.zeros((0, 2)), np.array([-1 if x is None else len(x) for x in maps]),
+            chosen)
+
+
+def unpacked(out: tuple) -> list[tuple[np.ndarray | None, str | None]]:
+    """:func:`parametrise_packed`'s maps, chart by chart, as :func:`parametrise_charts` gives them."""
+    UV, lengths, chosen = out
+    ends = np.cumsum(np.maximum(lengths, 0))
+    return [(None if n < 0 else UV[e - n:e].copy(), m) for n, e, m in zip(lengths.tolist(), ends.tolist(), chosen)]
 
 
 def _normalised_topology(V: np.ndarray, Vn: np.ndarray, F: np.ndarray, known: Topology | None) -> Topology:
