@@ -10,7 +10,8 @@ spikes nine edges tall); ``parts``, many separate pieces as kitbashed and CAD
 assets are: 400 icospheres of 320 faces (128,000) and 3,000 boxes, cylinders,
 spheres and tori of 12-320 faces at random sizes, places and turns (414,792); ``scan``, the corpus's kitten (a real scan, 106k faces) Loop-subdivided
 once (425k) and twice (1.7M). `unwrap auto` runs in-process on both cores and,
-pinned by ``taskset -c 0``, on one.
+pinned by ``taskset -c 0``, on one (each a fresh process's first call, numba's loads included),
+and warm: the second call in a process.
 Every command runs as its own process (so peak memory is the process's, from
 wait4); xatlas runs with --xatlas-limit seconds and is reported as given up past
 it, and unwrap auto past --unwrap-limit. Prints one JSON object. Goals (issue 11): unwrap auto at 1.3M faces under
@@ -140,6 +141,8 @@ t = time.perf_counter()
 uvtool.unwrap(mesh, "auto", measure=False)
 print(time.perf_counter() - t)
 """
+# The same call again in the same process: the code's speed without the first call's imports and numba loads.
+IN_PROCESS_WARM = IN_PROCESS.replace("t = time.perf_counter()", 'uvtool.unwrap(mesh, "auto", measure=False)\nt = time.perf_counter()')
 
 
 def seconds_printed(cmd: list[str], timeout: float) -> float | None:
@@ -210,6 +213,8 @@ def main() -> None:
                     [sys.executable, "-c", IN_PROCESS, str(mesh)], args.unwrap_limit)
                 row["unwrap auto"]["in_process_seconds_one_core"] = seconds_printed(
                     ["taskset", "-c", "0", sys.executable, "-c", IN_PROCESS, str(mesh)], args.unwrap_limit)
+                row["unwrap auto"]["in_process_warm_seconds"] = seconds_printed(
+                    [sys.executable, "-c", IN_PROCESS_WARM, str(mesh)], 2 * args.unwrap_limit)
             row["xatlas"] = timed([sys.executable, "-c", XATLAS, str(mesh)], args.xatlas_limit)
             if BPY.exists():
                 row["blender"] = timed([str(BPY), str(ROOT / "benchmarks" / "blender_unwrap.py"),
