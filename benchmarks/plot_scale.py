@@ -21,7 +21,8 @@ SERIES = [  # (label, row key, field, colour)
     ("analyze", "analyze", "seconds", "#55a868"),
     ("bake normal:noise 2048 (4 samples)", "bake normal:noise 2048 samples 4", "seconds", "#da8bc3"),
     ("unwrap auto", "unwrap auto", "seconds", "#c44e52"),
-    ("unwrap auto (in-process)", "unwrap auto", "in_process_seconds", "#dd8452"),
+    ("unwrap auto (in-process, first call)", "unwrap auto", "in_process_seconds", "#dd8452"),
+    ("unwrap auto (in-process, warm)", "unwrap auto", "in_process_warm_seconds", "#e5ae38"),
     ("Blender Smart UV + Pack (UV ops)", "blender", "uv_seconds", "#8172b3"),
     ("xatlas", "xatlas", "seconds", "#937860"),
 ]
