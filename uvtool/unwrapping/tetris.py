@@ -9,16 +9,14 @@ Profiles are dilated by ``p = ceil(padding / 2)`` texels, so two charts end at
 least ``padding`` texels apart, and the bin is inset by ``p`` so charts keep
 ``padding`` texels from the border.
 
-Every column of the bin keeps its occupied rows as up to ``HOLES`` sorted,
-disjoint intervals (beyond that the smallest gap is given up), so the space
-a chart leaves under an overhang stays usable. Charts, largest (by w + h) first, go to
-the column offset and orientation giving the lowest top: at each offset the
-lowest ``y`` where every column's span misses that column's intervals (a
-fixed-point search that only moves up). Concave bottoms interlock with what
-lies below and small charts fill holes. Charts of at most ``SMALL`` texels
-try two orientations, others four. Offsets are first tried every
-``w / STRIDE_DIV`` columns for a chart of width ``w``, then one by one around
-the ``REFINE`` best (3-5x faster than every offset, utilization within 0.01).
+The bin keeps its free space column by column, holes included
+(:mod:`.bin_columns`). Charts, largest (by w + h) first, go to the column
+offset and orientation giving the lowest top (:func:`.bin_columns._place`).
+Concave bottoms interlock with what lies below and small charts fill holes.
+Charts of at most ``SMALL`` texels try two orientations, others four. Offsets
+are first tried every ``w / STRIDE_DIV`` columns for a chart of width ``w``,
+then one by one around the ``REFINE`` best (3-5x faster than every offset,
+utilization within 0.01).
 Orientations are rotations (never mirrors); with the dilated
 width ``Wd`` and height ``Hd`` of a chart, texel-space point ``(x, y)`` maps to
 
@@ -44,12 +42,11 @@ import numpy as np
 
 from ..strips import strip_extent
 from ..threads import thread_budget
+from .bin_columns import _BIG, HOLES, _place, empty_bin, fill
 from .density_search import largest_fitting
 
 __all__ = ["tetris_pack"]
 
-_BIG = 1 << 40
-HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
 STRIDE_DIV = 16  # offsets are first tried every width/16 columns (width/4 beyond MANY_CHARTS charts)
 MANY_CHARTS = 300
 COARSE_PROBES = 256  # beyond MANY_CHARTS, the coarse pass tries at most about this many offsets per chart
@@ -111,215 +108,6 @@ def _oriented(rot, cb, ct, rl, rr):
 
 
 @numba.njit(cache=True)
-def _lowest_y(starts, ends, count, x, b, t, limit, ptr, y0):
-    """Lowest y at column offset x where every column c's span [y + b[c], y + t[c]]
-    misses the occupied intervals of column x + c; -1 if none below ``limit``.
-    ``ptr`` (len(b),) is scratch: y only rises, so each column's scan resumes where it stopped.
-
-    A fixed point from ``y0``, a lower bound on the answer (0, or :func:`_gap_bound`): an
-    interval a span overlaps lifts y to just above it, every lift is one the answer needs, so
-    y never passes the answer. A column jumps over all the intervals it overlaps in turn, not
-    one a pass, and the first pass keeps no resume points: most offsets are settled or over
-    ``limit`` after it (a trial pack of 17,857 charts 1.85 -> 0.98 s; the same placements)."""
-    w = len(b)
-    y = y0
-    moved = False
-    for c in range(w):  # the first pass, without the bookkeeping later ones need
-        if b[c] >= _BIG:
-            continue
-        col = x + c
-        for k in range(count[col]):
-            if ends[col, k] <= y + b[c]:
-                continue
-            if starts[col, k] > y + t[c]:
-                break
-            y = ends[col, k] - b[c]
-            moved = True
-            if y >= limit:
-                return -1
-    if not moved:
-        return y
-    ptr[:] = 0
-    while moved:
-        moved = False
-        for c in range(w):
-            if b[c] >= _BIG:
-                continue
-            col = x + c
-            k = ptr[c]
-            while k < count[col]:
-                if ends[col, k] <= y + b[c]:
-                    k += 1
-                elif starts[col, k] <= y + t[c]:  # overlap: jump above this interval
-                    y = ends[col, k] - b[c]
-                    moved = True
-                    if y >= limit:
-                        return -1
-                    k += 1
-                else:
-                    break
-            ptr[c] = k
-    return y
-
-
-GAP_HEIGHTS = 32  # low[col, h]: the lowest start of a gap of at least h rows in column col, h < GAP_HEIGHTS
-
-
-@numba.njit(cache=True, inline="always")
-def _gap_bound(low, x, b, hcl):
-    """A lower bound on :func:`_lowest_y` at offset ``x``: every column's span of ``hcl[c]`` rows (at
-    most GAP_HEIGHTS - 1) needs a gap that long, so y >= (its lowest start) - b[c]."""
-    lb = 0
-    for c in range(len(b)):
-        if hcl[c] > 0:
-            v = low[x + c, hcl[c]] - b[c]
-            if v > lb:
-                lb = v
-    return lb
-
-
-@numba.njit(cache=True)
-def _gaps(starts, ends, count, col, low):
-    """Recompute ``low[col]`` from the column's intervals (the gap above the last is endless)."""
-    covered, prev = 0, 0
-    for k in range(count[col] + 1):
-        gs = prev
-        length = (starts[col, k] - gs) if k < count[col] else GAP_HEIGHTS
-        if length > covered:
-            for h in range(covered + 1, min(length, GAP_HEIGHTS - 1) + 1):
-                low[col, h] = gs
-            covered = length
-            if covered >= GAP_HEIGHTS - 1:
-                return
-        if k < count[col]:
-            prev = ends[col, k]
-
-
-@numba.njit(cache=True)
-def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_step, low):
-    """Column offset with the lowest resulting top (then leftmost); (x, y, top). Offsets
-    are tried every ``max(w // stride_div, min_step)`` columns first, then one by one
-    around the ``refine`` best.
-
-    ``low`` (width, GAP_HEIGHTS) is :func:`_gaps` of every column: its :func:`_gap_bound` at an
-    offset costs a look-up a column, and an offset whose bound already puts the chart's top at or
-    above the worst candidate's is passed over unsearched. The coarse pass searches the offset of
-    the lowest bound first, so the others meet a good candidate early; ties between candidates
-    go to the leftmost, as when offsets were searched left to right, so the choice is the same
-    (a trial pack of 17,857 charts 0.98 -> 0.69 s)."""
-    w = len(b)
-    tmax = -_BIG
-    for c in range(w):
-        if t[c] > tmax:
-            tmax = t[c]
-    ptr = np.zeros(w, dtype=np.int64)
-    best_x, best_y, best_top = -1, 0, _BIG
-    step = max(1, w // stride_div, min_step)
-    # Coarse pass: the refine best offsets (lowest tops) among every step-th one.
-    cand_x = np.full(refine, -1, dtype=np.int64)
-    cand_top = np.full(refine, _BIG, dtype=np.int64)
-    hcl = np.empty(w, np.int64)
-    for c in range(w):
-        hcl[c] = min(t[c] - b[c] + 1, GAP_HEIGHTS - 1) if b[c] < _BIG else 0
-    nx = (width - w) // step + 1 if width >= w else 0
-    lbs = np.empty(max(nx, 1), np.int64)
-    seed = -1
-    for i in range(nx):
-        lbs[i] = _gap_bound(low, i * step, b, hcl)
-        if seed < 0 or lbs[i] < lbs[seed]:
-            seed = i
-    for j in range(nx + 1):
-        i = seed if j == 0 else j - 1
-        if (j > 0 and i == seed) or i < 0:
-            continue
-        x, lb = i * step, lbs[i]
-        full = cand_x[refine - 1] >= 0
-        worst, wx = cand_top[refine - 1], cand_x[refine - 1]
-        tie_ok = full and x < wx  # an earlier offset beats the worst candidate on a tie
-        bound = worst + 1 if tie_ok else worst
-        limit = min(height, bound) - tmax
-        if lb + tmax >= bound or (lb > 0 and lb >= limit):
-            continue
-        y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
-        if y < 0 or y + tmax >= bound:
-            continue
-        top = y + tmax
-        k = refine - 1
-        while k > 0 and (cand_top[k - 1] > top or (cand_top[k - 1] == top and cand_x[k - 1] > x)):
-            cand_x[k], cand_top[k] = cand_x[k - 1], cand_top[k - 1]
-            k -= 1
-        cand_x[k], cand_top[k] = x, top
-    best_x, best_y, best_top = -1, 0, _BIG
-    if step == 1:
-        if cand_x[0] >= 0:
-            best_x, best_top = cand_x[0], cand_top[0]
-            best_y = best_top - tmax
-        return best_x, best_y, best_top
-    # Fine pass: every offset around each candidate.
-    for j in range(refine):
-        if cand_x[j] < 0:
-            continue
-        for x in range(max(cand_x[j] - step + 1, 0), min(cand_x[j] + step, width - w + 1)):
-            limit = min(height, best_top) - tmax
-            lb = _gap_bound(low, x, b, hcl)
-            if lb > 0 and lb >= limit:
-                continue
-            y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
-            if y >= 0 and (y + tmax < best_top or (y + tmax == best_top and x < best_x)):
-                best_x, best_y, best_top = x, y, y + tmax
-    return best_x, best_y, best_top
-
-
-@numba.njit(cache=True)
-def _occupy(starts, ends, count, col, lo, hi):
-    """Add the occupied rows [lo, hi) to a column's sorted, disjoint intervals; when
-    the column is full, the two intervals with the smallest gap between them merge
-    (the gap is given up). Returns how many rows the column's intervals grew by."""
-    n = count[col]
-    before = 0
-    for k in range(n):
-        before += ends[col, k] - starts[col, k]
-    # Merge with every interval touching [lo, hi).
-    out_s = np.empty(n + 1, np.int64)
-    out_e = np.empty(n + 1, np.int64)
-    m = 0
-    placed = False
-    for k in range(n):
-        s, e = starts[col, k], ends[col, k]
-        if e < lo:
-            out_s[m], out_e[m] = s, e
-            m += 1
-        elif s > hi:
-            if not placed:
-                out_s[m], out_e[m] = lo, hi
-                m += 1
-                placed = True
-            out_s[m], out_e[m] = s, e
-            m += 1
-        else:
-            lo, hi = min(lo, s), max(hi, e)
-    if not placed:
-        out_s[m], out_e[m] = lo, hi
-        m += 1
-    cap = starts.shape[1]
-    while m > cap:
-        g, best = 0, _BIG
-        for k in range(m - 1):
-            if out_s[k + 1] - out_e[k] < best:
-                g, best = k, out_s[k + 1] - out_e[k]
-        out_e[g] = out_e[g + 1]
-        for k in range(g + 1, m - 1):
-            out_s[k], out_e[k] = out_s[k + 1], out_e[k + 1]
-        m -= 1
-    after = 0
-    for k in range(m):
-        starts[col, k], ends[col, k] = out_s[k], out_e[k]
-        after += out_e[k] - out_s[k]
-    count[col] = m
-    return after - before
-
-
-@numba.njit(cache=True)
 def _area(lo, hi):
     """Texels of a (dilated) profile: the rows it spans, summed over its columns."""
     a = 0
@@ -339,10 +127,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
     need more texels (each at least the area of its smaller dilated profile) than the
     bin has free, one of them will not fit: the pack gives up there (with many charts,
     where a failing pack used to fail only at its last, tiny charts). The same answer."""
-    starts = np.zeros((width, cap), dtype=np.int64)
-    ends = np.zeros((width, cap), dtype=np.int64)
-    count = np.zeros(width, dtype=np.int64)
-    low = np.zeros((width, GAP_HEIGHTS), dtype=np.int64)  # every column empty: every gap starts at 0
+    starts, ends, count, low = empty_bin(width, cap)
     need = np.zeros(len(order) + 1, dtype=np.int64)  # need[i]: least texels the charts order[i:] take
     if bound:
         for i in range(len(order) - 1, -1, -1):
@@ -391,8 +176,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
         b, t = _oriented(rot, cb, ct, rl, rr)
         for c in range(len(t)):
             if t[c] > -_BIG:
-                free -= _occupy(starts, ends, count, x + c, y + b[c] - base, y + t[c] - base + 1)
-                _gaps(starts, ends, count, x + c, low)
+                free -= fill(starts, ends, count, low, x + c, y + b[c] - base, y + t[c] - base + 1)
     return rows
 
 

@@ -1,4 +1,4 @@
-"""The packer's placement search (uvtool.unwrapping.tetris._place) against a plain reference:
+"""The packer's placement search (uvtool.unwrapping.bin_columns._place) against a plain reference:
 the lowest free y found by trying every y, offsets searched left to right with the best few
 kept and refined around, as the packer's documentation describes it. Its bounds and its
 best-first order must only save work, never change a placement."""
@@ -6,8 +6,8 @@ best-first order must only save work, never change a placement."""
 import numpy as np
 import pytest
 
-from uvtool.unwrapping import tetris
-from uvtool.unwrapping.tetris import _BIG, GAP_HEIGHTS, HOLES
+from uvtool.unwrapping import bin_columns
+from uvtool.unwrapping.bin_columns import _BIG, GAP_HEIGHTS, HOLES
 
 
 def lowest_y(starts, ends, count, x, b, t, limit):
@@ -49,15 +49,11 @@ def place(starts, ends, count, b, t, width, height, stride_div, refine, min_step
 def random_bin(rng, width, height):
     """A bin of columns filled with random spans through the packer's own bookkeeping (more spans
     than HOLES in some columns, so gaps are given up), and its gap table."""
-    starts = np.zeros((width, HOLES), np.int64)
-    ends = np.zeros((width, HOLES), np.int64)
-    count = np.zeros(width, np.int64)
-    low = np.zeros((width, GAP_HEIGHTS), np.int64)
+    starts, ends, count, low = bin_columns.empty_bin(width, HOLES)
     for col in range(width):
         for _ in range(rng.integers(0, HOLES + 4)):
             lo = int(rng.integers(0, height))
-            tetris._occupy(starts, ends, count, col, lo, lo + int(rng.integers(1, 6)))
-        tetris._gaps(starts, ends, count, col, low)
+            bin_columns.fill(starts, ends, count, low, col, lo, lo + int(rng.integers(1, 6)))
     return starts, ends, count, low
 
 
@@ -94,4 +90,4 @@ def test_placements_are_the_reference_searchs(seed):
         stride_div, refine = [(16, 3), (4, 1), (2, 2), (1, 1)][trial % 4]
         min_step = int(rng.integers(1, 4))
         ptr_args = (starts, ends, count, b, t, width, height, stride_div, refine, min_step)
-        assert tetris._place(*ptr_args, low) == place(*ptr_args), (seed, trial)
+        assert bin_columns._place(*ptr_args, low) == place(*ptr_args), (seed, trial)
