@@ -255,8 +255,8 @@ def concatenated(UVs: list, Fs: list) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """Charts' UVs (p_k, 2) and local faces (q_k, 3) as one array each and the offsets
     ``p_off``, ``f_off`` (n + 1,) where each chart's rows begin: what the batched kernels
     here take."""
-    UV = np.ascontiguousarray(np.vstack(UVs), dtype=np.float64)
-    F = np.ascontiguousarray(np.vstack(Fs), dtype=np.int64)
+    UV = np.ascontiguousarray(UVs[0] if len(UVs) == 1 else np.vstack(UVs), dtype=np.float64)  # one: no copy
+    F = np.ascontiguousarray(Fs[0] if len(Fs) == 1 else np.vstack(Fs), dtype=np.int64)
     p_off = np.concatenate([[0], np.cumsum([len(x) for x in UVs])]).astype(np.int64)
     f_off = np.concatenate([[0], np.cumsum([len(x) for x in Fs])]).astype(np.int64)
     return UV, F, p_off, f_off

@@ -29,7 +29,7 @@ from .charts import ChartMesh, chart_meshes, mean_normal, relaxed_limit, segment
 from .cuts import cut_for_packing, split
 from .merging import merge_charts
 from .options import UnwrapOptions
-from .pack import pack_charts
+from .pack import concatenated, pack_charts
 from .chart_checks import chart_ok
 from .param import Chart, candidates, parametrize
 from .roughness import smooth_start, smoothed_positions
@@ -246,9 +246,7 @@ def packed_jobs(jobs: list[tuple]) -> tuple:
     unwrap's) as one array a field and their row offsets: what a worker's call carries. A
     chart's five arrays each pickled on their own cost the caller 0.29 s for the 13k small
     charts of a 3,000-part mesh."""
-    V, F = _joined([j[0] for j in jobs]), _joined([j[1] for j in jobs])
-    p_off = np.cumsum([0] + [len(j[0]) for j in jobs])
-    f_off = np.cumsum([0] + [len(j[1]) for j in jobs])
+    V, F, p_off, f_off = concatenated([j[0] for j in jobs], [j[1] for j in jobs])
     starts = [j[4] for j in jobs]
     start = None if all(x is None for x in starts) else _joined(starts) if all(x is not None for x in starts) \
         else starts
