@@ -109,10 +109,11 @@ def test_the_cone_prefilter_rules_out_only_unions_the_exact_test_rejects():
     unit = axis[labels] + 0.15 * rng.standard_normal((m, 3))
     unit /= np.linalg.norm(unit, axis=1, keepdims=True)
     n = unit * rng.uniform(0.1, 1.0, (m, 1))
+    unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)  # what the filter takes from n
     pairs = np.array([(a, b) for a in range(count) for b in range(a + 1, count)])
     for degrees in (30.0, 65.0, 80.0):  # 108, 1441, 1629 of the 1770 unions pass
         cos_cone = np.cos(np.radians(degrees))
-        out = _outside_the_cone(pairs, labels, count, n, unit, cos_cone)
+        out = _outside_the_cone(pairs, labels, count, n, cos_cone)
         passes = []
         for a, b in pairs:
             faces = np.flatnonzero((labels == a) | (labels == b))
@@ -132,7 +133,7 @@ def test_the_cone_prefilter_by_hand():
     for apart, outside in ((100.0, False), (170.0, True)):
         t = np.radians(apart)
         unit = np.array([[0.0, 0.0, 1.0], [np.sin(t), 0.0, np.cos(t)]])
-        out = _outside_the_cone(np.array([[0, 1]]), np.array([0, 1]), 2, unit, unit, np.cos(np.radians(80.0)))
+        out = _outside_the_cone(np.array([[0, 1]]), np.array([0, 1]), 2, unit, np.cos(np.radians(80.0)))
         assert out.tolist() == [outside]
 
 
@@ -161,7 +162,7 @@ def test_a_union_in_one_call_is_the_numpy_steps():
         mean = n[faces].sum(axis=0)
         norm = np.linalg.norm(mean)
         want = bool(norm > 0 and (unit[faces] @ mean >= cos_cone * norm).all())
-        within, got_faces, verts, local, normal = _union(fa, fb, Fw, n, unit, cos_cone)
+        within, got_faces, verts, local, normal = _union(fa, fb, Fw, n, cos_cone)
         assert within == want and np.array_equal(got_faces, faces)
         if want:
             want_verts, want_local = np.unique(Fw[faces], return_inverse=True)

@@ -196,7 +196,7 @@ class Topology:
     weld : (n,) int64
         Welded index of every source vertex (exactly equal positions are one).
     Fw : (m, 3) int64
-        Faces over welded vertices.
+        Faces over welded vertices (``F`` itself when no two positions are equal).
     edges : EdgeTopology
         Undirected edges of ``Fw`` and how its half-edges use them.
 
@@ -263,5 +263,7 @@ def topology(mesh_or_V, F: np.ndarray | None = None) -> Topology:
         V = np.asarray(mesh_or_V, dtype=np.float64)
         F = np.asarray(F, dtype=np.int64)
     first, weld = weld_exact(V)
-    Fw = weld[F] if len(F) else F.reshape(0, 3)
+    # No two positions equal (a mesh that shares its vertices): the weld is the identity and Fw is F itself
+    # (126 MB not copied at 5M faces).
+    Fw = F if len(first) == len(V) else weld[F] if len(F) else F.reshape(0, 3)
     return Topology(V, F, first, weld, Fw, edge_topology(Fw))

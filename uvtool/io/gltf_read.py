@@ -195,8 +195,11 @@ class _Reader(MaterialReading):
             need = off + stride * (count - 1) + item if count else off
             if need > len(data):
                 raise MeshReadError(f"{self.name}: accessor {i} runs past the end of its buffer")
-            raw = np.ndarray((count, width), dtype=dtype, buffer=data, offset=off, strides=(stride, dtype.itemsize))
-            out = np.array(raw)
+            # A view of the buffer, not a copy: the reader is kept with the mesh (the writer copies from it),
+            # and a copy would hold every accessor twice (94 MB for a 5M-face GLB's indices and positions).
+            out = np.ndarray((count, width), dtype=dtype, buffer=data, offset=off, strides=(stride, dtype.itemsize))
+            if "sparse" in acc:
+                out = out.copy()
         else:
             out = np.zeros((count, width), dtype=dtype)
         if "sparse" in acc:

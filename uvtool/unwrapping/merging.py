@@ -134,20 +134,28 @@ def _grown(a, k):  # pragma: no cover - numba
     return out
 
 
-def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, n: np.ndarray, unit: np.ndarray,
+def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, n: np.ndarray,
                       cos_cone: float) -> np.ndarray:
     """(k,) bool: True for the pairs (k, 2) of charts whose union surely fails the cone test
-    (:func:`merge_charts`: every face's unit normal ``unit`` within ``arccos(cos_cone)`` of the
-    area-weighted mean of ``n``), found without numpy's per-pair sums: the mean from the two
+    (:func:`merge_charts`: every face's unit normal (:func:`_unit`) within ``arccos(cos_cone)`` of the
+    area-weighted mean of the face normals ``n``), found without numpy's per-pair sums: the mean from the two
     charts' normal sums, a face beyond the cone by more than that mean's rounding can be off
     rules the pair out (numpy's test would rule it out too), and the faces are visited only
     until one does. The rest are tested exactly, as before."""
     start, faces = by_key(labels, count)
-    return _outside(pairs, start, faces, n, unit, cos_cone)
+    return _outside(pairs, start, faces, n, cos_cone)
+
+
+@numba.njit(cache=True, inline="always")
+def _unit(n, f):  # pragma: no cover - numba
+    """Face ``f``'s unit normal from ``n`` (m, 3), as numpy's ``n / np.maximum(np.linalg.norm(n, axis=1,
+    keepdims=True), 1e-300)`` gives it, bit for bit: computed where needed, not kept (126 MB at 5M faces)."""
+    d = max(np.sqrt((n[f, 0] * n[f, 0] + n[f, 1] * n[f, 1]) + n[f, 2] * n[f, 2]), 1e-300)
+    return n[f, 0] / d, n[f, 1] / d, n[f, 2] / d
 
 
 @numba.njit(cache=True, nogil=True)
-def _outside(pairs, start, faces, n, unit, cos_cone):  # pragma: no cover - numba
+def _outside(pairs, start, faces, n, cos_cone):  # pragma: no cover - numba
     count = len(start) - 1
     N = np.zeros((count, 3))
     S = np.zeros(count)  # each chart's sum of |n|, the scale of its sum's rounding
@@ -169,7 +177,8 @@ def _outside(pairs, start, faces, n, unit, cos_cone):  # pragma: no cover - numb
         bound = cos_cone - slack / norm
         for c in (a, b):
             for f in faces[start[c]:start[c + 1]]:
-                if unit[f, 0] * mx + unit[f, 1] * my + unit[f, 2] * mz < bound:
+                ux, uy, uz = _unit(n, f)
+                if ux * mx + uy * my + uz * mz < bound:
                     out[k] = True
                     break
             if out[k]:
@@ -178,9 +187,9 @@ def _outside(pairs, start, faces, n, unit, cos_cone):  # pragma: no cover - numb
 
 
 @numba.njit(cache=True, nogil=True)
-def _union(fa, fb, Fw, n, unit, cos_cone):  # pragma: no cover - numba
+def _union(fa, fb, Fw, n, cos_cone):  # pragma: no cover - numba
     """The union of two charts' faces ``fa``, ``fb`` and whether all of them lie within the
-    cone (``unit`` normals within ``arccos(cos_cone)`` of the area-weighted mean of ``n``),
+    cone (unit normals, :func:`_unit`, within ``arccos(cos_cone)`` of the area-weighted mean of ``n``),
     as a small mesh: ``(within, faces, vertices, local faces, unit mean normal)``. One call
     (its numpy steps cost 170 µs a trial) with numpy's arithmetic: the mean summed face by
     face as numpy sums along axis 0, its norm and the cone test by the same BLAS products,
@@ -196,7 +205,7 @@ def _union(fa, fb, Fw, n, unit, cos_cone):  # pragma: no cover - numba
         return False, faces, empty, np.zeros((0, 3), np.int64), mean
     U = np.empty((len(faces), 3))
     for i in range(len(faces)):
-        U[i] = unit[faces[i]]
+        U[i, 0], U[i, 1], U[i, 2] = _unit(n, faces[i])
     dots = np.dot(U, mean)
     bound = cos_cone * norm
     for i in range(len(faces)):
@@ -270,9 +279,8 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
     if budget <= 0 or len(done) < 2:
         return done, 0
-    Vw, Fw = Vn[topo.weld_first], np.ascontiguousarray(topo.Fw, dtype=np.int64)
-    n = cross_normals(Vw, topo.Fw)  # (m, 3), length twice the area: summed, the area-weighted normal
-    unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    first, Fw = topo.weld_first, np.ascontiguousarray(topo.Fw, dtype=np.int64)
+    n = cross_normals(Vn[first], topo.Fw)  # (m, 3), length twice the area: summed, the area-weighted normal
     cos_cone = np.cos(np.radians(cone_degrees))
     merges = 0
     length = _edge_lengths(topo, Vn)
@@ -290,7 +298,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         size = np.array([len(c.faces) for c, _ in done])
         gain = shared / (size[pairs[:, 0]] + size[pairs[:, 1]])  # seam removed per face parametrised
         tries = pairs[np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]]
-        tries = tries[~_outside_the_cone(tries, labels, len(done), n, unit, cos_cone)]
+        tries = tries[~_outside_the_cone(tries, labels, len(done), n, cos_cone)]
         new = [k for k in np.unique(tries) if id(done[k][0]) not in fills]  # the charts a trial may compare with
         fills.update((id(done[k][0]), (done[k][0], f)) for k, f in zip(new, _fills([done[k] for k in new]).tolist()))
         taken = np.zeros(len(done), bool)
@@ -300,10 +308,10 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         def union(i: int) -> tuple | None:
             if i not in unions:
                 a, b = tries[i]
-                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, n, unit, cos_cone)
+                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, n, cos_cone)
                 unions[i] = None
                 if within:
-                    mesh = ChartMesh(Vw[verts], local, faces, verts)
+                    mesh = ChartMesh(Vn[first[verts]], local, faces, verts)
                     unions[i] = mesh, (mesh.V, mesh.F, normal, area[faces], smooth_start(smooth, verts, mesh.V),
                                        method, min_area)
             return unions[i]
