@@ -218,3 +218,22 @@ def test_border_smoothing_moves_a_tooth_back_and_keeps_straight_borders():
     tilted[straight == 1] = (0.0, np.sin(1.2), np.cos(1.2))  # the right half 69 degrees away from the tooth
     tilted[tooth] = (0.0, 0.0, 1.0)
     assert charts._smooth_borders(start, nbr, tilted, areas, labels, 2, np.cos(np.radians(45)), 10) == 0
+
+
+def test_respected_seams_of_a_mesh_beyond_46341_vertices_bound_its_charts():
+    """A flat grid of 67,600 vertices (an edge key a * n + b past 2^31) whose UVs are cut along
+    one column: with its seams respected, no chart crosses the cut; without, one chart is the grid."""
+    from uvtool.mesh import UVSet
+
+    k = 260
+    i, j = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+    V = np.stack([i.ravel(), j.ravel(), np.zeros(k * k)], 1) / k
+    i, j = np.meshgrid(np.arange(k - 1), np.arange(k - 1), indexing="ij")
+    a = (i * k + j).ravel()
+    F = np.concatenate([np.stack([a, a + k, a + k + 1], 1), np.stack([a, a + k + 1, a + 1], 1)])
+    right = V[F].mean(axis=1)[:, 0] > 0.5
+    uv = UVSet(np.vstack([V[:, :2], V[:, :2] + [2.0, 0.0]]), F + len(V) * right[:, None])
+    for respect in (True, False):
+        cs = charts.segment(V, F, 66.0, uv=uv, respect_seams=respect)
+        crossing = np.intersect1d(cs.labels[right], cs.labels[~right])
+        assert (len(crossing) == 0) if respect else (cs.count == 1)

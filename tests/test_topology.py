@@ -220,3 +220,26 @@ def test_sort_keys_matches_a_stable_argsort_for_narrow_and_wide_keys(bound):
         values, order = sort_keys(keys, bound)
         expected = np.argsort(keys, kind="stable")
         assert np.array_equal(order, expected) and np.array_equal(values, keys[expected])
+
+
+def test_edge_topology_is_int32_and_matches_int64_keys_beyond_46341_vertices():
+    """Edge arrays are int32 (half the memory); with 62,500 vertices an edge key a * n + b
+    exceeds 2^31, so the edges, the half-edges' edges and their first half-edges must still be
+    what plain int64 keys give."""
+    k = 250
+    i, j = np.meshgrid(np.arange(k - 1), np.arange(k - 1), indexing="ij")
+    a = (i * k + j).ravel()
+    F = np.concatenate([np.stack([a, a + k, a + k + 1], 1), np.stack([a, a + k + 1, a + 1], 1)])
+    F = F[np.random.default_rng(0).permutation(len(F))]
+    et = edge_topology(F)
+    for name in ("edges", "he_edge", "he_order", "start", "count", "he_first"):
+        assert getattr(et, name).dtype == np.int32, name
+    src, dst = F.ravel(), F[:, [1, 2, 0]].ravel()
+    key = np.minimum(src, dst) * np.int64(k * k) + np.maximum(src, dst)
+    want, inverse = np.unique(key, return_inverse=True)
+    np.testing.assert_array_equal(et.edges[:, 0].astype(np.int64) * (k * k) + et.edges[:, 1], want)
+    np.testing.assert_array_equal(et.he_edge, inverse)
+    np.testing.assert_array_equal(et.count, np.bincount(inverse))
+    first = np.full(len(want), len(key))
+    np.minimum.at(first, inverse, np.arange(len(key)))
+    np.testing.assert_array_equal(et.he_first, first[inverse])  # each edge's first half-edge, in index order

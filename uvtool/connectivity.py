@@ -24,26 +24,29 @@ from .grouping import unique_keys, weld_exact
 if TYPE_CHECKING:
     from .surface_counts import TopologyCounts
 
-__all__ = ["EdgeTopology", "edge_topology", "graph_components", "face_components", "Topology", "topology"]
+__all__ = ["EdgeTopology", "edge_topology", "index_dtype", "graph_components", "face_components", "Topology", "topology"]
 
 
 @dataclass(frozen=True)
 class EdgeTopology:
     """Undirected edges and how the half-edges of ``F`` use them.
 
+    Every array is of :func:`index_dtype` (int32 below 2^31 half-edges: half the memory
+    of int64, 315 MB less at 5M faces); products of its entries (keys) need int64 first.
+
     Attributes
     ----------
-    edges : (e, 2) int64
+    edges : (e, 2) int32
         Vertex pairs, ``edges[:, 0] < edges[:, 1]``, sorted.
-    he_edge : (3m,) int64
+    he_edge : (3m,) int32
         Edge of every half-edge.
-    he_order : (3m,) int64
+    he_order : (3m,) int32
         Half-edges sorted by edge, so the half-edges of edge ``k`` are
         ``he_order[start[k]:start[k] + count[k]]`` (in no particular order).
-    start : (e,) int64
-    count : (e,) int64
+    start : (e,) int32
+    count : (e,) int32
         Number of faces on each edge: 1 boundary, 2 manifold, >2 non-manifold.
-    he_first : (3m,) int64
+    he_first : (3m,) int32
         The first half-edge (in ``he_order``) of each half-edge's edge: one
         representative every half-edge of the edge is compared with.
     """
@@ -89,11 +92,18 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     del hi
     keys, he_edge, he_order, start = unique_keys(key, n * n)
     del key
-    edges = np.empty((len(keys), 2), dtype=np.int64)
-    np.divmod(keys, n, out=(edges[:, 0], edges[:, 1]))  # in place: no two temporaries and a stack
-    count = np.diff(start, append=len(src))
+    index = index_dtype(max(len(src), n))
+    he_edge, he_order, start = he_edge.astype(index), he_order.astype(index), start.astype(index)
+    edges = np.empty((len(keys), 2), dtype=index)
+    np.divmod(keys, n, out=(edges[:, 0], edges[:, 1]), casting="unsafe")  # values < n: in place, no temporaries
+    count = np.diff(start, append=index(len(src)))
     he_first = he_order[start][he_edge]
     return EdgeTopology(edges, he_edge, he_order, start, count, he_first)
+
+
+def index_dtype(size: int) -> type:
+    """np.int32 for indices below ``size`` when they fit in it, else np.int64."""
+    return np.int32 if size < 2**31 else np.int64
 
 
 def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
@@ -125,7 +135,7 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
     if kernels is not None:
         count, labels = kernels.components(n, np.ascontiguousarray(a), np.ascontiguousarray(b))
         return int(count), labels
-    index = np.int32 if n < 2**31 else np.int64  # half the memory of every round's arrays
+    index = index_dtype(n)  # half the memory of every round's arrays
     a, b = a.astype(index), b.astype(index)
     parent = np.arange(n, dtype=index)
     while len(a):

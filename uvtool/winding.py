@@ -52,7 +52,7 @@ def winding_parity(F: np.ndarray, partner: np.ndarray) -> np.ndarray:
     ----------
     F : (m, 3) int64
         Faces over welded vertices (``Topology.Fw``).
-    partner : (3m,) int64
+    partner : (3m,) int32 or int64
         The half-edge each half-edge joins its face to (on the same edge), or
         itself for none. Across a join whose two half-edges run the same way
         the windings differ; where the joins disagree around a cycle (a Möbius
@@ -64,7 +64,7 @@ def winding_parity(F: np.ndarray, partner: np.ndarray) -> np.ndarray:
     """
     m = len(F)
     F = np.ascontiguousarray(F, dtype=np.int64)
-    partner = np.ascontiguousarray(partner, dtype=np.int64)
+    partner = np.ascontiguousarray(partner)  # int32 or int64, as given: no copy
     if not _any_same_way(F.ravel(), partner):  # the usual case, found without five (3m,) temporaries
         return np.zeros(m, bool)
     he = np.arange(3 * m)

@@ -40,7 +40,7 @@ class Charts:
         Half-edges (``3 * face + corner``) that lie on a seam edge.
     uv_weld : (k,) int64
         Welded index of every UV row (exactly equal UVs are one).
-    partner : (3m,) int64
+    partner : (3m,) int32 (:func:`uvtool.connectivity.index_dtype`)
         The half-edge of the same edge, with the same UV pair, that each
         half-edge joins its face to (itself for none): the adjacency ``labels``
         are components of.
@@ -147,7 +147,8 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     joined //= 3
     across //= 3
     count, labels = graph_components(m, joined, across)
-    return Charts(count, labels, et.edges[seam], topo.weld_first, topo.weld, seam[et.he_edge], uv_weld, partner)
+    return Charts(count, labels, et.edges[seam].astype(np.int64), topo.weld_first, topo.weld, seam[et.he_edge], uv_weld,
+                  partner)
 
 
 def chart_winding(topo: Topology, uv: UVSet) -> np.ndarray:

@@ -270,7 +270,8 @@ def segment(
             # uv_charts uses the same weld, so its seam edges are pairs of the same welded ids.
             seams = uv_charts(topo, uv).seam_edges
             n_w = int(Fw.max()) + 1
-            blocked |= np.isin(et.edges[:, 0] * n_w + et.edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
+            edges = et.edges.astype(np.int64)  # int32: keys need int64
+            blocked |= np.isin(edges[:, 0] * n_w + edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
     start, nbr = face_adjacency(Fw, blocked, et)
     grow_on, rough_faces, smoothing, rough = growth_normals(start, nbr, unit, areas, et)
     labels = np.full(len(F), -1, dtype=np.int64)
