@@ -116,8 +116,9 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write(path: str, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that it appears whole or not at all.
+def atomic_write(path: str, data: bytes | list) -> None:
+    """Write ``data`` (bytes, or a list of bytes-like pieces written one after another) to
+    ``path`` so that it appears whole or not at all.
 
     A regular file is written as a temporary file beside it (``.NAME.XXXXXX.uvtool-tmp``,
     removed on any failure) and renamed over it, with the mode an ordinary write
@@ -143,7 +144,7 @@ def atomic_write(path: str, data: bytes) -> None:
     if info is not None and not stat.S_ISREG(info.st_mode):
         try:
             with open(path, "wb") as fh:
-                fh.write(data)
+                _write(fh, data)
         except OSError as exc:
             raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
         return
@@ -156,7 +157,7 @@ def atomic_write(path: str, data: bytes) -> None:
         raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            _write(fh, data)
             os.fchmod(fh.fileno(), 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException as exc:
@@ -165,3 +166,8 @@ def atomic_write(path: str, data: bytes) -> None:
         if isinstance(exc, OSError):
             raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
         raise
+
+
+def _write(fh, data: bytes | list) -> None:
+    for part in data if isinstance(data, list) else [data]:
+        fh.write(part)

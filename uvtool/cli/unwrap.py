@@ -106,9 +106,11 @@ def command(method, mesh, output, report, angle_limit, respect_seams, merge_effo
     with StageProgress("unwrap", quiet) as progress:
         result = unwrap(m, method, options, uv_set=uv_set, progress=progress)
     opt.warn_stale_textures(source, result.mesh, uv_set)
-    written = opt.write_output(result.mesh, output, out_format)
+    out, doc = result.mesh, result.report
+    del result  # its analysis (per-face figures, topology) is not needed to write: 300 MB at 5M faces
+    written = opt.write_output(out, output, out_format)
     if report is not None or output != "-":
-        emit_json({**result.report, "input": written[-1]}, report or "-")
+        emit_json({**doc, "input": written[-1]}, report or "-")
 
 
 @click.command("pack")
@@ -134,6 +136,8 @@ def pack_command(mesh, output, report, uv_set, resolution, padding, rotate, mip_
     result = repack(source, uv_set, UnwrapOptions(resolution=resolution, padding=padding, rotate=rotate,
                                                   mip_safe=mip_safe))
     opt.warn_stale_textures(source, result.mesh, uv_set)
-    written = opt.write_output(result.mesh, output, out_format)
+    out, doc = result.mesh, result.report
+    del result  # its analysis (per-face figures, topology) is not needed to write: 300 MB at 5M faces
+    written = opt.write_output(out, output, out_format)
     if report is not None or output != "-":
-        emit_json({**result.report, "input": written[-1]}, report or "-")
+        emit_json({**doc, "input": written[-1]}, report or "-")

@@ -159,7 +159,7 @@ def _read_with_trimesh(data: bytes, fmt: str, name: str) -> Mesh:
 @dataclass(frozen=True)
 class _Output:
     path: str
-    data: bytes
+    data: bytes | list  # or the pieces of it, written one after another (atomic_write)
 
 
 def _protected(mesh: Mesh, extra) -> set[str]:
@@ -232,7 +232,9 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
     stem = os.path.splitext(os.path.basename(path))[0] if not stdout else "mesh"
     outputs = _encode(mesh, fmt, stem, folder, stdout)
     if stdout:
-        sys.stdout.buffer.write(outputs[-1].data)
+        data = outputs[-1].data
+        for part in data if isinstance(data, list) else [data]:
+            sys.stdout.buffer.write(part)
         sys.stdout.buffer.flush()
         return ["-"]
     guard = _protected(mesh, protect)
@@ -255,12 +257,12 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
 def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[_Output]:
     join = lambda name: os.path.join(folder, name)  # noqa: E731
     if fmt in ("glb", "gltf"):
-        from .gltf_write import pack_glb
+        from .gltf_write import glb_parts
 
         build = _gltf_builder(mesh)
         if fmt == "glb":
             doc, binary, _ = build(mesh)
-            return [_Output(join(stem + ".glb"), pack_glb(doc, binary))]
+            return [_Output(join(stem + ".glb"), glb_parts(doc, binary))]
         taken: set[str] = set()
         doc, binary, images = build(mesh, image_uri=lambda i, im: _companion(stem, im.name, im.extension, taken))
         outs = [_Output(join(uri), im.data) for uri, im in images]

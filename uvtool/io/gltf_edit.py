@@ -101,12 +101,12 @@ class _Editor(MaterialEdits):
         self.new_normal_maps: set[int] = set()
         self.extensions: set[str] = set()
 
-    def _view_bytes(self, i: int) -> bytes:
+    def _view_bytes(self, i: int) -> memoryview:
         data, off, _ = self.reader.view_bytes(i)
-        return bytes(data[off : off + self.doc["bufferViews"][i]["byteLength"]])
+        return memoryview(data)[off : off + self.doc["bufferViews"][i]["byteLength"]]  # not copied (94 MB at 5M)
 
     # -- buffers ----------------------------------------------------------------
-    def view(self, data: bytes, target: int | None = None, stride: int | None = None) -> int:
+    def view(self, data: bytes | memoryview, target: int | None = None, stride: int | None = None) -> int:
         view: dict = {"buffer": 0, "byteLength": len(data)}
         if stride:
             view["byteStride"] = stride
@@ -122,14 +122,12 @@ class _Editor(MaterialEdits):
         (a source accessor) lends normalized, name and extras, and min/max if it had them."""
         values = np.ascontiguousarray(values)
         width = values.shape[1]
-        stride = None
+        stride, stored = None, values
         if target == _ARRAY_BUFFER and values.dtype.itemsize * width % 4:
             stride = -(-values.dtype.itemsize * width // 4) * 4  # vertex attributes are 4-byte aligned
-            padded = np.zeros((len(values), stride), np.uint8)
-            padded[:, : values.dtype.itemsize * width] = values.view(np.uint8).reshape(len(values), -1)
-            data = padded.tobytes()
-        else:
-            data = values.tobytes()
+            stored = np.zeros((len(values), stride), np.uint8)
+            stored[:, : values.dtype.itemsize * width] = values.view(np.uint8).reshape(len(values), -1)
+        data = memoryview(stored).cast("B") if stored.size else b""  # the array's own bytes, not a copy of them
         acc = {"bufferView": self.view(data, target, stride), "componentType": _CODES[values.dtype],
                "count": int(len(values)), "type": _TYPES[width]}
         for key in ("normalized", "name", "extras"):
@@ -207,7 +205,9 @@ class _Editor(MaterialEdits):
             a = a[sl]
             return a[:, ::-1] if rec.flipped else a
 
-        Fl = corners(mesh.F) - rec.vertex0
+        Fl = corners(mesh.F)
+        if rec.vertex0:
+            Fl = Fl - rec.vertex0  # else the mesh's own faces, not a copy (126 MB at 5M)
         keys, names = [], []
         for k in sorted(write):
             keys.append(corners(mesh.uv_sets[k].FUV))

@@ -179,7 +179,7 @@ class MaterialEdits:
         if i in self.new_images:
             return self.new_images[i]
         if "bufferView" in im:
-            return self.payloads[im["bufferView"]]
+            return bytes(self.payloads[im["bufferView"]])  # a view of the source buffer otherwise
         return self.src.image_bytes[i]
 
     def place_images(self, image_uri) -> list[tuple[str, Image]]:

@@ -28,7 +28,7 @@ from ..geometry import bounds, unit
 from ..geometry import cross_normals
 from .images import strip_colour_profile
 
-__all__ = ["build_gltf", "pack_glb"]
+__all__ = ["build_gltf", "pack_glb", "glb_parts"]
 
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _FLOAT, _USHORT, _UINT = 5126, 5123, 5125
@@ -67,8 +67,7 @@ class _Buffer:
         return len(self.accessors) - 1
 
     def data(self) -> bytes:
-        body = b"".join(self.chunks)
-        return body + b"\x00" * ((-len(body)) % 4)
+        return b"".join([*self.chunks, b"\x00" * ((-self.length) % 4)])  # one copy, padding included
 
 
 def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str, Image]]]:
@@ -238,13 +237,20 @@ def _normal_mapped_uv_set(mesh: Mesh, materials: list, used: np.ndarray) -> int 
 
 def pack_glb(doc: dict, binary: bytes) -> bytes:
     """The GLB container: 12-byte header, JSON chunk (space padded), BIN chunk."""
+    return b"".join(glb_parts(doc, binary))
+
+
+def glb_parts(doc: dict, binary: bytes) -> list[bytes]:
+    """:func:`pack_glb`'s bytes in the pieces that make it up, ``binary`` among them as it is:
+    written one after another they are the file, without a copy of the binary chunk
+    (150 MB at 5M faces)."""
     js = json.dumps(doc, separators=(",", ":")).encode()
     js += b" " * ((-len(js)) % 4)
     total = 12 + 8 + len(js) + (8 + len(binary) if binary else 0)
     out = [struct.pack("<4sII", b"glTF", 2, total), struct.pack("<II", len(js), 0x4E4F534A), js]
     if binary:
         out += [struct.pack("<II", len(binary), 0x004E4942), binary]
-    return b"".join(out)
+    return out
 
 
 def _unit_normals(N2: np.ndarray, V: np.ndarray, F: np.ndarray, split) -> np.ndarray:

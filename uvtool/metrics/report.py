@@ -166,7 +166,7 @@ def analyze(mesh: Mesh, uv_set: int = 0, resolution: int = 1024, input_name: str
             finite, zero_uv = known.finite, known.zero_uv
         else:
             finite, _, zero_uv = _face_flags(V, uv, fd)
-        cmap_job = side.submit(lambda: chart_map(uv.corners(), charts.labels, finite & ~zero_uv, resolution))
+        cmap_job = side.submit(lambda: chart_map(uv.UV, uv.FUV, charts.labels, finite & ~zero_uv, resolution))
         summary_job = side.submit(distortion_summary, fd)
         seams_job = side.submit(seam_stats, topo, uv)
         inj = known if known is not None else injectivity(mesh, uv_set, topo, fd)

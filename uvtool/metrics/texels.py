@@ -26,14 +26,15 @@ EMPTY, MIXED = -1, -2
 
 
 @numba.njit(cache=True, nogil=True)
-def _raster(T, chart, valid, R, out):
+def _raster(UV, FUV, chart, valid, R, out):
     eps = 1e-12
-    for f in range(T.shape[0]):
+    for f in range(FUV.shape[0]):
         if not valid[f]:
             continue
-        x0, y0 = T[f, 0, 0] * R, T[f, 0, 1] * R
-        x1, y1 = T[f, 1, 0] * R, T[f, 1, 1] * R
-        x2, y2 = T[f, 2, 0] * R, T[f, 2, 1] * R
+        u0, u1, u2 = FUV[f, 0], FUV[f, 1], FUV[f, 2]
+        x0, y0 = UV[u0, 0] * R, UV[u0, 1] * R
+        x1, y1 = UV[u1, 0] * R, UV[u1, 1] * R
+        x2, y2 = UV[u2, 0] * R, UV[u2, 1] * R
         area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
         if area == 0.0 or not np.isfinite(area):
             continue
@@ -77,20 +78,23 @@ def _row_span(x0, y0, x1, y1, x2, y2, py, i0, i1):  # pragma: no cover - numba
     return a, b
 
 
-def chart_map(T: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:
+def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:
     """Rasterise faces into an (R, R) int64 map: chart id, ``EMPTY`` (-1) or ``MIXED`` (-2).
 
     Row ``j`` is ``v`` in ``[j / R, (j + 1) / R)`` (row 0 at the bottom, as UVs).
 
     Parameters
     ----------
-    T : (m, 3, 2) float64 UV corners
+    UV : (p, 2) float64
+    FUV : (m, 3) int64
+        The faces' UV corners (indexed where they are read: no (m, 3, 2) copy, 250 MB at 5M faces).
     chart : (m,) int64 chart of each face
     valid : (m,) bool faces to rasterise
     resolution : int
     """
     out = np.full((resolution, resolution), EMPTY, dtype=np.int64)
-    _raster(np.ascontiguousarray(T, dtype=np.float64), np.asarray(chart, dtype=np.int64), np.asarray(valid), resolution, out)
+    _raster(np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(FUV, dtype=np.int64),
+            np.asarray(chart, dtype=np.int64), np.asarray(valid), resolution, out)
     return out
 
 

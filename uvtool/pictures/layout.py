@@ -165,7 +165,7 @@ def _clash_overlay(img, uv, chart, valid, frame, resolution: int, level: int) ->
     that mix charts, at 55% over the picture; returns the block counts."""
     from ..metrics.texels import chart_map, clash_blocks, covered_blocks
 
-    cmap = chart_map(uv.corners(), chart, valid, resolution)
+    cmap = chart_map(uv.UV, uv.FUV, chart, valid, resolution)
     mask = clash_blocks(cmap, level)
     n_v, n_u = mask.shape
     H, W = img.shape[:2]
