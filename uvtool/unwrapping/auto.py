@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..errors import MeshDataError
+from ..heap import release_free_memory
 from ..mesh import Mesh, UVSet
 from ..metrics.report import Injectivity, injectivity
 from ..connectivity import Topology
@@ -102,6 +103,7 @@ def run_method(mesh: Mesh, method: str, options: UnwrapOptions, uv: UVSet | None
         if method != "auto":
             attempts.append({"method": m, "outcome": "done"})
             return result, {"method": method, "chosen": m, "reason": "asked for", "attempts": attempts, **info}, None
+        release_free_memory(len(mesh.F))
         progress("checking the layout", 0, None)
         inj = injectivity(Mesh(mesh.V, mesh.F, (result,)), topo=topo)
         ok, why = valid_layout({"injectivity": inj.summary, "uv_bounds": {"inside_unit_square": inj.inside_unit_square}})

@@ -25,6 +25,7 @@ from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, face_areas
 from ..connectivity import Topology, topology
 from ..layers import face_layers, separate_layers
 from ..grouping import compact_labels, weld_exact
+from ..heap import release_free_memory
 from .charts import ChartMesh, chart_meshes, mean_normal, relaxed_limit, segment
 from .cuts import cut_for_packing, split
 from .merging import merge_charts
@@ -124,6 +125,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     used = Counter()
     splits = 0
     faces_done = 0
+    release_free_memory(len(F))  # each stage's leftovers back to the system before the next (5M faces: 150 MB)
     progress("parametrising charts", 0, len(F))
     methods = (*prefix, method, *fallbacks)
     heap = [(-len(c.F), k, c, n) for k, (c, n) in enumerate(queue)]  # the largest chart first
@@ -169,9 +171,11 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                 for (chart, _), result in zip(batch, results, strict=True):
                     finish(chart, *result)
         done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
+        release_free_memory(len(F))
         done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
                                      relaxed_limit(options.angle_limit), progress, workers)
     done, cuts = cut_for_packing(done, area)
+    release_free_memory(len(F))
     progress("packing", 0, None)
     packed = pack_charts(
         [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],

@@ -14,6 +14,7 @@ import numpy as np
 from typing import TYPE_CHECKING
 
 from ..errors import MeshDataError
+from ..heap import release_free_memory
 from ..geometry import face_areas
 from ..mesh import Mesh, UVSet
 from ..connectivity import Topology, topology
@@ -116,6 +117,7 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
     topo = topo or topology(mesh)
     uv, info, checked = run_method(mesh, method, options, uv=existing, topo=topo, progress=progress)
     if measure:
+        release_free_memory(len(mesh.F))
         progress("measuring", 0, None)
     out = mesh.with_uv_set(uv, uv_set)
     analysis = analyze(out, uv_set, options.resolution, input_name=input_name, topo=topo, known=checked) if measure else None
