@@ -307,19 +307,29 @@ def _chart_normals(labels, count, unit, areas):
     return n
 
 
+def _entries(faces: np.ndarray, start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The adjacency entries of ``faces`` (ascending): (face, neighbour) for every neighbour
+    of each, faces in order, each face's neighbours in ``nbr`` order."""
+    counts = start[faces + 1] - start[faces]
+    a = np.repeat(faces, counts)
+    offset = np.repeat(start[faces] - (np.cumsum(counts) - counts), counts)  # each run's start in nbr
+    return a, nbr[offset + np.arange(len(a))]
+
+
 def merge_fragments(labels, count, start, nbr, unit, areas, relaxed_limit, min_faces=20, passes=3):
     """Merge charts of fewer than ``min_faces`` faces into the neighbour they share
     the most edges with, when all their faces lie within ``relaxed_limit``
     degrees of that neighbour's normal (so its in-cone projection stays
     flip-free). Returns dense labels and the new count."""
     cos_limit = np.cos(np.radians(relaxed_limit))
-    a = np.repeat(np.arange(len(labels)), np.diff(start))
-    b = nbr
     for _ in range(passes):
         size = np.bincount(labels, minlength=count)
         normals = _chart_normals(labels, count, unit, areas)
+        # The adjacency entries (face, neighbour) of the small charts' faces, in adjacency order: a pair
+        # whose face is in a large chart never crosses, so no (3m,)-sized pair arrays (380 MB at 5M faces).
+        a, b = _entries(np.flatnonzero(size[labels] < min_faces), start, nbr)
         la, lb = labels[a], labels[b]
-        cross = (la != lb) & (size[la] < min_faces) & (size[lb] >= min_faces)
+        cross = (la != lb) & (size[lb] >= min_faces)
         if not cross.any():
             break
         # For each small chart, the large neighbour with the most shared edges.

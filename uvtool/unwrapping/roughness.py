@@ -163,8 +163,9 @@ def growth_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: 
     rough_faces = ((rough_part > ROUGH_DEGREES) & large)[part]
     smoothing = SMOOTHING_ITERATIONS if rough_faces.any() else 0
     grow_on = unit
-    if smoothing:
-        grow_on = np.where(rough_faces[:, None], smoothed_normals(start, nbr, unit, areas, smoothing), unit)
+    if smoothing:  # the smoothed normals on the rough faces, the others' own: written in place (no (m, 3) copy)
+        grow_on = smoothed_normals(start, nbr, unit, areas, smoothing)
+        grow_on[~rough_faces] = unit[~rough_faces]
     rough = float(rough_part[large].max()) if large.any() else float(rough_part.max(initial=0.0))
     return grow_on, rough_faces, smoothing, rough
 
