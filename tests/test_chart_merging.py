@@ -96,9 +96,21 @@ def test_a_union_beyond_the_cone_is_not_tried(monkeypatch):
     assert merges == 0 and tried == [] and len(merged) == 2
 
 
+def _triangles_with_normals(n):
+    """Positions (3k, 3) and faces (k, 3), one triangle a row of ``n`` (k, 3), whose
+    cross_normals are ``n`` up to rounding: corners 0, e1, e2 with e1 a unit vector across
+    ``n`` and e2 = n x e1, so e1 x e2 = n."""
+    helper = np.where(np.abs(n[:, :1]) < 0.9 * np.linalg.norm(n, axis=1, keepdims=True), [[1.0, 0, 0]], [[0, 1.0, 0]])
+    e1 = np.cross(n, helper)
+    e1 /= np.maximum(np.linalg.norm(e1, axis=1, keepdims=True), 1e-300)
+    V = np.stack([np.zeros_like(n), e1, np.cross(n, e1)], axis=1).reshape(-1, 3)
+    return V, np.arange(len(V)).reshape(-1, 3)
+
+
 def test_the_cone_prefilter_rules_out_only_unions_the_exact_test_rejects():
     """A pair it rules out fails the exact test (a face beyond the cone of the union's mean);
     it rules out most that fail, and none that pass."""
+    from uvtool.geometry import cross_normals
     from uvtool.unwrapping.merging import _outside_the_cone
 
     rng = np.random.default_rng(5)
@@ -108,12 +120,13 @@ def test_the_cone_prefilter_rules_out_only_unions_the_exact_test_rejects():
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     unit = axis[labels] + 0.15 * rng.standard_normal((m, 3))
     unit /= np.linalg.norm(unit, axis=1, keepdims=True)
-    n = unit * rng.uniform(0.1, 1.0, (m, 1))
-    unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)  # what the filter takes from n
+    V, F = _triangles_with_normals(unit * rng.uniform(0.1, 1.0, (m, 1)))
+    n = cross_normals(V, F)  # the normals the filter computes from the faces
+    unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     pairs = np.array([(a, b) for a in range(count) for b in range(a + 1, count)])
     for degrees in (30.0, 65.0, 80.0):  # 108, 1441, 1629 of the 1770 unions pass
         cos_cone = np.cos(np.radians(degrees))
-        out = _outside_the_cone(pairs, labels, count, n, cos_cone)
+        out = _outside_the_cone(pairs, labels, count, V, np.arange(len(V)), F, cos_cone)
         passes = []
         for a, b in pairs:
             faces = np.flatnonzero((labels == a) | (labels == b))
@@ -132,27 +145,31 @@ def test_the_cone_prefilter_by_hand():
 
     for apart, outside in ((100.0, False), (170.0, True)):
         t = np.radians(apart)
-        unit = np.array([[0.0, 0.0, 1.0], [np.sin(t), 0.0, np.cos(t)]])
-        out = _outside_the_cone(np.array([[0, 1]]), np.array([0, 1]), 2, unit, np.cos(np.radians(80.0)))
+        V, F = _triangles_with_normals(np.array([[0.0, 0.0, 1.0], [np.sin(t), 0.0, np.cos(t)]]))
+        out = _outside_the_cone(np.array([[0, 1]]), np.array([0, 1]), 2, V, np.arange(len(V)), F,
+                                np.cos(np.radians(80.0)))
         assert out.tolist() == [outside]
 
 
 def test_a_union_in_one_call_is_the_numpy_steps():
-    """merging._union decides the cone test and builds the union's mesh as the numpy steps do,
-    bit for bit: random normals (signed zeros, all equal, 1e-6 to 1e6 long), cones from none to
-    narrow, faces over repeated vertices."""
+    """merging._union decides the cone test and builds the union's mesh as the numpy steps do
+    (cross_normals of the faces, summed, normalised), bit for bit: random faces over repeated
+    vertices (zero normals among them), all faces alike, positions 1e-6 to 1e6 apart, cones
+    from none to narrow, welded positions through ``first``."""
+    from uvtool.geometry import cross_normals
     from uvtool.unwrapping.merging import _union
 
     rng = np.random.default_rng(3)
     decided = set()
     for trial in range(2000):
         m = int(rng.integers(2, 200))
-        n = rng.normal(size=(m, 3)) * rng.choice([1e-6, 1.0, 1e6])
-        n[rng.random(m) < 0.1] *= -0.0
-        if trial % 3 == 0:
-            n[:] = n[0]
-        unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+        Vn = rng.normal(size=(3 * m, 3)) * rng.choice([1e-6, 1.0, 1e6])
+        first = rng.permutation(3 * m)[: 2 * m]  # 2m welded vertices, each one of the positions
         Fw = rng.integers(0, 2 * m, (m, 3))
+        if trial % 3 == 0:
+            Fw[:] = Fw[0]
+        n = cross_normals(Vn[first], Fw)
+        unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
         k = int(rng.integers(2, min(m, 60) + 1))
         pick = rng.permutation(m)[:k]
         split = int(rng.integers(1, k))
@@ -162,7 +179,7 @@ def test_a_union_in_one_call_is_the_numpy_steps():
         mean = n[faces].sum(axis=0)
         norm = np.linalg.norm(mean)
         want = bool(norm > 0 and (unit[faces] @ mean >= cos_cone * norm).all())
-        within, got_faces, verts, local, normal = _union(fa, fb, Fw, n, cos_cone)
+        within, got_faces, verts, local, normal = _union(fa, fb, Fw, Vn, first, cos_cone)
         assert within == want and np.array_equal(got_faces, faces)
         if want:
             want_verts, want_local = np.unique(Fw[faces], return_inverse=True)

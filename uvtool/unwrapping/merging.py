@@ -8,7 +8,6 @@ import numpy as np
 
 from ..connectivity import Topology
 from ..csr import by_key
-from ..geometry import cross_normals
 from ..progress import Progress
 from .charts import ChartMesh
 from .pack import concatenated, min_box, min_boxes, uv_areas
@@ -64,25 +63,28 @@ def _fills(charts: list[tuple[ChartMesh, np.ndarray]]) -> np.ndarray:
     return np.where(box > 0, area / np.where(box > 0, box, 1.0), 1.0)
 
 
-def _edge_lengths(topo: Topology, Vn: np.ndarray) -> np.ndarray:
-    """(e,) 3D length of every edge of ``topo.edges`` (positions ``Vn``)."""
-    return _lengths(np.ascontiguousarray(Vn, dtype=np.float64), topo.weld_first, topo.edges.edges)
+@numba.njit(cache=True, inline="always")
+def _edge_length(Vn, first, edges, e):  # pragma: no cover - numba
+    """Edge ``e``'s 3D length (numpy's einsum("ij,ij->i") order, which this replaced), computed where a
+    border needs it: the chart borders are a small share of the edges, and an (e,) array of all of them
+    is 63 MB at 5M faces."""
+    a, b = first[edges[e, 0]], first[edges[e, 1]]
+    d0, d1, d2 = Vn[b, 0] - Vn[a, 0], Vn[b, 1] - Vn[a, 1], Vn[b, 2] - Vn[a, 2]
+    return np.sqrt((d0 * d0 + d2 * d2) + d1 * d1)
 
 
-@numba.njit(cache=True, nogil=True)
-def _lengths(Vn, first, edges):  # pragma: no cover - numba
-    out = np.empty(len(edges))
-    for e in range(len(edges)):
-        a, b = first[edges[e, 0]], first[edges[e, 1]]
-        d0, d1, d2 = Vn[b, 0] - Vn[a, 0], Vn[b, 1] - Vn[a, 1], Vn[b, 2] - Vn[a, 2]
-        out[e] = np.sqrt((d0 * d0 + d2 * d2) + d1 * d1)  # numpy's einsum("ij,ij->i") order, which this replaced
-    return out
+@numba.njit(cache=True, inline="always")
+def _face_normal(Vn, first, Fw, f):  # pragma: no cover - numba
+    """Face ``f``'s :func:`~uvtool.geometry.cross_normals` (the same bits), computed where needed: an
+    (m, 3) array of them is 126 MB at 5M faces."""
+    a, b, c = first[Fw[f, 0]], first[Fw[f, 1]], first[Fw[f, 2]]
+    x1, y1, z1 = Vn[b, 0] - Vn[a, 0], Vn[b, 1] - Vn[a, 1], Vn[b, 2] - Vn[a, 2]
+    x2, y2, z2 = Vn[c, 0] - Vn[a, 0], Vn[c, 1] - Vn[a, 1], Vn[c, 2] - Vn[a, 2]
+    return y1 * z2 - z1 * y2, z1 * x2 - x1 * z2, x1 * y2 - y1 * x2
 
 
-def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray,
-                  length: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The seams between charts and every chart's border length (``length``: the edge
-    lengths, :func:`_edge_lengths`, if already known).
+def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The seams between charts and every chart's border length (positions ``Vn``).
 
     Returns
     -------
@@ -91,17 +93,17 @@ def chart_borders(topo: Topology, Vn: np.ndarray, labels: np.ndarray,
     border : (count,) float64 each chart's border length (seams and mesh boundary)
     """
     et = topo.edges
-    length = _edge_lengths(topo, Vn) if length is None else length
     count = int(labels.max()) + 1
     border = np.zeros(count)
-    keys, seam = _borders(et.he_edge, et.he_order, et.start, et.count, labels, count, length, border)
+    keys, seam = _borders(et.he_edge, et.he_order, et.start, et.count, labels, count,
+                          np.ascontiguousarray(Vn, dtype=np.float64), topo.weld_first, et.edges, border)
     key, inv = np.unique(keys, return_inverse=True)
     shared = np.bincount(inv, weights=seam, minlength=len(key))
     return np.stack([key // count, key % count], axis=1), shared, border
 
 
 @numba.njit(cache=True, nogil=True)
-def _borders(he_edge, he_order, start, count, labels, n, length, border):  # pragma: no cover - numba
+def _borders(he_edge, he_order, start, count, labels, n, Vn, first, edges, border):  # pragma: no cover - numba
     """One pass over the half-edges in order: ``border[c]`` sums the lengths of chart c's
     half-edges but those of edges with two faces of c; every manifold edge between two
     charts gives its key ``a * n + b`` (a < b) and length, once (from its later half-edge)."""
@@ -116,13 +118,16 @@ def _borders(he_edge, he_order, start, count, labels, n, length, border):  # pra
             b = labels[(h1 if h == h0 else h0) // 3]
             if a == b:
                 continue  # inside the chart
+            length = _edge_length(Vn, first, edges, e)
             if h != min(h0, h1):
                 if k == len(keys):
                     keys, seam = _grown(keys, k), _grown(seam, k)
                 keys[k] = min(a, b) * n + max(a, b)
-                seam[k] = length[e]
+                seam[k] = length
                 k += 1
-        border[a] += length[e]
+        else:
+            length = _edge_length(Vn, first, edges, e)
+        border[a] += length
     return keys[:k].copy(), seam[:k].copy()
 
 
@@ -134,37 +139,39 @@ def _grown(a, k):  # pragma: no cover - numba
     return out
 
 
-def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, n: np.ndarray,
-                      cos_cone: float) -> np.ndarray:
+def _outside_the_cone(pairs: np.ndarray, labels: np.ndarray, count: int, Vn: np.ndarray, first: np.ndarray,
+                      Fw: np.ndarray, cos_cone: float) -> np.ndarray:
     """(k,) bool: True for the pairs (k, 2) of charts whose union surely fails the cone test
     (:func:`merge_charts`: every face's unit normal (:func:`_unit`) within ``arccos(cos_cone)`` of the
-    area-weighted mean of the face normals ``n``), found without numpy's per-pair sums: the mean from the two
+    area-weighted mean of the face normals, :func:`_face_normal` of positions ``Vn[first]`` and faces
+    ``Fw``), found without numpy's per-pair sums: the mean from the two
     charts' normal sums, a face beyond the cone by more than that mean's rounding can be off
     rules the pair out (numpy's test would rule it out too), and the faces are visited only
     until one does. The rest are tested exactly, as before."""
     start, faces = by_key(labels, count)
-    return _outside(pairs, start, faces, n, cos_cone)
+    return _outside(pairs, start, faces, Vn, first, Fw, cos_cone)
 
 
 @numba.njit(cache=True, inline="always")
-def _unit(n, f):  # pragma: no cover - numba
-    """Face ``f``'s unit normal from ``n`` (m, 3), as numpy's ``n / np.maximum(np.linalg.norm(n, axis=1,
-    keepdims=True), 1e-300)`` gives it, bit for bit: computed where needed, not kept (126 MB at 5M faces)."""
-    d = max(np.sqrt((n[f, 0] * n[f, 0] + n[f, 1] * n[f, 1]) + n[f, 2] * n[f, 2]), 1e-300)
-    return n[f, 0] / d, n[f, 1] / d, n[f, 2] / d
+def _unit(nx, ny, nz):  # pragma: no cover - numba
+    """A face normal made unit as numpy's ``n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True),
+    1e-300)`` makes it, bit for bit: computed where needed, not kept (126 MB at 5M faces)."""
+    d = max(np.sqrt((nx * nx + ny * ny) + nz * nz), 1e-300)
+    return nx / d, ny / d, nz / d
 
 
 @numba.njit(cache=True, nogil=True)
-def _outside(pairs, start, faces, n, cos_cone):  # pragma: no cover - numba
+def _outside(pairs, start, faces, Vn, first, Fw, cos_cone):  # pragma: no cover - numba
     count = len(start) - 1
     N = np.zeros((count, 3))
     S = np.zeros(count)  # each chart's sum of |n|, the scale of its sum's rounding
     for c in range(count):
         for f in faces[start[c]:start[c + 1]]:
-            N[c, 0] += n[f, 0]
-            N[c, 1] += n[f, 1]
-            N[c, 2] += n[f, 2]
-            S[c] += np.sqrt(n[f, 0] ** 2 + n[f, 1] ** 2 + n[f, 2] ** 2)
+            nx, ny, nz = _face_normal(Vn, first, Fw, f)
+            N[c, 0] += nx
+            N[c, 1] += ny
+            N[c, 2] += nz
+            S[c] += np.sqrt(nx ** 2 + ny ** 2 + nz ** 2)
     out = np.zeros(len(pairs), np.bool_)
     for k in range(len(pairs)):
         a, b = pairs[k, 0], pairs[k, 1]
@@ -177,7 +184,8 @@ def _outside(pairs, start, faces, n, cos_cone):  # pragma: no cover - numba
         bound = cos_cone - slack / norm
         for c in (a, b):
             for f in faces[start[c]:start[c + 1]]:
-                ux, uy, uz = _unit(n, f)
+                nx, ny, nz = _face_normal(Vn, first, Fw, f)
+                ux, uy, uz = _unit(nx, ny, nz)
                 if ux * mx + uy * my + uz * mz < bound:
                     out[k] = True
                     break
@@ -187,25 +195,29 @@ def _outside(pairs, start, faces, n, cos_cone):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, nogil=True)
-def _union(fa, fb, Fw, n, cos_cone):  # pragma: no cover - numba
+def _union(fa, fb, Fw, Vn, first, cos_cone):  # pragma: no cover - numba
     """The union of two charts' faces ``fa``, ``fb`` and whether all of them lie within the
-    cone (unit normals, :func:`_unit`, within ``arccos(cos_cone)`` of the area-weighted mean of ``n``),
+    cone (unit normals, :func:`_unit`, within ``arccos(cos_cone)`` of the area-weighted mean of the face
+    normals, :func:`_face_normal` of positions ``Vn[first]``),
     as a small mesh: ``(within, faces, vertices, local faces, unit mean normal)``. One call
     (its numpy steps cost 170 µs a trial) with numpy's arithmetic: the mean summed face by
     face as numpy sums along axis 0, its norm and the cone test by the same BLAS products,
     the vertices as ``np.unique`` numbers them."""
     faces = np.concatenate((fa, fb))
-    mean = n[faces[0]].copy()  # numpy's axis-0 sum: the first row, then each next one added
-    for f in faces[1:]:
+    n = np.empty((len(faces), 3))  # the union's face normals (:func:`_face_normal`)
+    for i in range(len(faces)):
+        n[i, 0], n[i, 1], n[i, 2] = _face_normal(Vn, first, Fw, faces[i])
+    mean = n[0].copy()  # numpy's axis-0 sum: the first row, then each next one added
+    for i in range(1, len(faces)):
         for c in range(3):
-            mean[c] += n[f, c]
+            mean[c] += n[i, c]
     norm = np.sqrt(np.dot(mean, mean))
     empty = np.zeros(0, np.int64)
     if not norm > 0:
         return False, faces, empty, np.zeros((0, 3), np.int64), mean
     U = np.empty((len(faces), 3))
     for i in range(len(faces)):
-        U[i, 0], U[i, 1], U[i, 2] = _unit(n, faces[i])
+        U[i, 0], U[i, 1], U[i, 2] = _unit(n[i, 0], n[i, 1], n[i, 2])
     dots = np.dot(U, mean)
     bound = cos_cone * norm
     for i in range(len(faces)):
@@ -280,10 +292,9 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     if budget <= 0 or len(done) < 2:
         return done, 0
     first, Fw = topo.weld_first, np.ascontiguousarray(topo.Fw, dtype=np.int64)
-    n = cross_normals(Vn[first], topo.Fw)  # (m, 3), length twice the area: summed, the area-weighted normal
+    Vn = np.ascontiguousarray(Vn, dtype=np.float64)
     cos_cone = np.cos(np.radians(cone_degrees))
     merges = 0
-    length = _edge_lengths(topo, Vn)
     fills: dict[int, tuple[ChartMesh, float]] = {}  # by id of a chart's ChartMesh, kept so the id stays its own
 
     def fill(k: int) -> float:
@@ -293,12 +304,12 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         labels = np.empty(len(topo.Fw), np.int64)
         for k, (chart, _) in enumerate(done):
             labels[chart.faces] = k
-        pairs, shared, border = chart_borders(topo, Vn, labels, length)
+        pairs, shared, border = chart_borders(topo, Vn, labels)
         worth = shared >= MERGE_SHARE * np.minimum(border[pairs[:, 0]], border[pairs[:, 1]])
         size = np.array([len(c.faces) for c, _ in done])
         gain = shared / (size[pairs[:, 0]] + size[pairs[:, 1]])  # seam removed per face parametrised
         tries = pairs[np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]]
-        tries = tries[~_outside_the_cone(tries, labels, len(done), n, cos_cone)]
+        tries = tries[~_outside_the_cone(tries, labels, len(done), Vn, first, Fw, cos_cone)]
         new = [k for k in np.unique(tries) if id(done[k][0]) not in fills]  # the charts a trial may compare with
         fills.update((id(done[k][0]), (done[k][0], f)) for k, f in zip(new, _fills([done[k] for k in new]).tolist()))
         taken = np.zeros(len(done), bool)
@@ -308,7 +319,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         def union(i: int) -> tuple | None:
             if i not in unions:
                 a, b = tries[i]
-                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, n, cos_cone)
+                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, Vn, first, cos_cone)
                 unions[i] = None
                 if within:
                     mesh = ChartMesh(Vn[first[verts]], local, faces, verts)
