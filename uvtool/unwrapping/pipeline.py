@@ -9,7 +9,6 @@ sets one texel density for all charts, so UVs never depend on the mesh's units.
 
 from __future__ import annotations
 
-import dataclasses
 import heapq
 import itertools
 import warnings
@@ -85,8 +84,12 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     ``V``, ``F`` if known, is reused when normalising welds no more vertices.
     """
     progress("growing charts", 0, None)
-    Vn = normalise(V)
-    topo = _normalised_topology(V, Vn, F, topo)  # the normalised positions' weld: what charts are grown and cut on
+    topo = topo if topo is not None and topo.describes(V, F) else topology(V, F)
+    # From here on one row per distinct position, faces over them: a file storing a vertex per corner (glTF,
+    # STL) has three times as many, and every per-vertex array below would be as long (377 MB at 5M faces).
+    Vn = normalise(V[topo.weld_first])
+    topo = _normalised_topology(Vn, topo)  # the normalised positions' weld: what charts are grown and cut on
+    F = topo.F
     layer = face_layers(topo.Fw, topo.edges)
     if layer.any():  # faces stored twice (double-sided sheets): each copy a surface of its own
         topo = separate_layers(topo, layer)
@@ -282,15 +285,13 @@ def unpacked(out: tuple) -> list[tuple[np.ndarray | None, str | None]]:
     return [(None if n < 0 else UV[e - n:e].copy(), m) for n, e, m in zip(lengths.tolist(), ends.tolist(), chosen)]
 
 
-def _normalised_topology(V: np.ndarray, Vn: np.ndarray, F: np.ndarray, known: Topology | None) -> Topology:
-    """The topology of the normalised positions: ``known`` (the original
-    positions') with ``Vn`` in it when rounding merged no two distinct
-    positions (rounding never separates equal ones, so equal counts mean equal
-    welds, and :func:`weld_exact` numbers by first occurrence, so equal
-    arrays), else built anew. Only the distinct positions are welded again (a file
-    storing a vertex per corner has three times as many)."""
-    if known is not None and known.describes(V, F):
-        first, _ = weld_exact(Vn[known.weld_first])
-        if len(first) == len(known.weld_first):
-            return dataclasses.replace(known, V=Vn, _charts={})
-    return topology(Vn, F)
+def _normalised_topology(Vn: np.ndarray, known: Topology) -> Topology:
+    """The topology of the welded mesh ``(Vn, known.Fw)``, ``Vn`` the normalised distinct positions
+    of ``known``: its edges as they are when rounding merged no two of them (rounding never
+    separates equal ones, so equal counts mean equal welds), else built anew (welded ids
+    numbered by first occurrence either way, so the same ones)."""
+    first, _ = weld_exact(Vn)
+    if len(first) == len(Vn):
+        identity = np.arange(len(Vn))
+        return Topology(Vn, known.Fw, identity, identity, known.Fw, known.edges)
+    return topology(Vn, known.Fw)
