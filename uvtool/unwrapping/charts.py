@@ -48,6 +48,7 @@ from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals, group_normals
 from ..grouping import compact_labels
+from ..radix import stable_argsort
 from .borders import straighten_borders
 from .roughness import growth_normals
 
@@ -275,7 +276,7 @@ def segment(
     start, nbr = face_adjacency(Fw, blocked, et)
     grow_on, rough_faces, smoothing, rough = growth_normals(start, nbr, unit, areas, et)
     labels = np.full(len(F), -1, dtype=np.int64)
-    seeds = np.argsort(-areas, kind="stable")
+    seeds = stable_argsort(-areas)  # the largest face first, ties in face order
     count = _grow(start, nbr, grow_on, areas, seeds, float(np.cos(np.radians(angle_limit))), labels)
     if BORDER_PASSES:
         _smooth_borders(start, nbr, grow_on, areas, labels, count, float(np.cos(np.radians(angle_limit))), BORDER_PASSES)

@@ -27,6 +27,7 @@ import numpy as np
 from ..connectivity import EdgeTopology, face_components
 from ..csr import both_ways
 from ..geometry import bbox_diagonal
+from ..radix import stable_argsort
 
 __all__ = ["roughness", "part_roughness", "growth_normals", "smoothed_normals", "smoothed_positions", "smooth_start"]
 
@@ -84,7 +85,7 @@ def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: 
     _neighbour_mean(start, nbr, unit, areas, np.cos(np.radians(CREASE_DEGREES)), mean)
     angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
     group = part[ok]
-    order = np.argsort(group * 256.0 + angle, kind="stable")  # by part, then angle (angles lie in [0, 180])
+    order = stable_argsort(group * 256.0 + angle)  # by part, then angle (angles lie in [0, 180])
     group, angle, cum = group[order], angle[order], np.cumsum(areas[ok][order])
     first = np.searchsorted(group, np.arange(count))
     last = np.searchsorted(group, np.arange(count), side="right") - 1
