@@ -93,7 +93,7 @@ def face_distortion(
                                           np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(FUV),
                                           finite)
     used = np.zeros(len(UV), dtype=bool)
-    used[FUV[finite].ravel()] = True
+    used[FUV.ravel() if finite.all() else FUV[finite].ravel()] = True  # no (m, 3) copy in the usual case
     diag_uv = bbox_diagonal(UV[used])
     measured = finite & (area_3d > rel_tol * bbox_diagonal(V) ** 2) & (np.abs(area_uv) > rel_tol * diag_uv**2)
     total3 = area_3d[measured].sum()
