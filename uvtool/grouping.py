@@ -168,14 +168,22 @@ def unique_rows(keys: np.ndarray, return_order: bool = False):
     return order[new], inverse
 
 
-def _row_hash(bits: np.ndarray) -> np.ndarray:
-    """(n,) uint64 hash of the rows of ``bits`` (n, d) uint64: FNV-style mixing of each column."""
-    h = np.zeros(len(bits), dtype=np.uint64)
+def _row_hash(X: np.ndarray) -> np.ndarray:
+    """(n,) uint64 hash of the rows of ``X`` (n, d) float64: FNV-style mixing of each column's
+    bits (:func:`_column_bits`), one column at a time, in place."""
+    h = np.zeros(len(X), dtype=np.uint64)
     with np.errstate(over="ignore"):
-        for k in range(bits.shape[1]):
-            h = (h ^ bits[:, k]) * np.uint64(0x100000001B3)
+        for k in range(X.shape[1]):
+            h ^= _column_bits(X, k)
+            h *= np.uint64(0x100000001B3)
             h ^= h >> np.uint64(29)
     return h
+
+
+def _column_bits(X: np.ndarray, k: int) -> np.ndarray:
+    """(n,) uint64: the bits of column ``k`` of ``X``, -0.0 folded into 0.0 (a column at a time:
+    a copy of the whole array is 377 MB for the 15.7M corners of a 5M-face STL)."""
+    return (X[:, k] + 0.0).view(np.uint64)
 
 
 def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -202,34 +210,44 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     groups where that fails (rows whose truncated hashes collide, a few in
     millions) are regrouped by their exact values. ``-0.0`` welds with ``0.0``.
     """
-    X = np.ascontiguousarray(X, dtype=np.float64) + 0.0  # fold -0.0 into 0.0
+    X = np.asarray(X, dtype=np.float64)  # not copied: each column's bits are taken in turn (_column_bits)
     n = len(X)
     if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    bits = X.view(np.uint64)
     shift = np.uint64(max(n - 1, 1).bit_length())
-    packed = ((_row_hash(bits) >> shift) << shift) | np.arange(n, dtype=np.uint64)
+    packed = _row_hash(X)  # then in place: its top bits and the row index (no n-sized temporaries)
+    packed >>= shift
+    packed <<= shift
+    for s0 in range(0, n, 1 << 20):
+        packed[s0:s0 + (1 << 20)] |= np.arange(s0, min(n, s0 + (1 << 20)), dtype=np.uint64)
     packed.sort()
-    order = (packed & ((np.uint64(1) << shift) - np.uint64(1))).astype(np.int64)
-    key = packed >> shift
+    order = (packed & ((np.uint64(1) << shift) - np.uint64(1))).view(np.int64)
+    packed >>= shift  # the truncated hashes, sorted
     new = np.empty(n, dtype=bool)
     new[0] = True
-    np.not_equal(key[1:], key[:-1], out=new[1:])
-    run = np.cumsum(new) - 1  # group of every row in sorted order
+    np.not_equal(packed[1:], packed[:-1], out=new[1:])
+    del packed
+    run = np.cumsum(new)  # group of every row in sorted order
+    run -= 1
     head = order[new]  # each group's smallest row index
+    del new
     same = np.ones(n, dtype=bool)
-    for col in map(np.ascontiguousarray, bits.T):
+    for k in range(X.shape[1]):
+        col = _column_bits(X, k)
         same &= col[order] == col[head][run]
+    del col
     group = np.empty(n, dtype=np.int64)
     group[order] = run
     live = np.ones(len(head), dtype=bool)
     if not same.all():
         head, live = _regroup(X, order, run, same, group, head, live)
+    del order, run, same
     # Number the groups in order of first occurrence, so that the numbering depends on the partition only:
     # two position arrays that weld alike (a mesh and its normalised copy) get the same arrays.
     is_first = np.zeros(n, dtype=bool)
     is_first[head[live]] = True
-    rank = np.cumsum(is_first) - 1
+    rank = np.cumsum(is_first)
+    rank -= 1
     return np.flatnonzero(is_first), rank[head][group]
 
 
@@ -240,7 +258,7 @@ def _regroup(X, order, run, same, group, head, live):
     split = np.zeros(len(head), dtype=bool)
     split[run[~same]] = True
     rows = np.sort(order[split[run]])  # ascending, so np.unique's first index is the smallest
-    view = X[rows].view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
+    view = np.ascontiguousarray(X[rows] + 0.0).view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()  # -0.0 is 0.0
     _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
     group[rows] = len(head) + inverse.ravel()
     live[split] = False
