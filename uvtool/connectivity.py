@@ -205,7 +205,7 @@ class Topology:
         One source vertex for every distinct position.
     weld : (n,) int64
         Welded index of every source vertex (exactly equal positions are one).
-    Fw : (m, 3) int64
+    Fw : (m, 3) int64, read-only
         Faces over welded vertices (``F`` itself when no two positions are equal).
     edges : EdgeTopology
         Undirected edges of ``Fw`` and how its half-edges use them.
@@ -228,6 +228,15 @@ class Topology:
     Fw: np.ndarray
     edges: EdgeTopology
     _charts: dict = field(default_factory=dict, repr=False)  # id(UVSet) -> (UVSet, Charts), see seams.uv_charts
+
+    def __post_init__(self):
+        # Fw read-only always (a view where it was writable): Fw is the mesh's own frozen F when the weld is the
+        # identity, and numba compiles a kernel apart for read-only and writable arrays (twice the first-use
+        # compiles otherwise, one set per kind of mesh).
+        if self.Fw.flags.writeable:
+            Fw = self.Fw.view()
+            Fw.setflags(write=False)
+            object.__setattr__(self, "Fw", Fw)
 
     @cached_property
     def counts(self) -> "TopologyCounts":
