@@ -33,6 +33,8 @@ def _border_length(V, F, labels):
 def _straighten(V, F, labels, cos_limit=np.cos(np.radians(65.0))):
     start, nbr = face_adjacency(F)
     normals = np.tile([0.0, 0.0, 1.0], (len(F), 1))
+    F = np.array(F, dtype=np.int64)
+    F.setflags(write=False)  # read-only, as Topology.Fw is: the kernel variant segment uses (no extra compile)
     return straighten_borders(labels, start, nbr, F, V, normals, np.ones(len(F)), cos_limit)
 
 

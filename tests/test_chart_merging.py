@@ -104,7 +104,9 @@ def _triangles_with_normals(n):
     e1 = np.cross(n, helper)
     e1 /= np.maximum(np.linalg.norm(e1, axis=1, keepdims=True), 1e-300)
     V = np.stack([np.zeros_like(n), e1, np.cross(n, e1)], axis=1).reshape(-1, 3)
-    return V, np.arange(len(V)).reshape(-1, 3)
+    F = np.arange(len(V)).reshape(-1, 3)
+    F.setflags(write=False)  # read-only, as Topology.Fw is: the kernel variant unwrap uses (no extra compile)
+    return V, F
 
 
 def test_the_cone_prefilter_rules_out_only_unions_the_exact_test_rejects():
@@ -168,6 +170,7 @@ def test_a_union_in_one_call_is_the_numpy_steps():
         Fw = rng.integers(0, 2 * m, (m, 3))
         if trial % 3 == 0:
             Fw[:] = Fw[0]
+        Fw.setflags(write=False)  # as Topology.Fw is: the kernel variant unwrap uses
         n = cross_normals(Vn[first], Fw)
         unit = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
         k = int(rng.integers(2, min(m, 60) + 1))

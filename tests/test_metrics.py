@@ -174,7 +174,10 @@ def test_chart_map_of_slivers_marks_exactly_the_texel_centres_inside_them():
     rim = lambda a: 0.5 + 0.45 * np.stack([np.cos(a), np.sin(a)], axis=1)  # noqa: E731
     T = np.stack([np.full((k, 2), 24.5 / R), rim(t), rim(np.roll(t, -1))], axis=1)  # the hub on a centre
     chart = np.arange(k) % 3
-    got = chart_map(T.reshape(-1, 2), np.arange(3 * k).reshape(k, 3), chart, np.ones(k, bool), R)
+    UV, FUV = T.reshape(-1, 2).copy(), np.arange(3 * k).reshape(k, 3)
+    UV.setflags(write=False)
+    FUV.setflags(write=False)  # read-only, as a UVSet's arrays are: the kernel variant analyze uses
+    got = chart_map(UV, FUV, chart, np.ones(k, bool), R)
     j, i = np.meshgrid(np.arange(R), np.arange(R), indexing="ij")
     px, py = (i + 0.5).ravel(), (j + 0.5).ravel()
     x, y = T[:, :, 0] * R, T[:, :, 1] * R
