@@ -202,7 +202,8 @@ def _union(fa, fb, Fw, Vn, first, cos_cone):  # pragma: no cover - numba
     as a small mesh: ``(within, faces, vertices, local faces, unit mean normal)``. One call
     (its numpy steps cost 170 µs a trial) with numpy's arithmetic: the mean summed face by
     face as numpy sums along axis 0, its norm and the cone test by the same BLAS products,
-    the vertices as ``np.unique`` numbers them."""
+    the vertices as ``np.unique`` numbers them (by marking them when the union has many corners
+    for the ``len(first)`` vertices there are)."""
     faces = np.concatenate((fa, fb))
     n = np.empty((len(faces), 3))  # the union's face normals (:func:`_face_normal`)
     for i in range(len(faces)):
@@ -227,8 +228,28 @@ def _union(fa, fb, Fw, Vn, first, cos_cone):  # pragma: no cover - numba
     for i in range(len(faces)):
         for c in range(3):
             corners[3 * i + c] = Fw[faces[i], c]
-    verts = np.unique(corners)
-    local = np.searchsorted(verts, corners).reshape(len(faces), 3)
+    w = len(first)
+    if 48 * len(faces) < w:  # few corners for the vertices there are: sort them
+        verts = np.unique(corners)
+        local = np.searchsorted(verts, corners).reshape(len(faces), 3)
+        return True, faces, verts, local, mean / norm
+    used = np.zeros(w, np.bool_)  # else mark them and number the marks in order: linear (a big union at 5M
+    for v in corners:  # faces sorted 3M corners, 0.25 s), the same numbers
+        used[v] = True
+    rank = np.empty(w, np.int64)
+    k = 0
+    for v in range(w):
+        if used[v]:
+            rank[v] = k
+            k += 1
+    verts = np.empty(k, np.int64)
+    for v in range(w):
+        if used[v]:
+            verts[rank[v]] = v
+    local = np.empty((len(faces), 3), np.int64)
+    for i in range(len(faces)):
+        for c in range(3):
+            local[i, c] = rank[corners[3 * i + c]]
     return True, faces, verts, local, mean / norm
 
 
