@@ -19,11 +19,12 @@ LARGE_FACES = 200_000  # below this a stage's leftovers are small: not worth a c
 @functools.cache
 def _malloc_trim():
     """glibc's ``malloc_trim``, or None (another C library, or none found)."""
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        return libc.malloc_trim
-    except (OSError, AttributeError):
-        return None
+    for name in ("libc.so.6", None):  # glibc's usual name first: find_library runs ldconfig (a process)
+        try:
+            return ctypes.CDLL(name or ctypes.util.find_library("c")).malloc_trim
+        except (OSError, AttributeError, TypeError):
+            continue
+    return None
 
 
 def release_free_memory(faces: int) -> None:
