@@ -24,7 +24,8 @@ from .grouping import unique_keys, weld_exact
 if TYPE_CHECKING:
     from .surface_counts import TopologyCounts
 
-__all__ = ["EdgeTopology", "edge_topology", "index_dtype", "graph_components", "face_components", "Topology", "topology"]
+__all__ = ["EdgeTopology", "edge_topology", "index_dtype", "graph_components", "face_components", "Topology",
+           "topology"]
 
 
 @dataclass(frozen=True)

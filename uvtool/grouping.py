@@ -35,8 +35,7 @@ def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
     if bound.bit_length() <= room:
         mask = np.int64((1 << shift) - 1)
         packed = np.left_shift(keys, np.int64(shift), dtype=np.int64)
-        for s0 in range(0, r, 1 << 20):  # the indices in chunks: no r-sized temporary (page faults)
-            packed[s0:s0 + (1 << 20)] |= np.arange(s0, min(r, s0 + (1 << 20)), dtype=np.int64)
+        _or_indices(packed)
         packed.sort()  # in place: each 3.9M-key temporary costs page faults on a first call
         order = packed & mask
         packed >>= np.int64(shift)
@@ -63,6 +62,13 @@ def sort_keys(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
         packed[begin:end] += np.int64(part << room)
         begin = end
     return packed, order
+
+
+def _or_indices(packed: np.ndarray) -> None:
+    """``packed[i] |= i`` for every row, in place, the indices made in chunks (no array of
+    all of them: page faults on a first call)."""
+    for s0 in range(0, len(packed), 1 << 20):
+        packed[s0:s0 + (1 << 20)] |= np.arange(s0, min(len(packed), s0 + (1 << 20)), dtype=packed.dtype)
 
 
 def unique_keys(keys: np.ndarray, bound: int):
@@ -218,8 +224,7 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     packed = _row_hash(X)  # then in place: its top bits and the row index (no n-sized temporaries)
     packed >>= shift
     packed <<= shift
-    for s0 in range(0, n, 1 << 20):
-        packed[s0:s0 + (1 << 20)] |= np.arange(s0, min(n, s0 + (1 << 20)), dtype=np.uint64)
+    _or_indices(packed)
     packed.sort()
     order = (packed & ((np.uint64(1) << shift) - np.uint64(1))).view(np.int64)
     packed >>= shift  # the truncated hashes, sorted
@@ -258,7 +263,8 @@ def _regroup(X, order, run, same, group, head, live):
     split = np.zeros(len(head), dtype=bool)
     split[run[~same]] = True
     rows = np.sort(order[split[run]])  # ascending, so np.unique's first index is the smallest
-    view = np.ascontiguousarray(X[rows] + 0.0).view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()  # -0.0 is 0.0
+    folded = np.ascontiguousarray(X[rows] + 0.0)  # -0.0 is 0.0
+    view = folded.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
     _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
     group[rows] = len(head) + inverse.ravel()
     live[split] = False
