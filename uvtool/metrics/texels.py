@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..strips import SPAN_COLUMNS, strip_extent
+from ..strips import SPAN_COLUMNS, row_span
 from .distortion import weighted_quantile
 
 __all__ = ["chart_map", "clash_blocks", "clash_levels", "clashes_per_mip", "covered_blocks", "texel_summary"]
@@ -49,7 +49,7 @@ def _raster(UV, FUV, chart, valid, R, out):
         wide = i1 - i0 > SPAN_COLUMNS
         for j in range(j0, j1 + 1):
             py = j + 0.5
-            a, b = _row_span(x0, y0, x1, y1, x2, y2, py, i0, i1) if wide else (i0, i1)
+            a, b = row_span(x0, y0, x1, y1, x2, y2, py, i0, i1) if wide else (i0, i1)
             for i in range(a, b + 1):
                 px = i + 0.5
                 w0 = s * ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px))
@@ -61,21 +61,6 @@ def _raster(UV, FUV, chart, valid, R, out):
                         out[j, i] = c
                     elif cur != c:
                         out[j, i] = -2
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _row_span(x0, y0, x1, y1, x2, y2, py, i0, i1):  # pragma: no cover - numba
-    """The texel columns ``a..b`` (within ``i0..i1``) whose centres on the line ``y = py`` may
-    lie in the triangle: where it meets the line (:func:`~uvtool.strips.strip_extent`),
-    widened by one column, so a sliver across the texture tests the texels along it, not
-    its bounding box (a disc of 40k slivers from a hub at 1024: 8.3 -> 0.4 s). Where it
-    misses the line (a row the box adds beyond the triangle), the whole box row, as before."""
-    lo, hi = strip_extent(y0, x0, y1, x1, y2, x2, py, py)
-    if lo > hi:
-        return i0, i1
-    a = int(max(np.floor(lo - 0.5) - 1.0, float(i0)))  # floats clamped first, as the box is
-    b = int(min(np.ceil(hi - 0.5) + 1.0, float(i1)))
-    return a, b
 
 
 def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..strips import SPAN_COLUMNS, strip_extent
+from ..strips import SPAN_COLUMNS, row_span
 
 __all__ = ["Fragments", "rasterize_clip"]
 
@@ -154,12 +154,7 @@ def _raster(C, F, W, H, near, perspective, face, depth, bary, dbdx, dbdy):
             wide = i1 - i0 > SPAN_COLUMNS
             for j in range(j0, j1 + 1):
                 py = j + 0.5
-                a0, a1 = i0, i1
-                if wide:  # only the columns the triangle reaches on this row's line (one more each side)
-                    lo, hi = strip_extent(ys[0], xs[0], ys[1], xs[1], ys[2], xs[2], py, py)
-                    if lo <= hi:
-                        a0 = int(max(np.floor(lo) - 1.0, float(i0)))
-                        a1 = int(min(np.floor(hi) + 1.0, float(i1)))
+                a0, a1 = row_span(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2], py, i0, i1) if wide else (i0, i1)
                 for i in range(a0, a1 + 1):
                     px = i + 0.5
                     e0 = sgn * (A[0] * px + B[0] * py + Cc[0])
