@@ -19,8 +19,8 @@ import tempfile
 
 from .errors import MeshReadError, MeshWriteError
 
-__all__ = ["MAX_FILE_BYTES", "read_bytes", "resolve_reference", "atomic_write", "guarding_inputs", "was_read",
-           "TEMP_SUFFIX"]
+__all__ = ["MAX_FILE_BYTES", "read_bytes", "resolve_reference", "atomic_write", "write_pieces", "guarding_inputs",
+           "was_read", "TEMP_SUFFIX"]
 
 MAX_FILE_BYTES = 4 << 30  # no single file (mesh, buffer, image, MTL) larger than 4 GiB is read
 TEMP_SUFFIX = ".uvtool-tmp"  # temporary files beside an output: ".NAME.XXXXXX.uvtool-tmp"
@@ -144,7 +144,7 @@ def atomic_write(path: str, data: bytes | list) -> None:
     if info is not None and not stat.S_ISREG(info.st_mode):
         try:
             with open(path, "wb") as fh:
-                _write(fh, data)
+                write_pieces(fh, data)
         except OSError as exc:
             raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
         return
@@ -157,7 +157,7 @@ def atomic_write(path: str, data: bytes | list) -> None:
         raise MeshWriteError(f"{path}: cannot write ({exc.strerror})") from None
     try:
         with os.fdopen(fd, "wb") as fh:
-            _write(fh, data)
+            write_pieces(fh, data)
             os.fchmod(fh.fileno(), 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException as exc:
@@ -168,6 +168,7 @@ def atomic_write(path: str, data: bytes | list) -> None:
         raise
 
 
-def _write(fh, data: bytes | list) -> None:
+def write_pieces(fh, data: bytes | list) -> None:
+    """Write ``data`` (bytes, or a list of bytes-like pieces, one after another) to the binary file ``fh``."""
     for part in data if isinstance(data, list) else [data]:
         fh.write(part)

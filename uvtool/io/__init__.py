@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
 from ..mesh import TEXTURE_SLOTS, Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
-from ..files import atomic_write, read_bytes, was_read
+from ..files import atomic_write, read_bytes, was_read, write_pieces
 from .obj import format_obj, parse_obj
 
 # The glTF and PLY modules are imported where a file of theirs is read or written: `uvtool info` of an
@@ -232,9 +232,7 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
     stem = os.path.splitext(os.path.basename(path))[0] if not stdout else "mesh"
     outputs = _encode(mesh, fmt, stem, folder, stdout)
     if stdout:
-        data = outputs[-1].data
-        for part in data if isinstance(data, list) else [data]:
-            sys.stdout.buffer.write(part)
+        write_pieces(sys.stdout.buffer, outputs[-1].data)
         sys.stdout.buffer.flush()
         return ["-"]
     guard = _protected(mesh, protect)

@@ -237,15 +237,14 @@ def _union(fa, fb, Fw, Vn, first, cos_cone):  # pragma: no cover - numba
     for v in corners:  # faces sorted 3M corners, 0.25 s), the same numbers
         used[v] = True
     rank = np.empty(w, np.int64)
+    verts = np.empty(len(corners), np.int64)
     k = 0
     for v in range(w):
         if used[v]:
             rank[v] = k
+            verts[k] = v
             k += 1
-    verts = np.empty(k, np.int64)
-    for v in range(w):
-        if used[v]:
-            verts[rank[v]] = v
+    verts = verts[:k].copy()
     local = np.empty((len(faces), 3), np.int64)
     for i in range(len(faces)):
         for c in range(3):
@@ -340,7 +339,8 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         def union(i: int) -> tuple | None:
             if i not in unions:
                 a, b = tries[i]
-                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, Vn, first, cos_cone)
+                within, faces, verts, local, normal = _union(done[a][0].faces, done[b][0].faces, Fw, Vn, first,
+                                                             cos_cone)
                 unions[i] = None
                 if within:
                     mesh = ChartMesh(Vn[first[verts]], local, faces, verts)
