@@ -85,7 +85,7 @@ def test_packed_jobs_give_each_charts_map_as_it_is_alone():
 
     for starts in ([None, None, None], [None, square[0] * 1.01, None], [tri[0], square[0], tet[0]]):
         jobs = [job(m, s) for m, s in zip((tri, square, tet), starts)]
-        alone = pipeline.parametrise_charts(jobs)
+        alone = [pipeline.parametrise_chart(*j) for j in jobs]
         assert alone[2][0] is None and alone[0][0] is not None
         packed = pipeline.unpacked(pipeline.parametrise_packed(pipeline.packed_jobs(jobs)))
         assert [m for _, m in packed] == [m for _, m in alone]

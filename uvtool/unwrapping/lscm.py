@@ -119,10 +119,18 @@ def _dense_lscm(V, F, pins, pinned):  # pragma: no cover - numba
     (:func:`~uvtool.unwrapping.dense.cholesky_solve`). (p, 2), or
     None when a face repeats a vertex (:func:`_energy` assembles those from libigl's
     matrices) or the system is not positive definite (left to libigl)."""
+    found, UV = _dense_lscm_found(V, F, pins, pinned)
+    return UV if found else None
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _dense_lscm_found(V, F, pins, pinned):  # pragma: no cover - numba
+    """:func:`_dense_lscm` as ``(found, UV)``, UV empty when not found: what compiled callers
+    take (a function given an optional array is compiled for the optional type)."""
     n = V.shape[0]
     for i in range(F.shape[0]):
         if F[i, 0] == F[i, 1] or F[i, 1] == F[i, 2] or F[i, 2] == F[i, 0]:
-            return None
+            return False, np.empty((0, 2))
     indptr, indices, data = _energy_rows(V, F, n)
     value = np.zeros(2 * n)
     slot = np.full(2 * n, -1, np.int64)  # each unknown's row in the free system, -2 when pinned
@@ -148,13 +156,13 @@ def _dense_lscm(V, F, pins, pinned):  # pragma: no cover - numba
             else:
                 x[i] -= data[j] * value[indices[j]]
     if not cholesky_solve(A, x):
-        return None
+        return False, np.empty((0, 2))
     UV = np.empty((n, 2))
     for v in range(n):
         for d in range(2):
             r = v + d * n
             UV[v, d] = value[r] if slot[r] < 0 else x[slot[r]]
-    return UV
+    return True, UV
 
 
 def _spread(P: np.ndarray, samples: int) -> np.ndarray:

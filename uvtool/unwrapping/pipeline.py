@@ -33,6 +33,7 @@ from .pack import concatenated, pack_charts
 from .chart_checks import chart_ok
 from .param import Chart, candidates, parametrize
 from .roughness import smooth_start, smoothed_positions
+from .small_charts import AUTO_METHODS, METHOD_NAMES, small_maps
 from .workers import ChartWorkers
 
 __all__ = ["UnwrapResult", "unwrap_charts", "normalise", "parametrise_chart", "parametrise_charts"]
@@ -166,8 +167,9 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                     mine.append(heapq.heappop(heap)[2:])
             else:
                 mine = workers.take_back()  # a call not yet started
-            for chart, normal in mine or ():
-                finish(chart, *parametrise_chart(*job(chart, normal)))
+            if mine:
+                for (chart, _), result in zip(mine, parametrise_charts([job(c, n) for c, n in mine]), strict=True):
+                    finish(chart, *result)
             for batch, future in workers.finished(wait=mine is None):
                 results = unpacked(future.result()) if future is not None else parametrise_charts(
                     [job(c, n) for c, n in batch])
@@ -240,8 +242,9 @@ CALLER_FACES = 500  # the caller takes small charts up to this many faces at a t
 
 
 def parametrise_charts(jobs: list[tuple]) -> list[tuple[np.ndarray | None, str | None]]:
-    """:func:`parametrise_chart` of each of ``jobs`` (its arguments), in order."""
-    return [parametrise_chart(*args) for args in jobs]
+    """:func:`parametrise_chart` of each of ``jobs`` (its arguments, the last four the same for
+    all), in order, through :func:`parametrise_packed`."""
+    return unpacked(parametrise_packed(packed_jobs(jobs))) if jobs else []
 
 
 def _joined(arrays: list) -> np.ndarray:
@@ -264,11 +267,23 @@ def packed_jobs(jobs: list[tuple]) -> tuple:
 def parametrise_packed(packed: tuple) -> tuple:
     """:func:`parametrise_charts` of :func:`packed_jobs`, its maps packed alike: ``(UV, lengths,
     chosen)``, every chart's UVs one after another in ``UV`` (``lengths[k]`` rows; -1: none). A
-    worker's call."""
+    worker's call, and the caller's.
+
+    With auto's chain and no smoothed starts, the small charts go through
+    :func:`~uvtool.unwrapping.small_charts.small_maps` first (the same maps, in one call);
+    :func:`parametrise_chart` takes what it leaves undecided."""
     V, F, normals, area, start, p_off, f_off, common = packed
+    status = None
+    methods, method, max_stretch, min_area = common
+    if start is None and methods == AUTO_METHODS and method == "slim":
+        small_uv, status = small_maps(V, F, normals, area, p_off, f_off, min_area, max_stretch)
     maps, chosen = [], []
     for k in range(len(normals)):
         p, f = slice(p_off[k], p_off[k + 1]), slice(f_off[k], f_off[k + 1])
+        if status is not None and status[k]:
+            maps.append(small_uv[p])
+            chosen.append(METHOD_NAMES[int(status[k])])
+            continue
         s = start if start is None else start[k] if isinstance(start, list) else start[p]
         UV, method = parametrise_chart(V[p], F[f], normals[k].copy(), area[f], s, *common)
         maps.append(UV)

@@ -69,6 +69,14 @@ def dense_slim(V: np.ndarray, F: np.ndarray, UV0: np.ndarray) -> np.ndarray | No
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _dense_step(V, F, x):  # pragma: no cover - numba
+    """:func:`dense_slim`'s iteration: the map, or None when the system is singular."""
+    found, UV = _dense_step_found(V, F, x)
+    return UV if found else None
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _dense_step_found(V, F, x):  # pragma: no cover - numba
+    """:func:`_dense_step` as ``(found, UV)``, UV empty when not found: what compiled callers take."""
     D, area = _gradients(V, F)
     J = _jacobians(D, F, x)
     x, J = _best_scale(x, J, area)
@@ -101,11 +109,11 @@ def _dense_step(V, F, x):  # pragma: no cover - numba
                             else:
                                 A[rk + c, rl + e] += value
     if not cholesky_solve(A, b):
-        return None
+        return False, np.empty((0, 2))
     step = np.zeros_like(x)
     for i in range(m):
         step[(i + 2) // 2, (i + 2) % 2] = b[i] - x[(i + 2) // 2, (i + 2) % 2]
-    return _line_search(D, F, area, x, step, energy0)
+    return True, _line_search(D, F, area, x, step, energy0)
 
 
 def slim_step(V: np.ndarray, F: np.ndarray, UV0: np.ndarray, cg_iterations: int | None = None) -> np.ndarray:
