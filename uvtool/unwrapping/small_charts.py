@@ -192,29 +192,10 @@ def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):
             if degenerate or _areas_ok(lA, area_3d, min_area, MAX_COMPRESSION):
                 return SLIM, lUV
         else:
-            found, raw = slim._dense_step_found(V, F, lUV)
-            if not found:
+            code, cUV, cA, _, c_over = _slim_candidate(V, F, lUV, steps_back)
+            if code < 0:
                 return UNDECIDED, none
-            sUV, sA, s_finite, s_free = _finished(raw, F)
-            if s_finite:  # else SLIM's candidate is dropped
-                s_over = -2  # not computed
-                if s_free:
-                    s_over = _overlap_free(sUV, F)
-                    if s_over < 0:
-                        return UNDECIDED, none
-                cUV, cA, c_over = sUV, sA, s_over
-                if not (s_free and s_over == 1):  # _relaxed_part: back along the way from the start
-                    for t in steps_back:
-                        bUV, bA, b_finite, b_free = _finished(lUV + t * (sUV - lUV), F)
-                        if not b_finite:
-                            return UNDECIDED, none
-                        if b_free:
-                            b_over = _overlap_free(bUV, F)
-                            if b_over < 0:
-                                return UNDECIDED, none
-                            if b_over == 1:
-                                cUV, cA, c_over = bUV, bA, 1
-                                break
+            if code == 1:
                 if degenerate:
                     return SLIM, cUV
                 if _areas_ok(cA, area_3d, min_area, MAX_COMPRESSION):
@@ -238,3 +219,37 @@ def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):
                 p_st = _chart_l2(V, F, pUV, DEGENERATE_AREA, UV_LIMIT)
             return (UNDECIDED, none) if _split(p_st, q, max_stretch) else (PLANAR, pUV)
     return UNDECIDED, none
+
+
+@numba.njit(cache=True, nogil=True)
+def _slim_candidate(V, F, start, steps_back):  # pragma: no cover - numba
+    """SLIM's candidate from the flip-free, overlap-free map ``start``
+    (:func:`~uvtool.unwrapping.param._relaxed_part` of its dense iteration): ``(code, UV,
+    areas, flip_free, overlap)``, code -1 undecided (libigl's iteration), 0 no candidate
+    (non-finite), 1 one; overlap 1 free, 0 not, -2 not computed."""
+    none = np.empty((0, 2))
+    found, raw = slim._dense_step_found(V, F, start)
+    if not found:
+        return -1, none, np.empty(0), False, -2
+    sUV, sA, s_finite, s_free = _finished(raw, F)
+    if not s_finite:
+        return 0, none, np.empty(0), False, -2
+    s_over = -2
+    if s_free:
+        s_over = _overlap_free(sUV, F)
+        if s_over < 0:
+            return -1, none, np.empty(0), False, -2
+        if s_over == 1:
+            return 1, sUV, sA, True, 1
+    for t in steps_back:  # back along the way from the start, the furthest point still valid
+        bUV, bA, b_finite, b_free = _finished(start + t * (sUV - start), F)
+        if not b_finite:
+            return -1, none, np.empty(0), False, -2
+        if b_free:
+            b_over = _overlap_free(bUV, F)
+            if b_over < 0:
+                return -1, none, np.empty(0), False, -2
+            if b_over == 1:
+                return 1, bUV, bA, True, 1
+    return 1, sUV, sA, s_free, s_over
+
