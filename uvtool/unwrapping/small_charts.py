@@ -122,7 +122,7 @@ def _overlap_free(UV, F):  # pragma: no cover - numba
     return 1
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _ok(degenerate, areas, UV, F, area_3d, min_area):  # pragma: no cover - numba
     """parametrise_chart's test of a candidate: 1 it passes (a chart of degenerate faces
     always; else :func:`~uvtool.unwrapping.chart_checks.chart_ok`), 0 not, -1 unknown."""
@@ -133,14 +133,14 @@ def _ok(degenerate, areas, UV, F, area_3d, min_area):  # pragma: no cover - numb
     return _overlap_free(UV, F)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _split(st, q, max_stretch):  # pragma: no cover - numba
     """Whether parametrise_chart splits a chart rather than keep a fallback (not SLIM) that
     passed, stretched to L2 ``st`` beyond ``max_stretch`` (negative: no bound)."""
     return max_stretch >= 0 and q > 1 and st > max_stretch
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):  # pragma: no cover - numba
     """One chart through auto's chain (:func:`~uvtool.unwrapping.param.candidates` with
     ``flat, slim, lscm, planar`` and ``skip_isometric``, as parametrise_chart takes them):
@@ -221,7 +221,7 @@ def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):
     return UNDECIDED, none
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _slim_candidate(V, F, start, steps_back):  # pragma: no cover - numba
     """SLIM's candidate from the flip-free, overlap-free map ``start``
     (:func:`~uvtool.unwrapping.param._relaxed_part` of its dense iteration): ``(code, UV,
