@@ -235,21 +235,20 @@ def _slim_candidate(V, F, start, steps_back):  # pragma: no cover - numba
     if not s_finite:
         return 0, none, np.empty(0), False, -2
     s_over = -2
-    if s_free:
-        s_over = _overlap_free(sUV, F)
-        if s_over < 0:
-            return -1, none, np.empty(0), False, -2
-        if s_over == 1:
-            return 1, sUV, sA, True, 1
-    for t in steps_back:  # back along the way from the start, the furthest point still valid
-        bUV, bA, b_finite, b_free = _finished(start + t * (sUV - start), F)
-        if not b_finite:
-            return -1, none, np.empty(0), False, -2
-        if b_free:
-            b_over = _overlap_free(bUV, F)
-            if b_over < 0:
+    for i in range(len(steps_back) + 1):  # SLIM's map, then back along the way from the start
+        if i == 0:
+            UV, areas, free = sUV, sA, s_free
+        else:
+            UV, areas, finite, free = _finished(start + steps_back[i - 1] * (sUV - start), F)
+            if not finite:
                 return -1, none, np.empty(0), False, -2
-            if b_over == 1:
-                return 1, bUV, bA, True, 1
+        if free:
+            over = _overlap_free(UV, F)
+            if over < 0:
+                return -1, none, np.empty(0), False, -2
+            if over == 1:
+                return 1, UV, areas, True, 1
+            if i == 0:
+                s_over = over
     return 1, sUV, sA, s_free, s_over
 
