@@ -115,6 +115,60 @@ def test_few_faces_examined_pair_by_pair_agree_with_the_grid(monkeypatch):
         assert k < 7 or few.pairs > 0
 
 
+def test_copies_of_one_triangle_count_as_every_pair_of_them(monkeypatch):
+    """A layout of many copies of few triangles (every face given the whole texture, parts
+    sharing one set of UVs): each distinct triangle is scanned once, standing for its copies,
+    and the pairs, per-face counts and area are those of the scan of every copy."""
+    import uvtool.metrics.overlap as overlap
+
+    rng = np.random.default_rng(11)
+    base = rng.random((40, 3, 2)) * 0.3 + rng.random((40, 1, 2)) * 0.7
+    base[5] = base[5][::-1]  # a copy in another corner order is another triangle
+    copies = rng.integers(1, 30, 40)
+    T = np.repeat(base, copies, axis=0)[rng.permutation(copies.sum())]
+    T = np.concatenate([T, base[:1, ::-1]])  # the same triangle as base[0], corners reversed
+    valid = np.ones(len(T), bool)
+    stacked = find_overlaps(T, valid)
+    monkeypatch.setattr(overlap, "CROWDED", 10**12)  # every copy scanned
+    plain = find_overlaps(T, valid)
+    assert stacked.pairs == plain.pairs > copies.max() ** 2 // 2
+    np.testing.assert_array_equal(stacked.per_face, plain.per_face)
+    assert stacked.area == pytest.approx(plain.area, rel=1e-12)
+
+
+def test_a_mesh_whose_faces_all_take_the_whole_texture_is_measured_fast():
+    """20,480 faces on one UV triangle: every pair overlaps (209,704,960 of them) and every
+    texel the triangle covers is shared by 20,480 charts: counted from the copies, not pair by
+    pair or face by face (a scan of each took 44 s)."""
+    import time
+
+    s = trimesh.creation.icosphere(subdivisions=5)
+    F = np.asarray(s.faces, dtype=np.int64)
+    mesh = Mesh(np.asarray(s.vertices), F, (UVSet(np.array([[0, 0], [1, 0], [0, 1.0]]), np.tile([0, 1, 2], (len(F), 1))),))
+    t = time.perf_counter()
+    report = analyze(mesh).report
+    assert time.perf_counter() - t < 20  # generous: the compiles of a first call included
+    assert report["injectivity"]["overlapping_face_pairs"] == len(F) * (len(F) - 1) // 2
+    assert report["injectivity"]["overlap_area_fraction"] == pytest.approx((len(F) - 1) / 2)
+    assert report["texels"]["utilization"] == pytest.approx(0.5, abs=2e-3)
+
+
+def test_the_chart_map_of_copies_is_that_of_every_face(monkeypatch):
+    import uvtool.metrics.texels as texels
+
+    rng = np.random.default_rng(2)
+    UV = rng.random((30, 2))
+    tri = rng.integers(0, 30, (12, 3))
+    FUV = tri[rng.integers(0, 12, 600)]  # 600 faces, 12 distinct triangles
+    chart = rng.integers(0, 3, 600)
+    chart[FUV[:, 0] == FUV[0, 0]] = 7  # some copies all in one chart, others spread over several
+    valid = rng.random(600) < 0.9
+    merged = texels.chart_map(UV, FUV, chart, valid, 64)
+    monkeypatch.setattr(texels, "STACKED_TEXTURES", np.inf)
+    np.testing.assert_array_equal(merged, texels.chart_map(UV, FUV, chart, valid, 64))
+    assert (merged == texels.MIXED).any() and (merged >= 0).any()
+
+
 def test_overlap_free_is_find_overlaps_answer():
     """The one-call validity test says what find_overlaps says, either side of FEW_FACES."""
     import uvtool.metrics.overlap as overlap

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..grouping import weld_exact
 from .grid import FaceGrid, face_boxes, face_grid
 from .injectivity import certify_injective, certify_map
 
@@ -139,11 +140,14 @@ def _pair(T, lo, hi, i, j, eps, A, B):
 
 
 @numba.njit(cache=True, nogil=True)
-def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face, stop):
+def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face, stop, weight):
     """Count the overlapping pairs, their area and each face's pairs in ``per_face``;
-    with ``stop`` > 0, return once that many are found (a yes/no question)."""
+    with ``stop`` > 0, return once that many are found (a yes/no question). Face ``i``
+    stands for ``weight[i]`` identical copies (all 1 when ``weight`` is empty): a pair
+    counts ``weight[i] * weight[j]`` times."""
     pairs = 0
     area = 0.0
+    unit = len(weight) == 0
     A = np.empty((3, 2))
     B = np.empty((3, 2))
     ncells = len(cell_start) - 1
@@ -164,12 +168,35 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
                 x = _pair(T, lo, hi, i, j, eps, A, B)
                 if x < 0:
                     continue
-                pairs += 1
-                area += x
-                per_face[i] += 1
-                per_face[j] += 1
-                if pairs == stop:
+                wi, wj = (1, 1) if unit else (weight[i], weight[j])
+                pairs += wi * wj
+                area += x * (wi * wj)
+                per_face[i] += wj
+                per_face[j] += wi
+                if stop > 0 and pairs >= stop:
                     return pairs, area
+    return pairs, area
+
+
+@numba.njit(cache=True, nogil=True)
+def _self_pairs(T, lo, hi, weight, eps, per_face):  # pragma: no cover - numba
+    """The pairs among the ``weight[i]`` identical copies of each face ``i``: all of them
+    overlap when the face overlaps itself (it has an interior wider than ``eps``), each
+    by the face's area as :func:`_pair` measures it."""
+    pairs = 0
+    area = 0.0
+    A = np.empty((3, 2))
+    B = np.empty((3, 2))
+    for i in range(len(weight)):
+        w = weight[i]
+        if w < 2:
+            continue
+        x = _pair(T, lo, hi, i, i, eps, A, B)
+        if x < 0:
+            continue
+        pairs += w * (w - 1) // 2
+        area += x * (w * (w - 1) // 2)
+        per_face[i] += w - 1
     return pairs, area
 
 
@@ -193,7 +220,7 @@ def _few(T, eps_rel, per_face, stop):  # pragma: no cover - numba
         diag = 1.0
     cell = np.zeros((k, 2), np.int64)
     return _scan(T, lo, hi, cell, cell, np.array([0, k]), np.arange(k), np.array([x0, y0]), 1.0, 1,
-                 eps_rel * diag, per_face, stop)
+                 eps_rel * diag, per_face, stop, np.zeros(0, np.int64))
 
 
 def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None = None,
@@ -267,13 +294,38 @@ def map_overlaps(UV: np.ndarray, F: np.ndarray, valid: np.ndarray, eps_rel: floa
 
 def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face: np.ndarray,
              idx: np.ndarray | None) -> Overlaps:
-    """The grid scan of the triangles ``Tv`` (the faces ``idx`` of ``per_face``'s, or all)."""
+    """The grid scan of the triangles ``Tv`` (the faces ``idx`` of ``per_face``'s, or all).
+
+    Where the grid's cells hold more than :data:`CROWDED` candidate pairs a face, copies of
+    one triangle (the same corners in the same order) are looked for first (every face of a
+    mesh given the whole texture, or parts sharing one set of UVs: candidate pairs grow as
+    the square of the copies) and each distinct triangle is scanned once, standing for its
+    copies: the same pairs and per-face counts, the area summed in another order."""
     local = per_face if idx is None else np.zeros(len(idx), dtype=np.int64)
+    eps = eps_rel * grid.diag
+    cells = np.diff(grid.starts)
+    if stop == 0 and float((cells * (cells - 1)).sum()) / 2 > CROWDED * len(Tv):
+        first, copy_of = weld_exact(Tv.reshape(len(Tv), 6))
+        if len(first) < len(Tv):
+            R = np.ascontiguousarray(Tv[first])
+            weight = np.bincount(copy_of, minlength=len(first)).astype(np.int64)
+            g = face_grid(R)
+            per_copy = np.zeros(len(first), dtype=np.int64)
+            pairs, area = _scan(R, g.lo, g.hi, g.c0, g.c1, g.starts, g.items, g.origin, g.h, g.nx, eps, per_copy,
+                                0, weight)
+            same, same_area = _self_pairs(R, g.lo, g.hi, weight, eps, per_copy)
+            local[:] = per_copy[copy_of]
+            if idx is not None:
+                per_face[idx] = local
+            return Overlaps(int(pairs + same), float(area + same_area), per_face)
     pairs, area = _scan(Tv, grid.lo, grid.hi, grid.c0, grid.c1, grid.starts, grid.items, grid.origin, grid.h,
-                        grid.nx, eps_rel * grid.diag, local, stop)
+                        grid.nx, eps, local, stop, np.zeros(0, np.int64))
     if idx is not None:
         per_face[idx] = local
     return Overlaps(int(pairs), float(area), per_face)
+
+
+CROWDED = 32  # candidate pairs a face in the grid's cells beyond which copies of one triangle are merged first
 
 
 def overlap_free(UV: np.ndarray, F: np.ndarray, eps_rel: float = 1e-12) -> bool:

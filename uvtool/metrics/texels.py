@@ -17,6 +17,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..geometry import double_areas
+from ..grouping import weld_exact
 from ..strips import SPAN_COLUMNS, row_span
 from .distortion import weighted_quantile
 
@@ -78,9 +80,38 @@ def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndar
     resolution : int
     """
     out = np.full((resolution, resolution), EMPTY, dtype=np.int64)
-    _raster(np.ascontiguousarray(UV, dtype=np.float64), np.ascontiguousarray(FUV, dtype=np.int64),
-            np.asarray(chart, dtype=np.int64), np.asarray(valid), resolution, out)
+    UV = np.ascontiguousarray(UV, dtype=np.float64)
+    FUV = np.ascontiguousarray(FUV, dtype=np.int64)
+    chart, valid = np.asarray(chart, dtype=np.int64), np.asarray(valid)
+    if len(FUV) and np.abs(double_areas(UV, FUV)[valid]).sum() / 2 > STACKED_TEXTURES:
+        chart, valid = _one_per_copy(UV, FUV, chart, valid)
+    _raster(UV, FUV, chart, valid, resolution, out)
     return out
+
+
+STACKED_TEXTURES = 4.0  # faces covering more than this many textures' area in all: copies rasterised once
+
+
+def _one_per_copy(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndarray):
+    """``(chart, valid)`` with one valid face per set of faces with the same UV corners in the
+    same order, labelled with their chart, or ``MIXED`` when they lie in several (their texels
+    end mixed either way): the same chart map, as a texel's final state depends only on the
+    charts covering it. A mesh whose faces all take the whole texture (or whose parts share
+    one set of UVs) would otherwise cost the faces times the texture's texels."""
+    idx = np.flatnonzero(valid)
+    first, copy_of = weld_exact(np.column_stack([UV[FUV[idx, 0]], UV[FUV[idx, 1]], UV[FUV[idx, 2]]]))
+    if len(first) == len(idx):
+        return chart, valid
+    lo = np.full(len(first), np.iinfo(np.int64).max)
+    hi = np.full(len(first), np.iinfo(np.int64).min)
+    np.minimum.at(lo, copy_of, chart[idx])
+    np.maximum.at(hi, copy_of, chart[idx])
+    kept = idx[first]
+    chart = chart.copy()
+    chart[kept] = np.where(lo == hi, lo, MIXED)
+    valid = np.zeros(len(valid), dtype=bool)
+    valid[kept] = True
+    return chart, valid
 
 
 def clash_levels(cmap: np.ndarray):
