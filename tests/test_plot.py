@@ -155,3 +155,24 @@ def test_a_layout_stored_per_corner_is_outlined_at_its_border_only():
     F6 = np.arange(6).reshape(2, 3)  # a vertex per corner, as glTF stores a layout
     per_corner = _outline_edges(topology(V[SQUARE_F.ravel()], F6), UVSet(uv[SQUARE_F.ravel()], F6), np.ones(2, bool))
     assert len(shared) == len(per_corner) == 4  # the diagonal both triangles share is no outline
+
+
+def test_stacked_copies_are_drawn_once_and_the_picture_is_the_same(monkeypatch):
+    """Faces repeating one another's UV triangles (a mesh whose faces all take the whole
+    texture): only the last of each set is drawn, as it wins its pixels anyway."""
+    import trimesh
+
+    import uvtool.pictures.layout as layout
+
+    rng = np.random.default_rng(4)
+    s = trimesh.creation.icosphere(subdivisions=3)
+    F = np.asarray(s.faces, dtype=np.int64)
+    FUV = rng.integers(0, 40, (8, 3))[rng.integers(0, 8, len(F))]  # 1,280 faces, 8 distinct UV triangles
+    mesh = Mesh(np.asarray(s.vertices), F, (UVSet(rng.random((40, 2)), FUV),))
+    drawn = []
+    original = layout._last_copies
+    monkeypatch.setattr(layout, "_last_copies", lambda *a: drawn.append(len(original(*a))) or original(*a))
+    stacked = plot_layout(mesh, "stretch", size=256).image
+    assert drawn == [8]
+    monkeypatch.setattr(layout, "STACKED_FRAMES", np.inf)
+    np.testing.assert_array_equal(stacked, plot_layout(mesh, "stretch", size=256).image)

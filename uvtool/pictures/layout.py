@@ -21,7 +21,8 @@ import numba
 import numpy as np
 
 from ..errors import MeshDataError
-from ..geometry import bounds
+from ..geometry import bounds, double_areas
+from ..grouping import weld_exact
 from ..mesh import Mesh
 
 __all__ = ["COLOURINGS", "SVG_MAX_FACES", "Layout", "plot_layout"]
@@ -126,13 +127,13 @@ def plot_layout(mesh: Mesh, colour: str = "charts", uv_set: int = 0, size: int =
     scale = size / max(u1 - u0, v1 - v0)
     W, H = max(1, round((u1 - u0) * scale)), max(1, round((v1 - v0) * scale))
     T = (uv.UV - [u0, v0]) / [u1 - u0, v1 - v0]
+    faces = _last_copies(uv, np.flatnonzero(finite), (u1 - u0) * (v1 - v0))
     with side_thread() as side:  # the faces are drawn while the layout is measured
-        drawn_job = side.submit(lambda: rasterize(T, uv.FUV[finite], W, H, 1, barycentric=False).face[..., 0])
+        drawn_job = side.submit(lambda: rasterize(T, uv.FUV[faces], W, H, 1, barycentric=False).face[..., 0])
         a = analysis or analyze(mesh, uv_set=uv_set, resolution=resolution, topo=topo)
         drawn = drawn_job.result()
     topo = topo or a.topo or topology(mesh)
     pf, report = a.per_face, a.report
-    faces = np.flatnonzero(finite)
     colours, legend = _face_colours(colour, pf, report)
     hit = drawn >= 0
     palette = np.vstack([colours, np.array(_EMPTY, np.uint8)])
@@ -178,6 +179,21 @@ def _clash_overlay(img, uv, chart, valid, frame, resolution: int, level: int) ->
     paint = mask[bj[:, None], bi[None, :]] & inside_v[:, None] & inside_u[None, :]
     img[paint] = (0.45 * img[paint] + 0.55 * np.array(_CLASH)).astype(np.uint8)
     return {"mixed": int(mask.sum()), "blocks": int(covered_blocks(cmap, level).sum())}
+
+
+STACKED_FRAMES = 4.0  # faces covering more than this many frames' area in all: only the last of each set of copies drawn
+
+
+def _last_copies(uv, faces: np.ndarray, frame_area: float) -> np.ndarray:
+    """``faces`` (ascending) without those whose UV corners, in order, a later one repeats: a
+    face drawn later covers the same pixels and wins them, so the picture is the same, and a
+    mesh whose faces all take the whole texture no longer costs the faces times the pixels."""
+    if not len(faces) or not np.abs(double_areas(uv.UV, uv.FUV[faces])).sum() / 2 > STACKED_FRAMES * frame_area:
+        return faces
+    backwards = faces[::-1]
+    corners = uv.FUV[backwards]
+    first, _ = weld_exact(np.column_stack([uv.UV[corners[:, 0]], uv.UV[corners[:, 1]], uv.UV[corners[:, 2]]]))
+    return np.sort(backwards[first])
 
 
 def _frame(UV: np.ndarray) -> tuple[float, float, float, float]:
