@@ -83,7 +83,7 @@ def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndar
     UV = np.ascontiguousarray(UV, dtype=np.float64)
     FUV = np.ascontiguousarray(FUV, dtype=np.int64)
     chart, valid = np.asarray(chart, dtype=np.int64), np.asarray(valid)
-    if len(FUV) and np.abs(double_areas(UV, FUV)[valid]).sum() / 2 > STACKED_TEXTURES:
+    if valid.any() and np.abs(double_areas(UV, FUV[valid])).sum() / 2 > STACKED_TEXTURES:
         chart, valid = _one_per_copy(UV, FUV, chart, valid)
     _raster(UV, FUV, chart, valid, resolution, out)
     return out
