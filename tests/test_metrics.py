@@ -232,6 +232,15 @@ def test_chart_map_of_slivers_marks_exactly_the_texel_centres_inside_them():
     UV.setflags(write=False)
     FUV.setflags(write=False)  # read-only, as a UVSet's arrays are: the kernel variant analyze uses
     got = chart_map(UV, FUV, chart, np.ones(k, bool), R)
+    want = _chart_map_in_numpy(T, chart, R)
+    np.testing.assert_array_equal(got, want)
+    assert (want >= 0).any() and (want == MIXED).any()
+
+
+def _chart_map_in_numpy(T, chart, R):
+    """The chart map of triangles ``T`` (k, 3, 2) against every texel centre, with chart_map's inside test."""
+    from uvtool.metrics.texels import EMPTY, MIXED
+
     j, i = np.meshgrid(np.arange(R), np.arange(R), indexing="ij")
     px, py = (i + 0.5).ravel(), (j + 0.5).ravel()
     x, y = T[:, :, 0] * R, T[:, :, 1] * R
@@ -241,10 +250,23 @@ def test_chart_map_of_slivers_marks_exactly_the_texel_centres_inside_them():
          for b, c in ((1, 2), (2, 0), (0, 1))]
     inside = (w[0] >= -tol) & (w[1] >= -tol) & (w[2] >= -tol)  # (k, R*R)
     claims = [np.flatnonzero(inside[:, p]) for p in range(R * R)]
-    want = np.array([EMPTY if not len(c) else chart[c[0]] if (chart[c] == chart[c[0]]).all() else MIXED
+    return np.array([EMPTY if not len(c) else chart[c[0]] if (chart[c] == chart[c[0]]).all() else MIXED
                      for c in claims]).reshape(R, R)
-    np.testing.assert_array_equal(got, want)
-    assert (want >= 0).any() and (want == MIXED).any()
+
+
+def test_faces_stacked_many_deep_give_the_same_chart_map():
+    """Large triangles over one another and past the texture's edge, each in one of a few
+    charts or a chart of its own: the rows' links past mixed texels skip only texels that can
+    no longer change."""
+    from uvtool.metrics.texels import MIXED, chart_map
+
+    rng = np.random.default_rng(8)
+    for charts in (2, 400):
+        T = rng.random((400, 3, 2)) * 1.3 - 0.15
+        chart = rng.integers(0, charts, 400)
+        got = chart_map(T.reshape(-1, 2), np.arange(1200).reshape(400, 3), chart, np.ones(400, bool), 40)
+        np.testing.assert_array_equal(got, _chart_map_in_numpy(T, chart, 40))
+        assert (got == MIXED).mean() > 0.5
 
 
 def test_clashes_per_mip_between_neighbouring_charts():

@@ -29,7 +29,16 @@ EMPTY, MIXED = -1, -2
 
 @numba.njit(cache=True, nogil=True)
 def _raster(UV, FUV, chart, valid, R, out):
+    """Every valid face's texels into ``out`` (chart id, or MIXED where two charts meet).
+    A mixed texel can change no more, so each row keeps, by path-halving links, the next
+    texel not yet mixed (``ahead``), and faces walk only those: faces stacked many deep (each
+    over much of the texture, in charts of their own) cost their rows once the texels under
+    them are mixed, not their texels again."""
     eps = 1e-12
+    ahead = np.empty((R, R + 1), np.int32)
+    for j in range(R):
+        for i in range(R + 1):
+            ahead[j, i] = i
     for f in range(FUV.shape[0]):
         if not valid[f]:
             continue
@@ -52,7 +61,10 @@ def _raster(UV, FUV, chart, valid, R, out):
         for j in range(j0, j1 + 1):
             py = j + 0.5
             a, b = row_span(x0, y0, x1, y1, x2, y2, py, i0, i1) if wide else (i0, i1)
-            for i in range(a, b + 1):
+            if a > b:  # a face beside the texture, or a row its box adds beyond it
+                continue
+            i = _next_open(ahead, j, a)
+            while i <= b:
                 px = i + 0.5
                 w0 = s * ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px))
                 w1 = s * ((x2 - px) * (y0 - py) - (y2 - py) * (x0 - px))
@@ -63,6 +75,18 @@ def _raster(UV, FUV, chart, valid, R, out):
                         out[j, i] = c
                     elif cur != c:
                         out[j, i] = -2
+                        ahead[j, i] = i + 1
+                i = _next_open(ahead, j, i + 1)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _next_open(ahead, j, i):  # pragma: no cover - numba
+    """The first texel at or after column ``i`` of row ``j`` not yet mixed (``R`` past the last),
+    halving the links walked."""
+    while ahead[j, i] != i:
+        ahead[j, i] = ahead[j, ahead[j, i]]
+        i = ahead[j, i]
+    return i
 
 
 def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:
