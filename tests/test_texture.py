@@ -58,6 +58,45 @@ def test_slivers_are_drawn_on_exactly_the_samples_inside_them():
     assert (last >= 0).mean() > 0.5
 
 
+def test_faces_stacked_deep_give_what_drawing_them_in_order_gives():
+    """Large faces over one another (drawn last first, settled texels linked past): each
+    sample's face is the last face over it, ``other`` the face before the last consecutive
+    pair of strict claims, barycentrics those of its face, as a plain drawing in order."""
+    from uvtool.texture.raster import INSIDE
+
+    rng = np.random.default_rng(9)
+    W, H, s = 16, 16, 2
+    # Corners on a quarter-texel lattice, some past the edges: many samples lie exactly on an edge
+    # (claimed, not strictly inside), where the order of claims decides ``other``.
+    T = (rng.integers(-4, 4 * W + 4, (60, 3, 2)) / 4) / [W, H]
+    T[:, :, 1] = 1 - T[:, :, 1]
+    got = rasterize(T.reshape(-1, 2), np.arange(180).reshape(60, 3), W, H, s * s)
+    face, other = np.full((H, W, s * s), -1), np.full((H, W, s * s), -1)
+    strict = np.zeros((H, W, s * s), bool)
+    bary = np.zeros((H, W, s * s, 3))
+    for f in range(60):  # the plain drawing: every sample of every face, in order
+        x, y = T[f, :, 0] * W, (1 - T[f, :, 1]) * H
+        area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0])
+        if area == 0:
+            continue
+        for j in range(H):
+            for i in range(W):
+                for k in range(s * s):
+                    px, py = i + (k % s + 0.5) / s, j + (k // s + 0.5) / s
+                    w0 = ((x[1] - px) * (y[2] - py) - (y[1] - py) * (x[2] - px)) / area
+                    w1 = ((x[2] - px) * (y[0] - py) - (y[2] - py) * (x[0] - px)) / area
+                    w = (w0, w1, 1.0 - w0 - w1)
+                    if min(c * abs(area) for c in w) >= -1e-12 * abs(area):
+                        inside = min(w) > INSIDE
+                        if inside and strict[j, i, k]:
+                            other[j, i, k] = face[j, i, k]
+                        strict[j, i, k], face[j, i, k], bary[j, i, k] = inside, f, w
+    np.testing.assert_array_equal(got.face, face)
+    np.testing.assert_array_equal(got.other, other)
+    np.testing.assert_array_equal(got.bary[face >= 0], bary[face >= 0])
+    assert (other >= 0).mean() > 0.5
+
+
 def test_rasterizing_in_runs_of_rows_side_by_side_changes_nothing():
     """Overlapping faces (last drawn wins, earlier strict claims kept in ``other``) drawn as
     1, 2, 3 or 7 runs of rows, as the threads split a band: the same arrays."""

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["strip_extent", "row_span", "SPAN_COLUMNS"]
+__all__ = ["strip_extent", "row_span", "next_open", "SPAN_COLUMNS"]
 
 SPAN_COLUMNS = 4  # a rasteriser tests only a face's span in each row once its box is wider than this
 # many texels: a sliver across the texture then costs the texels along it, not its box (narrower
@@ -51,3 +51,14 @@ def row_span(x0, y0, x1, y1, x2, y2, py, i0, i1):  # pragma: no cover - numba
     a = int(max(np.floor(lo - 0.5) - 1.0, float(i0)))  # floats clamped first, as the box is
     b = int(min(np.ceil(hi - 0.5) + 1.0, float(i1)))
     return a, b
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def next_open(ahead, j, i):  # pragma: no cover - numba
+    """The first column at or after ``i`` of row ``j`` whose link ``ahead[j, i]`` is itself (not
+    yet settled; the row's length past the last), halving the links walked: rasterisers link a
+    settled texel to the next one (``ahead[j, i] = i + 1``) and walk only the others."""
+    while ahead[j, i] != i:
+        ahead[j, i] = ahead[j, ahead[j, i]]
+        i = ahead[j, i]
+    return i

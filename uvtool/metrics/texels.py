@@ -19,7 +19,7 @@ import numpy as np
 
 from ..geometry import double_areas
 from ..grouping import weld_exact
-from ..strips import SPAN_COLUMNS, row_span
+from ..strips import SPAN_COLUMNS, next_open, row_span
 from .distortion import weighted_quantile
 
 __all__ = ["chart_map", "clash_blocks", "clash_levels", "clashes_per_mip", "covered_blocks", "texel_summary"]
@@ -63,7 +63,7 @@ def _raster(UV, FUV, chart, valid, R, out):
             a, b = row_span(x0, y0, x1, y1, x2, y2, py, i0, i1) if wide else (i0, i1)
             if a > b:  # a face beside the texture, or a row its box adds beyond it
                 continue
-            i = _next_open(ahead, j, a)
+            i = next_open(ahead, j, a)
             while i <= b:
                 px = i + 0.5
                 w0 = s * ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px))
@@ -76,17 +76,7 @@ def _raster(UV, FUV, chart, valid, R, out):
                     elif cur != c:
                         out[j, i] = -2
                         ahead[j, i] = i + 1
-                i = _next_open(ahead, j, i + 1)
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _next_open(ahead, j, i):  # pragma: no cover - numba
-    """The first texel at or after column ``i`` of row ``j`` not yet mixed (``R`` past the last),
-    halving the links walked."""
-    while ahead[j, i] != i:
-        ahead[j, i] = ahead[j, ahead[j, i]]
-        i = ahead[j, i]
-    return i
+                i = next_open(ahead, j, i + 1)
 
 
 def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndarray, resolution: int) -> np.ndarray:

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
-from ..strips import SPAN_COLUMNS, strip_extent
+from ..strips import SPAN_COLUMNS, next_open, strip_extent
 from ..threads import over_rows
 
 __all__ = ["Samples", "rasterize", "barycentric_at", "tile_copies"]
@@ -83,8 +83,20 @@ INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a secon
 def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
     """Draw every face into texel rows ``[r0, r1)`` of arrays whose row 0 is texel row ``base``
     (a face wider than :data:`~uvtool.strips.SPAN_COLUMNS` texels only over the columns it
-    reaches in each row: a fan of 40k slivers no longer costs their bounding boxes)."""
-    for f in range(T.shape[0]):
+    reaches in each row: a fan of 40k slivers no longer costs their bounding boxes).
+
+    The result is that of drawing the faces in order, each sample keeping the last face over
+    it and, as ``other``, the face before the last consecutive pair of claims strictly inside
+    both. The faces are drawn last first: a sample's first claim is its face, and once a pair
+    of consecutive strict claims gives its ``other`` nothing can change it, so a texel whose
+    samples are all settled is linked past (:func:`~uvtool.strips.next_open`) and faces
+    stacked many deep cost their rows, not their texels again (20,480 faces over half the
+    texture each: 4e10 samples drawn before)."""
+    ahead = np.empty((r1 - r0, W + 1), np.int32)
+    for r in range(r1 - r0):
+        for i in range(W + 1):
+            ahead[r, i] = i
+    for f in range(T.shape[0] - 1, -1, -1):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
         x2, y2 = T[f, 2, 0] * W, (1.0 - T[f, 2, 1]) * H
@@ -106,9 +118,16 @@ def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
                 if lo <= hi:
                     a0 = int(max(np.floor(lo) - 1.0, float(i0)))
                     a1 = int(min(np.floor(hi) + 1.0, float(i1)))
-            for i in range(a0, a1 + 1):
+            if a0 > a1:
+                continue
+            i = next_open(ahead, j - r0, a0)
+            while i <= a1:
+                settled = True
                 for b in range(s):
                     for a in range(s):
+                        k = b * s + a
+                        if other[r, i, k] >= 0:
+                            continue
                         px = i + (a + 0.5) / s
                         py = j + (b + 0.5) / s
                         w0 = ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px)) / area
@@ -116,16 +135,20 @@ def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
                         w2 = 1.0 - w0 - w1
                         # Signed areas with the triangle's own orientation: inside when all three agree.
                         if w0 * abs(area) >= tol and w1 * abs(area) >= tol and w2 * abs(area) >= tol:
-                            k = b * s + a
                             inside = w0 > INSIDE and w1 > INSIDE and w2 > INSIDE
-                            if inside and strict[r, i, k]:
-                                other[r, i, k] = face[r, i, k]
+                            if face[r, i, k] < 0:  # the last face drawn over the sample
+                                face[r, i, k] = f
+                                if want_bary:
+                                    bary[r, i, k, 0] = w0
+                                    bary[r, i, k, 1] = w1
+                                    bary[r, i, k, 2] = w2
+                            elif inside and strict[r, i, k]:
+                                other[r, i, k] = f
                             strict[r, i, k] = inside
-                            face[r, i, k] = f
-                            if want_bary:
-                                bary[r, i, k, 0] = w0
-                                bary[r, i, k, 1] = w1
-                                bary[r, i, k, 2] = w2
+                        settled = settled and other[r, i, k] >= 0
+                if settled:
+                    ahead[j - r0, i] = i + 1
+                i = next_open(ahead, j - r0, i + 1)
 
 
 def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples: int = 1, rows=None,
