@@ -154,6 +154,7 @@ def test_a_mesh_whose_faces_all_take_the_whole_texture_is_measured_fast():
 
 
 def test_the_chart_map_of_copies_is_that_of_every_face(monkeypatch):
+    import uvtool.geometry as geometry
     import uvtool.metrics.texels as texels
 
     rng = np.random.default_rng(2)
@@ -164,7 +165,7 @@ def test_the_chart_map_of_copies_is_that_of_every_face(monkeypatch):
     chart[FUV[:, 0] == FUV[0, 0]] = 7  # some copies all in one chart, others spread over several
     valid = rng.random(600) < 0.9
     merged = texels.chart_map(UV, FUV, chart, valid, 64)
-    monkeypatch.setattr(texels, "STACKED_TEXTURES", np.inf)
+    monkeypatch.setattr(geometry, "STACKED_LAYERS", np.inf)
     np.testing.assert_array_equal(merged, texels.chart_map(UV, FUV, chart, valid, 64))
     assert (merged == texels.MIXED).any() and (merged >= 0).any()
 

@@ -162,6 +162,7 @@ def test_stacked_copies_are_drawn_once_and_the_picture_is_the_same(monkeypatch):
     texture): only the last of each set is drawn, as it wins its pixels anyway."""
     import trimesh
 
+    import uvtool.geometry as geometry
     import uvtool.pictures.layout as layout
 
     rng = np.random.default_rng(4)
@@ -174,5 +175,5 @@ def test_stacked_copies_are_drawn_once_and_the_picture_is_the_same(monkeypatch):
     monkeypatch.setattr(layout, "_last_copies", lambda *a: drawn.append(len(original(*a))) or original(*a))
     stacked = plot_layout(mesh, "stretch", size=256).image
     assert drawn == [8]
-    monkeypatch.setattr(layout, "STACKED_FRAMES", np.inf)
+    monkeypatch.setattr(geometry, "STACKED_LAYERS", np.inf)
     np.testing.assert_array_equal(stacked, plot_layout(mesh, "stretch", size=256).image)

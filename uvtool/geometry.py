@@ -38,6 +38,7 @@ __all__ = [
     "bbox_diagonal",
     "used_uv_bounds",
     "stretch_l2",
+    "stacked_copies",
     "unit",
 ]
 
@@ -205,3 +206,27 @@ def used_vertices(F: np.ndarray, n: int) -> np.ndarray:
     mask = np.zeros(n, dtype=bool)
     mask[F.ravel()] = True
     return mask
+
+
+STACKED_LAYERS = 4.0  # faces covering more than this many times a frame's area in all: looked at for copies
+
+
+def stacked_copies(UV: np.ndarray, FUV: np.ndarray, frame_area: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The faces ``FUV`` (k, 3) grouped by their UV corners, exactly equal and in the same order,
+    when their UV areas add up to more than :data:`STACKED_LAYERS` times ``frame_area`` (a mesh
+    whose faces all take the whole texture, or parts sharing one set of UVs: rasterisers then
+    draw each set once); None otherwise, or when no two are copies.
+
+    Returns
+    -------
+    first : (u,) int64
+        One face (the first) of each set, as rows of ``FUV``.
+    copy_of : (k,) int64
+        The set of every face.
+    """
+    if not len(FUV) or not np.abs(double_areas(UV, FUV)).sum() / 2 > STACKED_LAYERS * frame_area:
+        return None
+    from .grouping import weld_exact
+
+    first, copy_of = weld_exact(np.column_stack([UV[FUV[:, 0]], UV[FUV[:, 1]], UV[FUV[:, 2]]]))
+    return (first, copy_of) if len(first) < len(FUV) else None

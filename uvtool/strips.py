@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["strip_extent", "row_span", "next_open", "SPAN_COLUMNS"]
+__all__ = ["strip_extent", "row_span", "open_links", "next_open", "SPAN_COLUMNS"]
 
 SPAN_COLUMNS = 4  # a rasteriser tests only a face's span in each row once its box is wider than this
 # many texels: a sliver across the texture then costs the texels along it, not its box (narrower
@@ -62,3 +62,14 @@ def next_open(ahead, j, i):  # pragma: no cover - numba
         ahead[j, i] = ahead[j, ahead[j, i]]
         i = ahead[j, i]
     return i
+
+
+@numba.njit(cache=True, nogil=True)
+def open_links(rows, columns):  # pragma: no cover - numba
+    """(rows, columns + 1) int32 links of rows where nothing is settled yet: each column its own
+    (:func:`next_open`; the last, ``columns``, ends every walk)."""
+    ahead = np.empty((rows, columns + 1), np.int32)
+    for j in range(rows):
+        for i in range(columns + 1):
+            ahead[j, i] = i
+    return ahead

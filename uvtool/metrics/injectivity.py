@@ -96,7 +96,14 @@ def certify_map(UV: np.ndarray, F: np.ndarray, eps_rel: float = 1e-12) -> bool:
         return True
     UV = np.ascontiguousarray(UV, dtype=np.float64)
     F = np.ascontiguousarray(F, dtype=np.int64)
-    border = _oriented_boundary(UV, F, np.empty(3 * len(F), np.int32 if len(UV) < 2**31 else np.int64))
+    return certified(UV, F, np.empty(3 * len(F), np.int32 if len(UV) < 2**31 else np.int64), eps_rel)
+
+
+@numba.njit(cache=True, nogil=True)
+def certified(UV, F, target, eps_rel):  # pragma: no cover - numba
+    """:func:`certify_map` in one compiled call (``target``: :func:`_oriented_boundary`'s scratch),
+    for compiled callers too (:mod:`uvtool.unwrapping.small_charts`)."""
+    border = _oriented_boundary(UV, F, target)
     if border is None:
         return False
     if _segments_touch(UV, border[:, 1], border[:, 2]):

@@ -17,9 +17,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..geometry import double_areas
-from ..grouping import weld_exact
-from ..strips import SPAN_COLUMNS, next_open, row_span
+from ..geometry import stacked_copies
+from ..strips import SPAN_COLUMNS, next_open, open_links, row_span
 from .distortion import weighted_quantile
 
 __all__ = ["chart_map", "clash_blocks", "clash_levels", "clashes_per_mip", "covered_blocks", "texel_summary"]
@@ -35,10 +34,7 @@ def _raster(UV, FUV, chart, valid, R, out):
     over much of the texture, in charts of their own) cost their rows once the texels under
     them are mixed, not their texels again."""
     eps = 1e-12
-    ahead = np.empty((R, R + 1), np.int32)
-    for j in range(R):
-        for i in range(R + 1):
-            ahead[j, i] = i
+    ahead = open_links(R, R)
     for f in range(FUV.shape[0]):
         if not valid[f]:
             continue
@@ -97,25 +93,19 @@ def chart_map(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndar
     UV = np.ascontiguousarray(UV, dtype=np.float64)
     FUV = np.ascontiguousarray(FUV, dtype=np.int64)
     chart, valid = np.asarray(chart, dtype=np.int64), np.asarray(valid)
-    if valid.any() and np.abs(double_areas(UV, FUV[valid])).sum() / 2 > STACKED_TEXTURES:
-        chart, valid = _one_per_copy(UV, FUV, chart, valid)
+    idx = np.flatnonzero(valid)
+    copies = stacked_copies(UV, FUV[idx], 1.0)
+    if copies is not None:
+        chart, valid = _one_per_copy(chart, valid, idx, *copies)
     _raster(UV, FUV, chart, valid, resolution, out)
     return out
 
 
-STACKED_TEXTURES = 4.0  # faces covering more than this many textures' area in all: copies rasterised once
-
-
-def _one_per_copy(UV: np.ndarray, FUV: np.ndarray, chart: np.ndarray, valid: np.ndarray):
-    """``(chart, valid)`` with one valid face per set of faces with the same UV corners in the
-    same order, labelled with their chart, or ``MIXED`` when they lie in several (their texels
-    end mixed either way): the same chart map, as a texel's final state depends only on the
-    charts covering it. A mesh whose faces all take the whole texture (or whose parts share
-    one set of UVs) would otherwise cost the faces times the texture's texels."""
-    idx = np.flatnonzero(valid)
-    first, copy_of = weld_exact(np.column_stack([UV[FUV[idx, 0]], UV[FUV[idx, 1]], UV[FUV[idx, 2]]]))
-    if len(first) == len(idx):
-        return chart, valid
+def _one_per_copy(chart: np.ndarray, valid: np.ndarray, idx: np.ndarray, first: np.ndarray, copy_of: np.ndarray):
+    """``(chart, valid)`` with one valid face per set of copies (:func:`~uvtool.geometry.stacked_copies`
+    of the valid faces ``idx``), labelled with their chart, or ``MIXED`` when they lie in several
+    (their texels end mixed either way): the same chart map, as a texel's final state depends
+    only on the charts covering it."""
     lo = np.full(len(first), np.iinfo(np.int64).max)
     hi = np.full(len(first), np.iinfo(np.int64).min)
     np.minimum.at(lo, copy_of, chart[idx])

@@ -21,8 +21,7 @@ import numba
 import numpy as np
 
 from ..errors import MeshDataError
-from ..geometry import bounds, double_areas
-from ..grouping import weld_exact
+from ..geometry import bounds, stacked_copies
 from ..mesh import Mesh
 
 __all__ = ["COLOURINGS", "SVG_MAX_FACES", "Layout", "plot_layout"]
@@ -181,19 +180,14 @@ def _clash_overlay(img, uv, chart, valid, frame, resolution: int, level: int) ->
     return {"mixed": int(mask.sum()), "blocks": int(covered_blocks(cmap, level).sum())}
 
 
-STACKED_FRAMES = 4.0  # faces covering more than this many frames' area in all: only the last of each set of copies drawn
-
-
 def _last_copies(uv, faces: np.ndarray, frame_area: float) -> np.ndarray:
-    """``faces`` (ascending) without those whose UV corners, in order, a later one repeats: a
-    face drawn later covers the same pixels and wins them, so the picture is the same, and a
-    mesh whose faces all take the whole texture no longer costs the faces times the pixels."""
-    if not len(faces) or not np.abs(double_areas(uv.UV, uv.FUV[faces])).sum() / 2 > STACKED_FRAMES * frame_area:
-        return faces
+    """``faces`` (ascending) without those whose UV corners, in order, a later one repeats
+    (:func:`~uvtool.geometry.stacked_copies`): a face drawn later covers the same pixels and
+    wins them, so the picture is the same, and a mesh whose faces all take the whole texture
+    no longer costs the faces times the pixels."""
     backwards = faces[::-1]
-    corners = uv.FUV[backwards]
-    first, _ = weld_exact(np.column_stack([uv.UV[corners[:, 0]], uv.UV[corners[:, 1]], uv.UV[corners[:, 2]]]))
-    return np.sort(backwards[first])
+    copies = stacked_copies(uv.UV, uv.FUV[backwards], frame_area)
+    return faces if copies is None else np.sort(backwards[copies[0]])
 
 
 def _frame(UV: np.ndarray) -> tuple[float, float, float, float]:

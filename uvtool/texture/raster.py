@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import MeshDataError
 from ..mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT
-from ..strips import SPAN_COLUMNS, next_open, strip_extent
+from ..strips import SPAN_COLUMNS, next_open, open_links, strip_extent
 from ..threads import over_rows
 
 __all__ = ["Samples", "rasterize", "barycentric_at", "tile_copies"]
@@ -92,10 +92,7 @@ def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
     samples are all settled is linked past (:func:`~uvtool.strips.next_open`) and faces
     stacked many deep cost their rows, not their texels again (20,480 faces over half the
     texture each: 4e10 samples drawn before)."""
-    ahead = np.empty((r1 - r0, W + 1), np.int32)
-    for r in range(r1 - r0):
-        for i in range(W + 1):
-            ahead[r, i] = i
+    ahead = open_links(r1 - r0, W)
     for f in range(T.shape[0] - 1, -1, -1):
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..geometry import DEGENERATE_AREA, UV_LIMIT
 from ..metrics.distortion import _chart_l2
-from ..metrics.injectivity import _midpoints_covered, _one_per_loop, _oriented_boundary, _segments_touch
+from ..metrics.injectivity import certified
 from ..metrics.overlap import FEW_FACES, _few_free
 from ..projection.frames import NEXT_AXIS
 from . import lscm, slim
@@ -112,25 +112,20 @@ def _overlap_free(UV, F):  # pragma: no cover - numba
     scan could tell (the boundary certificate failed)."""
     if F.shape[0] <= FEW_FACES:
         return 1 if _few_free(UV, F, OVERLAP_EPS) else 0
-    border = _oriented_boundary(UV, F, np.empty(3 * F.shape[0], np.int32))
-    if border is None:
-        return -1
-    if _segments_touch(UV, border[:, 1], border[:, 2]):
-        return -1
-    if _midpoints_covered(UV, F, border[_one_per_loop(border, UV.shape[0])], OVERLAP_EPS):
-        return -1
-    return 1
+    return 1 if certified(UV, F, np.empty(3 * F.shape[0], np.int32), OVERLAP_EPS) else -1
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _ok(degenerate, areas, UV, F, area_3d, min_area):  # pragma: no cover - numba
+def _ok(degenerate, areas, UV, F, area_3d, min_area, over):  # pragma: no cover - numba
     """parametrise_chart's test of a candidate: 1 it passes (a chart of degenerate faces
-    always; else :func:`~uvtool.unwrapping.chart_checks.chart_ok`), 0 not, -1 unknown."""
+    always; else :func:`~uvtool.unwrapping.chart_checks.chart_ok`), 0 not, -1 unknown.
+    ``over`` is the map's :func:`_overlap_free` when already known, -2 when not (then asked
+    only if the areas pass, as chart_ok asks it)."""
     if degenerate:
         return 1
     if not _areas_ok(areas, area_3d, min_area, MAX_COMPRESSION):
         return 0
-    return _overlap_free(UV, F)
+    return over if over != -2 else _overlap_free(UV, F)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -158,7 +153,7 @@ def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):
     if p_finite and p_free:
         p_st = _chart_l2(V, F, pUV, DEGENERATE_AREA, UV_LIMIT)
         if p_st <= SLIM_SKIP_STRETCH:
-            ok = _ok(degenerate, pA, pUV, F, area_3d, min_area)
+            ok = _ok(degenerate, pA, pUV, F, area_3d, min_area, -2)
             if ok < 0:
                 return UNDECIDED, none
             if ok == 1:
@@ -189,29 +184,24 @@ def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):
     if l_over == 1:
         skip = SLIM_SKIP_STRETCH_SMALL if q <= SLIM_SMALL_FACES else SLIM_SKIP_STRETCH
         if l_st <= skip:  # nearly isometric already: offered as SLIM's
-            if degenerate or _areas_ok(lA, area_3d, min_area, MAX_COMPRESSION):
+            if _ok(degenerate, lA, lUV, F, area_3d, min_area, 1) == 1:
                 return SLIM, lUV
         else:
-            code, cUV, cA, _, c_over = _slim_candidate(V, F, lUV, steps_back)
+            code, cUV, cA, c_over = _slim_candidate(V, F, lUV, steps_back)
             if code < 0:
                 return UNDECIDED, none
             if code == 1:
-                if degenerate:
+                ok = _ok(degenerate, cA, cUV, F, area_3d, min_area, c_over)
+                if ok < 0:
+                    return UNDECIDED, none
+                if ok == 1:
                     return SLIM, cUV
-                if _areas_ok(cA, area_3d, min_area, MAX_COMPRESSION):
-                    if c_over == -2:
-                        c_over = _overlap_free(cUV, F)
-                    if c_over < 0:
-                        return UNDECIDED, none
-                    if c_over == 1:
-                        return SLIM, cUV
     # lscm
-    ok = 1 if degenerate else (l_over if _areas_ok(lA, area_3d, min_area, MAX_COMPRESSION) else 0)
-    if ok == 1:
+    if _ok(degenerate, lA, lUV, F, area_3d, min_area, l_over) == 1:
         return (UNDECIDED, none) if _split(l_st, q, max_stretch) else (LSCM, lUV)
     # planar
     if p_finite:
-        ok = _ok(degenerate, pA, pUV, F, area_3d, min_area)
+        ok = _ok(degenerate, pA, pUV, F, area_3d, min_area, -2)
         if ok < 0:
             return UNDECIDED, none
         if ok == 1:
@@ -225,15 +215,15 @@ def _chart(V, F, normal, area_3d, min_area, max_stretch, next_axis, steps_back):
 def _slim_candidate(V, F, start, steps_back):  # pragma: no cover - numba
     """SLIM's candidate from the flip-free, overlap-free map ``start``
     (:func:`~uvtool.unwrapping.param._relaxed_part` of its dense iteration): ``(code, UV,
-    areas, flip_free, overlap)``, code -1 undecided (libigl's iteration), 0 no candidate
-    (non-finite), 1 one; overlap 1 free, 0 not, -2 not computed."""
+    areas, overlap)``, code -1 undecided (libigl's iteration), 0 no candidate (non-finite),
+    1 one; overlap 1 free, 0 not, -2 not computed."""
     none = np.empty((0, 2))
     found, raw = slim._dense_step_found(V, F, start)
     if not found:
-        return -1, none, np.empty(0), False, -2
+        return -1, none, np.empty(0), -2
     sUV, sA, s_finite, s_free = _finished(raw, F)
     if not s_finite:
-        return 0, none, np.empty(0), False, -2
+        return 0, none, np.empty(0), -2
     s_over = -2
     for i in range(len(steps_back) + 1):  # SLIM's map, then back along the way from the start
         if i == 0:
@@ -241,14 +231,14 @@ def _slim_candidate(V, F, start, steps_back):  # pragma: no cover - numba
         else:
             UV, areas, finite, free = _finished(start + steps_back[i - 1] * (sUV - start), F)
             if not finite:
-                return -1, none, np.empty(0), False, -2
+                return -1, none, np.empty(0), -2
         if free:
             over = _overlap_free(UV, F)
             if over < 0:
-                return -1, none, np.empty(0), False, -2
+                return -1, none, np.empty(0), -2
             if over == 1:
-                return 1, UV, areas, True, 1
+                return 1, UV, areas, 1
             if i == 0:
                 s_over = over
-    return 1, sUV, sA, s_free, s_over
+    return 1, sUV, sA, s_over
 
