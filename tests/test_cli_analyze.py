@@ -25,7 +25,7 @@ def test_gate_exit_3_after_writing_the_report(tmp_path, run):
             "--fail-if", "distortion.stretch_l2 > 1.1 or injectivity.flipped_faces > 0")
     assert r.exit_code == 3
     assert "quality gate failed" in r.stderr and "stretch_l2" in r.stderr
-    assert json.loads(out.read_text())["schema_version"] == "1.0"
+    assert json.loads(out.read_text())["schema_version"] == "1.1"
     r = run("analyze", DATA / "spot.obj", "-o", out, "--resolution", "64", "--fail-if", "mesh.faces < 10")
     assert r.exit_code == 0
 

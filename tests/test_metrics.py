@@ -136,6 +136,35 @@ def test_copies_of_one_triangle_count_as_every_pair_of_them(monkeypatch):
     assert stacked.area == pytest.approx(plain.area, rel=1e-12)
 
 
+def test_past_the_pair_budget_the_count_is_a_lower_bound_and_the_overlapping_faces_exact(monkeypatch):
+    """60 distinct triangles stacked near the origin (1,770 pairs), two overlapping ones far
+    off and 38 apart from everything: a budget of 100 pairs (one a face) stops the count in
+    the stack, and the faces it has not reached still learn that they overlap."""
+    import uvtool.metrics.overlap as overlap
+
+    rng = np.random.default_rng(4)
+    tri = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]])
+    stack = tri + 0.05 + 0.01 * rng.random((60, 3, 2))  # all contain (0.07, 0.07)
+    pair = np.array([tri, tri + [0.02, 0.02]]) + 0.85
+    apart = tri * 0.05 + np.stack([0.3 + 0.4 * (np.arange(38) % 7) / 7, 0.3 + 0.4 * (np.arange(38) // 7) / 7], -1)[:, None]
+    T = np.concatenate([stack, pair, apart])
+    valid = np.ones(len(T), bool)
+    full = find_overlaps(T, valid)
+    assert full.complete and full.pairs == 60 * 59 // 2 + 1
+    monkeypatch.setattr(overlap, "PAIR_BUDGET", 0)  # the budget is then one pair a face: 100
+    capped = find_overlaps(T, valid)
+    assert not capped.complete and 100 <= capped.pairs < full.pairs
+    np.testing.assert_array_equal(capped.per_face > 0, np.arange(len(T)) < 62)
+    assert (capped.per_face <= full.per_face).all() and list(capped.per_face[60:62]) == [1, 1]
+    mesh = Mesh(np.column_stack([T.reshape(-1, 2), np.zeros(3 * len(T))]), np.arange(3 * len(T)).reshape(-1, 3),
+                (UVSet(T.reshape(-1, 2), np.arange(3 * len(T)).reshape(-1, 3)),))
+    inj = analyze(mesh).report["injectivity"]
+    assert inj["overlaps_complete"] is False and inj["overlap_area_fraction"] is None and not inj["bijective"]
+    monkeypatch.undo()
+    inj = analyze(mesh).report["injectivity"]
+    assert inj["overlaps_complete"] is True and inj["overlapping_face_pairs"] == full.pairs
+
+
 def test_a_mesh_whose_faces_all_take_the_whole_texture_is_measured_fast():
     """20,480 faces on one UV triangle: every pair overlaps (209,704,960 of them) and every
     texel the triangle covers is shared by 20,480 charts: counted from the copies, not pair by

@@ -86,5 +86,5 @@ def command(mesh, output, colour, resolution, texture, size, report, uv_set, in_
 
         atomic_write(output, encode_png(layout.image))
     if report:
-        emit_json({"schema_version": "1.0", "input": mesh, "output": output, "color": colour,
+        emit_json({"schema_version": "1.1", "input": mesh, "output": output, "color": colour,
                    "frame": list(layout.frame), **layout.figures}, report)

@@ -10,7 +10,10 @@ normals (a gap of at most ``eps`` separates), and its intersection area is
 computed exactly by clipping one triangle against the other.
 
 Time is O(m + c) for m faces and c candidate pairs (bounding boxes that
-overlap); memory O(m + cells). Up to :data:`FEW_FACES` faces every pair is
+overlap); memory O(m + cells). A full count stops at :data:`PAIR_BUDGET`
+overlapping pairs (or one per face, if more), then only finds which of the remaining faces overlap (each
+looks until its first hit): the number of pairs grows as the square of the faces
+where many overlap many, and past the budget it is reported as a lower bound. Up to :data:`FEW_FACES` faces every pair is
 examined instead, with the same test and no grid. When the faces' shared corners are given, a
 layout proved injective by its boundary (:mod:`uvtool.metrics.injectivity`)
 costs O(m) with no candidate pairs at all. The loops are compiled with numba.
@@ -27,7 +30,7 @@ from ..grouping import weld_exact
 from .grid import FaceGrid, face_boxes, face_grid
 from .injectivity import certify_injective, certify_map
 
-__all__ = ["Overlaps", "find_overlaps", "map_overlaps", "overlap_free", "triangle_overlap_area"]
+__all__ = ["Overlaps", "find_overlaps", "map_overlaps", "overlap_free", "triangle_overlap_area", "PAIR_BUDGET"]
 
 
 @dataclass(frozen=True)
@@ -42,11 +45,16 @@ class Overlaps:
         Sum over those pairs of the area of the intersection.
     per_face : (m,) int64
         Number of faces each face overlaps.
+    complete : bool
+        False when the count stopped at its budget (:data:`PAIR_BUDGET`): ``pairs``
+        and ``per_face`` are then lower bounds and ``area`` is the part counted, while
+        ``per_face > 0`` still marks exactly the faces that overlap.
     """
 
     pairs: int
     area: float
     per_face: np.ndarray
+    complete: bool = True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -122,19 +130,25 @@ def _clip_area(A, B):
 
 
 @numba.njit(cache=True, nogil=True)
-def _pair(T, lo, hi, i, j, eps, A, B):
-    """Intersection area of faces i and j, or -1 when they do not overlap (boxes
-    apart, or an edge normal separates them); A, B (3, 2) scratch."""
+def _overlap(T, lo, hi, i, j, eps, A, B):
+    """Whether faces i and j overlap (neither their boxes are apart nor an edge normal
+    separates them); their corners left in A, B (3, 2) scratch."""
     if lo[i, 0] >= hi[j, 0] - eps or lo[j, 0] >= hi[i, 0] - eps:
-        return -1.0
+        return False
     if lo[i, 1] >= hi[j, 1] - eps or lo[j, 1] >= hi[i, 1] - eps:
-        return -1.0
+        return False
     for k in range(3):
         A[k, 0] = T[i, k, 0]
         A[k, 1] = T[i, k, 1]
         B[k, 0] = T[j, k, 0]
         B[k, 1] = T[j, k, 1]
-    if _separated(A, B, eps):
+    return not _separated(A, B, eps)
+
+
+@numba.njit(cache=True, nogil=True)
+def _pair(T, lo, hi, i, j, eps, A, B):
+    """Intersection area of faces i and j, or -1 when they do not overlap; A, B (3, 2) scratch."""
+    if not _overlap(T, lo, hi, i, j, eps, A, B):
         return -1.0
     return _clip_area(A, B)
 
@@ -142,10 +156,12 @@ def _pair(T, lo, hi, i, j, eps, A, B):
 @numba.njit(cache=True, nogil=True)
 def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face, stop, weight):
     """Count the overlapping pairs, their area and each face's pairs in ``per_face``;
-    with ``stop`` > 0, return once that many are found (a yes/no question). Face ``i``
-    stands for ``weight[i]`` identical copies (all 1 when ``weight`` is empty): a pair
-    counts ``weight[i] * weight[j]`` times."""
+    with ``stop`` > 0, return (with ``complete`` False) once that many distinct pairs are
+    found (1: a yes/no question; :data:`PAIR_BUDGET`: a count that must stay linear).
+    Face ``i`` stands for ``weight[i]`` identical copies (all 1 when ``weight`` is empty):
+    a pair counts ``weight[i] * weight[j]`` times. Returns ``(pairs, area, complete)``."""
     pairs = 0
+    found = 0
     area = 0.0
     unit = len(weight) == 0
     A = np.empty((3, 2))
@@ -173,9 +189,46 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
                 area += x * (wi * wj)
                 per_face[i] += wj
                 per_face[j] += wi
-                if stop > 0 and pairs >= stop:
-                    return pairs, area
-    return pairs, area
+                found += 1
+                if stop > 0 and found >= stop:
+                    return pairs, area, False
+    return pairs, area, True
+
+
+@numba.njit(cache=True, nogil=True)
+def _mark_rest(T, lo, hi, c0, c1, cell_start, cell_items, nx, eps, per_face, weight):
+    """After a scan stopped at its budget: every face not yet known to overlap looks
+    through the faces of its cells until one overlaps it, so that ``per_face > 0`` is
+    again exactly the faces that overlap (their counts lower bounds). Each pair found
+    is one the scan had not counted (one of its faces had none); returns their number
+    (weighted as in :func:`_scan`). A face known to overlap is not looked at again, so
+    an overlapping layout costs about a face's candidates until its first hit."""
+    pairs = 0
+    unit = len(weight) == 0
+    A = np.empty((3, 2))
+    B = np.empty((3, 2))
+    for i in range(len(T)):
+        if per_face[i] > 0:
+            continue
+        hit = -1
+        for cy in range(c0[i, 1], c1[i, 1] + 1):
+            for cx in range(c0[i, 0], c1[i, 0] + 1):
+                cell = cy * nx + cx
+                for a in range(cell_start[cell], cell_start[cell + 1]):
+                    j = cell_items[a]
+                    if j != i and _overlap(T, lo, hi, i, j, eps, A, B):
+                        hit = j
+                        break
+                if hit >= 0:
+                    break
+            if hit >= 0:
+                break
+        if hit >= 0:
+            wi, wj = (1, 1) if unit else (weight[i], weight[hit])
+            pairs += wi * wj
+            per_face[i] += wj
+            per_face[hit] += wi
+    return pairs
 
 
 @numba.njit(cache=True, nogil=True)
@@ -242,14 +295,16 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
     eps_rel : float
         Separation tolerance, relative to the UV bounding-box diagonal.
     stop : int
-        Stop counting once this many pairs are found (0: count them all). A
-        chart's validity test asks only whether there is one: an overlapping
-        map of a 4,000-face CAD chart has 150,000 pairs (0.14 s to count).
+        Stop counting once this many pairs are found (0: count them all, up to
+        the budget, :data:`PAIR_BUDGET`). A chart's validity test asks only
+        whether there is one: an overlapping map of a 4,000-face CAD chart has
+        150,000 pairs (0.14 s to count).
 
     Returns
     -------
     Overlaps
-        With ``stop``, at most ``stop`` pairs and their area and faces.
+        With ``stop``, at most ``stop`` pairs and their area and faces (``complete``
+        False if it stopped there).
     """
     m = len(T)
     per_face = np.zeros(m, dtype=np.int64)
@@ -260,7 +315,7 @@ def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None =
     Tv = np.ascontiguousarray(T if every else T[idx], dtype=np.float64)
     if len(idx) <= FEW_FACES:  # every pair examined, no grid built
         local = per_face if every else np.zeros(len(idx), dtype=np.int64)
-        pairs, area = _few(Tv, eps_rel, local, stop)
+        pairs, area, _ = _few(Tv, eps_rel, local, stop)
         if not every:
             per_face[idx] = local
         return Overlaps(int(pairs), float(area), per_face)
@@ -300,32 +355,43 @@ def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face
     one triangle (the same corners in the same order) are looked for first (every face of a
     mesh given the whole texture, or parts sharing one set of UVs: candidate pairs grow as
     the square of the copies) and each distinct triangle is scanned once, standing for its
-    copies: the same pairs and per-face counts, the area summed in another order."""
+    copies: the same pairs and per-face counts, the area summed in another order.
+
+    A full count (``stop`` 0) stops at :data:`PAIR_BUDGET` distinct pairs or one per face,
+    whichever is more, and the faces not yet seen to overlap are then looked at one by one
+    (:func:`_mark_rest`)."""
     local = per_face if idx is None else np.zeros(len(idx), dtype=np.int64)
     eps = eps_rel * grid.diag
+    budget = stop or max(PAIR_BUDGET, len(Tv))
     cells = np.diff(grid.starts)
+    weight, copy_of, g, T = np.zeros(0, np.int64), None, grid, Tv
     if stop == 0 and float((cells * (cells - 1)).sum()) / 2 > CROWDED * len(Tv):
-        first, copy_of = weld_exact(Tv.reshape(len(Tv), 6))
+        first, copies = weld_exact(Tv.reshape(len(Tv), 6))
         if len(first) < len(Tv):
-            R = np.ascontiguousarray(Tv[first])
-            weight = np.bincount(copy_of, minlength=len(first)).astype(np.int64)
-            g = face_grid(R)
-            per_copy = np.zeros(len(first), dtype=np.int64)
-            pairs, area = _scan(R, g.lo, g.hi, g.c0, g.c1, g.starts, g.items, g.origin, g.h, g.nx, eps, per_copy,
-                                0, weight)
-            same, same_area = _self_pairs(R, g.lo, g.hi, weight, eps, per_copy)
-            local[:] = per_copy[copy_of]
-            if idx is not None:
-                per_face[idx] = local
-            return Overlaps(int(pairs + same), float(area + same_area), per_face)
-    pairs, area = _scan(Tv, grid.lo, grid.hi, grid.c0, grid.c1, grid.starts, grid.items, grid.origin, grid.h,
-                        grid.nx, eps, local, stop, np.zeros(0, np.int64))
+            T = np.ascontiguousarray(Tv[first])
+            weight = np.bincount(copies, minlength=len(first)).astype(np.int64)
+            g, copy_of = face_grid(T), copies
+    counts = local if copy_of is None else np.zeros(len(T), dtype=np.int64)
+    pairs, area, complete = _scan(T, g.lo, g.hi, g.c0, g.c1, g.starts, g.items, g.origin, g.h, g.nx, eps, counts,
+                                  budget, weight)
+    if copy_of is not None:
+        same, same_area = _self_pairs(T, g.lo, g.hi, weight, eps, counts)
+        pairs, area = pairs + same, area + same_area
+    if not complete and stop == 0:
+        pairs += _mark_rest(T, g.lo, g.hi, g.c0, g.c1, g.starts, g.items, g.nx, eps, counts, weight)
+    if copy_of is not None:
+        local[:] = counts[copy_of]
     if idx is not None:
         per_face[idx] = local
-    return Overlaps(int(pairs), float(area), per_face)
+    return Overlaps(int(pairs), float(area), per_face, complete)
 
 
 CROWDED = 32  # candidate pairs a face in the grid's cells beyond which copies of one triangle are merged first
+# Distinct overlapping pairs a full count examines one by one, or one per face if that is more (~0.7 s a
+# million): counting every pair where many faces overlap many grows as the square of the faces (the parts of
+# a kitbashed mesh under one spherical projection: 17M pairs, 13 s; 20k distinct triangles stacked: 210M,
+# 47 s), while a layout stacked in two (mirrored halves: each face on its twin) has half a pair a face.
+PAIR_BUDGET = 1_000_000
 
 
 def overlap_free(UV: np.ndarray, F: np.ndarray, eps_rel: float = 1e-12) -> bool:

@@ -24,7 +24,7 @@ from .texels import chart_map, texel_summary
 
 __all__ = ["REPORT_SCHEMA_VERSION", "Analysis", "Injectivity", "injectivity", "analyze"]
 
-REPORT_SCHEMA_VERSION = "1.0"
+REPORT_SCHEMA_VERSION = "1.1"
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,9 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=No
         "degenerate_faces": int(degenerate.sum()),
         "nonfinite_uv_faces": int((~finite).sum()),
         "overlapping_face_pairs": overlaps.pairs,
-        "overlap_area_fraction": overlaps.area / total_uv if total_uv > 0 else 0.0,
+        # Past the pair budget only part of the area was summed: no figure rather than a wrong one.
+        "overlap_area_fraction": None if not overlaps.complete else overlaps.area / total_uv if total_uv > 0 else 0.0,
+        "overlaps_complete": overlaps.complete,
     }
     summary["bijective"] = (
         summary["flipped_faces"] == 0

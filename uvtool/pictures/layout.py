@@ -325,7 +325,12 @@ def _figures(report: dict) -> dict:
     inj = report["injectivity"]
     return {"charts": report["charts"]["count"], "stretch_l2": round(report["distortion"]["stretch_l2"], 4),
             "flipped_faces": inj["flipped_faces"], "overlapping_face_pairs": inj["overlapping_face_pairs"],
-            "utilization": round(report["texels"]["utilization"], 3)}
+            "overlaps_complete": inj["overlaps_complete"], "utilization": round(report["texels"]["utilization"], 3)}
+
+
+def _overlap_text(figures: dict) -> str:
+    """The pair count as the title shows it: ``N+`` when it is a lower bound."""
+    return f"{figures['overlapping_face_pairs']}{'' if figures['overlaps_complete'] else '+'}"
 
 
 def _font(size: int):
@@ -344,7 +349,7 @@ def _decorate(picture, colour, legend, figures, ImageDraw):
     w, h = picture.size
     fs = max(12, min(24, w // 60))
     title = (f"{figures['charts']} charts   L2 {figures['stretch_l2']:.3f}   flips {figures['flipped_faces']}   "
-             f"overlaps {figures['overlapping_face_pairs']}   utilization {figures['utilization']:.2f}")
+             f"overlaps {_overlap_text(figures)}   utilization {figures['utilization']:.2f}")
     side = max(8 * fs, 140)
     canvas = PILImage.new("RGB", (w + side, h + 2 * fs + 8), (255, 255, 255))
     canvas.paste(picture, (0, 2 * fs + 8))
@@ -401,7 +406,7 @@ def _svg(uv, finite, colours, frame, figures, colour, legend) -> str:
            f'<rect x="0" y="0" width="{W:.1f}" height="{H:.1f}" fill="white" stroke="#999"/>',
            f'<text x="4" y="-14" font-family="sans-serif" font-size="16">{colour}: {figures["charts"]} charts, '
            f'L2 {figures["stretch_l2"]:.3f}, flips {figures["flipped_faces"]}, overlaps '
-           f'{figures["overlapping_face_pairs"]}, utilization {figures["utilization"]:.2f}</text>']
+           f'{_overlap_text(figures)}, utilization {figures["utilization"]:.2f}</text>']
     for f in np.flatnonzero(finite):
         a, b, c = P[uv.FUV[f]]
         r, g, bl = (int(x) for x in colours[f])
