@@ -196,6 +196,32 @@ def test_face_components_with_and_without_numba_agree(monkeypatch):
             assert fast[0] == slow[0] and np.array_equal(fast[1], slow[1])
 
 
+def test_edge_topology_counted_and_sorted_agree(monkeypatch):
+    """Half-edges counted into rows by vertex (numba loaded) and edge keys sorted (numba-free
+    start-up) give the same arrays, dtypes included: random faces with repeated vertices,
+    repeated faces and edges of three or more faces, a hub of more than SHORT_ROW edges
+    (its row merge-sorted), and a mesh of distinct edges only."""
+    import numba  # noqa: F401
+
+    from uvtool import connectivity
+    from uvtool.csr import SHORT_ROW
+
+    rng = np.random.default_rng(8)
+    cases = [rng.integers(0, max(3, m // 2), (m, 3)) for m in rng.integers(1, 200, 150)]
+    k = 3 * SHORT_ROW
+    ring = np.arange(1, k + 1)
+    cases.append(np.stack([np.zeros(k, np.int64), ring, np.roll(ring, -1)], 1)[rng.permutation(k)])  # a fan
+    cases.append(np.arange(300).reshape(-1, 3))  # a soup: every edge its own
+    for F in cases:
+        fast = edge_topology(F)
+        with monkeypatch.context() as patch:
+            patch.setattr(connectivity, "_csr", lambda: None)
+            slow = edge_topology(F)
+        for name in ("edges", "he_edge", "he_order", "start", "count", "he_first"):
+            a, b = getattr(fast, name), getattr(slow, name)
+            assert a.dtype == b.dtype and np.array_equal(a, b), name
+
+
 def test_compact_labels_is_np_unique():
     from uvtool.grouping import compact_labels
 

@@ -81,8 +81,15 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
 
     Faces with a repeated vertex contribute their degenerate edges ``(a, a)``
     as well; callers that want a clean surface drop such faces first.
+
+    With numba loaded, half-edges are counted into rows by vertex
+    (:func:`uvtool.csr.undirected_edges`, linear: 1.3M faces 0.25 -> 0.05 s);
+    without, their edge keys are sorted. Both give the same arrays.
     """
     F = np.asarray(F, dtype=np.int64)
+    kernels = _csr()
+    if len(F) and kernels is not None:
+        return _counted_edges(F, kernels)
     src = F.ravel()
     dst = F[:, [1, 2, 0]].ravel()
     n = int(F.max()) + 1 if F.size else 1
@@ -100,6 +107,32 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     count = np.diff(start, append=index(len(src)))
     he_first = he_order[start][he_edge]
     return EdgeTopology(edges, he_edge, he_order, start, count, he_first)
+
+
+def _csr():
+    """:mod:`uvtool.csr` when numba is already loaded, else None (as :func:`_union_find`)."""
+    if "numba" not in sys.modules:
+        return None
+    from . import csr
+
+    return csr
+
+
+def _counted_edges(F: np.ndarray, kernels) -> EdgeTopology:
+    """:func:`edge_topology` by :func:`uvtool.csr.undirected_edges`."""
+    r, n = F.size, int(F.max()) + 1
+    index = index_dtype(max(r, n))
+    he_order, far, he_edge, run = (np.empty(r, index) for _ in range(4))
+    row_edges = np.empty(n, np.int64)
+    e = kernels.undirected_edges(np.ascontiguousarray(F), n, he_order, far, he_edge, run, row_edges)
+    start = run[:e].copy()
+    del run
+    edges = np.empty((e, 2), dtype=index)
+    edges[:, 0] = np.repeat(np.arange(n, dtype=index), row_edges)
+    edges[:, 1] = far[start]
+    del far
+    count = np.diff(start, append=index(r))
+    return EdgeTopology(edges, he_edge, he_order, start, count, he_order[start][he_edge])
 
 
 def index_dtype(size: int) -> type:

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["half_edges", "outgoing", "both_ways", "by_key", "sort_row", "sort_long_rows", "occurrences", "SHORT_ROW"]
+__all__ = ["half_edges", "outgoing", "both_ways", "by_key", "sort_row", "sort_long_rows", "occurrences", "undirected_edges",
+           "SHORT_ROW"]
 
 SHORT_ROW = 32  # rows up to this long are insertion-sorted; longer ones (a hub vertex's) merge-sorted
 
@@ -133,3 +134,55 @@ def occurrences(row, x):  # pragma: no cover - numba
     for y in row:
         c += y == x
     return c
+
+
+@numba.njit(cache=True, nogil=True)
+def undirected_edges(F, n, order, far, he_edge, run, row_edges):  # pragma: no cover - numba
+    """The half-edges of ``F`` (m, 3) on ``n`` vertices grouped by undirected edge, in
+    linear time: counted into rows by their smaller vertex, each row sorted stably by the
+    larger one (insertion sort up to :data:`SHORT_ROW`, merge sort beyond), which is the
+    order of a stable sort by the key ``(smaller, larger)``.
+
+    Fills ``order`` (3m,) (the half-edges in that order) and ``far`` (3m,) (the larger
+    vertex of each, in that order), ``he_edge`` (3m,) (the edge of every half-edge,
+    edges numbered in that order), ``run[:e]`` (where edge ``k``'s half-edges begin in
+    ``order``) and ``row_edges`` (n,) (the edges whose smaller vertex is ``v``); returns
+    the number of edges ``e``. ``F`` is read in order, the half-edges' keys once."""
+    m = F.shape[0]
+    start = np.zeros(n + 1, np.int64)
+    for f in range(m):
+        for j in range(3):
+            start[min(F[f, j], F[f, (j + 1) % 3]) + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    for f in range(m):
+        for j in range(3):
+            a, b = F[f, j], F[f, (j + 1) % 3]
+            v = min(a, b)
+            order[fill[v]] = 3 * f + j
+            far[fill[v]] = max(a, b)
+            fill[v] += 1
+    e = 0
+    for v in range(n):
+        s, t = start[v], start[v + 1]
+        if t - s > SHORT_ROW:  # a hub's row
+            perm = np.argsort(far[s:t], kind="mergesort")
+            order[s:t] = order[s:t][perm]
+            far[s:t] = far[s:t][perm]
+        else:
+            for i in range(s + 1, t):
+                h, k = order[i], far[i]
+                i2 = i
+                while i2 > s and far[i2 - 1] > k:
+                    order[i2], far[i2] = order[i2 - 1], far[i2 - 1]
+                    i2 -= 1
+                order[i2], far[i2] = h, k
+        e0 = e
+        for i in range(s, t):
+            if i == s or far[i] != far[i - 1]:
+                run[e] = i
+                e += 1
+            he_edge[order[i]] = e - 1
+        row_edges[v] = e - e0
+    return e
