@@ -110,7 +110,10 @@ def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
     """Vertices whose incident faces form two or more fans.
 
     A fan is a set of the vertex's corners connected through edges that two or
-    more faces share (every such face is joined to the edge's first face).
+    more faces share (every such face is joined to the edge's first face). Only
+    corners of one vertex are ever joined, so each fan (component) has one
+    vertex, and a vertex's fans are counted by scattering that vertex to its
+    fans (no sort of (vertex, fan) pairs: 2.6 s of 11 at 5M faces).
     """
 
     m = len(F)
@@ -128,7 +131,7 @@ def _non_manifold_vertices(F: np.ndarray, et: EdgeTopology) -> int:
     same = corner_v[start] == corner_v[start0]
     a = np.concatenate([start, end])
     b = np.concatenate([np.where(same, start0, end0), np.where(same, end0, start0)])
-    _, fan = graph_components(3 * m, a, b)
-    fans = unique_rows(np.stack([corner_v, fan], axis=1))[0]
-    per_vertex = np.bincount(corner_v[fans])
-    return int(np.count_nonzero(per_vertex > 1))
+    count, fan = graph_components(3 * m, a, b)
+    vertex_of = np.empty(count, dtype=corner_v.dtype)
+    vertex_of[fan] = corner_v
+    return int(np.count_nonzero(np.bincount(vertex_of) > 1))
