@@ -1,6 +1,7 @@
 """`uvtool info`: table and JSON output, every corpus file, errors and exit codes."""
 
 import json
+from pathlib import Path
 
 import jsonschema
 import pytest
@@ -102,3 +103,21 @@ def test_info_describes_a_gltf_document(tmp_path, run):
     assert lower["slots"] == ["baseColorTexture", "metallicRoughnessTexture", "occlusionTexture", "emissiveTexture"]
     table = run("info", path).stdout
     assert "glTF document" in table and "animations 1" in table and "12 instanced faces" in table
+
+
+def test_small_meshes_keep_info_and_project_free_of_heavy_imports(tmp_path):
+    """`info` and `project` of a small mesh run without numba, scipy or trimesh (their imports
+    cost more than the work; issue 11's start-up goals): the numpy paths take small jobs, and
+    numba is imported only where the mesh is big enough to pay for it
+    (connectivity.NUMBA_PAYS)."""
+    import subprocess
+    import sys
+
+    spot = str(Path(__file__).resolve().parents[1] / "data" / "spot.obj")
+    code = ("import sys; from uvtool.cli.main import cli\n"
+            "for argv in ([\"info\", sys.argv[1]], [\"project\", \"spherical\", sys.argv[1], \"-o\", sys.argv[2]]):\n"
+            "    cli(argv, prog_name=\"uvtool\", standalone_mode=False)\n"
+            "print(sorted(m for m in (\"numba\", \"scipy\", \"trimesh\", \"igl\", \"xatlas\") if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code, spot, str(tmp_path / "s.glb")], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"

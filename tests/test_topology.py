@@ -168,7 +168,7 @@ def test_graph_components_with_and_without_numba_agree(monkeypatch):
         a, b = rng.integers(0, n, e), rng.integers(0, n, e)
         fast = connectivity.graph_components(n, a, b)
         with monkeypatch.context() as patch:
-            patch.setattr(connectivity, "_union_find", lambda: None)
+            patch.setattr(connectivity, "_union_find", lambda size: None)
             slow = connectivity.graph_components(n, a, b)
         assert fast[0] == slow[0] and np.array_equal(fast[1], slow[1])
     path = np.arange(999)  # a long chain, numbered from its far end
@@ -191,7 +191,7 @@ def test_face_components_with_and_without_numba_agree(monkeypatch):
         for joins in (None, rng.random(3 * m) < 0.7):
             fast = face_components(m, et, joins)
             with monkeypatch.context() as patch:
-                patch.setattr(connectivity, "_union_find", lambda: None)
+                patch.setattr(connectivity, "_union_find", lambda size: None)
                 slow = face_components(m, et, joins)
             assert fast[0] == slow[0] and np.array_equal(fast[1], slow[1])
 
@@ -215,7 +215,7 @@ def test_edge_topology_counted_and_sorted_agree(monkeypatch):
     for F in cases:
         fast = edge_topology(F)
         with monkeypatch.context() as patch:
-            patch.setattr(connectivity, "_csr", lambda: None)
+            patch.setattr(connectivity, "_csr", lambda size: None)
             slow = edge_topology(F)
         for name in ("edges", "he_edge", "he_order", "start", "count", "he_first"):
             a, b = getattr(fast, name), getattr(slow, name)

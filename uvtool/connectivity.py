@@ -60,16 +60,31 @@ class EdgeTopology:
     he_first: np.ndarray
 
 
-def _union_find():
-    """:mod:`uvtool.union_find` when numba is already loaded, else None.
+NUMBA_PAYS = 6_000_000  # graph edges or half-edges (2M faces) beyond which importing numba pays for itself
+
+
+def _numba_pays(size: int) -> bool:
+    """Whether a job over ``size`` graph edges or half-edges takes the numba kernels: when
+    numba is loaded already (unwrap, analyze and bake load it), or when the job is big
+    enough that importing it (~0.5 s, and ~0.4 s more for its first call) costs less
+    than the numpy paths save (:data:`NUMBA_PAYS`: ``uvtool info`` of a 5.2M-face mesh
+    11 -> 4 s). Small meshes keep ``info``, ``convert`` and ``project`` free of numba's
+    import. Both paths give the same arrays (tests/test_topology.py compares them)."""
+    if "numba" in sys.modules:
+        return True
+    if size < NUMBA_PAYS:
+        return False
+    import numba  # noqa: F401
+
+    return True
+
+
+def _union_find(size: int):
+    """:mod:`uvtool.union_find` when :func:`_numba_pays` for ``size``, else None.
 
     Union-find in numba labels 1.3M faces 10x faster than the vectorised
-    rounds (0.015 against 0.15 s), but importing numba and loading it costs
-    about a second: commands that load numba anyway (unwrap, analyze, bake)
-    use it, while ``info``, ``convert`` and ``project`` run the numpy version.
-    Both give identical labels (tests/test_topology.py compares them).
-    """
-    if "numba" not in sys.modules:
+    rounds (0.015 against 0.15 s)."""
+    if not _numba_pays(size):
         return None
     from . import union_find
 
@@ -82,12 +97,12 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     Faces with a repeated vertex contribute their degenerate edges ``(a, a)``
     as well; callers that want a clean surface drop such faces first.
 
-    With numba loaded, half-edges are counted into rows by vertex
+    With numba (:func:`_numba_pays`), half-edges are counted into rows by vertex
     (:func:`uvtool.csr.undirected_edges`, linear: 1.3M faces 0.25 -> 0.05 s);
     without, their edge keys are sorted. Both give the same arrays.
     """
     F = np.asarray(F, dtype=np.int64)
-    kernels = _csr()
+    kernels = _csr(F.size)
     if len(F) and kernels is not None:
         return _counted_edges(F, kernels)
     src = F.ravel()
@@ -109,9 +124,9 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     return EdgeTopology(edges, he_edge, he_order, start, count, he_first)
 
 
-def _csr():
-    """:mod:`uvtool.csr` when numba is already loaded, else None (as :func:`_union_find`)."""
-    if "numba" not in sys.modules:
+def _csr(size: int):
+    """:mod:`uvtool.csr` when :func:`_numba_pays` for ``size``, else None."""
+    if not _numba_pays(size):
         return None
     from . import csr
 
@@ -157,7 +172,7 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
 
     Notes
     -----
-    With numba loaded, union-find (:mod:`uvtool.union_find`). Without:
+    With numba (:func:`_numba_pays`), union-find (:mod:`uvtool.union_find`). Without:
     vectorised union by minimum label, every round hooking the larger of the
     two roots of each edge onto the smaller and compressing every path to its
     root, until no edge joins two roots (a few rounds on meshes; linear memory,
@@ -165,7 +180,7 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndar
     """
     a = np.asarray(a, dtype=np.int64)
     b = np.asarray(b, dtype=np.int64)
-    kernels = _union_find()
+    kernels = _union_find(len(a))
     if kernels is not None:
         count, labels = kernels.components(n, np.ascontiguousarray(a), np.ascontiguousarray(b))
         return int(count), labels
@@ -210,7 +225,7 @@ def face_components(m: int, et: EdgeTopology, joins: np.ndarray | None = None) -
 
     if m == 0:
         return 0, np.zeros(0, np.int64)
-    kernels = _union_find()
+    kernels = _union_find(3 * m)
     if kernels is not None:  # no pair arrays (five half-edge-sized temporaries: 600 MB at 5M faces)
         count, labels = kernels.face_components(m, et.he_first, np.zeros(0, np.bool_) if joins is None
                                                 else np.ascontiguousarray(joins, dtype=np.bool_))
