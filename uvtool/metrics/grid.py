@@ -60,7 +60,8 @@ class FaceGrid:
     nx, ny : int
     c0, c1 : (k, 2) int64
         First and last cell (x, y) of every triangle's box, inclusive.
-    starts, items : see :func:`bin_boxes`
+    starts, items : see :func:`bin_boxes`; each cell's boxes ascending by
+        their lower x (ties in index order)
     diag : float
         Diagonal of the boxes' bounding box (1 if it is a point): the scale
         of the tolerances of the tests made on the grid.
@@ -116,7 +117,28 @@ def _binned(lo, hi):  # pragma: no cover - numba
     ny = int(ey / h) + 1
     c0, c1 = _cells(lo, hi, origin, h, nx, ny)
     starts, items = bin_boxes(c0, c1, nx, nx * ny)
+    _sort_cells(starts, items, lo)
     return lo, hi, origin, h, nx, ny, c0, c1, starts, items, diag
+
+
+@numba.njit(cache=True, nogil=True)
+def _sort_cells(starts, items, lo):  # pragma: no cover - numba
+    """Each cell's boxes ascending by their lower x, stably: a scan of a cell's pairs stops
+    looking right of a box at the first box that starts past its end (a sweep), so a
+    crowded cell costs its overlapping x-intervals rather than all its pairs."""
+    for c in range(len(starts) - 1):
+        s, e = starts[c], starts[c + 1]
+        if e - s > 16:
+            row = items[s:e]
+            items[s:e] = row[np.argsort(lo[row, 0], kind="mergesort")]
+            continue
+        for i in range(s + 1, e):
+            t = items[i]
+            j = i
+            while j > s and lo[items[j - 1], 0] > lo[t, 0]:
+                items[j] = items[j - 1]
+                j -= 1
+            items[j] = t
 
 
 @numba.njit(cache=True, nogil=True)

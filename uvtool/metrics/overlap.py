@@ -10,11 +10,13 @@ normals (a gap of at most ``eps`` separates), and its intersection area is
 computed exactly by clipping one triangle against the other.
 
 Time is O(m + c) for m faces and c candidate pairs (bounding boxes that
-overlap); memory O(m + cells). A full count stops at :data:`PAIR_BUDGET`
-overlapping pairs (or one per face, if more), then only finds which of the remaining faces overlap (each
-looks until its first hit): the number of pairs grows as the square of the faces
-where many overlap many, and past the budget it is reported as a lower bound. Up to :data:`FEW_FACES` faces every pair is
-examined instead, with the same test and no grid. When the faces' shared corners are given, a
+overlap; each cell's boxes run by lower x, so a crowded cell costs its pairs
+that overlap in x); memory O(m + cells). A full count stops counting at
+:data:`PAIR_BUDGET` overlapping pairs (or one per face, if more) and goes on only
+to find which faces overlap, passing over the pairs of two faces already known
+to: the number of pairs grows as the square of the faces where many overlap many,
+and past the budget it is reported as a lower bound. Up to :data:`FEW_FACES` faces
+every pair is examined instead, with the same test and no grid. When the faces' shared corners are given, a
 layout proved injective by its boundary (:mod:`uvtool.metrics.injectivity`)
 costs O(m) with no candidate pairs at all. The loops are compiled with numba.
 """
@@ -27,7 +29,7 @@ import numba
 import numpy as np
 
 from ..grouping import weld_exact
-from .grid import FaceGrid, face_boxes, face_grid
+from .grid import FaceGrid, _sort_cells, face_boxes, face_grid
 from .injectivity import certify_injective, certify_map
 
 __all__ = ["Overlaps", "find_overlaps", "map_overlaps", "overlap_free", "triangle_overlap_area", "PAIR_BUDGET"]
@@ -154,15 +156,22 @@ def _pair(T, lo, hi, i, j, eps, A, B):
 
 
 @numba.njit(cache=True, nogil=True)
-def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face, stop, weight):
+def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_face, stop, weight, flag_rest):
     """Count the overlapping pairs, their area and each face's pairs in ``per_face``;
-    with ``stop`` > 0, return (with ``complete`` False) once that many distinct pairs are
-    found (1: a yes/no question; :data:`PAIR_BUDGET`: a count that must stay linear).
+    each cell's boxes ascending by lower x (:func:`~uvtool.metrics.grid.face_grid`'s).
     Face ``i`` stands for ``weight[i]`` identical copies (all 1 when ``weight`` is empty):
-    a pair counts ``weight[i] * weight[j]`` times. Returns ``(pairs, area, complete)``."""
+    a pair counts ``weight[i] * weight[j]`` times. Returns ``(pairs, area, complete)``.
+
+    With ``stop`` > 0 the count ends (``complete`` False) once that many distinct pairs
+    are found: the scan returns (a yes/no question, ``stop`` 1), or with ``flag_rest``
+    goes on through the remaining pairs only to find which faces overlap: a pair whose
+    two faces are known to overlap is passed over unexamined, any other is tested, and
+    one that overlaps is counted without its area, so ``pairs`` and ``per_face`` are then
+    lower bounds and ``per_face > 0`` exactly the faces that overlap."""
     pairs = 0
     found = 0
     area = 0.0
+    counting = True
     unit = len(weight) == 0
     A = np.empty((3, 2))
     B = np.empty((3, 2))
@@ -174,6 +183,10 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
             i = cell_items[a]
             for b in range(a + 1, e):
                 j = cell_items[b]
+                if lo[j, 0] >= hi[i, 0] - eps:  # this box and the cell's later ones start right of i's
+                    break  # (a sweep: _overlap's first test)
+                if not counting and per_face[i] > 0 and per_face[j] > 0:
+                    continue
                 # Examine the pair only in the cell of the lower-left corner of the box intersection.
                 ox = min(max(int((max(lo[i, 0], lo[j, 0]) - origin[0]) / h), max(c0[i, 0], c0[j, 0])),
                          min(c1[i, 0], c1[j, 0]))
@@ -181,54 +194,24 @@ def _scan(T, lo, hi, c0, c1, cell_start, cell_items, origin, h, nx, eps, per_fac
                          min(c1[i, 1], c1[j, 1]))
                 if ox != cx or oy != cy:
                     continue
-                x = _pair(T, lo, hi, i, j, eps, A, B)
-                if x < 0:
+                if counting:
+                    x = _pair(T, lo, hi, i, j, eps, A, B)
+                    if x < 0:
+                        continue
+                elif not _overlap(T, lo, hi, i, j, eps, A, B):
                     continue
                 wi, wj = (1, 1) if unit else (weight[i], weight[j])
                 pairs += wi * wj
-                area += x * (wi * wj)
                 per_face[i] += wj
                 per_face[j] += wi
-                found += 1
-                if stop > 0 and found >= stop:
-                    return pairs, area, False
-    return pairs, area, True
-
-
-@numba.njit(cache=True, nogil=True)
-def _mark_rest(T, lo, hi, c0, c1, cell_start, cell_items, nx, eps, per_face, weight):
-    """After a scan stopped at its budget: every face not yet known to overlap looks
-    through the faces of its cells until one overlaps it, so that ``per_face > 0`` is
-    again exactly the faces that overlap (their counts lower bounds). Each pair found
-    is one the scan had not counted (one of its faces had none); returns their number
-    (weighted as in :func:`_scan`). A face known to overlap is not looked at again, so
-    an overlapping layout costs about a face's candidates until its first hit."""
-    pairs = 0
-    unit = len(weight) == 0
-    A = np.empty((3, 2))
-    B = np.empty((3, 2))
-    for i in range(len(T)):
-        if per_face[i] > 0:
-            continue
-        hit = -1
-        for cy in range(c0[i, 1], c1[i, 1] + 1):
-            for cx in range(c0[i, 0], c1[i, 0] + 1):
-                cell = cy * nx + cx
-                for a in range(cell_start[cell], cell_start[cell + 1]):
-                    j = cell_items[a]
-                    if j != i and _overlap(T, lo, hi, i, j, eps, A, B):
-                        hit = j
-                        break
-                if hit >= 0:
-                    break
-            if hit >= 0:
-                break
-        if hit >= 0:
-            wi, wj = (1, 1) if unit else (weight[i], weight[hit])
-            pairs += wi * wj
-            per_face[i] += wj
-            per_face[hit] += wi
-    return pairs
+                if counting:
+                    area += x * (wi * wj)
+                    found += 1
+                    if stop > 0 and found >= stop:
+                        if not flag_rest:
+                            return pairs, area, False
+                        counting = False
+    return pairs, area, counting
 
 
 @numba.njit(cache=True, nogil=True)
@@ -272,8 +255,10 @@ def _few(T, eps_rel, per_face, stop):  # pragma: no cover - numba
     if diag == 0.0:
         diag = 1.0
     cell = np.zeros((k, 2), np.int64)
-    return _scan(T, lo, hi, cell, cell, np.array([0, k]), np.arange(k), np.array([x0, y0]), 1.0, 1,
-                 eps_rel * diag, per_face, stop, np.zeros(0, np.int64))
+    start, items = np.array([0, k]), np.arange(k)
+    _sort_cells(start, items, lo)  # one cell, its boxes by lower x as _scan's sweep needs
+    return _scan(T, lo, hi, cell, cell, start, items, np.array([x0, y0]), 1.0, 1, eps_rel * diag, per_face, stop,
+                 np.zeros(0, np.int64), False)
 
 
 def find_overlaps(T: np.ndarray, valid: np.ndarray, corners: np.ndarray | None = None,
@@ -357,9 +342,8 @@ def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face
     the square of the copies) and each distinct triangle is scanned once, standing for its
     copies: the same pairs and per-face counts, the area summed in another order.
 
-    A full count (``stop`` 0) stops at :data:`PAIR_BUDGET` distinct pairs or one per face,
-    whichever is more, and the faces not yet seen to overlap are then looked at one by one
-    (:func:`_mark_rest`)."""
+    A full count (``stop`` 0) stops counting at :data:`PAIR_BUDGET` distinct pairs or one
+    per face, whichever is more, and then only flags the faces that overlap."""
     local = per_face if idx is None else np.zeros(len(idx), dtype=np.int64)
     eps = eps_rel * grid.diag
     budget = stop or max(PAIR_BUDGET, len(Tv))
@@ -373,12 +357,10 @@ def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face
             g, copy_of = face_grid(T), copies
     counts = local if copy_of is None else np.zeros(len(T), dtype=np.int64)
     pairs, area, complete = _scan(T, g.lo, g.hi, g.c0, g.c1, g.starts, g.items, g.origin, g.h, g.nx, eps, counts,
-                                  budget, weight)
+                                  budget, weight, stop == 0)
     if copy_of is not None:
         same, same_area = _self_pairs(T, g.lo, g.hi, weight, eps, counts)
         pairs, area = pairs + same, area + same_area
-    if not complete and stop == 0:
-        pairs += _mark_rest(T, g.lo, g.hi, g.c0, g.c1, g.starts, g.items, g.nx, eps, counts, weight)
     if copy_of is not None:
         local[:] = counts[copy_of]
     if idx is not None:
