@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["bin_boxes", "face_boxes", "FaceGrid", "face_grid"]
+__all__ = ["bin_boxes", "sort_cells", "face_boxes", "FaceGrid", "face_grid"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -117,15 +117,23 @@ def _binned(lo, hi):  # pragma: no cover - numba
     ny = int(ey / h) + 1
     c0, c1 = _cells(lo, hi, origin, h, nx, ny)
     starts, items = bin_boxes(c0, c1, nx, nx * ny)
-    _sort_cells(starts, items, lo)
+    sort_cells(starts, items, lo)
     return lo, hi, origin, h, nx, ny, c0, c1, starts, items, diag
 
 
 @numba.njit(cache=True, nogil=True)
-def _sort_cells(starts, items, lo):  # pragma: no cover - numba
-    """Each cell's boxes ascending by their lower x, stably: a scan of a cell's pairs stops
-    looking right of a box at the first box that starts past its end (a sweep), so a
-    crowded cell costs its overlapping x-intervals rather than all its pairs."""
+def sort_cells(starts, items, lo):  # pragma: no cover - numba
+    """Each cell's boxes ascending by their lower x, stably, in place: a scan of a cell's
+    pairs then stops looking right of a box at the first box that starts past its end (a
+    sweep), so a crowded cell costs its pairs that overlap in x rather than all its pairs.
+
+    Parameters
+    ----------
+    starts : (cells + 1,) int64
+    items : (r,) int64
+        :func:`bin_boxes`' lists, reordered within each cell.
+    lo : (k, 2) float64
+        The boxes' lower corners."""
     for c in range(len(starts) - 1):
         s, e = starts[c], starts[c + 1]
         if e - s > 16:

@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from ..grouping import weld_exact
-from .grid import FaceGrid, _sort_cells, face_boxes, face_grid
+from .grid import FaceGrid, face_boxes, face_grid, sort_cells
 from .injectivity import certify_injective, certify_map
 
 __all__ = ["Overlaps", "find_overlaps", "map_overlaps", "overlap_free", "triangle_overlap_area", "PAIR_BUDGET"]
@@ -256,7 +256,7 @@ def _few(T, eps_rel, per_face, stop):  # pragma: no cover - numba
         diag = 1.0
     cell = np.zeros((k, 2), np.int64)
     start, items = np.array([0, k]), np.arange(k)
-    _sort_cells(start, items, lo)  # one cell, its boxes by lower x as _scan's sweep needs
+    sort_cells(start, items, lo)  # one cell, its boxes by lower x as _scan's sweep needs
     return _scan(T, lo, hi, cell, cell, start, items, np.array([x0, y0]), 1.0, 1, eps_rel * diag, per_face, stop,
                  np.zeros(0, np.int64), False)
 
@@ -361,7 +361,6 @@ def _scanned(Tv: np.ndarray, grid: FaceGrid, eps_rel: float, stop: int, per_face
     if copy_of is not None:
         same, same_area = _self_pairs(T, g.lo, g.hi, weight, eps, counts)
         pairs, area = pairs + same, area + same_area
-    if copy_of is not None:
         local[:] = counts[copy_of]
     if idx is not None:
         per_face[idx] = local
