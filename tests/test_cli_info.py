@@ -121,3 +121,26 @@ def test_small_meshes_keep_info_and_project_free_of_heavy_imports(tmp_path):
     out = subprocess.run([sys.executable, "-c", code, spot, str(tmp_path / "s.glb")], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_info_is_the_same_when_a_big_job_takes_numbas_kernels():
+    """Past connectivity.NUMBA_PAYS, info imports numba and takes its kernels (edge counting,
+    union-find); the counts are those the numpy paths give, on corpus meshes with repeated
+    faces, a bowtie vertex, an orientation conflict, a soup and non-manifold edges
+    (threshold 0, so that they are big enough)."""
+    import subprocess
+    import sys
+
+    names = ["double_sided.obj", "hourglass_ico.obj", "moebius.obj", "soup.stl", "triple_vierbein.obj"]
+    code = ("import sys, json, uvtool.connectivity as c\n"
+            "c.NUMBA_PAYS = int(sys.argv[1])\n"
+            "from uvtool.io import read_mesh\n"
+            "from uvtool.metrics.info import mesh_info\n"
+            "print(json.dumps([mesh_info(read_mesh(p))['mesh'] for p in sys.argv[2:]], sort_keys=True))\n"
+            "print('numba' in sys.modules)")
+    out = {}
+    for threshold in ("0", str(10**12)):
+        out[threshold] = subprocess.run([sys.executable, "-c", code, threshold, *(str(CORPUS / n) for n in names)],
+                                        capture_output=True, text=True, check=True).stdout.strip().splitlines()
+    assert out["0"][-1] == "True" and out[str(10**12)][-1] == "False"
+    assert out["0"][0] == out[str(10**12)][0]
