@@ -42,6 +42,43 @@ def test_garbage_trimesh_formats(tmp_path, ext):
         read_mesh(str(p))
 
 
+def test_binary_stl_is_read_as_trimesh_reads_it(tmp_path):
+    """Binary STL by numpy: the vertices and faces trimesh's loader gives (a vertex per corner,
+    in file order), a header that starts with "solid" still binary, NaN refused with the same
+    message, an empty one refused, and ASCII still read (by trimesh)."""
+    import io as stdio
+    import struct
+
+    import trimesh
+
+    from uvtool.io import _binary_stl
+
+    rng = np.random.default_rng(3)
+    tri = rng.standard_normal((7, 3, 3)).astype(np.float32)
+
+    def binary(triangles, header=b"binary"):
+        rows = b"".join(struct.pack("<12fH", *np.zeros(3), *t.ravel(), 0) for t in triangles)
+        return header.ljust(80, b" ") + struct.pack("<I", len(triangles)) + rows
+
+    for header in (b"binary", b"solid looks like ASCII but is not"):
+        data = binary(tri, header)
+        (tmp_path / "b.stl").write_bytes(data)
+        mine = read_mesh(str(tmp_path / "b.stl"))
+        theirs = trimesh.load(stdio.BytesIO(data), file_type="stl", process=False, force="mesh")
+        np.testing.assert_array_equal(mine.V, np.asarray(theirs.vertices, dtype=np.float64))
+        np.testing.assert_array_equal(mine.F, np.asarray(theirs.faces))
+        assert mine.V.dtype == np.float64 and mine.F.dtype == np.int64 and mine.name == "b"
+    bad = tri.copy()
+    bad[2, 1, 0] = np.nan
+    (tmp_path / "n.stl").write_bytes(binary(bad))
+    with pytest.raises(MeshReadError, match="1 vertex position"):
+        read_mesh(str(tmp_path / "n.stl"))
+    (tmp_path / "e.stl").write_bytes(binary(tri[:0]))
+    with pytest.raises(MeshReadError, match="no faces"):
+        read_mesh(str(tmp_path / "e.stl"))
+    assert _binary_stl(binary(tri)[:-1], "cut.stl") is None  # a size that does not say binary
+
+
 def test_ply_stl_off_read_without_merging(tmp_path):
     (tmp_path / "t.off").write_text("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n")
     m = read_mesh(str(tmp_path / "t.off"))

@@ -38,3 +38,17 @@ def test_uv_missing_suggests_commands():
     m = Mesh(np.eye(3), [[0, 1, 2]], name="tri")
     with pytest.raises(MeshDataError, match="uvtool project"):
         m.uv(0)
+
+
+def test_replace_of_metadata_shares_the_checked_arrays_and_other_changes_are_checked():
+    from uvtool import Mesh
+    from uvtool.errors import MeshDataError
+
+    m = Mesh(np.eye(3), np.array([[0, 1, 2]]), name="a")
+    r = m.replace(name="b", source="/x.obj")
+    assert (r.name, r.source, m.name, m.source) == ("b", "/x.obj", "a", None)
+    assert r.V is m.V and r.F is m.F and r == m.replace(name="b", source="/x.obj")
+    with pytest.raises(MeshDataError, match="index"):
+        m.replace(F=np.array([[0, 1, 3]]))
+    with pytest.raises(Exception):
+        r.name = "c"  # still frozen

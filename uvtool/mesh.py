@@ -17,6 +17,7 @@ objects (``dataclasses.replace``) instead of mutating.
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import io
 from dataclasses import dataclass
@@ -351,8 +352,18 @@ class Mesh:
         return self.replace(uv_sets=tuple(sets))
 
     def replace(self, **changes) -> "Mesh":
-        """A copy with some fields changed (the arrays are shared, not copied)."""
+        """A copy with some fields changed (the arrays are shared, not copied). A change of
+        ``name``, ``source`` or ``document`` alone is not validated again: the arrays are the
+        ones already checked (every file read sets them: 0.2 s of checks at 15.7M vertices)."""
+        if changes.keys() <= _METADATA:
+            out = copy.copy(self)
+            for key, value in changes.items():
+                object.__setattr__(out, key, value)
+            return out
         return dataclasses.replace(self, **changes)
+
+
+_METADATA = frozenset({"name", "source", "document"})  # Mesh fields that no check reads
 
 
 def _check_indices(idx: np.ndarray, n: int, what: str, into: str) -> None:
