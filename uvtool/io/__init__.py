@@ -285,6 +285,7 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
 def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[_Output]:
     join = lambda name: os.path.join(folder, name)  # noqa: E731
     if fmt in ("glb", "gltf"):
+        from .gltf_refs import nbytes
         from .gltf_write import glb_parts
 
         build = _gltf_builder(mesh)
@@ -294,7 +295,7 @@ def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[
         taken: set[str] = set()
         doc, binary, images = build(mesh, image_uri=lambda i, im: _companion(stem, im.name, im.extension, taken))
         outs = [_Output(join(uri), im.data) for uri, im in images]
-        if binary:
+        if nbytes(binary):
             doc["buffers"][0]["uri"] = stem + ".bin"
             outs.append(_Output(join(stem + ".bin"), binary))
         outs.append(_Output(join(stem + ".gltf"), json.dumps(doc, indent=1).encode()))

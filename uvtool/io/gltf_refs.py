@@ -188,10 +188,22 @@ def _used(doc: dict) -> dict[str, set[int]]:
     return used
 
 
-def pack(doc: dict, payloads: list[bytes], buffer: dict | None = None) -> bytes:
+def pieces(data) -> list:
+    """``data`` (bytes-like, or a list of bytes-like pieces) as a list of pieces."""
+    return data if isinstance(data, list) else [data]
+
+
+def nbytes(data) -> int:
+    """The length in bytes of ``data`` (bytes-like, or a list of bytes-like pieces)."""
+    return sum(memoryview(p).nbytes for p in pieces(data))
+
+
+def pack(doc: dict, payloads: list[bytes], buffer: dict | None = None) -> list:
     """Lay every buffer view out in one buffer (4-byte aligned, in view order),
     pointing the views at it; ``buffer`` is the JSON of that buffer to keep
-    (name, extras), without its ``uri``. Returns the buffer's bytes."""
+    (name, extras), without its ``uri``. Returns the buffer as its pieces (the
+    payloads themselves and the padding between them, not joined: views of the
+    file read stay views)."""
     chunks, length = [], 0
     for view, data in zip(doc.get("bufferViews", []), payloads):
         pad = (-length) % 4
@@ -200,17 +212,18 @@ def pack(doc: dict, payloads: list[bytes], buffer: dict | None = None) -> bytes:
             length += pad
         view["buffer"] = 0
         view["byteOffset"] = length
-        view["byteLength"] = len(data)
+        size = memoryview(data).nbytes
+        view["byteLength"] = size
         chunks.append(data)
-        length += len(data)
+        length += size
     chunks.append(b"\x00" * ((-length) % 4))
-    binary = b"".join(chunks)
+    length += len(chunks[-1])
     kept = {k: v for k, v in (buffer or {}).items() if k not in ("uri", "byteLength")}
-    if binary:
-        doc["buffers"] = [{**kept, "byteLength": len(binary)}]
+    if length:
+        doc["buffers"] = [{**kept, "byteLength": length}]
     else:
         doc.pop("buffers", None)
-    return binary
+    return chunks
 
 
 def unknown_extensions(doc: dict) -> set[str]:

@@ -26,6 +26,7 @@ from ..mesh import TEXTURE_SLOTS, Image, Material, Mesh
 from ..seams import split_vertices
 from ..geometry import bounds, unit
 from ..geometry import cross_normals
+from .gltf_refs import nbytes, pieces
 from .images import strip_colour_profile
 
 __all__ = ["build_gltf", "pack_glb", "glb_parts"]
@@ -43,21 +44,26 @@ class _Buffer:
         self.views: list[dict] = []
         self.accessors: list[dict] = []
 
-    def view(self, data: bytes, target: int | None = None) -> int:
+    def view(self, data, target: int | None = None) -> int:
+        """A view of ``data`` (bytes, or a buffer such as an array's memoryview: kept as it is
+        until :meth:`data` joins the chunks, not copied first)."""
         pad = (-self.length) % 4
         if pad:
             self.chunks.append(b"\x00" * pad)
             self.length += pad
-        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(data)}
+        size = memoryview(data).nbytes
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": size}
         if target is not None:
             view["target"] = target
         self.chunks.append(data)
-        self.length += len(data)
+        self.length += size
         self.views.append(view)
         return len(self.views) - 1
 
     def accessor(self, arr: np.ndarray, component: int, type_: str, target: int, minmax: bool = False) -> int:
-        view = self.view(arr.tobytes(), target)
+        # The array's own bytes (a copy of each by tobytes() held 377 MB more while a
+        # 15.7M-vertex GLB was joined).
+        view = self.view(memoryview(np.ascontiguousarray(arr)).cast("B"), target)
         acc = {"bufferView": view, "componentType": component, "count": int(arr.shape[0]), "type": type_}
         if minmax:
             lo, hi = bounds(arr)
@@ -66,8 +72,10 @@ class _Buffer:
         self.accessors.append(acc)
         return len(self.accessors) - 1
 
-    def data(self) -> bytes:
-        return b"".join([*self.chunks, b"\x00" * ((-self.length) % 4)])  # one copy, padding included
+    def data(self) -> list:
+        """The buffer as its pieces, padding included (written one after another, never
+        joined: a joined copy held 377 MB beside the arrays for a 15.7M-vertex GLB)."""
+        return [*self.chunks, b"\x00" * ((-self.length) % 4)]
 
 
 def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str, Image]]]:
@@ -84,8 +92,8 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
     -------
     doc : dict
         The JSON document; ``buffers[0]`` has no ``uri`` (set it for ``.gltf``).
-    binary : bytes
-        The buffer, padded to 4 bytes.
+    binary : list
+        The buffer, padded to 4 bytes, as its pieces (bytes-like; :func:`~uvtool.io.gltf_refs.nbytes`).
     images : list of (uri, Image)
         External images to write (empty for GLB).
     """
@@ -117,8 +125,10 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
         T2[:, :3] /= np.linalg.norm(T2[:, :3], axis=1, keepdims=True)
         attributes["TANGENT"] = buf.accessor(T2, _FLOAT, "VEC4", _ARRAY_BUFFER)
     for k, uvs in enumerate(mesh.uv_sets):
-        uv = uvs.UV[split.amaps[k]]
-        uv_gl = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]).astype(np.float32)
+        amap = split.amaps[k]
+        uv_gl = np.empty((len(amap), 2), dtype=np.float32)  # a column at a time: no (n, 2) float64 gather
+        uv_gl[:, 0] = uvs.UV[amap, 0]
+        uv_gl[:, 1] = 1.0 - uvs.UV[amap, 1]
         attributes[f"TEXCOORD_{k}"] = buf.accessor(uv_gl, _FLOAT, "VEC2", _ARRAY_BUFFER)
 
     index_type = np.uint16 if len(V2) < 65535 else np.uint32
@@ -220,7 +230,7 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
     binary = buf.data()
     doc["accessors"] = buf.accessors
     doc["bufferViews"] = buf.views
-    doc["buffers"] = [{"byteLength": len(binary)}]
+    doc["buffers"] = [{"byteLength": nbytes(binary)}]
     return doc, binary, external
 
 
@@ -235,21 +245,23 @@ def _normal_mapped_uv_set(mesh: Mesh, materials: list, used: np.ndarray) -> int 
     return sets.pop()
 
 
-def pack_glb(doc: dict, binary: bytes) -> bytes:
-    """The GLB container: 12-byte header, JSON chunk (space padded), BIN chunk."""
+def pack_glb(doc: dict, binary) -> bytes:
+    """The GLB container: 12-byte header, JSON chunk (space padded), BIN chunk;
+    ``binary`` bytes or a list of pieces (what the builders return)."""
     return b"".join(glb_parts(doc, binary))
 
 
-def glb_parts(doc: dict, binary: bytes) -> list[bytes]:
-    """:func:`pack_glb`'s bytes in the pieces that make it up, ``binary`` among them as it is:
-    written one after another they are the file, without a copy of the binary chunk
+def glb_parts(doc: dict, binary) -> list:
+    """:func:`pack_glb`'s bytes in the pieces that make it up, ``binary``'s among them as they
+    are: written one after another they are the file, without a copy of the binary chunk
     (150 MB at 5M faces)."""
     js = json.dumps(doc, separators=(",", ":")).encode()
     js += b" " * ((-len(js)) % 4)
-    total = 12 + 8 + len(js) + (8 + len(binary) if binary else 0)
+    size = nbytes(binary)
+    total = 12 + 8 + len(js) + (8 + size if size else 0)
     out = [struct.pack("<4sII", b"glTF", 2, total), struct.pack("<II", len(js), 0x4E4F534A), js]
-    if binary:
-        out += [struct.pack("<II", len(binary), 0x004E4942), binary]
+    if size:
+        out += [struct.pack("<II", size, 0x004E4942), *pieces(binary)]
     return out
 
 
