@@ -98,7 +98,7 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     as well; callers that want a clean surface drop such faces first.
 
     With numba (:func:`_numba_pays`), half-edges are counted into rows by vertex
-    (:func:`uvtool.csr.undirected_edges`, linear: 1.3M faces 0.25 -> 0.05 s);
+    (:func:`uvtool.csr.undirected_edges`, linear: 1.3M faces 0.18-0.37 -> 0.09-0.10 s);
     without, their edge keys are sorted. Both give the same arrays.
     """
     F = np.asarray(F, dtype=np.int64)

@@ -19,8 +19,8 @@ import tempfile
 
 from .errors import MeshReadError, MeshWriteError
 
-__all__ = ["MAX_FILE_BYTES", "read_bytes", "resolve_reference", "atomic_write", "write_pieces", "guarding_inputs",
-           "was_read", "TEMP_SUFFIX"]
+__all__ = ["MAX_FILE_BYTES", "read_bytes", "resolve_reference", "atomic_write", "write_pieces", "pieces", "nbytes",
+           "guarding_inputs", "was_read", "TEMP_SUFFIX"]
 
 MAX_FILE_BYTES = 4 << 30  # no single file (mesh, buffer, image, MTL) larger than 4 GiB is read
 TEMP_SUFFIX = ".uvtool-tmp"  # temporary files beside an output: ".NAME.XXXXXX.uvtool-tmp"
@@ -168,7 +168,17 @@ def atomic_write(path: str, data: bytes | list) -> None:
         raise
 
 
+def pieces(data) -> list:
+    """``data`` (bytes-like, or a list of bytes-like pieces) as a list of pieces."""
+    return data if isinstance(data, list) else [data]
+
+
+def nbytes(data) -> int:
+    """The length in bytes of ``data`` (bytes-like, or a list of bytes-like pieces)."""
+    return sum(memoryview(p).nbytes for p in pieces(data))
+
+
 def write_pieces(fh, data: bytes | list) -> None:
     """Write ``data`` (bytes, or a list of bytes-like pieces, one after another) to the binary file ``fh``."""
-    for part in data if isinstance(data, list) else [data]:
+    for part in pieces(data):
         fh.write(part)

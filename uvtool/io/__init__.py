@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import MeshDataError, MeshReadError, MeshWriteError, UVToolWarning
 from ..mesh import TEXTURE_SLOTS, Mesh, UVSet
 from ..transforms import apply_matrix, khr_matrix_uv
-from ..files import atomic_write, read_bytes, was_read, write_pieces
+from ..files import atomic_write, nbytes, read_bytes, was_read, write_pieces
 from .obj import format_obj, parse_obj
 
 # The glTF and PLY modules are imported where a file of theirs is read or written: `uvtool info` of an
@@ -138,7 +138,7 @@ def _binary_stl(data: bytes, name: str) -> Mesh | None:
 
     Read as a view of the file's bytes: the Mesh trimesh's loader gives (a vertex per
     corner in file order, faces ``0 1 2``, ``3 4 5``, ...; facet normals and attribute bytes
-    not kept) without its copies (a 5.2M-face scan: 5.6 s and 2.6 GB, now ~0.3 s and the
+    not kept) without its copies (a 5.2M-face scan: 5.6 s and 2.6 GB, now ~1 s and the
     arrays themselves), and without importing trimesh."""
     if len(data) < 84:
         return None
@@ -285,7 +285,6 @@ def write_mesh(mesh: Mesh, path: str, format: str | None = None, protect=()) -> 
 def _encode(mesh: Mesh, fmt: str, stem: str, folder: str, stdout: bool) -> list[_Output]:
     join = lambda name: os.path.join(folder, name)  # noqa: E731
     if fmt in ("glb", "gltf"):
-        from .gltf_refs import nbytes
         from .gltf_write import glb_parts
 
         build = _gltf_builder(mesh)

@@ -188,16 +188,6 @@ def _used(doc: dict) -> dict[str, set[int]]:
     return used
 
 
-def pieces(data) -> list:
-    """``data`` (bytes-like, or a list of bytes-like pieces) as a list of pieces."""
-    return data if isinstance(data, list) else [data]
-
-
-def nbytes(data) -> int:
-    """The length in bytes of ``data`` (bytes-like, or a list of bytes-like pieces)."""
-    return sum(memoryview(p).nbytes for p in pieces(data))
-
-
 def pack(doc: dict, payloads: list[bytes], buffer: dict | None = None) -> list:
     """Lay every buffer view out in one buffer (4-byte aligned, in view order),
     pointing the views at it; ``buffer`` is the JSON of that buffer to keep

@@ -26,7 +26,7 @@ from ..mesh import TEXTURE_SLOTS, Image, Material, Mesh
 from ..seams import split_vertices
 from ..geometry import bounds, unit
 from ..geometry import cross_normals
-from .gltf_refs import nbytes, pieces
+from ..files import nbytes, pieces
 from .images import strip_colour_profile
 
 __all__ = ["build_gltf", "pack_glb", "glb_parts"]
@@ -93,7 +93,7 @@ def build_gltf(mesh: Mesh, image_uri=None) -> tuple[dict, bytes, list[tuple[str,
     doc : dict
         The JSON document; ``buffers[0]`` has no ``uri`` (set it for ``.gltf``).
     binary : list
-        The buffer, padded to 4 bytes, as its pieces (bytes-like; :func:`~uvtool.io.gltf_refs.nbytes`).
+        The buffer, padded to 4 bytes, as its pieces (bytes-like; :func:`uvtool.files.nbytes`).
     images : list of (uri, Image)
         External images to write (empty for GLB).
     """
