@@ -45,7 +45,8 @@ def test_garbage_trimesh_formats(tmp_path, ext):
 def test_binary_stl_is_read_as_trimesh_reads_it(tmp_path):
     """Binary STL by numpy: the vertices and faces trimesh's loader gives (a vertex per corner,
     in file order), a header that starts with "solid" still binary, NaN refused with the same
-    message, an empty one refused, and ASCII still read (by trimesh)."""
+    message, an empty one refused, and a size that does not say binary left to trimesh (ASCII:
+    the next test)."""
     import io as stdio
     import struct
 

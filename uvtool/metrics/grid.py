@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..csr import sort_row
+
 __all__ = ["bin_boxes", "sort_cells", "face_boxes", "FaceGrid", "face_grid"]
 
 
@@ -123,9 +125,9 @@ def _binned(lo, hi):  # pragma: no cover - numba
 
 @numba.njit(cache=True, nogil=True)
 def sort_cells(starts, items, lo):  # pragma: no cover - numba
-    """Each cell's boxes ascending by their lower x, stably, in place: a scan of a cell's
-    pairs then stops looking right of a box at the first box that starts past its end (a
-    sweep), so a crowded cell costs its pairs that overlap in x rather than all its pairs.
+    """Each cell's boxes ascending by their lower x, stably, in place (:func:`uvtool.csr.sort_row`):
+    a scan of a cell's pairs then stops looking right of a box at the first box that starts past
+    its end (a sweep), so a crowded cell costs its pairs that overlap in x rather than all its pairs.
 
     Parameters
     ----------
@@ -134,19 +136,9 @@ def sort_cells(starts, items, lo):  # pragma: no cover - numba
         :func:`bin_boxes`' lists, reordered within each cell.
     lo : (k, 2) float64
         The boxes' lower corners."""
+    x = lo[:, 0].copy()
     for c in range(len(starts) - 1):
-        s, e = starts[c], starts[c + 1]
-        if e - s > 16:
-            row = items[s:e]
-            items[s:e] = row[np.argsort(lo[row, 0], kind="mergesort")]
-            continue
-        for i in range(s + 1, e):
-            t = items[i]
-            j = i
-            while j > s and lo[items[j - 1], 0] > lo[t, 0]:
-                items[j] = items[j - 1]
-                j -= 1
-            items[j] = t
+        sort_row(items[starts[c]:starts[c + 1]], x)
 
 
 @numba.njit(cache=True, nogil=True)
