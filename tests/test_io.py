@@ -42,11 +42,12 @@ def test_garbage_trimesh_formats(tmp_path, ext):
         read_mesh(str(p))
 
 
-def test_binary_stl_is_read_as_trimesh_reads_it(tmp_path):
-    """Binary STL by numpy: the vertices and faces trimesh's loader gives (a vertex per corner,
-    in file order), a header that starts with "solid" still binary, NaN refused with the same
-    message, an empty one refused, and a size that does not say binary left to trimesh (ASCII:
-    the next test)."""
+def test_binary_stl_is_read_as_trimesh_reads_it_with_corners_shared(tmp_path):
+    """Binary STL by numpy: the surface trimesh's loader gives (a vertex per corner, in file
+    order) with exactly equal corners made one vertex, numbered in order of first occurrence
+    (two facets sharing an edge share its two vertices; a degenerate facet is kept), a header
+    that starts with "solid" still binary, NaN refused with the same message, an empty one
+    refused, and a size that does not say binary left to trimesh (ASCII: the next test)."""
     import io as stdio
     import struct
 
@@ -56,6 +57,9 @@ def test_binary_stl_is_read_as_trimesh_reads_it(tmp_path):
 
     rng = np.random.default_rng(3)
     tri = rng.standard_normal((7, 3, 3)).astype(np.float32)
+    tri[1, 0], tri[1, 2] = tri[0, 2], tri[0, 1]  # facet 1 shares facet 0's edge, reversed
+    tri[4] = tri[3, 0]  # a facet of one point, three times
+    tri[5, 1], tri[6, 1] = 0.0, -0.0  # the same point
 
     def binary(triangles, header=b"binary"):
         rows = b"".join(struct.pack("<12fH", *np.zeros(3), *t.ravel(), 0) for t in triangles)
@@ -66,9 +70,12 @@ def test_binary_stl_is_read_as_trimesh_reads_it(tmp_path):
         (tmp_path / "b.stl").write_bytes(data)
         mine = read_mesh(str(tmp_path / "b.stl"))
         theirs = trimesh.load(stdio.BytesIO(data), file_type="stl", process=False, force="mesh")
-        np.testing.assert_array_equal(mine.V, np.asarray(theirs.vertices, dtype=np.float64))
-        np.testing.assert_array_equal(mine.F, np.asarray(theirs.faces))
+        corners = np.asarray(theirs.vertices, dtype=np.float64)[np.asarray(theirs.faces)]
+        np.testing.assert_array_equal(mine.V[mine.F], corners)
         assert mine.V.dtype == np.float64 and mine.F.dtype == np.int64 and mine.name == "b"
+        assert len(mine.V) == 21 - 2 - 3 - 1 and mine.F[:2].tolist() == [[0, 1, 2], [2, 3, 1]]
+        assert mine.F[4].tolist() == [mine.F[3, 0]] * 3 and mine.F[6, 1] == mine.F[5, 1]
+        assert mine.F.max() == len(mine.V) - 1 and (np.diff(np.maximum.accumulate(mine.F.ravel())) <= 1).all()
     bad = tri.copy()
     bad[2, 1, 0] = np.nan
     (tmp_path / "n.stl").write_bytes(binary(bad))
@@ -80,7 +87,7 @@ def test_binary_stl_is_read_as_trimesh_reads_it(tmp_path):
     assert _binary_stl(binary(tri)[:-1], "cut.stl") is None  # a size that does not say binary
 
 
-def test_ply_stl_off_read_without_merging(tmp_path):
+def test_ply_off_read_without_merging_stl_with_corners_shared(tmp_path):
     (tmp_path / "t.off").write_text("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n")
     m = read_mesh(str(tmp_path / "t.off"))
     assert m.F.tolist() == [[0, 1, 2], [0, 2, 3]]
@@ -91,9 +98,11 @@ def test_ply_stl_off_read_without_merging(tmp_path):
     )
     m = read_mesh(str(tmp_path / "t.ply"))
     assert m.uv_sets and m.uv_sets[0].UV.tolist() == [[0, 0], [1, 0], [0, 1]]
-    (tmp_path / "t.stl").write_text("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
-                                     "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n")
-    assert len(read_mesh(str(tmp_path / "t.stl")).F) == 1
+    facet = "facet normal 0 0 1\nouter loop\nvertex {} {} 0\nvertex {} {} 0\nvertex {} {} 0\nendloop\nendfacet\n"
+    (tmp_path / "t.stl").write_text("solid t\n" + facet.format(0, 0, 1, 0, 1, 1) + facet.format(0, 0, 1, 1, 0, 1)
+                                    + "endsolid t\n")
+    m = read_mesh(str(tmp_path / "t.stl"))  # ASCII STL: corners shared as in binary ones
+    assert m.F.tolist() == [[0, 1, 2], [0, 2, 3]] and m.V[:, :2].tolist() == [[0, 0], [1, 0], [1, 1], [0, 1]]
 
 
 def test_nan_in_ply_is_an_error(tmp_path):

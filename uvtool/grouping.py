@@ -212,11 +212,11 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Rows are hashed to 64 bits; the hash's top ``64 - log2(n)`` bits and the
     row index share one uint64, so a single value sort groups equal hashes
     with their smallest index first (an argsort of the hashes takes 5x
-    longer). Every row is then compared exactly with the first of its group;
-    groups where that fails (rows whose truncated hashes collide, a few in
+    longer). Every row is then compared exactly with the one before it in that
+    order (:func:`_same_as_previous`); groups where that fails (rows whose truncated hashes collide, a few in
     millions) are regrouped by their exact values. ``-0.0`` welds with ``0.0``.
     """
-    X = np.asarray(X, dtype=np.float64)  # not copied: each column's bits are taken in turn (_column_bits)
+    X = np.asarray(X, dtype=np.float64)  # not copied: the hash takes a column at a time, the check a chunk of rows
     n = len(X)
     if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
@@ -235,37 +235,58 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     run = np.cumsum(new)  # group of every row in sorted order
     run -= 1
     head = order[new]  # each group's smallest row index
+    same = _same_as_previous(X, order)
+    same |= new
     del new
-    same = np.ones(n, dtype=bool)
-    for k in range(X.shape[1]):
-        col = _column_bits(X, k)
-        same &= col[order] == col[head][run]
-    del col
-    group = np.empty(n, dtype=np.int64)
-    group[order] = run
     live = np.ones(len(head), dtype=bool)
     if not same.all():
-        head, live = _regroup(X, order, run, same, group, head, live)
-    del order, run, same
+        head, live = _regroup(X, order, run, same, head, live)
+    del same
     # Number the groups in order of first occurrence, so that the numbering depends on the partition only:
     # two position arrays that weld alike (a mesh and its normalised copy) get the same arrays.
-    is_first = np.zeros(n, dtype=bool)
-    is_first[head[live]] = True
-    rank = np.cumsum(is_first)
-    rank -= 1
-    return np.flatnonzero(is_first), rank[head][group]
+    first = head[live]
+    first, by_first = sort_keys(first, n)  # first rows are distinct: a value sort, not an argsort (0.23 -> 0.05 s)
+    rank = np.zeros(len(head), dtype=np.int64)  # dead groups (split by _regroup) are no row's any more
+    rank[np.flatnonzero(live)[by_first]] = np.arange(len(first))
+    inverse = np.empty(n, dtype=np.int64)
+    inverse[order] = rank[run]
+    return first, inverse
 
 
-def _regroup(X, order, run, same, group, head, live):
+def _same_as_previous(X: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """(n,) bool: whether row ``order[i]`` of ``X`` equals row ``order[i - 1]`` bit for bit
+    (``-0.0`` as ``0.0``; False at 0). A group of rows is all equal when every row but its
+    first equals the one before it. Rows are gathered whole, a chunk at a time, by ``np.take``
+    (3x faster than fancy indexing of a 2-D array, 1.6x faster than gathering each column)."""
+    n = len(order)
+    same = np.zeros(n, dtype=bool)
+    step = 1 << 20
+    for s0 in range(0, n, step):
+        lo = max(s0 - 1, 0)
+        rows = np.take(X, order[lo:s0 + step], axis=0)
+        rows += 0.0
+        bits = rows.view(np.uint64)
+        out = same[lo + 1:s0 + step]
+        np.equal(bits[1:, 0], bits[:-1, 0], out=out)
+        for k in range(1, bits.shape[1]):
+            out &= bits[1:, k] == bits[:-1, k]
+    return same
+
+
+def _regroup(X, order, run, same, head, live):
     """Split the hash groups of :func:`weld_exact` that hold different rows by exact
-    value: their rows get new groups (appended to ``head``, updated in ``group``)
-    and the split groups are marked dead in ``live``."""
+    value: their rows get new groups (appended to ``head``; ``run``, the group of
+    every sorted row, updated in place) and the split groups are marked dead in
+    ``live``."""
     split = np.zeros(len(head), dtype=bool)
     split[run[~same]] = True
-    rows = np.sort(order[split[run]])  # ascending, so np.unique's first index is the smallest
+    at = np.flatnonzero(split[run])  # sorted positions of the rows of split groups
+    rows = order[at]
+    by_row = np.argsort(rows)  # ascending rows, so np.unique's first index is the smallest
+    at, rows = at[by_row], rows[by_row]
     folded = np.ascontiguousarray(X[rows] + 0.0)  # -0.0 is 0.0
     view = folded.view(np.dtype((np.void, X.dtype.itemsize * X.shape[1]))).ravel()
     _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
-    group[rows] = len(head) + inverse.ravel()
+    run[at] = len(head) + inverse.ravel()
     live[split] = False
     return np.concatenate([head, rows[first]]), np.concatenate([live, np.ones(len(first), dtype=bool)])

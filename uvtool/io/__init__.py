@@ -122,6 +122,8 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None, a
             mesh = binary
         else:
             mesh = _read_with_trimesh(data, fmt, name)
+        if fmt == "stl":
+            mesh = _shared_corners(mesh)
     except MeshDataError as exc:
         raise MeshReadError(f"{name}: {exc}") from None
     if len(mesh.F) == 0:
@@ -155,6 +157,24 @@ def _binary_stl(data: bytes, name: str) -> Mesh | None:
         raise MeshReadError(f"{name}: {bad} vertex position(s) are NaN or infinite")
     F = np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
     return Mesh(V, F, (), name=os.path.splitext(os.path.basename(name))[0])
+
+
+def _shared_corners(mesh: Mesh) -> Mesh:
+    """An STL's mesh with exactly equal corner positions made one vertex.
+
+    STL cannot share a vertex between facets: every corner is a copy of the position, so
+    welding them loses nothing the file said (there are no attributes to tell copies apart)
+    and gives the vertices the surface has (every stage welds positions anyway:
+    :func:`uvtool.connectivity.topology`). Without it a 5.2M-face scan carries 15.7M
+    vertices (377 MB) through every stage and into every output instead of its 2.6M.
+    Vertices are numbered in order of first occurrence; faces are kept as they are,
+    degenerate ones included."""
+    from ..grouping import weld_exact
+
+    first, inverse = weld_exact(mesh.V)
+    if len(first) == len(mesh.V):
+        return mesh
+    return mesh.replace(V=mesh.V[first], F=inverse.reshape(-1, 3))  # UVs and normals have indices of their own
 
 
 def _read_with_trimesh(data: bytes, fmt: str, name: str) -> Mesh:
