@@ -156,6 +156,29 @@ def test_weld_exact_survives_hash_collisions(monkeypatch):
         np.testing.assert_array_equal(inv, ref_inv)
 
 
+
+def test_weld_exact_of_float32_is_that_of_its_float64(monkeypatch):
+    """An STL's corners are welded as the file's float32: the same groups and numbering as the
+    widened float64 rows (-0.0 with 0.0, rows a bit apart kept apart), with and without hash
+    collisions; integer input is taken as float64."""
+    from uvtool import grouping
+
+    rng = np.random.default_rng(5)
+    base = rng.standard_normal((40, 3)).astype(np.float32)
+    X = base[rng.integers(0, 40, 300)]
+    X[1], X[2] = -0.0, 0.0
+    X[5] = np.nextafter(X[6], np.float32(np.inf))  # one ulp from another row
+    want = weld_exact(X.astype(np.float64))
+    for fake in (None, lambda bits: np.zeros(len(bits), np.uint64)):
+        with monkeypatch.context() as patch:
+            if fake is not None:
+                patch.setattr(grouping, "_row_hash", fake)
+            got = weld_exact(X)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
+    assert got[1][1] == got[1][2] and got[1][5] != got[1][6]
+    np.testing.assert_array_equal(weld_exact(np.array([[1, 2], [1, 2], [0, 0]]))[1], [0, 0, 1])
+
 def test_graph_components_with_and_without_numba_agree(monkeypatch):
     """Union-find (numba loaded) and the vectorised rounds (numba-free start-up) label alike."""
     import numba  # noqa: F401  (loaded: graph_components takes the union-find path)

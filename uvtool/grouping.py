@@ -175,7 +175,7 @@ def unique_rows(keys: np.ndarray, return_order: bool = False):
 
 
 def _row_hash(X: np.ndarray) -> np.ndarray:
-    """(n,) uint64 hash of the rows of ``X`` (n, d) float64: FNV-style mixing of each column's
+    """(n,) uint64 hash of the rows of ``X`` (n, d) float32 or float64: FNV-style mixing of each column's
     bits (:func:`_column_bits`), one column at a time, in place."""
     h = np.zeros(len(X), dtype=np.uint64)
     with np.errstate(over="ignore"):
@@ -187,9 +187,15 @@ def _row_hash(X: np.ndarray) -> np.ndarray:
 
 
 def _column_bits(X: np.ndarray, k: int) -> np.ndarray:
-    """(n,) uint64: the bits of column ``k`` of ``X``, -0.0 folded into 0.0 (a column at a time:
-    a copy of the whole array is 377 MB for the 15.7M corners of a 5M-face STL)."""
-    return (X[:, k] + 0.0).view(np.uint64)
+    """(n,) uint64 or uint32 (as ``X``'s floats): the bits of column ``k`` of ``X``, -0.0 folded
+    into 0.0 (a column at a time: a copy of the whole array is 377 MB for the 15.7M corners of
+    a 5M-face STL)."""
+    return _bits(X[:, k] + 0.0)
+
+
+def _bits(X: np.ndarray) -> np.ndarray:
+    """The float array ``X`` viewed as unsigned integers of its width."""
+    return X.view(np.uint64 if X.dtype.itemsize == 8 else np.uint32)
 
 
 def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -197,7 +203,7 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Parameters
     ----------
-    X : (n, d) float64
+    X : (n, d) float64 or float32 (anything else is taken as float64)
 
     Returns
     -------
@@ -216,7 +222,9 @@ def weld_exact(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     order (:func:`_same_as_previous`); groups where that fails (rows whose truncated hashes collide, a few in
     millions) are regrouped by their exact values. ``-0.0`` welds with ``0.0``.
     """
-    X = np.asarray(X, dtype=np.float64)  # not copied: the hash takes a column at a time, the check a chunk of rows
+    X = np.asarray(X)  # not copied: the hash takes a column at a time, the check a chunk of rows
+    if X.dtype not in (np.float32, np.float64):
+        X = X.astype(np.float64)
     n = len(X)
     if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
@@ -265,7 +273,7 @@ def _same_as_previous(X: np.ndarray, order: np.ndarray) -> np.ndarray:
         lo = max(s0 - 1, 0)
         rows = np.take(X, order[lo:s0 + step], axis=0)
         rows += 0.0
-        bits = rows.view(np.uint64)
+        bits = _bits(rows)
         out = same[lo + 1:s0 + step]
         np.equal(bits[1:, 0], bits[:-1, 0], out=out)
         for k in range(1, bits.shape[1]):

@@ -122,8 +122,8 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None, a
             mesh = binary
         else:
             mesh = _read_with_trimesh(data, fmt, name)
-        if fmt == "stl":
-            mesh = _shared_corners(mesh)
+            if fmt == "stl":
+                mesh = _shared_corners(mesh)
     except MeshDataError as exc:
         raise MeshReadError(f"{name}: {exc}") from None
     if len(mesh.F) == 0:
@@ -138,10 +138,12 @@ def _binary_stl(data: bytes, name: str) -> Mesh | None:
     """A binary STL (an 80-byte header, a little-endian face count, 50 bytes a face), or None
     when the size does not say binary (ASCII, which trimesh reads).
 
-    Read as a view of the file's bytes: the Mesh trimesh's loader gives (a vertex per
-    corner in file order, faces ``0 1 2``, ``3 4 5``, ...; facet normals and attribute bytes
-    not kept) without its copies (a 5.2M-face scan: 5.6 s and 2.6 GB, now ~1 s and the
-    arrays themselves), and without importing trimesh."""
+    The surface trimesh's loader gives (a vertex per corner in file order, faces ``0 1 2``,
+    ``3 4 5``, ...; facet normals and attribute bytes not kept) with its exactly equal corners
+    made one vertex (:func:`_shared_corners`), read without its copies and without importing
+    trimesh: the corners are welded as the file's float32 and only the distinct ones widened
+    (a 5.2M-face scan: trimesh 5.6 s and 2.6 GB; this ~2 s, the 189 MB of float32 corners
+    the largest array)."""
     if len(data) < 84:
         return None
     count = int.from_bytes(data[80:84], "little")
@@ -149,14 +151,17 @@ def _binary_stl(data: bytes, name: str) -> Mesh | None:
         return None
     if count == 0:
         raise MeshReadError(f"{name}: no faces found in this STL file")
-    corners = np.frombuffer(data, dtype=_STL_RECORD, count=count, offset=84)["corners"]  # (count, 3, 3), strided
-    V = np.empty((3 * count, 3))
-    V.reshape(count, 3, 3)[...] = corners  # one converting copy (a reshape of the strided view copies twice)
-    if not np.isfinite(V).all():
-        bad = int(np.count_nonzero(~np.isfinite(V).all(axis=1)))
+    records = np.frombuffer(data, dtype=_STL_RECORD, count=count, offset=84)["corners"]  # (count, 3, 3), strided
+    corners = np.empty((3 * count, 3), dtype=np.float32)
+    corners.reshape(count, 3, 3)[...] = records  # one copy (a reshape of the strided view copies twice)
+    if not np.isfinite(corners).all():
+        bad = int(np.count_nonzero(~np.isfinite(corners).all(axis=1)))
         raise MeshReadError(f"{name}: {bad} vertex position(s) are NaN or infinite")
-    F = np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
-    return Mesh(V, F, (), name=os.path.splitext(os.path.basename(name))[0])
+    from ..grouping import weld_exact
+
+    first, inverse = weld_exact(corners)  # float32 -> float64 keeps equality: the same weld as of the widened
+    return Mesh(corners[first].astype(np.float64), inverse.reshape(-1, 3), (),
+                name=os.path.splitext(os.path.basename(name))[0])
 
 
 def _shared_corners(mesh: Mesh) -> Mesh:
