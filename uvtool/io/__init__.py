@@ -123,7 +123,8 @@ def read_mesh(path: str, format: str | None = None, data: bytes | None = None, a
         else:
             mesh = _read_with_trimesh(data, fmt, name)
             if fmt == "stl":
-                mesh = _shared_corners(mesh)
+                V, F = _shared_corners(mesh.V, mesh.F)
+                mesh = mesh.replace(V=V, F=F)  # UVs and normals index arrays of their own
     except MeshDataError as exc:
         raise MeshReadError(f"{name}: {exc}") from None
     if len(mesh.F) == 0:
@@ -140,10 +141,9 @@ def _binary_stl(data: bytes, name: str) -> Mesh | None:
 
     The surface trimesh's loader gives (a vertex per corner in file order, faces ``0 1 2``,
     ``3 4 5``, ...; facet normals and attribute bytes not kept) with its exactly equal corners
-    made one vertex (:func:`_shared_corners`), read without its copies and without importing
-    trimesh: the corners are welded as the file's float32 and only the distinct ones widened
-    (a 5.2M-face scan: trimesh 5.6 s and 2.6 GB; this ~2 s, the 189 MB of float32 corners
-    the largest array)."""
+    made one vertex (:func:`_shared_corners`, on the file's float32), without trimesh's
+    copies and without importing it (a 5.2M-face scan: trimesh 5.6 s and 2.6 GB; this ~2 s,
+    the 189 MB of float32 corners the largest array)."""
     if len(data) < 84:
         return None
     count = int.from_bytes(data[80:84], "little")
@@ -157,15 +157,13 @@ def _binary_stl(data: bytes, name: str) -> Mesh | None:
     if not np.isfinite(corners).all():
         bad = int(np.count_nonzero(~np.isfinite(corners).all(axis=1)))
         raise MeshReadError(f"{name}: {bad} vertex position(s) are NaN or infinite")
-    from ..grouping import weld_exact
-
-    first, inverse = weld_exact(corners)  # float32 -> float64 keeps equality: the same weld as of the widened
-    return Mesh(corners[first].astype(np.float64), inverse.reshape(-1, 3), (),
-                name=os.path.splitext(os.path.basename(name))[0])
+    V, F = _shared_corners(corners)
+    return Mesh(V, F, (), name=os.path.splitext(os.path.basename(name))[0])
 
 
-def _shared_corners(mesh: Mesh) -> Mesh:
-    """An STL's mesh with exactly equal corner positions made one vertex.
+def _shared_corners(P: np.ndarray, F: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """An STL's positions ``P`` (n, 3) float32 or float64 and faces ``F`` (m, 3) (None: ``0 1 2``,
+    ``3 4 5``, ...) with exactly equal positions made one vertex: ``(V, F)``, V float64.
 
     STL cannot share a vertex between facets: every corner is a copy of the position, so
     welding them loses nothing the file said (there are no attributes to tell copies apart)
@@ -173,13 +171,12 @@ def _shared_corners(mesh: Mesh) -> Mesh:
     :func:`uvtool.connectivity.topology`). Without it a 5.2M-face scan carries 15.7M
     vertices (377 MB) through every stage and into every output instead of its 2.6M.
     Vertices are numbered in order of first occurrence; faces are kept as they are,
-    degenerate ones included."""
+    degenerate ones included. float32 positions are welded as they are (widening keeps
+    equality) and only the distinct ones widened."""
     from ..grouping import weld_exact
 
-    first, inverse = weld_exact(mesh.V)
-    if len(first) == len(mesh.V):
-        return mesh
-    return mesh.replace(V=mesh.V[first], F=inverse.reshape(-1, 3))  # UVs and normals have indices of their own
+    first, inverse = weld_exact(P)
+    return P[first].astype(np.float64), inverse.reshape(-1, 3) if F is None else inverse[F]
 
 
 def _read_with_trimesh(data: bytes, fmt: str, name: str) -> Mesh:
