@@ -90,24 +90,12 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     Tw = uv_weld[FUV]
     et = topo.edges
     m = len(Fw)
-    # The half-edge's UV pair in the edge's canonical vertex order (smaller vertex first), as one key,
-    # built corner by corner (m-sized temporaries, not 3m-sized ones: a third of the memory).
     k = np.int64(len(UV))
-    key = np.empty((m, 3), dtype=np.int64)
-    degenerate = []
-    for j in range(3):
-        a, b, p, q = Fw[:, j], Fw[:, (j + 1) % 3], Tw[:, j], Tw[:, (j + 1) % 3]
-        first = np.where(a > b, q, p)  # the smaller vertex's UV
-        col = key[:, j]
-        np.add(p, q, out=col)
-        col -= first
-        first *= k
-        col += first
-        degenerate.append(3 * np.flatnonzero(a == b) + j)
-    key = key.ravel()
+    key, degenerate = _uv_pair_keys(Fw, Tw, k)
     h0 = et.he_first
-    agree = key == key[h0]
-    degenerate = np.concatenate(degenerate)
+    agree = np.empty(len(key), dtype=bool)
+    for s0 in range(0, len(key), 1 << 20):  # a chunk at a time: key[h0] whole is a 126 MB temporary at 5M faces
+        np.equal(key[s0:s0 + (1 << 20)], key[h0[s0:s0 + (1 << 20)]], out=agree[s0:s0 + (1 << 20)])
     if len(degenerate):  # an edge (a, a) has no order: its UV pairs compared as sets (its first half-edge is one too)
         Tf = Tw.ravel()
 
@@ -149,6 +137,26 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     count, labels = graph_components(m, joined, across)
     return Charts(count, labels, et.edges[seam].astype(np.int64), topo.weld_first, topo.weld, seam[et.he_edge], uv_weld,
                   partner)
+
+
+def _uv_pair_keys(Fw: np.ndarray, Tw: np.ndarray, k: np.int64) -> tuple[np.ndarray, np.ndarray]:
+    """Every half-edge's UV pair in its edge's canonical vertex order (the smaller vertex's UV
+    first) as one key ``first * k + second``, (3m,) int64, and the half-edges whose edge joins a
+    vertex to itself (which have no such order). Built a corner at a time (m-sized temporaries,
+    not 3m-sized ones: a third of the memory), in a function of its own so that none of them,
+    nor a view of ``Tw`` (m, 3), outlives it."""
+    key = np.empty((len(Fw), 3), dtype=np.int64)
+    degenerate = []
+    for j in range(3):
+        a, b, p, q = Fw[:, j], Fw[:, (j + 1) % 3], Tw[:, j], Tw[:, (j + 1) % 3]
+        first = np.where(a > b, q, p)  # the smaller vertex's UV
+        col = key[:, j]
+        np.add(p, q, out=col)
+        col -= first
+        first *= k
+        col += first
+        degenerate.append(3 * np.flatnonzero(a == b) + j)
+    return key.ravel(), np.concatenate(degenerate)
 
 
 def chart_winding(topo: Topology, uv: UVSet) -> np.ndarray:

@@ -341,7 +341,9 @@ def turned_extents(UV, p_off, cos, sin):  # pragma: no cover - numba
 def _shaped(UV, F, p_off, f_off, area3d, rotate, cos, sin, one_to_one):  # pragma: no cover - numba
     n = len(p_off) - 1
     P_out = np.empty_like(UV)
-    F_out = np.empty((3 * len(F) if one_to_one else len(F), 3), np.int64)
+    # One-to-one charts give their boundary half-edges, a small share of 3 per face: room for some, grown
+    # by doubling (sized for 3 a face it was 377 MB at 5M faces, the packing stage's peak).
+    F_out = np.empty((min(3 * len(F), max(1024, len(F) // 8)) if one_to_one else len(F), 3), np.int64)
     out_off = np.zeros(n + 1, np.int64)
     sizes = np.empty((n, 2))
     for k in range(n):
@@ -360,6 +362,10 @@ def _shaped(UV, F, p_off, f_off, area3d, rotate, cos, sin, one_to_one):  # pragm
         j = out_off[k]
         if one_to_one and f1 > f0:
             out, ends = boundary_half_edges(Fk, Fk.max() + 1)
+            if j + out[-1] > len(F_out):
+                grown = np.empty((max(2 * len(F_out), j + out[-1]), 3), np.int64)
+                grown[:j] = F_out[:j]
+                F_out = grown
             for v in range(len(out) - 1):
                 for e in range(out[v], out[v + 1]):
                     F_out[j, 0], F_out[j, 1], F_out[j, 2] = v, ends[e], ends[e]

@@ -83,7 +83,10 @@ def part_roughness(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: 
         return out
     mean = np.empty_like(unit)
     _neighbour_mean(start, nbr, unit, areas, np.cos(np.radians(CREASE_DEGREES)), mean)
-    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", unit, mean)[ok], -1.0, 1.0)))
+    cosine = np.einsum("ij,ij->i", unit, mean)
+    del mean  # (m, 3): 126 MB at 5M faces, not kept through the sort below
+    angle = np.degrees(np.arccos(np.clip(cosine[ok], -1.0, 1.0)))
+    del cosine
     group = part[ok]
     order = stable_argsort(group * 256.0 + angle)  # by part, then angle (angles lie in [0, 180])
     group, angle, cum = group[order], angle[order], np.cumsum(areas[ok][order])
