@@ -94,8 +94,9 @@ def _find_charts(topo: Topology, uv: UVSet) -> Charts:
     key, degenerate = _uv_pair_keys(Fw, Tw, k)
     h0 = et.he_first
     agree = np.empty(len(key), dtype=bool)
-    for s0 in range(0, len(key), 1 << 20):  # a chunk at a time: key[h0] whole is a 126 MB temporary at 5M faces
-        np.equal(key[s0:s0 + (1 << 20)], key[h0[s0:s0 + (1 << 20)]], out=agree[s0:s0 + (1 << 20)])
+    step = 1 << 20  # a chunk at a time: key[h0] whole is a 126 MB temporary at 5M faces
+    for s0 in range(0, len(key), step):
+        np.equal(key[s0:s0 + step], key[h0[s0:s0 + step]], out=agree[s0:s0 + step])
     if len(degenerate):  # an edge (a, a) has no order: its UV pairs compared as sets (its first half-edge is one too)
         Tf = Tw.ravel()
 
