@@ -141,6 +141,29 @@ def test_many_uv_sets_and_normals_are_written(tmp_path, square, validate_gltf):
     assert_valid_gltf(validate_gltf(tmp_path / "n.glb"))
 
 
+def test_normals_too_long_or_short_to_square_keep_their_direction(tmp_path, square, validate_gltf):
+    """A normal whose components square past float64's range (1e300: its length is 1.7e300, not
+    inf) keeps its direction in the GLB (written as NaN before: the validator's errors); one of
+    length 5e-200 counts as zero there (under 1e-12: the face's normal instead) but keeps its
+    direction in geometry.unit, and geometry.lengths agrees with np.linalg.norm where squaring
+    is safe."""
+    from uvtool.geometry import lengths, unit
+
+    N = np.array([[1e300, 1e300, 1e300], [-3e-200, 0.0, 4e-200], [0.0, 0.0, 1.0]])
+    mesh = square.replace(N=N, FN=np.array([[0, 1, 2], [0, 2, 2]]))
+    for ext in ("glb", "obj"):
+        write_mesh(mesh, str(tmp_path / f"n.{ext}"))
+    want = np.array([[3 ** -0.5] * 3, [-0.6, 0.0, 0.8], [0.0, 0.0, 1.0]])
+    back = read_mesh(str(tmp_path / "n.glb"))
+    gap = np.linalg.norm(back.N[:, None, :] - want[None], axis=2)  # each written normal against each wanted one
+    assert (gap.min(axis=1) < 1e-6).all() and gap[:, 0].min() < 1e-6  # the long one's direction is there
+    assert_valid_gltf(validate_gltf(tmp_path / "n.glb"))
+    np.testing.assert_allclose(unit(N), [[3 ** -0.5] * 3, [-0.6, 0.0, 0.8], [0, 0, 1]], rtol=1e-12)
+    v = np.random.default_rng(0).standard_normal((100, 3))
+    np.testing.assert_array_equal(lengths(v), np.linalg.norm(v, axis=1))
+    assert lengths(np.zeros((2, 3))).tolist() == [0.0, 0.0]
+
+
 def test_large_mesh_uses_uint32_indices(tmp_path, validate_gltf):
     from uvtool import Mesh
 

@@ -88,12 +88,29 @@ def cross_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 def unit(v: np.ndarray) -> np.ndarray:
     """Vectors along the last axis of ``v`` scaled to length 1; zero vectors stay zero."""
-    if v.shape[-1] == 3:  # by components, summed as np.linalg.norm sums them: same bits, 1.6x faster
-        x, y, z = v[..., 0], v[..., 1], v[..., 2]
-        n = np.sqrt((x * x + y * y) + z * z)[..., None]
-    else:
-        n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = lengths(v)[..., None]
     return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-300)
+
+
+def lengths(v: np.ndarray) -> np.ndarray:
+    """Euclidean lengths of the finite vectors along the last axis of ``v``, shape ``v.shape[:-1]``.
+
+    The same bits as ``np.linalg.norm`` (summed as it sums them; by components for 3-vectors, 1.6x
+    faster), except where squaring would overflow or underflow (components beyond about 1e150 or
+    below 1e-150, which a file may hold: a normal of (1e300, 1e300, 1e300) has length 1.7e300, not
+    inf): those are measured scaled by their largest component."""
+    with np.errstate(over="ignore", under="ignore"):
+        if v.shape[-1] == 3:
+            x, y, z = v[..., 0], v[..., 1], v[..., 2]
+            n = np.sqrt((x * x + y * y) + z * z)
+        else:
+            n = np.linalg.norm(v, axis=-1)
+    risky = ~((n > 1e-150) & (n < 1e150))
+    if risky.any():
+        w = v[risky]
+        s = np.abs(w).max(axis=-1)
+        n[risky] = np.where(s > 0, s * np.linalg.norm(w / np.where(s > 0, s, 1.0)[..., None], axis=-1), 0.0)
+    return n
 
 
 def group_normals(labels: np.ndarray, count: int, normals: np.ndarray, weights: np.ndarray) -> np.ndarray:

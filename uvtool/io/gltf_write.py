@@ -24,7 +24,7 @@ from .._version import __version__
 from ..errors import MeshDataError
 from ..mesh import TEXTURE_SLOTS, Image, Material, Mesh
 from ..seams import split_vertices
-from ..geometry import bounds, unit
+from ..geometry import bounds, lengths, unit
 from ..geometry import cross_normals
 from ..files import nbytes, pieces
 from .images import strip_colour_profile
@@ -268,13 +268,13 @@ def glb_parts(doc: dict, binary) -> list:
 def _unit_normals(N2: np.ndarray, V: np.ndarray, F: np.ndarray, split) -> np.ndarray:
     """Unit float32 normals; zero ones get the area-weighted normal of the vertex's
     faces, or +Z if that is zero too (the validator rejects non-unit normals)."""
-    length = np.linalg.norm(N2, axis=1)
+    length = lengths(N2)
     bad = ~(length > 1e-12)
     if bad.any():
         fn = np.repeat(cross_normals(V, F), 3, axis=0)
         vn = np.column_stack([np.bincount(split.F2.ravel(), weights=fn[:, k], minlength=len(N2)) for k in range(3)])
         N2 = np.where(bad[:, None], vn, N2)
-        length = np.linalg.norm(N2, axis=1)
+        length = lengths(N2)
         bad = ~(length > 1e-12)
         N2 = np.where(bad[:, None], [0.0, 0.0, 1.0], N2)
         length = np.where(bad, 1.0, length)
