@@ -90,6 +90,29 @@ def test_mirroring_transform_flips_winding(tmp_path):
     assert m.F.tolist() == [[2, 1, 0]]
 
 
+def test_nodes_scaled_to_zero_are_read_with_their_normals(tmp_path, validate_gltf):
+    """A node scaled to 0 along an axis (valid glTF, how animations hide parts) has no inverse:
+    reading it was an error (LinAlgError). Its normals now follow the adjugate: a triangle in
+    the xy plane flattened in z keeps its +Z normals, one scaled to a point gets zero normals
+    (the writer gives them the face's normal), and the file converts to a valid GLB."""
+    from uvtool.io.gltf_read import _normal_matrix
+
+    M = np.array([[2.0, 1, 0], [0, 1, 3], [1, 0, 1]])
+    np.testing.assert_allclose(_normal_matrix(M), np.linalg.inv(M))  # the inverse where there is one
+    for scale, normal in (([1, 1, 0], [0, 0, 1]), ([0, 0, 0], [0, 0, 0])):
+        doc = gltf_doc([{"mesh": 0, "scale": scale}])
+        blob = base64.b64decode(doc["buffers"][0]["uri"].split(",")[1]) + np.tile([0, 0, 1], 3).astype(np.float32).tobytes()
+        doc["buffers"][0] = {"byteLength": len(blob),
+                             "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}
+        doc["bufferViews"].append({"buffer": 0, "byteOffset": len(blob) - 36, "byteLength": 36})
+        doc["accessors"].append({"bufferView": 4, "componentType": 5126, "count": 3, "type": "VEC3"})
+        doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = 4
+        m = load_doc(tmp_path, doc)
+        np.testing.assert_array_equal(m.N, np.tile(normal, (3, 1)))
+        write_mesh(m, str(tmp_path / "z.glb"))
+        assert_valid_gltf(validate_gltf(tmp_path / "z.glb"))
+
+
 def test_non_indexed_and_strip(tmp_path):
     m = load_doc(tmp_path, gltf_doc([{"mesh": 0}], indices=False))
     assert m.F.tolist() == [[0, 1, 2]]

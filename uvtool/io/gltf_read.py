@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import MeshReadError, UVToolWarning
 from ..mesh import Material, Mesh, UVSet
 from ..files import MAX_FILE_BYTES, read_bytes, resolve_reference
-from ..geometry import usable_uvs
+from ..geometry import unit, usable_uvs
 from .gltf_read_materials import MaterialReading, gltf_index
 from .gltf_refs import check_references
 from .gltf_source import GltfSource, Primitive
@@ -66,6 +66,19 @@ def parse_gltf(data: bytes, name: str, base_dir: str | None, allow_dirs=()) -> M
         raise MeshReadError(f"{name}: malformed glTF (nested too deeply)") from None
     except (KeyError, IndexError, TypeError, ValueError, AttributeError, struct.error) as exc:
         raise MeshReadError(f"{name}: malformed glTF ({type(exc).__name__}: {exc})") from None
+
+
+def _normal_matrix(lin: np.ndarray) -> np.ndarray:
+    """(3, 3): row normals times this point along the normals of the surface transformed by
+    ``lin`` (3, 3): its inverse (the inverse transpose, for row vectors), or where ``lin`` is
+    singular (a node scaled to 0 along an axis, as animations hide parts: valid glTF, and an
+    error here before) its adjugate, with the determinant's sign: the limit of the inverse's
+    directions (zero where the surface collapses to a line or a point)."""
+    try:
+        return np.linalg.inv(lin)
+    except np.linalg.LinAlgError:
+        c0, c1, c2 = lin[:, 0], lin[:, 1], lin[:, 2]
+        return np.array([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)])  # det(lin) * inv(lin), det 0
 
 
 def _split_container(data: bytes, name: str) -> tuple[dict, bytes | None]:
@@ -282,9 +295,7 @@ class _Reader(MaterialReading):
                 Vs.append(P @ lin.T + world[:3, 3] if moved else P)
                 Fs.append(tri + offset if offset else tri)
                 if "NORMAL" in attrs:
-                    nrm = self.accessor(attrs["NORMAL"])[:, :3] @ np.linalg.inv(lin)
-                    length = np.linalg.norm(nrm, axis=1, keepdims=True)
-                    Ns.append(np.divide(nrm, length, out=np.zeros_like(nrm), where=length > 0))
+                    Ns.append(unit(self.accessor(attrs["NORMAL"])[:, :3] @ _normal_matrix(lin)))
                 else:
                     Ns.append(None)
                 sets = []
