@@ -1,8 +1,9 @@
 """glTF 2.0 reader (``.gltf`` with external or data-URI buffers, and ``.glb``).
 
 Every triangle primitive of every mesh instanced by the default scene is read,
-with its node's world transform applied (normals by the inverse transpose,
-winding flipped where the transform mirrors). The primitives become one
+with its node's world transform applied (normals by the inverse transpose, or
+its adjugate where a node is scaled to zero: :func:`_normal_matrix`; winding
+flipped where the transform mirrors). The primitives become one
 :class:`~uvtool.mesh.Mesh` whose ``FM`` says which material each face has.
 ``TEXCOORD_0..n`` become UV sets with ``v = 1 - v_gltf`` (uvtool's UV origin is
 bottom-left).
