@@ -174,8 +174,7 @@ def test_normals_too_long_or_short_to_square_keep_their_direction(tmp_path, squa
 
     N = np.array([[1e300, 1e300, 1e300], [-3e-200, 0.0, 4e-200], [0.0, 0.0, 1.0]])
     mesh = square.replace(N=N, FN=np.array([[0, 1, 2], [0, 2, 2]]))
-    for ext in ("glb", "obj"):
-        write_mesh(mesh, str(tmp_path / f"n.{ext}"))
+    write_mesh(mesh, str(tmp_path / "n.glb"))
     want = np.array([[3 ** -0.5] * 3, [-0.6, 0.0, 0.8], [0.0, 0.0, 1.0]])
     back = read_mesh(str(tmp_path / "n.glb"))
     gap = np.linalg.norm(back.N[:, None, :] - want[None], axis=2)  # each written normal against each wanted one

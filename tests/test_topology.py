@@ -156,7 +156,6 @@ def test_weld_exact_survives_hash_collisions(monkeypatch):
         np.testing.assert_array_equal(inv, ref_inv)
 
 
-
 def test_weld_exact_of_float32_is_that_of_its_float64(monkeypatch):
     """An STL's corners are welded as the file's float32: the same groups and numbering as the
     widened float64 rows (-0.0 with 0.0, rows a bit apart kept apart), with and without hash
@@ -178,6 +177,7 @@ def test_weld_exact_of_float32_is_that_of_its_float64(monkeypatch):
         np.testing.assert_array_equal(got[1], want[1])
     assert got[1][1] == got[1][2] and got[1][5] != got[1][6]
     np.testing.assert_array_equal(weld_exact(np.array([[1, 2], [1, 2], [0, 0]]))[1], [0, 0, 1])
+
 
 def test_graph_components_with_and_without_numba_agree(monkeypatch):
     """Union-find (numba loaded) and the vectorised rounds (numba-free start-up) label alike."""

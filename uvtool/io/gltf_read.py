@@ -73,8 +73,8 @@ def _normal_matrix(lin: np.ndarray) -> np.ndarray:
     """(3, 3): row normals times this point along the normals of the surface transformed by
     ``lin`` (3, 3): its inverse (the inverse transpose, for row vectors), or where ``lin`` is
     singular (a node scaled to 0 along an axis, as animations hide parts: valid glTF, and an
-    error here before) its adjugate, with the determinant's sign: the limit of the inverse's
-    directions (zero where the surface collapses to a line or a point)."""
+    error here before) its adjugate, ``det(lin) * inv(lin)`` wherever the inverse exists: the
+    directions the inverse tends to (zero where the surface collapses to a line or a point)."""
     try:
         return np.linalg.inv(lin)
     except np.linalg.LinAlgError:
