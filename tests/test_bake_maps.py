@@ -13,12 +13,13 @@ import pytest
 
 from uvtool import Mesh, UVSet
 from uvtool.io import read_mesh
-from uvtool.mesh import MIRRORED_REPEAT, REPEAT, Image
+from uvtool.errors import MeshDataError
+from uvtool.mesh import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, Image
 from uvtool.texture.tangents import mikktspace
 from uvtool.texture.baker import bake_image as bake
 from uvtool.texture.mips import mip_chain
 from uvtool.texture.normalmap import decode
-from uvtool.texture.raster import rasterize
+from uvtool.texture.raster import rasterize, tile_copies
 
 from conftest import DATA, IN_CI, assert_valid_gltf, grid, run_cli
 
@@ -117,6 +118,32 @@ def test_repeat_and_mirror_fold_other_periods_into_the_texture():
     np.testing.assert_array_equal(mirrored.image, base.image[:, ::-1])
     # Clamped, the shifted layout lies outside the texture: nothing to bake.
     assert bake(unit_square(shift=(1.0, 0.0)), "checker", size=32, samples=1, padding=0).info["covered_texels"] == 0
+
+
+def test_tile_copies_by_hand():
+    # Face 0 lies in period (0, 0) and touches u = 1 only on its edge: one copy, unchanged.
+    # Face 1 spans u in [-0.5, 0.5] (periods -1 and 0) and v in [1.25, 1.75] (period 1).
+    UV = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 1.0], [-0.5, 1.25], [0.5, 1.25], [0.0, 1.75]])
+    FUV = np.array([[0, 1, 2], [3, 4, 5]])
+    C, FC, face = tile_copies(UV, FUV, (MIRRORED_REPEAT, REPEAT))
+    np.testing.assert_array_equal(face, [0, 1, 1])
+    np.testing.assert_array_equal(FC, np.arange(9).reshape(3, 3))
+    C = C.reshape(3, 3, 2)
+    np.testing.assert_array_equal(C[0], UV[:3])
+    # Period u = -1 is odd, so mirrored: u -> 1 - (u + 1) = -u; v shifted down by one.
+    np.testing.assert_array_equal(C[1], [[0.5, 0.25], [-0.5, 0.25], [0.0, 0.75]])
+    np.testing.assert_array_equal(C[2], [[-0.5, 0.25], [0.5, 0.25], [0.0, 0.75]])  # period 0: shifted only
+    # Clamped axes stay where they are: one copy a face, as given.
+    C, _, face = tile_copies(UV, FUV, (CLAMP_TO_EDGE, CLAMP_TO_EDGE))
+    np.testing.assert_array_equal(C, UV[FUV].reshape(-1, 2))
+    np.testing.assert_array_equal(face, [0, 1])
+    C, _, face = tile_copies(UV, FUV, (CLAMP_TO_EDGE, REPEAT))
+    np.testing.assert_array_equal(face, [0, 1])
+    np.testing.assert_array_equal(C[3:], UV[3:] - [0.0, 1.0])
+    with pytest.raises(MeshDataError, match="spans 101 texture periods"):
+        tile_copies(np.array([[0.0, 0.0], [100.5, 0.0], [0.0, 1.0]]), np.array([[0, 1, 2]]))
+    with pytest.raises(MeshDataError, match="non-finite"):
+        tile_copies(np.array([[0.0, 0.0], [np.nan, 0.0], [0.0, 1.0]]), np.array([[0, 1, 2]]))
 
 
 def test_transform_bakes_in_texture_space():

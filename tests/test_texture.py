@@ -99,18 +99,24 @@ def test_faces_stacked_deep_give_what_drawing_them_in_order_gives():
 
 def test_rasterizing_in_runs_of_rows_side_by_side_changes_nothing():
     """Overlapping faces (last drawn wins, earlier strict claims kept in ``other``) drawn as
-    1, 2, 3 or 7 runs of rows, as the threads split a band: the same arrays."""
-    from uvtool.texture.raster import _raster
+    1, 2, 3 or 7 runs of rows, as the threads split a band, each run drawing every face or
+    only those :func:`_band_faces` keeps for it: the same arrays."""
+    from uvtool.texture.raster import _band_faces, _raster
 
     rng = np.random.default_rng(3)
     T = rng.random((400, 1, 2)) + rng.normal(scale=0.05, size=(400, 3, 2))  # small faces, many overlaps
+    T[7, 1] = np.nan  # a non-finite face: never drawn, whether kept or not
     results = []
-    for chunks in (1, 2, 3, 7):
+    for chunks, filtered in [(1, False), (1, True), (2, False), (3, True), (7, False), (7, True)]:
         face, other = np.full((37, 64, 4), -1), np.full((37, 64, 4), -1)
         bary, strict = np.zeros((37, 64, 4, 3)), np.zeros((37, 64, 4), dtype=bool)
         cuts = np.linspace(11, 48, chunks + 1).astype(int)
         for a, b in zip(cuts[::-1][1:], cuts[::-1][:-1]):  # the runs in any order: they share no sample
-            _raster(T, 64, 64, 2, a, b, 11, face, bary, other, strict, True)
+            faces = np.empty(len(T), np.int64)
+            faces = faces[:_band_faces(T, 64.0, a, b, faces)] if filtered else np.arange(len(T))
+            if filtered:
+                assert len(faces) < len(T) * (b - a + 8) / 64
+            _raster(T, faces, 64, 64, 2, a, b, 11, face, bary, other, strict, True)
         results.append((face, other, bary))
     assert (results[0][0] >= 0).mean() > 0.5 and (results[0][1] >= 0).any()
     for face, other, bary in results[1:]:

@@ -80,8 +80,26 @@ INSIDE = 1e-6  # a barycentric coordinate above this is strictly inside (a secon
 
 
 @numba.njit(cache=True, nogil=True)
-def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
-    """Draw every face into texel rows ``[r0, r1)`` of arrays whose row 0 is texel row ``base``
+def _band_faces(T, H, r0, r1, out):  # pragma: no cover - numba
+    """The number ``k`` of faces of ``T`` (m, 3, 2) that may reach texel rows ``[r0, r1)``
+    of a texture ``H`` rows high, their indices ascending in ``out[:k]``: the faces whose
+    rows, as :func:`_raster` clamps them, all lie outside are left out (so a band's drawing
+    does not visit every face of the layout; faces with NaN corners, which are never drawn,
+    may be left out too)."""
+    k = 0
+    for f in range(T.shape[0]):
+        y0, y1, y2 = (1.0 - T[f, 0, 1]) * H, (1.0 - T[f, 1, 1]) * H, (1.0 - T[f, 2, 1]) * H
+        if np.floor(max(y0, y1, y2)) < r0 or np.floor(min(y0, y1, y2)) > r1 - 1.0:
+            continue
+        out[k] = f
+        k += 1
+    return k
+
+
+@numba.njit(cache=True, nogil=True)
+def _raster(T, faces, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
+    """Draw the faces ``faces`` (ascending indices into ``T``; every face that reaches them)
+    into texel rows ``[r0, r1)`` of arrays whose row 0 is texel row ``base``
     (a face wider than :data:`~uvtool.strips.SPAN_COLUMNS` texels only over the columns it
     reaches in each row: a fan of 40k slivers no longer costs their bounding boxes).
 
@@ -93,7 +111,8 @@ def _raster(T, W, H, s, r0, r1, base, face, bary, other, strict, want_bary):
     stacked many deep cost their rows, not their texels again (20,480 faces over half the
     texture each: 4e10 samples drawn before)."""
     ahead = open_links(r1 - r0, W)
-    for f in range(T.shape[0] - 1, -1, -1):
+    for q in range(len(faces) - 1, -1, -1):
+        f = faces[q]
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
         x1, y1 = T[f, 1, 0] * W, (1.0 - T[f, 1, 1]) * H
         x2, y2 = T[f, 2, 0] * W, (1.0 - T[f, 2, 1]) * H
@@ -191,10 +210,12 @@ def rasterize(UV: np.ndarray, FUV: np.ndarray, width: int, height: int, samples:
         bary = np.zeros((*shape, 3) if barycentric else (1, 1, 1, 3))
     strict = np.zeros(shape, dtype=np.bool_)
     T = corners if corners is not None else np.ascontiguousarray(UV[FUV], dtype=np.float64)
+    faces = np.empty(len(T), np.int64)
+    faces = faces[:_band_faces(T, float(height), r0, r1, faces)]
     # Runs of rows side by side (at least 16 rows a run: fewer cost more than they gain): runs share no
     # sample and each draws the faces in order, so the result is the same.
-    over_rows(r1 - r0, lambda lo, hi: _raster(T, width, height, s, r0 + lo, r0 + hi, r0, face, bary, other, strict,
-                                              barycentric), least=16)
+    over_rows(r1 - r0, lambda lo, hi: _raster(T, faces, width, height, s, r0 + lo, r0 + hi, r0, face, bary, other,
+                                              strict, barycentric), least=16)
     return Samples(face, bary if barycentric else None, other)
 
 
@@ -252,29 +273,63 @@ def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(REPEAT, REPEAT)) -> tuple
     Raises
     ------
     MeshDataError
-        If a face spans more than ``MAX_TILES`` periods along an axis.
+        If a face spans more than ``MAX_TILES`` periods along an axis, or has
+        non-finite coordinates on a repeating or mirrored axis.
     """
-    W = UV[FUV]  # (m, 3, 2)
-    if wrap[0] == wrap[1] == CLAMP_TO_EDGE:  # faces stay where they are
-        return W.reshape(-1, 2), np.arange(3 * len(FUV)).reshape(-1, 3), np.arange(len(FUV))
-    lo = np.floor(np.minimum(np.minimum(W[:, 0], W[:, 1]), W[:, 2]))  # per corner column: (m, 3, 2) reductions are slow
-    hi = np.ceil(np.maximum(np.maximum(W[:, 0], W[:, 1]), W[:, 2])) - 1
-    hi = np.maximum(hi, lo)
-    for axis in range(2):
-        if wrap[axis] == CLAMP_TO_EDGE:
-            lo[:, axis] = hi[:, axis] = 0
-    count = (hi - lo + 1).astype(np.int64)
-    if len(count) and count.max() > MAX_TILES:
-        raise MeshDataError(f"a face spans {int(count.max())} texture periods; scale the UVs or the transform down")
-    if not len(count) or (count == 1).all() and not lo.any():
-        return W.reshape(-1, 2), np.arange(3 * len(FUV)).reshape(-1, 3), np.arange(len(FUV))
-    per_face = count[:, 0] * count[:, 1]
-    face = np.repeat(np.arange(len(FUV)), per_face)
-    k = np.arange(len(face)) - np.repeat(np.cumsum(per_face) - per_face, per_face)
-    tile = lo[face] + np.column_stack([k % count[face, 0], k // count[face, 0]])  # (c, 2) period indices
-    C = W[face] - tile[:, None, :]
-    for axis in range(2):
-        if wrap[axis] == MIRRORED_REPEAT:
-            odd = (tile[:, axis] % 2) == 1
-            C[odd, :, axis] = 1.0 - C[odd, :, axis]
+    UV = np.ascontiguousarray(UV, dtype=np.float64)
+    FUV = np.ascontiguousarray(FUV, dtype=np.int64)
+    periodic = np.array([w != CLAMP_TO_EDGE for w in wrap])
+    mirrored = np.array([w == MIRRORED_REPEAT for w in wrap])
+    lo, count, widest = _periods(UV, FUV, periodic)
+    if widest > MAX_TILES:
+        raise MeshDataError(f"a face spans {widest:g} texture periods; scale the UVs or the transform down"
+                            if np.isfinite(widest) else "a face has non-finite texture coordinates")
+    total = int((count[:, 0] * count[:, 1]).sum())
+    C, face = np.empty((total, 3, 2)), np.empty(total, np.int64)  # numpy's memory: huge pages, fewer faults
+    _copies(UV, FUV, lo, count, mirrored, C, face)
     return C.reshape(-1, 2), np.arange(3 * len(face)).reshape(-1, 3), face
+
+
+@numba.njit(cache=True, nogil=True)
+def _periods(UV, FUV, periodic):  # pragma: no cover - numba
+    """The first period ``lo`` (m, 2) int64 each face touches, the number of periods ``count``
+    (m, 2) int64 along each axis (1 and period 0 along a clamped axis), and the widest span
+    (infinite for non-finite UVs; ``lo``, ``count`` are unset where a span is over
+    :data:`MAX_TILES`)."""
+    m = FUV.shape[0]
+    lo = np.zeros((m, 2), np.int64)
+    count = np.ones((m, 2), np.int64)
+    widest = 1.0
+    for f in range(m):
+        for a in range(2):
+            if not periodic[a]:
+                continue
+            x0, x1, x2 = UV[FUV[f, 0], a], UV[FUV[f, 1], a], UV[FUV[f, 2], a]
+            if not (np.isfinite(x0) and np.isfinite(x1) and np.isfinite(x2)):  # (min and max pass over NaN)
+                widest = np.inf
+                continue
+            first = np.floor(min(x0, x1, x2))
+            span = max(np.ceil(max(x0, x1, x2)) - 1.0, first) - first + 1.0  # a face on a period's edge: one
+            widest = max(widest, span)
+            if span > MAX_TILES:
+                continue
+            lo[f, a] = int(first)
+            count[f, a] = int(span)
+    return lo, count, widest
+
+
+@numba.njit(cache=True, nogil=True)
+def _copies(UV, FUV, lo, count, mirrored, C, face):  # pragma: no cover - numba
+    """Fill ``C`` (c, 3, 2) with the corners of every face's copy in each period it touches,
+    shifted into [0, 1]^2 (mirrored in odd periods along a ``mirrored`` axis), faces in order
+    and each face's copies along u first, and ``face`` (c,) with the face each comes from."""
+    c = 0
+    for f in range(FUV.shape[0]):
+        for k in range(count[f, 0] * count[f, 1]):
+            t0, t1 = lo[f, 0] + k % count[f, 0], lo[f, 1] + k // count[f, 0]
+            for j in range(3):
+                u, v = UV[FUV[f, j], 0] - t0, UV[FUV[f, j], 1] - t1
+                C[c, j, 0] = 1.0 - u if mirrored[0] and t0 % 2 != 0 else u
+                C[c, j, 1] = 1.0 - v if mirrored[1] and t1 % 2 != 0 else v
+            face[c] = f
+            c += 1
