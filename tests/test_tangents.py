@@ -90,3 +90,35 @@ def test_frames_are_reused_only_for_equal_inputs(square):
     assert T2 is T1 and FT2 is FT1 and not T1.flags.writeable
     T3, _ = mikktspace(square.V, square.F, N, square.F, uv.UV * [-1.0, 1.0], uv.FUV)  # mirrored: w = -1
     assert T3 is not T1 and (T3[:, 3] == -1).all() and (T1[:, 3] == 1).all()
+
+
+def test_frames_do_not_depend_on_how_the_passes_are_split(monkeypatch):
+    """The passes over faces, vertices, half-edges and groups are split over the threads
+    (each group summed by one thread, corners in order): uneven splits into many ranges
+    give the very same frames as one range. The mesh has a hub (a fan of 60 faces, longer
+    rows than SHORT_ROW), a UV seam, mirrored faces and faces of zero UV area."""
+    import uvtool.texture.tangents as tangents
+
+    k = 60
+    ring = np.column_stack([np.cos(np.linspace(0, 2 * np.pi, k, endpoint=False)),
+                            np.sin(np.linspace(0, 2 * np.pi, k, endpoint=False)), np.zeros(k)])
+    V = np.vstack([[0.0, 0.0, 0.3], ring])
+    F = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k)])
+    UV = np.vstack([[0.5, 0.5], 0.5 + 0.4 * ring[:, :2], 0.5 + 0.4 * ring[:1, :2]])  # one seam corner
+    FUV = F.copy()
+    FUV[-1, 2] = k + 1
+    UV[5] = UV[4]  # a face with zero UV area
+    UV[31:41, 0] = 1.0 - UV[31:41, 0]  # some faces mirrored
+    N = np.asarray(tangents.vertex_normals(V, F))
+    one = tangents._mikktspace(V, F, N, F, UV, FUV)
+
+    def split(rows, fn, least=1):
+        bounds = sorted({0, rows, *np.random.default_rng(rows).integers(0, rows + 1, 6).tolist()})
+        for lo, hi in zip(bounds[:-1], bounds[1:]):
+            fn(lo, hi)
+
+    monkeypatch.setattr(tangents, "over_rows", split)
+    many = tangents._mikktspace(V, F, N, F, UV, FUV)
+    assert (one[0][:, 3] == -1).any() and (one[0][:, 3] == 1).any()
+    np.testing.assert_array_equal(many[0], one[0])
+    np.testing.assert_array_equal(many[1], one[1])

@@ -29,7 +29,9 @@ Everything runs in numba, linear in the mesh: corner triples are matched
 among the corners of each vertex and twin half-edges among those leaving each
 triple (rows built by counting; a hub's long rows sorted), groups by
 union-find (the numpy version's sorts and scipy graph took 7.5 s per call on
-a 1.3M-face mesh).
+a 1.3M-face mesh). The passes over faces, vertices, half-edges and groups run
+side by side on the threads (:func:`uvtool.threads.over_rows`; a group's corners
+are summed in order by one thread, so the frames are the same on any number).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ import numba
 import numpy as np
 
 from ..csr import SHORT_ROW, by_key, sort_row
+from ..threads import over_rows
 from ..union_find import components
 
 __all__ = ["vertex_normals", "mikktspace"]
@@ -95,15 +98,23 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return _vertex_normals(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), len(V))
 
 
-@numba.njit(cache=True, nogil=True)
-def _wedges(F, FN, FUV):  # pragma: no cover - numba
+def _wedges(F: np.ndarray, FN: np.ndarray, FUV: np.ndarray) -> np.ndarray:
     """(3m,) id of each corner's (position, normal, UV) index triple, numbered in
-    order of first occurrence: the corners of each vertex are compared with each other."""
+    order of first occurrence: the corners of each vertex are compared with each other
+    (vertices side by side on the threads)."""
     f, fn, fuv = F.ravel(), FN.ravel(), FUV.ravel()
     start, items = by_key(f, f.max() + 1 if len(f) else 0)
     rep = np.empty(len(f), np.int64)  # the first corner with the same triple
     span = fuv.max() + 1 if len(f) else 1
-    for v in range(len(start) - 1):
+    over_rows(len(start) - 1, lambda lo, hi: _wedge_reps(fn, fuv, start, items, span, rep, lo, hi), least=1 << 16)
+    return _first_occurrence(rep)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_reps(fn, fuv, start, items, span, rep, lo, hi):  # pragma: no cover - numba
+    """``rep`` of the corners of vertices ``lo..hi``: the first corner of the vertex with the
+    same normal and UV indices (rows ``items[start[v]:start[v + 1]]``, corners ascending)."""
+    for v in range(lo, hi):
         row = items[start[v]:start[v + 1]]
         if len(row) <= SHORT_ROW:
             for i in range(len(row)):
@@ -119,9 +130,15 @@ def _wedges(F, FN, FUV):  # pragma: no cover - numba
             for i in range(len(order)):
                 c = row[order[i]]
                 rep[c] = c if i == 0 or key[order[i]] != key[order[i - 1]] else rep[row[order[i - 1]]]
-    W = np.empty(len(f), np.int64)
+
+
+@numba.njit(cache=True, nogil=True)
+def _first_occurrence(rep):  # pragma: no cover - numba
+    """(r,) the representatives ``rep`` (each at or before its corner) numbered 0, 1, ...
+    in order of first occurrence."""
+    W = np.empty(len(rep), np.int64)
     count = 0
-    for c in range(len(f)):
+    for c in range(len(rep)):
         if rep[c] == c:
             W[c] = count
             count += 1
@@ -130,47 +147,60 @@ def _wedges(F, FN, FUV):  # pragma: no cover - numba
     return W
 
 
-@numba.njit(cache=True, nogil=True)
-def _twins(W):  # pragma: no cover - numba
+def _twins(W: np.ndarray) -> np.ndarray:
     """(3m,) for every half-edge ``h = 3 f + j`` (from corner ``h`` to the next corner
     of face f), the first half-edge running the other way between the same wedges
     ``W`` (3m,), or -1 (boundaries, seams, orientation flips)."""
-    r = len(W)
-    nxt = np.empty(r, np.int64)  # the wedge each half-edge runs to
-    for h in range(r):
-        nxt[h] = W[h - h % 3 + (h % 3 + 1) % 3]
-    start, items = by_key(W, W.max() + 1 if r else 0)
-    for w in range(len(start) - 1):  # long rows sorted by target (stable: first half-edge first)
-        if start[w + 1] - start[w] > SHORT_ROW:
-            sort_row(items[start[w]:start[w + 1]], nxt)
-    twin = np.full(r, -1, np.int64)
-    for h in range(r):
-        a, b = W[h], nxt[h]  # the twin runs b -> a
-        lo, hi = start[b], start[b + 1]
-        if hi - lo <= SHORT_ROW:
-            for i in range(lo, hi):
-                if nxt[items[i]] == a:
-                    twin[h] = items[i]
-                    break
-        else:
-            while lo < hi:  # leftmost target >= a
-                mid = (lo + hi) // 2
-                if nxt[items[mid]] < a:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo < start[b + 1] and nxt[items[lo]] == a:
-                twin[h] = items[lo]
+    nxt, start, items = _wedge_rows(W)
+    twin = np.empty(len(W), np.int64)
+    over_rows(len(W), lambda lo, hi: _find_twins(W, nxt, start, items, twin, lo, hi), least=1 << 16)
     return twin
 
 
 @numba.njit(cache=True, nogil=True)
-def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
-    m = F.shape[0]
-    vos = np.zeros((m, 3))
-    orient = np.zeros(m, np.bool_)
-    valid = np.zeros(m, np.bool_)
-    for f in range(m):
+def _wedge_rows(W):  # pragma: no cover - numba
+    """The wedge ``nxt`` (r,) each half-edge runs to, and the half-edges out of each wedge
+    (:func:`~uvtool.csr.by_key` rows ``start``, ``items``), long rows sorted by target
+    (stably: the first half-edge first)."""
+    r = len(W)
+    nxt = np.empty(r, np.int64)
+    for h in range(r):
+        nxt[h] = W[h - h % 3 + (h % 3 + 1) % 3]
+    start, items = by_key(W, W.max() + 1 if r else 0)
+    for w in range(len(start) - 1):
+        if start[w + 1] - start[w] > SHORT_ROW:
+            sort_row(items[start[w]:start[w + 1]], nxt)
+    return nxt, start, items
+
+
+@numba.njit(cache=True, nogil=True)
+def _find_twins(W, nxt, start, items, twin, lo, hi):  # pragma: no cover - numba
+    """``twin`` of half-edges ``lo..hi`` (see :func:`_twins`)."""
+    for h in range(lo, hi):
+        twin[h] = -1
+        a, b = W[h], nxt[h]  # the twin runs b -> a
+        s, e = start[b], start[b + 1]
+        if e - s <= SHORT_ROW:
+            for i in range(s, e):
+                if nxt[items[i]] == a:
+                    twin[h] = items[i]
+                    break
+        else:
+            while s < e:  # leftmost target >= a
+                mid = (s + e) // 2
+                if nxt[items[mid]] < a:
+                    s = mid + 1
+                else:
+                    e = mid
+            if s < start[b + 1] and nxt[items[s]] == a:
+                twin[h] = items[s]
+
+
+@numba.njit(cache=True, nogil=True)
+def _face_directions(V, F, UV, FUV, vos, orient, valid, lo, hi):  # pragma: no cover - numba
+    """Faces ``lo..hi``: the unit ``dP/du`` with the orientation sign applied ``vos``,
+    the orientation (UV area > 0) and whether the face has a tangent (``valid``)."""
+    for f in range(lo, hi):
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
         ta, tb, tc = FUV[f, 0], FUV[f, 1], FUV[f, 2]
         s1u, s1v = UV[tb, 0] - UV[ta, 0], UV[tb, 1] - UV[ta, 1]
@@ -184,16 +214,22 @@ def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
         sign = 1.0 if orient[f] else -1.0
         vos[f, 0], vos[f, 1], vos[f, 2] = x * sign, y * sign, z * sign
         valid[f] = area2 != 0 and (x != 0 or y != 0 or z != 0)
-    twin = _twins(_wedges(F, FN, FUV))
-    # Faces without a tangent (zero UV area) take the orientation of a valid neighbour.
+
+
+@numba.njit(cache=True, nogil=True)
+def _groups(twin, orient, valid):  # pragma: no cover - numba
+    """Faces without a tangent (zero UV area) take the orientation of a valid neighbour
+    (``orient`` updated in place); then the groups: corners of one wedge in faces of one
+    orientation, connected through shared edges, numbered in order of their first corner
+    (``count``, ``group`` (3m,)). Half-edge f:j -> j+1 and its twin g:k -> k+1 join corner
+    (f, j) with (g, k + 1) and corner (f, j + 1) with (g, k)."""
+    m = len(orient)
     inherited = orient.copy()
     for h in range(3 * m):
         t = twin[h]
         if t >= 0 and not valid[h // 3] and valid[t // 3]:
             inherited[h // 3] = orient[t // 3]
-    orient = inherited
-    # Groups: corners of one wedge in faces of one orientation, connected through shared edges. Half-edge
-    # f:j -> j+1 and its twin g:k -> k+1 join corner (f, j) with (g, k + 1) and corner (f, j + 1) with (g, k).
+    orient[:] = inherited
     joins = 0
     for h in range(3 * m):
         t = twin[h]
@@ -207,12 +243,19 @@ def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
             a[k], b[k] = h, t - t % 3 + (t % 3 + 1) % 3
             a[k + 1], b[k + 1] = h - h % 3 + (h % 3 + 1) % 3, t
             k += 2
-    count, group = components(3 * m, a, b)  # numbered in order of each group's first corner
-    first = np.full(count, -1, np.int64)
-    acc = np.zeros((count, 3))
-    for c in range(3 * m):
-        f, j = c // 3, c % 3
+    return components(3 * m, a, b)
+
+
+@numba.njit(cache=True, nogil=True)
+def _group_sums(V, F, N, FN, vos, valid, group, first, acc, lo, hi):  # pragma: no cover - numba
+    """Groups ``lo..hi``: their first corner ``first`` and the angle-weighted sum ``acc`` of
+    their corners' directions projected on the normal's plane, corners in order (each
+    thread passes over every corner and takes its own groups' ones: the same sums)."""
+    for c in range(len(group)):
         g = group[c]
+        if g < lo or g >= hi:
+            continue
+        f, j = c // 3, c % 3
         if first[g] < 0:
             first[g] = c
         nx, ny, nz = _unit3(N[FN[f, j], 0], N[FN[f, j], 1], N[FN[f, j], 2])
@@ -232,8 +275,12 @@ def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
         acc[g, 0] += px * w
         acc[g, 1] += py * w
         acc[g, 2] += pz * w
-    T = np.empty((count, 4))
-    for g in range(count):
+
+
+@numba.njit(cache=True, nogil=True)
+def _group_tangents(N, FN, orient, first, acc, T, lo, hi):  # pragma: no cover - numba
+    """``T`` of groups ``lo..hi``: the normalised sum and the orientation sign."""
+    for g in range(lo, hi):
         x, y, z = _unit3(acc[g, 0], acc[g, 1], acc[g, 2])
         c = first[g]
         f, j = c // 3, c % 3
@@ -243,6 +290,19 @@ def _mikktspace(V, F, N, FN, UV, FUV):  # pragma: no cover - numba
             d = hx * nx + hy * ny
             x, y, z = _unit3(hx - d * nx, hy - d * ny, -d * nz)
         T[g, 0], T[g, 1], T[g, 2], T[g, 3] = x, y, z, 1.0 if orient[f] else -1.0
+
+
+def _mikktspace(V, F, N, FN, UV, FUV) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mikktspace` of contiguous float64 / int64 arrays: the per-face, per-vertex,
+    per-half-edge and per-group passes side by side on the threads, the grouping in one."""
+    m = len(F)
+    vos, orient, valid = np.empty((m, 3)), np.empty(m, np.bool_), np.empty(m, np.bool_)
+    over_rows(m, lambda lo, hi: _face_directions(V, F, UV, FUV, vos, orient, valid, lo, hi), least=1 << 15)
+    count, group = _groups(_twins(_wedges(F, FN, FUV)), orient, valid)
+    first, acc = np.full(count, -1, np.int64), np.zeros((count, 3))
+    over_rows(count, lambda lo, hi: _group_sums(V, F, N, FN, vos, valid, group, first, acc, lo, hi), least=1 << 15)
+    T = np.empty((count, 4))
+    over_rows(count, lambda lo, hi: _group_tangents(N, FN, orient, first, acc, T, lo, hi), least=1 << 15)
     return T, group.reshape(m, 3)
 
 
