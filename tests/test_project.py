@@ -153,6 +153,24 @@ def test_cubemap_of_a_sphere_has_six_charts_and_no_folds():
     assert 0 < p.overhang_faces < len(F) // 10
 
 
+def test_cubemap_clamps_and_counts_corners_behind_their_cube_face():
+    """A square through the centre (the corpus's double_sided.obj): each triangle takes
+    -X (its centroid's major axis; ties go to x), and its corner at x = +1 is a right
+    angle or more from -X's axis: no projection on -X reaches it. It used to land at
+    u ~ 1.6e11; it is clamped to the cell's border and counted."""
+    assert proj.cubemap(*sphere(3)).behind_cube_face == 0
+    V = np.array([[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [-1.0, 0.0, -1.0], [1.0, 0.0, -1.0]])
+    F = np.array([[2, 1, 0], [2, 3, 1]])
+    p = proj.cubemap(V, F, center=(0.0, 0.0, 0.0))
+    assert p.behind_cube_face == 2 and "right angle" in p.notes[0]
+    W = p.uv.UV[p.uv.FUV]
+    # Face 0, on -X (3x2 layout: column 1, top row): (-1, 0, -1) has sc = z = -1, tc = -y = 0,
+    # ma = 1 -> (s, t) = (0, 0.5) -> (u, v) = ((1 + 0) / 3, 1 - 0.5 / 2); (1, 0, 1) is behind
+    # (ma = -1): s = clip(+inf) = 1, t = 0.5 -> (2 / 3, 0.75); (-1, 0, 1): sc = 1, ma = 1 -> (2 / 3, 0.75).
+    np.testing.assert_allclose(W[0], [[1 / 3, 0.75], [2 / 3, 0.75], [2 / 3, 0.75]], atol=1e-12)
+    assert np.isfinite(p.uv.UV).all() and 0.0 <= p.uv.UV.min() and p.uv.UV.max() <= 1.0
+
+
 def test_spherical_area_law():
     """Equirectangular: A_uv / A_3d is proportional to 1 / cos(latitude)."""
     V, F = sphere(5)

@@ -34,7 +34,8 @@ import numpy as np
 
 from ..errors import MeshDataError
 
-__all__ = ["FACE_NAMES", "LAYOUTS", "face_of", "face_coords", "face_directions", "cube_coords", "layout_uv"]
+__all__ = ["FACE_NAMES", "LAYOUTS", "face_of", "face_coords", "behind_face", "face_directions", "cube_coords",
+           "layout_uv"]
 
 FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 
@@ -78,8 +79,8 @@ def face_coords(directions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     On the face the direction selects (:func:`face_of`) this is the OpenGL
     lookup; on another face it extends that face's projection, which is finite
     while the direction is in front of the face (``ma`` has the face's sign).
-    Directions at or behind the face's plane get ``ma`` clamped to 1e-12 of
-    their largest coordinate, so the result stays finite.
+    Directions at or behind the face's plane (:func:`behind_face`) get ``ma``
+    clamped to 1e-12 of their largest coordinate, so the result stays finite.
     """
     d = np.ascontiguousarray(directions, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
@@ -87,11 +88,28 @@ def face_coords(directions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     base = 3 * np.arange(len(d))
     sc = _SC_SIGN[f] * flat[base + _SC_AXIS[f]]
     tc = _TC_SIGN[f] * flat[base + _TC_AXIS[f]]
-    ma = np.where(f % 2 == 0, 1.0, -1.0) * flat[base + _MA_AXIS[f]]
-    largest = np.maximum(np.maximum(np.abs(d[:, 0]), np.abs(d[:, 1])), np.abs(d[:, 2]))
-    floor = 1e-12 * np.maximum(largest, 1e-300)
-    ma = np.maximum(ma, floor)
+    ma = np.maximum(_signed_ma(d, f), _ma_floor(d))
     return np.column_stack([(sc / ma + 1) / 2, (tc / ma + 1) / 2])
+
+
+def behind_face(directions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(k,) bool: directions (k, 3) at or behind the plane of their given face (k,)
+    (at most 1e-12 of their largest coordinate in front), whose :func:`face_coords`
+    are the clamp's, not a projection: a point there is a right angle or more
+    from the face's axis."""
+    d = np.ascontiguousarray(directions, dtype=np.float64)
+    return _signed_ma(d, np.asarray(faces, dtype=np.int64)) <= _ma_floor(d)
+
+
+def _signed_ma(d: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """(k,) the coordinate along face ``f``'s axis, positive in front of the face."""
+    return np.where(f % 2 == 0, 1.0, -1.0) * d.ravel()[3 * np.arange(len(d)) + _MA_AXIS[f]]
+
+
+def _ma_floor(d: np.ndarray) -> np.ndarray:
+    """(k,) the least ``ma`` :func:`face_coords` divides by: 1e-12 of the largest coordinate."""
+    largest = np.maximum(np.maximum(np.abs(d[:, 0]), np.abs(d[:, 1])), np.abs(d[:, 2]))
+    return 1e-12 * np.maximum(largest, 1e-300)
 
 
 def face_directions(faces: np.ndarray, st: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cubemap import face_coords, face_of, layout_uv
+from .cubemap import behind_face, face_coords, face_of, layout_uv
 from ..errors import MeshDataError
 from ..geometry import used_vertices
 from .frames import center_of, default_up, frame, parse_axis, principal_axes, scale_of
@@ -59,6 +59,11 @@ class Projection:
     overhang_faces : int
         Cubemap: faces with a corner outside their face's cell (triangles that
         cross a cube edge; padding absorbs small overhangs).
+    behind_cube_face : int
+        Cubemap: faces with a corner at or behind the plane of their cube face
+        (a right angle or more from its axis, seen from the centre), which no
+        projection on that face reaches; those corners are clamped to the
+        cell's border (without the clamp they land ~1e11 cells away).
     pierced_faces : int
         Spherical/cylindrical: faces the axis passes through inside (not at a
         corner). Their corners' longitudes span a whole turn, so no seam split
@@ -73,6 +78,7 @@ class Projection:
     outside_image: int = 0
     pole_corners: int = 0
     overhang_faces: int = 0
+    behind_cube_face: int = 0
     pierced_faces: int = 0
     notes: tuple[str, ...] = field(default=())
 
@@ -364,11 +370,19 @@ def cubemap(
     centroid[~(centroid != 0).any(axis=1)] = [1.0, 0.0, 0.0]
     face = face_of(centroid)
     corner_face = np.repeat(face, 3)
-    st = face_coords(d[F.ravel()], corner_face)
+    D = d[F.ravel()]
+    st = face_coords(D, corner_face)
+    behind = behind_face(D, corner_face)
+    st[behind] = np.clip(st[behind], 0.0, 1.0)  # no projection reaches them: to the cell's border, bounded
     corner_uv = layout_uv(corner_face, st, layout, inset)
     UV, FUV = _dedupe_corners(F, corner_uv, corner_face, 6)
     overhang = int(np.count_nonzero(((st < 0) | (st > 1)).any(axis=1).reshape(-1, 3).any(axis=1)))
-    return Projection(UVSet(UV, FUV), {"center": c.tolist(), "layout": layout, "split": True}, overhang_faces=overhang)
+    behind_faces = int(np.count_nonzero(behind.reshape(-1, 3).any(axis=1)))
+    notes = (f"{behind_faces} face(s) reach a right angle or more from their cube face's axis (seen from the centre, "
+             "they span more than a cube face can show): their corners there are clamped to the cell's border; "
+             "move the centre, or subdivide them",) if behind_faces else ()
+    return Projection(UVSet(UV, FUV), {"center": c.tolist(), "layout": layout, "split": True}, overhang_faces=overhang,
+                      behind_cube_face=behind_faces, notes=notes)
 
 
 # -- projective -------------------------------------------------------------------

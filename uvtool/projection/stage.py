@@ -106,6 +106,7 @@ def project(mesh: Mesh, method: str, *, uv_set: int = 0, fit: bool = False, tran
         "outside_image": p.outside_image,
         "pole_corners": p.pole_corners,
         "overhang_faces": p.overhang_faces,
+        "behind_cube_face": p.behind_cube_face,
         "pierced_faces": p.pierced_faces,
         "notes": list(p.notes),
     }
