@@ -292,12 +292,13 @@ def tile_copies(UV: np.ndarray, FUV: np.ndarray, wrap=(REPEAT, REPEAT)) -> tuple
 
 @numba.njit(cache=True, nogil=True)
 def _periods(UV, FUV, periodic):  # pragma: no cover - numba
-    """The first period ``lo`` (m, 2) int64 each face touches, the number of periods ``count``
+    """The first period ``lo`` (m, 2) float64 each face touches (a float: a face far out,
+    1e20 after a transform, must not overflow the integers), the number of periods ``count``
     (m, 2) int64 along each axis (1 and period 0 along a clamped axis), and the widest span
     (infinite for non-finite UVs; ``lo``, ``count`` are unset where a span is over
     :data:`MAX_TILES`)."""
     m = FUV.shape[0]
-    lo = np.zeros((m, 2), np.int64)
+    lo = np.zeros((m, 2))
     count = np.ones((m, 2), np.int64)
     widest = 1.0
     for f in range(m):
@@ -313,7 +314,7 @@ def _periods(UV, FUV, periodic):  # pragma: no cover - numba
             widest = max(widest, span)
             if span > MAX_TILES:
                 continue
-            lo[f, a] = int(first)
+            lo[f, a] = first
             count[f, a] = int(span)
     return lo, count, widest
 
@@ -329,7 +330,7 @@ def _copies(UV, FUV, lo, count, mirrored, C, face):  # pragma: no cover - numba
             t0, t1 = lo[f, 0] + k % count[f, 0], lo[f, 1] + k // count[f, 0]
             for j in range(3):
                 u, v = UV[FUV[f, j], 0] - t0, UV[FUV[f, j], 1] - t1
-                C[c, j, 0] = 1.0 - u if mirrored[0] and t0 % 2 != 0 else u
-                C[c, j, 1] = 1.0 - v if mirrored[1] and t1 % 2 != 0 else v
+                C[c, j, 0] = 1.0 - u if mirrored[0] and t0 % 2.0 == 1.0 else u
+                C[c, j, 1] = 1.0 - v if mirrored[1] and t1 % 2.0 == 1.0 else v
             face[c] = f
             c += 1
