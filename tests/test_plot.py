@@ -42,6 +42,16 @@ def test_the_frame_grows_to_the_tiles_a_layout_reaches():
         plot_layout(m, "charts", size=64)
 
 
+def test_a_layout_without_a_measured_face_is_drawn_with_l2_none():
+    """Every face collapsed in UV (the corpus's zero-area face under a cube map): analyze's
+    L2 is None, and the picture says so instead of failing on it."""
+    m = square([[0.3, 0.3], [0.5, 0.5], [0.7, 0.7], [0.4, 0.4]])  # every UV on one line: no UV area
+    for svg in (False, True):
+        layout = plot_layout(m, "stretch", size=64, svg=svg)
+        assert layout.figures["stretch_l2"] is None
+    assert "L2 none" in layout.svg
+
+
 def test_the_charts_key_shows_the_charts_colours():
     """Two charts (two squares apart in UV): the legend's swatch holds the colours they are
     drawn in (it was one fixed light blue whatever the palette)."""

@@ -322,10 +322,18 @@ def _draw_edges(img, T, edges, rgb):
 
 
 def _figures(report: dict) -> dict:
+    """The figures of the title, from ``uvtool analyze``'s report (``stretch_l2`` None, as
+    there, when no face has area both in 3D and in UV)."""
     inj = report["injectivity"]
-    return {"charts": report["charts"]["count"], "stretch_l2": round(report["distortion"]["stretch_l2"], 4),
+    l2 = report["distortion"]["stretch_l2"]
+    return {"charts": report["charts"]["count"], "stretch_l2": None if l2 is None else round(l2, 4),
             "flipped_faces": inj["flipped_faces"], "overlapping_face_pairs": inj["overlapping_face_pairs"],
             "overlaps_complete": inj["overlaps_complete"], "utilization": round(report["texels"]["utilization"], 3)}
+
+
+def _l2_text(figures: dict) -> str:
+    """L2 as the title shows it: three decimals, or "none" when no face is measured."""
+    return "none" if figures["stretch_l2"] is None else f"{figures['stretch_l2']:.3f}"
 
 
 def _overlap_text(figures: dict) -> str:
@@ -348,7 +356,7 @@ def _decorate(picture, colour, legend, figures, ImageDraw):
 
     w, h = picture.size
     fs = max(12, min(24, w // 60))
-    title = (f"{figures['charts']} charts   L2 {figures['stretch_l2']:.3f}   flips {figures['flipped_faces']}   "
+    title = (f"{figures['charts']} charts   L2 {_l2_text(figures)}   flips {figures['flipped_faces']}   "
              f"overlaps {_overlap_text(figures)}   utilization {figures['utilization']:.2f}")
     side = max(8 * fs, 140)
     canvas = PILImage.new("RGB", (w + side, h + 2 * fs + 8), (255, 255, 255))
@@ -405,7 +413,7 @@ def _svg(uv, finite, colours, frame, figures, colour, legend) -> str:
            f'width="{W:.0f}" height="{H + 40:.0f}">',
            f'<rect x="0" y="0" width="{W:.1f}" height="{H:.1f}" fill="white" stroke="#999"/>',
            f'<text x="4" y="-14" font-family="sans-serif" font-size="16">{colour}: {figures["charts"]} charts, '
-           f'L2 {figures["stretch_l2"]:.3f}, flips {figures["flipped_faces"]}, overlaps '
+           f'L2 {_l2_text(figures)}, flips {figures["flipped_faces"]}, overlaps '
            f'{_overlap_text(figures)}, utilization {figures["utilization"]:.2f}</text>']
     for f in np.flatnonzero(finite):
         a, b, c = P[uv.FUV[f]]
