@@ -94,8 +94,9 @@ def test_frames_are_reused_only_for_equal_inputs(square):
 
 def test_frames_do_not_depend_on_how_the_passes_are_split(monkeypatch):
     """The passes over faces, vertices, half-edges and groups are split over the threads
-    (each group summed by one thread, corners in order): uneven splits into many ranges
-    give the very same frames as one range. The mesh has a hub (a fan of 60 faces, longer
+    (each group summed by one thread, corners in order; each vertex's normal and corner
+    joins by one thread): uneven splits into many ranges give the very same normals and
+    frames as one range. The mesh has a hub (a fan of 60 faces, longer
     rows than SHORT_ROW), a UV seam, mirrored faces and faces of zero UV area."""
     import uvtool.texture.tangents as tangents
 
@@ -118,6 +119,7 @@ def test_frames_do_not_depend_on_how_the_passes_are_split(monkeypatch):
             fn(lo, hi)
 
     monkeypatch.setattr(tangents, "over_rows", split)
+    np.testing.assert_array_equal(tangents.vertex_normals(V, F), N)
     many = tangents._mikktspace(V, F, N, F, UV, FUV)
     assert (one[0][:, 3] == -1).any() and (one[0][:, 3] == 1).any()
     np.testing.assert_array_equal(many[0], one[0])

@@ -9,11 +9,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["components", "face_components"]
+__all__ = ["components", "face_components", "join", "labelled"]
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _join(parent, x, y):  # pragma: no cover - numba
+def join(parent, x, y):  # pragma: no cover - numba
     """Union of the sets of ``x`` and ``y``, the smaller root winning (path halving on the way up)."""
     while parent[x] != x:
         parent[x] = parent[parent[x]]
@@ -28,7 +28,9 @@ def _join(parent, x, y):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, nogil=True)
-def _labelled(parent):  # pragma: no cover - numba
+def labelled(parent):  # pragma: no cover - numba
+    """``count, labels`` of a forest ``parent`` (n,) whose every pointer goes to a smaller node
+    (as :func:`join` leaves it): roots numbered in order, each node its root's number."""
     n = len(parent)
     labels = np.empty(n, np.int64)
     count = 0
@@ -47,8 +49,8 @@ def components(n, a, b):  # pragma: no cover - numba
     so every root is its component's smallest node): ``count, labels``."""
     parent = np.arange(n)
     for i in range(len(a)):
-        _join(parent, a[i], b[i])
-    return _labelled(parent)
+        join(parent, a[i], b[i])
+    return labelled(parent)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -61,5 +63,5 @@ def face_components(m, he_first, joins):  # pragma: no cover - numba
     check = len(joins) > 0
     for h in range(3 * m):
         if he_first[h] != h and (not check or joins[h]):
-            _join(parent, h // 3, he_first[h] // 3)
-    return _labelled(parent)
+            join(parent, h // 3, he_first[h] // 3)
+    return labelled(parent)

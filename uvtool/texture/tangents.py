@@ -41,7 +41,7 @@ import numpy as np
 
 from ..csr import SHORT_ROW, by_key, sort_row
 from ..threads import over_rows
-from ..union_find import components
+from ..union_find import join, labelled
 
 __all__ = ["vertex_normals", "mikktspace"]
 
@@ -64,26 +64,31 @@ def _angle(ax, ay, az, bx, by, bz):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, nogil=True)
-def _vertex_normals(V, F, n):  # pragma: no cover - numba
-    acc = np.zeros((n, 3))
+def _vertex_normals(V, F, acc, lo, hi):  # pragma: no cover - numba
+    """Rows ``lo..hi`` of ``acc`` (n, 3): the unit angle-weighted normal of vertices
+    ``lo..hi`` (+Z where it is zero), their corners summed in face order (each thread passes
+    over every face and takes its own vertices' corners: the same sums on any split)."""
     for f in range(F.shape[0]):
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        if not (lo <= a < hi or lo <= b < hi or lo <= c < hi):
+            continue
         d1 = (V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2])
         d2 = (V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2])
         nx, ny, nz = _unit3(d1[1] * d2[2] - d1[2] * d2[1], d1[2] * d2[0] - d1[0] * d2[2], d1[0] * d2[1] - d1[1] * d2[0])
         for j in range(3):
             p, q, r = F[f, j], F[f, (j + 1) % 3], F[f, (j + 2) % 3]
+            if p < lo or p >= hi:
+                continue
             w = _angle(V[q, 0] - V[p, 0], V[q, 1] - V[p, 1], V[q, 2] - V[p, 2],
                        V[r, 0] - V[p, 0], V[r, 1] - V[p, 1], V[r, 2] - V[p, 2])
             acc[p, 0] += w * nx
             acc[p, 1] += w * ny
             acc[p, 2] += w * nz
-    for v in range(n):
+    for v in range(lo, hi):
         x, y, z = _unit3(acc[v, 0], acc[v, 1], acc[v, 2])
         if x == 0.0 and y == 0.0 and z == 0.0:
             z = 1.0
         acc[v, 0], acc[v, 1], acc[v, 2] = x, y, z
-    return acc
 
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -95,7 +100,10 @@ def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     V : (n, 3) float64
     F : (m, 3) int64
     """
-    return _vertex_normals(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), len(V))
+    V, F = np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64)
+    acc = np.zeros((len(V), 3))
+    over_rows(len(V), lambda lo, hi: _vertex_normals(V, F, acc, lo, hi), least=1 << 15)
+    return acc
 
 
 def _wedges(F: np.ndarray, FN: np.ndarray, FUV: np.ndarray) -> np.ndarray:
@@ -216,34 +224,46 @@ def _face_directions(V, F, UV, FUV, vos, orient, valid, lo, hi):  # pragma: no c
         valid[f] = area2 != 0 and (x != 0 or y != 0 or z != 0)
 
 
-@numba.njit(cache=True, nogil=True)
-def _groups(twin, orient, valid):  # pragma: no cover - numba
+def _groups(F: np.ndarray, twin: np.ndarray, orient: np.ndarray, valid: np.ndarray) -> tuple:
     """Faces without a tangent (zero UV area) take the orientation of a valid neighbour
-    (``orient`` updated in place); then the groups: corners of one wedge in faces of one
+    (returned as the new ``orient``); then the groups: corners of one wedge in faces of one
     orientation, connected through shared edges, numbered in order of their first corner
     (``count``, ``group`` (3m,)). Half-edge f:j -> j+1 and its twin g:k -> k+1 join corner
-    (f, j) with (g, k + 1) and corner (f, j + 1) with (g, k)."""
-    m = len(orient)
+    (f, j) with (g, k + 1) and corner (f, j + 1) with (g, k): corners at one vertex, so the
+    threads join the corners of their own vertices (union-find's smaller root wins, so the
+    groups do not depend on the order)."""
     inherited = orient.copy()
-    for h in range(3 * m):
+    over_rows(len(orient), lambda lo, hi: _inherit(twin, orient, valid, inherited, lo, hi), least=1 << 15)
+    vertex = F.ravel()
+    parent = np.arange(len(vertex))
+    over_rows(int(vertex.max()) + 1 if len(vertex) else 0,
+              lambda lo, hi: _join_corners(twin, inherited, vertex, parent, lo, hi), least=1 << 15)
+    count, group = labelled(parent)
+    return inherited, count, group
+
+
+@numba.njit(cache=True, nogil=True)
+def _inherit(twin, orient, valid, inherited, lo, hi):  # pragma: no cover - numba
+    """Faces ``lo..hi`` without a tangent: ``inherited`` the orientation of the last valid
+    neighbour (half-edges in order)."""
+    for h in range(3 * lo, 3 * hi):
         t = twin[h]
         if t >= 0 and not valid[h // 3] and valid[t // 3]:
             inherited[h // 3] = orient[t // 3]
-    orient[:] = inherited
-    joins = 0
-    for h in range(3 * m):
+
+
+@numba.njit(cache=True, nogil=True)
+def _join_corners(twin, orient, vertex, parent, lo, hi):  # pragma: no cover - numba
+    """The joins of :func:`_groups` between corners at vertices ``lo..hi``."""
+    for h in range(len(twin)):
         t = twin[h]
-        joins += t >= 0 and orient[h // 3] == orient[t // 3]
-    a = np.empty(2 * joins, np.int64)
-    b = np.empty(2 * joins, np.int64)
-    k = 0
-    for h in range(3 * m):
-        t = twin[h]
-        if t >= 0 and orient[h // 3] == orient[t // 3]:
-            a[k], b[k] = h, t - t % 3 + (t % 3 + 1) % 3
-            a[k + 1], b[k + 1] = h - h % 3 + (h % 3 + 1) % 3, t
-            k += 2
-    return components(3 * m, a, b)
+        if t < 0 or orient[h // 3] != orient[t // 3]:
+            continue
+        h1, t1 = h - h % 3 + (h % 3 + 1) % 3, t - t % 3 + (t % 3 + 1) % 3
+        if lo <= vertex[h] < hi:  # corner h and the corner after t: both at h's vertex
+            join(parent, h, t1)
+        if lo <= vertex[h1] < hi:
+            join(parent, h1, t)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -298,7 +318,7 @@ def _mikktspace(V, F, N, FN, UV, FUV) -> tuple[np.ndarray, np.ndarray]:
     m = len(F)
     vos, orient, valid = np.empty((m, 3)), np.empty(m, np.bool_), np.empty(m, np.bool_)
     over_rows(m, lambda lo, hi: _face_directions(V, F, UV, FUV, vos, orient, valid, lo, hi), least=1 << 15)
-    count, group = _groups(_twins(_wedges(F, FN, FUV)), orient, valid)
+    orient, count, group = _groups(F, _twins(_wedges(F, FN, FUV)), orient, valid)
     first, acc = np.full(count, -1, np.int64), np.zeros((count, 3))
     over_rows(count, lambda lo, hi: _group_sums(V, F, N, FN, vos, valid, group, first, acc, lo, hi), least=1 << 15)
     T = np.empty((count, 4))
