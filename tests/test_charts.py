@@ -110,6 +110,28 @@ def test_smoothed_positions_by_hand():
     np.testing.assert_allclose(roughness.smoothed_positions(V, edges, 0), V)
 
 
+def test_smoothing_rounds_do_not_depend_on_how_the_rows_are_split(monkeypatch):
+    """Each round of smoothed normals and positions writes every row from the last round
+    only, so its rows run side by side on the threads: uneven splits give the same bits."""
+    V, F = _sphere(4, 0.02)
+    topo = topology(V, F)
+    start, nbr = charts.face_adjacency(topo.Fw, et=topo.edges)
+    unit = cross_normals(V, F)
+    unit /= np.linalg.norm(unit, axis=1, keepdims=True)
+    areas = np.linalg.norm(cross_normals(V, F), axis=1)
+    one = (roughness.smoothed_normals(start, nbr, unit, areas, 5), roughness.smoothed_positions(V, topo.edges.edges, 5))
+
+    def split(rows, fn, least=1):
+        bounds = sorted({0, rows, *np.random.default_rng(rows).integers(0, rows + 1, 5).tolist()})
+        for lo, hi in zip(bounds[:-1], bounds[1:]):
+            fn(lo, hi)
+
+    monkeypatch.setattr(roughness, "over_rows", split)
+    many = (roughness.smoothed_normals(start, nbr, unit, areas, 5), roughness.smoothed_positions(V, topo.edges.edges, 5))
+    np.testing.assert_array_equal(many[0], one[0])
+    np.testing.assert_array_equal(many[1], one[1])
+
+
 def test_rough_charts_are_mapped_on_the_smoothed_surface_first(monkeypatch):
     # Mapped on the rough positions, LSCM folds and the charts split far more often.
     import uvtool.unwrapping.pipeline as pipeline

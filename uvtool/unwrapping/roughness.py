@@ -28,6 +28,7 @@ from ..connectivity import EdgeTopology, face_components
 from ..csr import both_ways
 from ..geometry import bbox_diagonal
 from ..radix import stable_argsort
+from ..threads import over_rows
 
 __all__ = ["roughness", "part_roughness", "growth_normals", "smoothed_normals", "smoothed_positions", "smooth_start"]
 
@@ -37,12 +38,19 @@ SMOOTHING_ITERATIONS = 20
 CREASE_DEGREES = 60.0  # neighbours further apart than this are across a crease, not noise
 
 
-@numba.njit(cache=True)
-def _neighbour_mean(start, nbr, x, weights, cos_near, out):  # pragma: no cover - numba
-    """out[f] = unit(w_f x_f + sum of w_g x_g over the edge neighbours g of f), ``x`` (m, 3),
-    ``weights`` (m,); with ``cos_near`` > -1 only the neighbours whose ``x`` lies within
-    that cosine of f's (the same side of a crease). Zero where the sum cancels."""
-    for f in range(len(start) - 1):
+def _neighbour_mean(start, nbr, x, weights, cos_near, out) -> None:
+    """:func:`_neighbour_mean_rows` of every face, rows side by side on the threads."""
+    over_rows(len(start) - 1, lambda lo, hi: _neighbour_mean_rows(start, nbr, x, weights, cos_near, out, lo, hi),
+              least=1 << 15)
+
+
+@numba.njit(cache=True, nogil=True)
+def _neighbour_mean_rows(start, nbr, x, weights, cos_near, out, lo, hi):  # pragma: no cover - numba
+    """out[f] = unit(w_f x_f + sum of w_g x_g over the edge neighbours g of f) for faces
+    ``lo..hi``, ``x`` (m, 3), ``weights`` (m,); with ``cos_near`` > -1 only the neighbours
+    whose ``x`` lies within that cosine of f's (the same side of a crease). Zero where the
+    sum cancels."""
+    for f in range(lo, hi):
         tx, ty, tz = weights[f] * x[f, 0], weights[f] * x[f, 1], weights[f] * x[f, 2]
         for k in range(start[f], start[f + 1]):
             g = nbr[k]
@@ -125,16 +133,17 @@ def smoothed_positions(Vw: np.ndarray, edges: np.ndarray, iterations: int) -> np
     start, nbr, _ = both_ways(np.ascontiguousarray(edges[:, 1], dtype=np.int64),
                               np.ascontiguousarray(edges[:, 0], dtype=np.int64), n)
     X, Y = np.array(Vw, dtype=np.float64), np.empty((n, 3))
-    for _ in range(iterations):
-        _halfway_to_mean(start, nbr, X, Y)
+    for _ in range(iterations):  # each round's rows side by side on the threads
+        over_rows(n, lambda lo, hi: _halfway_to_mean(start, nbr, X, Y, lo, hi), least=1 << 15)
         X, Y = Y, X
     return X
 
 
-@numba.njit(cache=True)
-def _halfway_to_mean(start, nbr, X, out):  # pragma: no cover - numba
-    """out[v] = (X[v] + mean of X over v's neighbours) / 2; X[v] for a vertex on no edge."""
-    for v in range(len(start) - 1):
+@numba.njit(cache=True, nogil=True)
+def _halfway_to_mean(start, nbr, X, out, lo, hi):  # pragma: no cover - numba
+    """out[v] = (X[v] + mean of X over v's neighbours) / 2 for vertices ``lo..hi``; X[v] for a
+    vertex on no edge."""
+    for v in range(lo, hi):
         k = start[v + 1] - start[v]
         if k == 0:
             out[v, 0], out[v, 1], out[v, 2] = X[v, 0], X[v, 1], X[v, 2]
