@@ -113,6 +113,22 @@ def test_nodes_scaled_to_zero_are_read_with_their_normals(tmp_path, validate_glt
         assert_valid_gltf(validate_gltf(tmp_path / "z.glb"))
 
 
+def test_non_finite_and_overflowing_node_transforms_are_clear_errors(tmp_path):
+    """A NaN or infinite matrix entry, or two nodes of scale 1e200 whose product passes float64,
+    names the node; a finite transform too large for the positions names them. Neither leaks
+    numpy's 'overflow encountered in det' / 'invalid value in matmul' warnings (the fuzzer's)."""
+    import warnings
+
+    cases = [([{"mesh": 0, "matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, float("inf")]}], "node 0's transform"),
+             ([{"children": [1], "scale": [1e200] * 3}, {"mesh": 0, "scale": [1e200] * 3}], "node 1's transform"),
+             ([{"mesh": 0, "scale": [1e200] * 3}], "vertex positions are NaN, infinite or beyond")]
+    for nodes, message in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # any RuntimeWarning fails the test
+            with pytest.raises(MeshReadError, match=message):
+                load_doc(tmp_path, gltf_doc(nodes))
+
+
 def test_non_indexed_and_strip(tmp_path):
     m = load_doc(tmp_path, gltf_doc([{"mesh": 0}], indices=False))
     assert m.F.tolist() == [[0, 1, 2]]

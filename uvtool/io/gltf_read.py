@@ -264,7 +264,8 @@ class _Reader(MaterialReading):
                                     "glTF node hierarchies must be trees")
             seen.add(i)
             node = nodes[i]
-            world = parent @ _local_matrix(node)
+            with np.errstate(over="ignore", invalid="ignore"):  # non-finite: mesh() names the node
+                world = parent @ _local_matrix(node)
             if "mesh" in node:
                 yield i, node["mesh"], world
             stack.extend((c, world) for c in reversed(node.get("children", [])))
@@ -285,15 +286,20 @@ class _Reader(MaterialReading):
                 tri = _triangles(self.accessor(prim["indices"])[:, 0] if "indices" in prim else np.arange(len(P)), mode)
                 if tri.size and (tri.min() < 0 or tri.max() >= len(P)):
                     raise MeshReadError(f"{self.name}: primitive indices fall outside its {len(P)} vertices")
+                if not np.isfinite(world).all():  # a NaN, an infinity or a product of nodes past float64
+                    raise MeshReadError(f"{self.name}: node {node_index}'s transform (with its parents') holds NaN "
+                                        "or infinite values")
                 lin = world[:3, :3]
-                flipped = bool(np.linalg.det(lin) < 0)
+                with np.errstate(over="ignore", invalid="ignore"):  # a huge finite transform: the positions say so
+                    flipped = bool(np.linalg.det(lin) < 0)
                 if flipped:
                     tri = tri[:, ::-1]
                 face0 = sum(len(f) for f in Fs)
                 records.append(Primitive(node_index, mesh_index, prim_index, face0, face0 + len(tri), offset, len(P),
                                          flipped, world))
                 moved = not np.array_equal(world, np.eye(4))  # most files place their meshes as they are
-                Vs.append(P @ lin.T + world[:3, 3] if moved else P)
+                with np.errstate(over="ignore", invalid="ignore"):  # beyond float64: the positions check names them
+                    Vs.append(P @ lin.T + world[:3, 3] if moved else P)
                 Fs.append(tri + offset if offset else tri)
                 if "NORMAL" in attrs:
                     Ns.append(unit(self.accessor(attrs["NORMAL"])[:, :3] @ _normal_matrix(lin)))
