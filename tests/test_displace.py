@@ -79,6 +79,16 @@ def test_cli_writes_the_displaced_mesh_and_the_normal_mapped_pair(tmp_path, vali
     data = lo.read_bytes()
     doc = json.loads(data[20 : 20 + int.from_bytes(data[12:16], "little")])
     assert "normalTexture" in doc["materials"][0]
+    # A layout whose faces overlap: the bake refuses before either file is written, and names the flag that
+    # lets it through (displace has it, as bake does).
+    folded, hi2, lo2 = tmp_path / "folded.glb", tmp_path / "hi2.glb", tmp_path / "lo2.glb"
+    assert run_cli("project", "planar", DATA / "spot.obj", "-o", folded).exit_code == 0  # front and back on one square
+    args = ("displace", folded, "-o", hi2, "--map", "noise", "--height", "0.2", "--bake-normal", lo2, "--resolution", "64")
+    r = run_cli(*args)
+    assert r.exit_code == 1 and "--allow-shared-texels" in r.stderr and not hi2.exists() and not lo2.exists()
+    r = run_cli(*args, "--allow-shared-texels")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["normal_map"] == str(lo2) and hi2.exists()
     r = run_cli("displace", DATA / "spot.obj", "-o", hi, "--map", "image:nope.png", "--height", "1")
     assert r.exit_code == 1 and "nope.png" in r.stderr
     r = run_cli("displace", DATA / "spot.obj", "-o", hi, "--map", "bogus", "--height", "1")

@@ -40,19 +40,23 @@ def _map(ctx, param, value: str) -> str:
               help="Also write the undisplaced mesh with a tangent-space normal map of the detail (GLB/glTF).")
 @click.option("--resolution", type=click.IntRange(1, 16384), default=1024, show_default=True,
               help="--bake-normal: the normal map's size.")
+@click.option("--allow-shared-texels", is_flag=True,
+              help="--bake-normal: bake even where several surface points claim one texel (overlapping or tiled "
+                   "layouts).")
 @opt.report
 @opt.uv_set
 @input_format
 @opt.output_format
 def command(mesh, output, height_map, height, midlevel, subdivisions, max_edge, wrap, frequency, seed, octaves,
-            bake_normal, resolution, report, uv_set, in_format, out_format):
+            bake_normal, resolution, allow_shared_texels, report, uv_set, in_format, out_format):
     """Subdivide MESH and move every vertex along its normal by HEIGHT x (map - MIDLEVEL).
 
     Midpoint subdivision (--subdivide N, or --max-edge L) keeps UV seams and the
     surface connected; vertices on a seam move once, by the mean of their
     corners' heights, so seams never open. Normals are recomputed from the
     displaced surface. --bake-normal writes the classic pair's other half:
-    the original mesh with the normal map of the same detail.
+    the original mesh with the normal map of the same detail; both are
+    computed before either is written, so a bake that fails writes nothing.
 
     \b
     Examples:
@@ -73,12 +77,15 @@ def command(mesh, output, height_map, height, midlevel, subdivisions, max_edge, 
     params = {"frequency": frequency, "seed": seed, "octaves": octaves}
     result = displace(source, name, height, subdivisions=subdivisions, max_edge=max_edge, uv_set=uv_set,
                       midlevel=midlevel, image=image, wrap=wrap or (REPEAT, REPEAT), params=params, input_name=mesh)
-    written = opt.write_output(result.mesh, output, out_format)
-    out = {"schema_version": "1.0", **result.report, "output": written[-1]}
+    baked = None
     if bake_normal:
         diag = bbox_diagonal(source.V) or 1.0
         baked = bake(source, f"normal:{height_map}", uv_set=uv_set, resolution=resolution, from_uv=uv_set,
-                     params={**params, "bump_height": height / diag}, input_name=mesh)
+                     params={**params, "bump_height": height / diag}, allow_shared_texels=allow_shared_texels,
+                     input_name=mesh)
+    written = opt.write_output(result.mesh, output, out_format)
+    out = {"schema_version": "1.0", **result.report, "output": written[-1]}
+    if baked is not None:
         out["normal_map"] = opt.write_output(baked.mesh, bake_normal, None)[-1]
     if report is not None or output != "-":
         emit_json(out, report or "-")
