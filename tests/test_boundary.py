@@ -172,3 +172,18 @@ def test_the_cut_measures_in_one_pass_are_the_per_chart_numpy_steps():
         assert a2 == float(np.abs(double_areas(UV, chart.F)).sum()) / 2
         assert (angle, box) == min_box(UV)
         np.testing.assert_array_equal(extent, np.ptp(turned(UV, angle), axis=0))
+
+
+def test_charts_that_cannot_fit_name_what_to_change():
+    """300 squares at 64 texels: with mip-safe level 3 each needs its own 8x8 block and a free
+    block around it (an 8x8 grid of blocks): the error names the mip-safe level as well."""
+    from uvtool.errors import MeshDataError
+    from uvtool.unwrapping.pack import pack_charts
+
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    charts = [(square.copy(), np.array([[0, 1, 2], [0, 2, 3]]), 1.0) for _ in range(300)]
+    with pytest.raises(MeshDataError, match="mip-safe level 3 .*8x8 blocks.* or the mip-safe level"):
+        pack_charts(charts, resolution=64, padding=2, mip_safe=3, one_to_one=True)
+    with pytest.raises(MeshDataError, match=r"padding 2; raise the resolution or lower the padding$"):
+        pack_charts(charts * 30, resolution=16, padding=2, one_to_one=True)
+

@@ -219,9 +219,10 @@ def pack_charts(
         bound = 1.0
     packed = tetris_pack(*shapes, grid, gap, scale_hi=grid / bound)
     if packed is None:
+        mip = f" and mip-safe level {mip_safe} (charts in their own {block}x{block} blocks)" if mip_safe else ""
         raise MeshDataError(
-            f"{len(charts)} charts do not fit in a {resolution}x{resolution} texture with padding {padding}; "
-            "raise the resolution or lower the padding"
+            f"{len(charts)} charts do not fit in a {resolution}x{resolution} texture with padding {padding}{mip}; "
+            f"raise the resolution or lower the padding{' or the mip-safe level' if mip_safe else ''}"
         )
     uv, scale = packed
     _warn_if_gaps_dominate([float(a) for _, _, a in charts], scale, grid, gap, resolution, padding)
