@@ -186,4 +186,9 @@ def test_charts_that_cannot_fit_name_what_to_change():
         pack_charts(charts, resolution=64, padding=2, mip_safe=3, one_to_one=True)
     with pytest.raises(MeshDataError, match=r"padding 2; raise the resolution or lower the padding$"):
         pack_charts(charts * 30, resolution=16, padding=2, one_to_one=True)
+    # A padding that leaves no texel inside the border inset (half of it each side): named, not a numpy error.
+    with pytest.raises(MeshDataError, match="padding 256 leaves no room in a 64x64 texture"):
+        pack_charts(charts[:3], resolution=64, padding=256)
+    with pytest.raises(MeshDataError, match="padding 8 and mip-safe level 3 .* leaves no room"):
+        pack_charts(charts[:3], resolution=16, padding=8, mip_safe=3)
 

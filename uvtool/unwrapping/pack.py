@@ -210,6 +210,11 @@ def pack_charts(
     # Mip-safe: pack on the level's coarser grid, at least one free block apart.
     grid = resolution // block
     gap = max(-(-padding // block), 1 if mip_safe else 0)
+    if grid - 2 * -(-gap // 2) < 1:  # the border inset (half the gap, rounded up, each side) takes the texture
+        mip = f" and mip-safe level {mip_safe} ({block}-texel blocks)" if mip_safe else ""
+        raise MeshDataError(f"padding {padding}{mip} leaves no room in a {resolution}x{resolution} texture (charts keep "
+                            f"half the gap from the border); lower the padding{' or the level' if mip_safe else ''} or "
+                            "raise the resolution")
     shapes = _shapes(charts, rotate, one_to_one)
     total = float(sum(float(area3d) for _, _, area3d in charts))
     # Upper bound on the density: utilization 1, and every chart within the texture.
