@@ -29,6 +29,18 @@ def test_xatlas_flags_reach_xatlas(tmp_path, run):
     assert many > json.loads(r.stdout)["unwrap"]["charts"]  # a chart area cap makes more charts
 
 
+def test_xatlas_atlas_past_the_resolution_reports_the_padding_it_keeps(tmp_path, run):
+    """xatlas grows its atlas past --resolution when the charts need it (spot at 64: ~106 x 107)
+    and the layout is scaled to the texture, padding too: the report says how many texels apart
+    the charts are, and a warning when that lost more than a quarter of --padding."""
+    r = run("unwrap", "xatlas", DATA / "spot.obj", "-o", tmp_path / "x.glb", "--resolution", "64", "--padding", "2")
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)["unwrap"]
+    size = max(info["atlas_width"], info["atlas_height"])
+    assert size > 64 and info["padding_texels"] == pytest.approx(2 * 64 / size, abs=1e-3)
+    assert info["padding_texels"] < 1.5 and "texels apart, not 2" in r.stderr and "--padding" in r.stderr
+
+
 def test_mip_safe_and_padding_options(tmp_path, run):
     r = run("unwrap", "lscm", DATA / "spot.obj", "-o", tmp_path / "m.obj", "--resolution", "512", "--padding", "2",
             "--mip-safe", "2")

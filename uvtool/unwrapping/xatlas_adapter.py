@@ -18,16 +18,20 @@ Two behaviours of the binding are corrected here:
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import UVToolError
+from ..errors import UVToolError, UVToolWarning
 from ..isolation import WorkerCrashed, WorkerFailed, WorkerTimeout, run_isolated
 from ..mesh import UVSet
 from ..geometry import face_areas
 
 __all__ = ["ChartOptions", "PackOptions", "UnwrapFailed", "run_xatlas", "CHART_FIELDS", "PACK_FIELDS"]
+
+
+PADDING_LOSS = 0.25  # xatlas's padding, scaled to the texture, may fall this far below the request before a warning
 
 
 class UnwrapFailed(UVToolError):
@@ -138,4 +142,17 @@ def run_xatlas(V: np.ndarray, F: np.ndarray, chart: ChartOptions = ChartOptions(
     size = float(max(width, height)) or 1.0
     UV = np.asarray(out_uv, dtype=np.float64) * [width / size, height / size]
     info = {"charts": int(charts), "atlases": int(atlases), "atlas_width": int(width), "atlas_height": int(height)}
+    if pack.resolution > 0 and size > pack.resolution and pack.padding > 0:
+        # xatlas estimates its density to roughly fill the resolution and grows the atlas past it when the charts
+        # need more (spot at 1024: 1162 x 1092); scaled down to the texture, its padding shrinks with it. The report
+        # says by how much; a warning when it lost more than PADDING_LOSS of what was asked.
+        apart = pack.padding * pack.resolution / size
+        info["padding_texels"] = round(apart, 3)
+        if apart < (1 - PADDING_LOSS) * pack.padding:
+            wider = int(np.ceil(pack.padding * size / pack.resolution))
+            fix = (f"raise --padding (to about {wider}) or --resolution" if 2 * wider < pack.resolution else
+                   "raise --resolution: this one cannot keep that padding")
+            warnings.warn(f"xatlas made a {int(width)}x{int(height)} atlas for the {pack.resolution} texture: scaled "
+                          f"to it, charts are {apart:.2f} texels apart, not {pack.padding}; {fix}", UVToolWarning,
+                          stacklevel=2)
     return XatlasResult(UVSet(UV, out_idx), info)
