@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import MeshDataError, UVToolWarning
 from ..metrics.distortion import pairwise_sum
 from .boundary import boundary_half_edges
-from .tetris import tetris_pack
+from .tetris import inset, tetris_pack
 
 __all__ = ["PackResult", "pack_charts", "concatenated", "min_box", "min_boxes", "turned", "turned_extents", "uv_areas"]
 
@@ -210,7 +210,7 @@ def pack_charts(
     # Mip-safe: pack on the level's coarser grid, at least one free block apart.
     grid = resolution // block
     gap = max(-(-padding // block), 1 if mip_safe else 0)
-    if grid - 2 * -(-gap // 2) < 1:  # the border inset (half the gap, rounded up, each side) takes the texture
+    if grid - 2 * inset(gap) < 1:  # the border inset takes the whole texture
         mip = f" and mip-safe level {mip_safe} ({block}-texel blocks)" if mip_safe else ""
         raise MeshDataError(f"padding {padding}{mip} leaves no room in a {resolution}x{resolution} texture (charts keep "
                             f"half the gap from the border); lower the padding{' or the level' if mip_safe else ''} or "

@@ -45,7 +45,7 @@ from ..threads import thread_budget
 from .bin_columns import _BIG, HOLES, _place, empty_bin, fill
 from .density_search import largest_fitting
 
-__all__ = ["tetris_pack"]
+__all__ = ["tetris_pack", "inset"]
 
 STRIDE_DIV = 16  # offsets are first tried every width/16 columns (width/4 beyond MANY_CHARTS charts)
 MANY_CHARTS = 300
@@ -204,6 +204,12 @@ def _final_uv(P, p_off, sizes, scale, p, placement, resolution):  # pragma: no c
     return out
 
 
+def inset(padding: int) -> int:
+    """Texels the bin keeps free along each border: half the ``padding`` between charts, rounded up
+    (the profiles are dilated by as much, so two charts end ``padding`` apart)."""
+    return -(-padding // 2)
+
+
 def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: np.ndarray, sizes: np.ndarray,
                 resolution: int, padding: int, scale_hi: float, iterations: int = 14):
     """Pack shapes at the largest texel density that fits (:func:`~uvtool.unwrapping.density_search.largest_fitting`).
@@ -237,7 +243,7 @@ def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: 
     many = n > MANY_CHARTS
     stride_div, refine = (STRIDE_DIV // 4, 1) if many else (STRIDE_DIV, REFINE)
 
-    p = -(-padding // 2)
+    p = inset(padding)
     size = resolution - 2 * p
 
     def fits(scale):
