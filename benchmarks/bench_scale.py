@@ -8,7 +8,9 @@ halved with every further one: the same roughness at every size, as a finer
 scan of one surface has; a fixed 2% would make the finest spheres hedgehogs of
 spikes nine edges tall); ``parts``, many separate pieces as kitbashed and CAD
 assets are: 400 icospheres of 320 faces (128,000) and 3,000 boxes, cylinders,
-spheres and tori of 12-320 faces at random sizes, places and turns (414,792); ``scan``, the corpus's kitten (a real scan, 106k faces) Loop-subdivided
+spheres and tori of 12-320 faces at random sizes, places and turns (414,792), most of them
+copies of one another up to a turn and a scale (``auto`` charts one of each: `unwrap.repeated_parts`),
+and the same 3,000 each stretched along its axes at random, so that no two are alike; ``scan``, the corpus's kitten (a real scan, 106k faces) Loop-subdivided
 once (425k) and twice (1.7M). `unwrap auto` runs in-process on both cores and,
 pinned by ``taskset -c 0``, on one (each a fresh process's first call, numba's loads included),
 and warm: the second call in a process.
@@ -118,6 +120,9 @@ def many_parts(kind: str, folder: Path) -> Path:
                 lambda: trimesh.creation.icosphere(subdivisions=int(rng.integers(1, 3))),
                 lambda: trimesh.creation.torus(0.5, 0.15, major_sections=16, minor_sections=8)]
         pieces = [make[int(rng.integers(len(make)))]() for _ in range(3000)]
+        if kind == "kitbash3000_distinct":  # each piece stretched along its axes: no two alike, nothing to reuse
+            for piece in pieces:
+                piece.vertices = np.asarray(piece.vertices) * rng.uniform(0.5, 2.0, 3)
     V, F = _parts(pieces, rng)
     return _saved(V, F, folder / f"{kind}.glb")
 
@@ -180,7 +185,7 @@ def main() -> None:
         meshes += [lambda s=sub, n=noisy: sphere(s, n, work) for sub in range(6, args.max_subdivisions + 1)
                    for noisy in ((False,) if args.skip_noisy else (False, True))]
     if "parts" in series:
-        meshes += [lambda k=kind: many_parts(k, work) for kind in ("spheres400", "kitbash3000")]
+        meshes += [lambda k=kind: many_parts(k, work) for kind in ("spheres400", "kitbash3000", "kitbash3000_distinct")]
     if "scan" in series:
         meshes += [lambda k=levels: scan(k, work) for levels in (1, 2)]
     rows = []

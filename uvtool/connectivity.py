@@ -295,6 +295,12 @@ class Topology:
         return surface_counts(self.V, self.F, self.Fw, self.edges)
 
     @cached_property
+    def parts(self) -> tuple[int, np.ndarray]:
+        """``(count, labels)``: the connected parts of faces joined across shared edges
+        (:func:`face_components`), labels (m,) int64."""
+        return face_components(len(self.Fw), self.edges)
+
+    @cached_property
     def reversed_faces(self) -> np.ndarray:
         """(m,) bool: the faces to reverse for a consistent winding of every
         manifold-connected part (:func:`uvtool.winding.consistent_winding`)."""

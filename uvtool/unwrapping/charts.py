@@ -274,7 +274,7 @@ def segment(
             edges = et.edges.astype(np.int64)  # int32: keys need int64
             blocked |= np.isin(edges[:, 0] * n_w + edges[:, 1], seams[:, 0] * n_w + seams[:, 1])
     start, nbr = face_adjacency(Fw, blocked, et)
-    grow_on, rough_faces, smoothing, rough = growth_normals(start, nbr, unit, areas, et)
+    grow_on, rough_faces, smoothing, rough = growth_normals(start, nbr, unit, areas, topo.parts)
     labels = np.full(len(F), -1, dtype=np.int64)
     seeds = stable_argsort(-areas)  # the largest face first, ties in face order
     count = _grow(start, nbr, grow_on, areas, seeds, float(np.cos(np.radians(angle_limit))), labels)

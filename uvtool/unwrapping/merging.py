@@ -277,7 +277,7 @@ CALLER_TRIAL_FACES = 500  # before each such call, this many faces of small unio
 
 def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: np.ndarray, area: np.ndarray,
                   method: str, effort: float, min_area: float, smooth: np.ndarray | None, cone_degrees: float,
-                  progress: Progress, workers: ChartWorkers | None = None
+                  progress: Progress, workers: ChartWorkers | None = None, weight: np.ndarray | None = None
                   ) -> tuple[list[tuple[ChartMesh, np.ndarray]], int]:
     """Merge neighbouring charts whose union still flattens well: shorter seams.
 
@@ -303,12 +303,21 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     each from the same trial, so the charts are the same as without workers
     (a speculative trial whose pair is passed over is dropped).
 
+    ``weight`` (m,) int64, optional: how many parts each face stands for (a representative of
+    repeated parts, :mod:`~uvtool.unwrapping.repeats`, its class's size): a trial then costs its
+    faces times its part's weight, out of ``effort`` times the weighted faces, as it would cost
+    on the whole mesh where every copy is tried.
+
     Returns
     -------
     charts : the charts, merged
     merges : int
     """
-    budget = effort * len(topo.Fw)  # faces the trials may parametrise in all
+    budget = effort * (int(weight.sum()) if weight is not None else len(topo.Fw))  # faces the trials may parametrise
+
+    def cost(u: tuple) -> int:
+        return len(u[0].F) * (int(weight[u[0].faces[0]]) if weight is not None else 1)
+
     if budget <= 0 or len(done) < 2:
         return done, 0
     first, Fw = topo.weld_first, np.ascontiguousarray(topo.Fw, dtype=np.int64)
@@ -361,7 +370,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
                 return
             flight = [j for key in workers.pending.values() for j in key if j > i]
             busy = set(tries[i]).union(*(tries[j] for j in flight))
-            left -= sum(len(unions[j][0].F) for j in flight)
+            left -= sum(cost(unions[j]) for j in flight)
             ahead = max(ahead, i + 1)
             while workers.idle() and ahead < len(tries) and left > 0:
                 batch, faces, kept = [], 0, 0
@@ -378,7 +387,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
                     if (u := union(j)) is not None:
                         batch.append(j)
                         faces += len(u[0].F)
-                        left -= len(u[0].F)
+                        left -= cost(u)
                     if big or faces >= TRIAL_BATCH_FACES:
                         break
                 if batch:
@@ -422,7 +431,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             if taken[a] or taken[b] or (u := union(i)) is None:
                 passed(i)
                 continue
-            budget -= len(u[0].F)
+            budget -= cost(u)
             if workers is not None:
                 speculate(i, budget)
             mapped = trial(i, u)

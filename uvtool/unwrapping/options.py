@@ -36,6 +36,9 @@ class UnwrapOptions:
         Keep mip level K free of texels shared by two charts.
     max_chart_stretch : float or None
         A chart whose fallback parametrisation is stretched above this L2 is split instead.
+    reuse_repeats : bool
+        Our charts: a part that copies another (:mod:`~uvtool.unwrapping.repeats`) takes its
+        charts and UVs instead of being charted and flattened again.
     xatlas_chart, xatlas_pack : ChartOptions, PackOptions
         xatlas's own options (its padding, resolution and rotation come from the fields above).
     timeout : float
@@ -50,6 +53,7 @@ class UnwrapOptions:
     rotate: bool = True
     mip_safe: int | None = None
     max_chart_stretch: float | None = None
+    reuse_repeats: bool = True
     xatlas_chart: ChartOptions = ChartOptions()
     xatlas_pack: PackOptions = PackOptions()
     timeout: float = 120.0

@@ -21,7 +21,7 @@ from ..errors import MeshDataError, UVToolWarning
 from ..mesh import UVSet
 from ..progress import Progress, null_progress
 from ..geometry import DEGENERATE_AREA, bbox_diagonal, bounds, face_areas
-from ..connectivity import Topology, topology
+from ..connectivity import Topology, edge_topology, topology
 from ..layers import face_layers, separate_layers
 from ..grouping import compact_labels, weld_exact
 from ..heap import release_free_memory
@@ -30,6 +30,7 @@ from .cuts import cut_for_packing, split
 from .merging import merge_charts
 from .options import UnwrapOptions
 from .pack import concatenated, pack_charts
+from .repeats import Repeats, find_repeats
 from .chart_checks import chart_ok
 from .param import Chart, candidates, parametrize
 from .roughness import smooth_start, smoothed_positions
@@ -105,6 +106,77 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         uv = uv if uv is None else UVSet(uv.UV, np.where(reverse[:, None], uv.FUV[:, ::-1], uv.FUV))
     area = face_areas(Vn, F)
     degenerate = area <= DEGENERATE_AREA  # analyze's definition (the squared diagonal is 1 after normalising)
+    # Packing gives every chart one density, so a face ends with about (its area at that density) /
+    # (total area) of the atlas: keep that 50 times above analyze's zero-area threshold (1e-12 diag^2).
+    min_area = 1e-10 * float(area[~degenerate].sum())
+    methods = (*prefix, method, *fallbacks)
+    # Parts that are copies of another take its charts (their existing seams, when kept, could differ).
+    repeats = None
+    if options.reuse_repeats and not (options.respect_seams and uv is not None):
+        repeats = find_repeats(topo.Fw, topo.parts, topo.V[topo.weld_first], degenerate)
+    if repeats is None:
+        done, counts = _flattened_charts(Vn, F, topo, area, degenerate, min_area, uv, method, methods, options,
+                                         None, progress)
+    else:
+        kept, welded, sub, weight = _without_copies(topo, repeats)
+        done, counts = _flattened_charts(sub.V, sub.F, sub, area[kept], degenerate[kept], min_area, None, method,
+                                         methods, options, weight, progress)
+        done = _with_copies(done, repeats, kept, welded, topo.V[topo.weld_first])
+    done, cuts = cut_for_packing(done, area)
+    release_free_memory(len(F))
+    progress("packing", 0, None)
+    packed = pack_charts(
+        [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],
+        resolution=options.resolution,
+        padding=options.padding,
+        rotate=options.rotate,
+        mip_safe=options.mip_safe,
+        one_to_one=True,  # every chart passed chart_ok (flip- and overlap-free) or is a single face
+    )
+    UVs, FUV = [], np.zeros_like(F)
+    offset = 0
+    for (chart, _), UV in zip(done, packed.uv, strict=True):
+        UVs.append(UV)
+        FUV[chart.faces] = chart.F + offset
+        offset += len(UV)
+    FUV[reverse] = FUV[reverse][:, ::-1]  # corners back in the input's order (such a face's UVs run clockwise)
+    info = {
+        "charts": len(done),
+        "chart_methods": counts["chart_methods"],
+        "splits": counts["splits"],
+        "merges": counts["merges"],
+        "cuts_for_packing": cuts,
+        "reversed_faces": int(np.count_nonzero(reverse)),
+        "duplicate_faces": int(np.count_nonzero(layer)),
+        "repeated_parts": repeats.copies if repeats is not None else 0,
+        "roughness_degrees": counts["roughness_degrees"],
+        "normal_smoothing": counts["normal_smoothing"],
+        "rough_faces": counts["rough_faces"],
+        "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
+    }
+    return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+
+
+def _flattened_charts(Vn: np.ndarray, F: np.ndarray, topo: Topology, area: np.ndarray, degenerate: np.ndarray,
+                      min_area: float, uv: UVSet | None, method: str, methods: tuple, options: UnwrapOptions,
+                      weight: np.ndarray | None, progress: Progress) -> tuple[list[tuple[ChartMesh, np.ndarray]], dict]:
+    """Charts grown, parametrised (split where none of ``methods`` passes) and merged:
+    :func:`unwrap_charts` before cutting and packing, on normalised positions ``Vn`` and faces
+    ``F`` (``topo`` their topology, ``area`` (m,) and ``degenerate`` (m,) per face).
+
+    ``weight`` (m,) int64, optional: how many parts each face stands for (a representative of
+    repeated parts counts its copies), for the counts only.
+
+    Returns
+    -------
+    done : list of (ChartMesh, (p, 2) UV), ordered by each chart's first face
+    counts : dict
+        ``chart_methods``, ``splits``, ``merges``, ``roughness_degrees``, ``normal_smoothing``,
+        ``rough_faces``, as the unwrap report gives them (weighted).
+    """
+    def weighed(faces: np.ndarray) -> int:
+        return int(weight[faces].sum()) if weight is not None else len(faces)
+
     cs = segment(Vn, F, options.angle_limit, uv=uv, respect_seams=options.respect_seams, topo=topo)
     labels = cs.labels.copy()
     normals = list(cs.normals)
@@ -122,16 +194,12 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         rough_vertex[topo.Fw[cs.rough_faces]] = True
         smooth = np.where(rough_vertex[:, None], smoothed_positions(Vn[topo.weld_first], topo.edges.edges,
                                                                     cs.smoothing), np.nan)
-    # Packing gives every chart one density, so a face ends with about (its area at that density) /
-    # (total area) of the atlas: keep that 50 times above analyze's zero-area threshold (1e-12 diag^2).
-    min_area = 1e-10 * float(area[~degenerate].sum())
     done: list[tuple[ChartMesh, np.ndarray]] = []
     used = Counter()
     splits = 0
     faces_done = 0
     release_free_memory(len(F))  # each stage's leftovers back to the system before the next (5M faces: 150 MB)
     progress("parametrising charts", 0, len(F))
-    methods = (*prefix, method, *fallbacks)
     heap = [(-len(c.F), k, c, n) for k, (c, n) in enumerate(queue)]  # the largest chart first
     heapq.heapify(heap)
     order = itertools.count(len(heap))
@@ -143,11 +211,11 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     def finish(chart: ChartMesh, result: np.ndarray | None, chosen: str | None) -> None:
         nonlocal splits, faces_done
         if result is None:
-            splits += 1
+            splits += weighed(chart.faces[:1])
             for part, _ in split(chart):
                 heapq.heappush(heap, (-len(part.F), next(order), part, mean_normal(part)))
             return
-        used[chosen] += 1
+        used[chosen] += weighed(chart.faces[:1])
         done.append((chart, result))
         faces_done += len(chart.F)
         progress("parametrising charts", faces_done, len(F))
@@ -177,40 +245,65 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
                     finish(chart, *result)
         done.sort(key=lambda d: int(d[0].faces.min()))  # one order, wherever each chart was parametrised
         release_free_memory(len(F))
-        done, merges = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
-                                     relaxed_limit(options.angle_limit), progress, workers)
-    done, cuts = cut_for_packing(done, area)
-    release_free_memory(len(F))
-    progress("packing", 0, None)
-    packed = pack_charts(
-        [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],
-        resolution=options.resolution,
-        padding=options.padding,
-        rotate=options.rotate,
-        mip_safe=options.mip_safe,
-        one_to_one=True,  # every chart passed chart_ok (flip- and overlap-free) or is a single face
-    )
-    UVs, FUV = [], np.zeros_like(F)
-    offset = 0
-    for (chart, _), UV in zip(done, packed.uv, strict=True):
-        UVs.append(UV)
-        FUV[chart.faces] = chart.F + offset
-        offset += len(UV)
-    FUV[reverse] = FUV[reverse][:, ::-1]  # corners back in the input's order (such a face's UVs run clockwise)
-    info = {
-        "charts": len(done),
-        "chart_methods": dict(used),
-        "splits": splits,
-        "merges": merges,
-        "cuts_for_packing": cuts,
-        "reversed_faces": int(np.count_nonzero(reverse)),
-        "duplicate_faces": int(np.count_nonzero(layer)),
-        "roughness_degrees": cs.roughness,
-        "normal_smoothing": cs.smoothing,
-        "rough_faces": int(np.count_nonzero(cs.rough_faces)) if cs.smoothing else 0,
-        "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
-    }
-    return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+        before = weighed(np.array([c.faces[0] for c, _ in done], dtype=np.int64))
+        done, _ = merge_charts(done, topo, Vn, area, method, options.merge_effort, min_area, smooth,
+                               relaxed_limit(options.angle_limit), progress, workers, weight)
+    after = weighed(np.array([c.faces[0] for c, _ in done], dtype=np.int64))
+    return done, {"chart_methods": dict(used), "splits": splits, "merges": before - after,
+                  "roughness_degrees": cs.roughness, "normal_smoothing": cs.smoothing,
+                  "rough_faces": weighed(np.flatnonzero(cs.rough_faces)) if cs.smoothing else 0}
+
+
+def _without_copies(topo: Topology, repeats: Repeats) -> tuple[np.ndarray, np.ndarray, Topology, np.ndarray]:
+    """The mesh of ``topo`` without the parts that copy a representative.
+
+    Returns
+    -------
+    kept : (k,) int64, its faces' ids in ``topo`` (ascending)
+    welded : (w',) int64, its vertices' welded ids in ``topo`` (ascending)
+    sub : Topology of the kept faces over the kept welded positions (welded as in ``topo``)
+    weight : (k,) int64, the parts each kept face stands for (a representative's class size, else 1)
+    """
+    drop = np.zeros(len(topo.Fw), bool)
+    for faces in repeats.faces:
+        drop[faces[1:].ravel()] = True
+    kept = np.flatnonzero(~drop)
+    welded, Fs = np.unique(topo.Fw[kept], return_inverse=True)
+    Fs = Fs.reshape(-1, 3).astype(np.int64)
+    ids = np.arange(len(welded))
+    sub = Topology(topo.V[topo.weld_first[welded]], Fs, ids, ids, Fs, edge_topology(Fs))
+    weight = np.ones(len(kept), np.int64)
+    for faces in repeats.faces:
+        weight[np.searchsorted(kept, faces[0])] = len(faces)
+    return kept, welded, sub, weight
+
+
+def _with_copies(done: list[tuple[ChartMesh, np.ndarray]], repeats: Repeats, kept: np.ndarray, welded: np.ndarray,
+                 Vw: np.ndarray) -> list[tuple[ChartMesh, np.ndarray]]:
+    """The charts of :func:`_without_copies`'s mesh back on the whole mesh's faces and welded vertices
+    (positions ``Vw``), every representative's charts repeated on each of its copies with the same
+    UVs at the corresponding vertices; ordered by each chart's first face."""
+    cls = np.full(int(kept[-1]) + 1, -1, np.int64)  # every representative's faces are kept
+    col = np.zeros(len(cls), np.int64)
+    for i, faces in enumerate(repeats.faces):
+        cls[faces[0]] = i
+        col[faces[0]] = np.arange(faces.shape[1])
+    sorters = [np.argsort(V[0], kind="stable") for V in repeats.vertices]
+    out = []
+    for chart, UV in done:
+        faces, vertices = kept[chart.faces], welded[chart.vertices]
+        out.append((ChartMesh(chart.V, chart.F, faces, vertices), UV))
+        c = cls[faces[0]]
+        if c < 0:
+            continue
+        F, V, sorter = repeats.faces[c], repeats.vertices[c], sorters[c]
+        copy_faces = F[1:, col[faces]]
+        copy_vertices = V[1:, sorter[np.searchsorted(V[0], vertices, sorter=sorter)]]
+        positions = Vw[copy_vertices]
+        out.extend((ChartMesh(positions[r], chart.F, copy_faces[r], copy_vertices[r]), UV)
+                   for r in range(len(copy_faces)))
+    out.sort(key=lambda d: int(d[0].faces.min()))
+    return out
 
 
 def parametrise_chart(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray,

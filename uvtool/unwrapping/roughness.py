@@ -24,7 +24,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..connectivity import EdgeTopology, face_components
 from ..csr import both_ways
 from ..geometry import bbox_diagonal
 from ..radix import stable_argsort
@@ -158,10 +157,11 @@ def _halfway_to_mean(start, nbr, X, out, lo, hi):  # pragma: no cover - numba
 
 
 def growth_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: np.ndarray,
-                   et: EdgeTopology) -> tuple[np.ndarray, np.ndarray, int, float]:
+                   parts: tuple[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray, int, float]:
     """The normals charts grow on: each connected part of at least
     :data:`ROUGH_MIN_FACES` faces rougher than :data:`ROUGH_DEGREES` on its
     smoothed normals, every other face on its own ``unit`` normal (m, 3).
+    ``parts``: the mesh's connected parts, ``(count, labels)`` (:attr:`~uvtool.connectivity.Topology.parts`).
 
     Returns
     -------
@@ -170,7 +170,7 @@ def growth_normals(start: np.ndarray, nbr: np.ndarray, unit: np.ndarray, areas: 
     smoothing : int, rounds of smoothing (0 when no part is rough)
     roughness : float, degrees: the roughest large part's (the roughest part's when none is large)
     """
-    parts, part = face_components(len(unit), et)
+    parts, part = parts
     rough_part = part_roughness(start, nbr, unit, areas, part, parts)
     large = np.bincount(part, minlength=parts) >= ROUGH_MIN_FACES
     rough_faces = ((rough_part > ROUGH_DEGREES) & large)[part]
