@@ -95,3 +95,23 @@ def test_the_fill_guided_search_takes_fewer_rounds_than_bisection():
     largest_fitting(lambda s: _filling(1.5, calls=plain)(s), 0.55, 0.92, 1.0, 14, 5e-3)
     largest_fitting(_filling(1.5, calls=guided), 0.55, 0.92, 1.0, 14, 5e-3, fill=lambda p: p[1])
     assert len(guided) <= len(plain) - 3
+
+
+def test_a_model_of_the_padded_area_guesses_where_a_power_of_the_scale_misses():
+    """Charts of ~10 texels with 2-texel gaps: the used height grows as (s w + 4)^2, nearly
+    flat near the top, far from s^1.3. Given that model, the guess lands at once."""
+    def area(s):
+        return (10 * s + 4.0) ** 2
+
+    def filling(calls):
+        def f(scale):
+            calls.append(scale)
+            return (np.array([scale]), area(scale) / area(THRESHOLD)) if scale <= THRESHOLD else None
+        return f
+
+    plain, modelled = [], []
+    guess = largest_fitting(filling(plain), 0.55, 0.92, 1.0, 14, 5e-3, fill=lambda p: p[1])
+    with_model = largest_fitting(filling(modelled), 0.55, 0.92, 1.0, 14, 5e-3, fill=lambda p: p[1], model=area)
+    assert THRESHOLD - with_model[0] < 5e-3 and THRESHOLD - guess[0] < 5e-3
+    assert len(modelled) == 2 + 2  # the bracket, then one guess pair around the threshold
+    assert len(plain) > len(modelled)

@@ -204,6 +204,16 @@ def _final_uv(P, p_off, sizes, scale, p, placement, resolution):  # pragma: no c
     return out
 
 
+def padded_area(sizes: np.ndarray, scale: float, p: int) -> float:
+    """Texels the charts' rectangles ``sizes`` (n, 2) take at ``scale``, each dilated by ``p``
+    texels a side as :func:`_pack` dilates its profiles: how a packing's used height grows
+    with the scale, the gaps included (they do not grow; on 17,101 small charts of a
+    kitbashed mesh they are half the texture, and a power of the scale misjudged the growth)."""
+    w = np.floor(sizes[:, 0] * scale) + 1 + 2 * p
+    h = np.floor(sizes[:, 1] * scale) + 1 + 2 * p
+    return float(np.dot(w, h))
+
+
 def inset(padding: int) -> int:
     """Texels the bin keeps free along each border: half the ``padding`` between charts, rounded up
     (the profiles are dilated by as much, so two charts end ``padding`` apart)."""
@@ -256,7 +266,8 @@ def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: 
     lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
     pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
     try:
-        best = largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1])
+        best = largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1],
+                               model=lambda scale: padded_area(sizes, scale, p))
     finally:
         if pool is not None:  # a scale tried ahead and not needed finishes on its own
             pool.shutdown(wait=False, cancel_futures=True)
