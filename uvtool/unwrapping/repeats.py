@@ -172,20 +172,25 @@ def _similar(P: np.ndarray, degenerate: np.ndarray) -> list[np.ndarray]:
     unit = centred[usable] / radius[usable, None, None]
     classes = []
     left = np.argsort(radius[usable], kind="stable")  # the smallest first: each class's representative
-    reach = np.sqrt((unit**2).sum(axis=2))  # each vertex's distance from the centre: a fit keeps it
+    # Distances a fit keeps: each vertex's from the centre and from the part's first vertex (a box's
+    # corners are all as far from its centre, however it is stretched).
+    reach = np.concatenate([np.sqrt((unit**2).sum(axis=2)), np.sqrt(((unit - unit[:, :1]) ** 2).sum(axis=2))], axis=1)
     for _ in range(SHAPES):
         if len(left) < 2:
             break
         rep = left[0]
-        # Worth a fit: every vertex as far from the centre as its counterpart, the same faces degenerate.
-        near = np.flatnonzero((np.abs(reach[left] - reach[rep]).max(axis=1) <= TOLERANCE)
+        # Worth a fit: those distances as the representative's (a match moves a vertex by at most
+        # sqrt(3) TOLERANCE, a distance between two by twice that), the same faces degenerate.
+        near = np.flatnonzero((np.abs(reach[left] - reach[rep]).max(axis=1) <= 4 * TOLERANCE)
                               & (degenerate[usable[left]] == degenerate[usable[rep]]).all(axis=1))
-        # Best orthogonal R (mirrors allowed) with unit[i] @ R ~ unit[rep]: R = U V^T of the SVD of unit[i]^T unit[rep].
-        U, _, Vt = np.linalg.svd(np.einsum("cpi,pj->cij", unit[left[near]], unit[rep]))
-        fitted = np.einsum("cpi,cij->cpj", unit[left[near]], U @ Vt)
         match = np.zeros(len(left), bool)
-        match[near[np.abs(fitted - unit[rep]).max(axis=(1, 2)) <= TOLERANCE]] = True
         match[0] = True
+        near = near[near > 0]
+        if len(near):
+            # Best orthogonal R (mirrors allowed) with unit[i] @ R ~ unit[rep]: U V^T of the SVD of unit[i]^T unit[rep].
+            U, _, Vt = np.linalg.svd(np.einsum("cpi,pj->cij", unit[left[near]], unit[rep]))
+            fitted = np.einsum("cpi,cij->cpj", unit[left[near]], U @ Vt)
+            match[near[np.abs(fitted - unit[rep]).max(axis=(1, 2)) <= TOLERANCE]] = True
         if match.sum() > 1:
             classes.append(usable[left[match]])
         left = left[~match]
