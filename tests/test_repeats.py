@@ -106,8 +106,10 @@ def test_every_copy_gets_the_charts_and_uvs_of_its_representative():
     assert u["repeated_parts"] == 3
     inj = out.report["injectivity"]
     assert inj["flipped_faces"] == 0 and inj["overlapping_face_pairs"] == 0
-    # The counts stand for the whole mesh: charts flattened, less merges, plus cuts, are the charts.
-    assert sum(u["chart_methods"].values()) - u["merges"] + u["cuts_for_packing"] == u["charts"]
+    # The counts stand for the whole mesh: the charts flattened, less the merges, are the charts (no
+    # chart here is cut for packing, which would add its pieces).
+    assert u["cuts_for_packing"] == 0
+    assert sum(u["chart_methods"].values()) - u["merges"] == u["charts"]
     uv = out.mesh.uv(0)
     T = uv.UV[uv.FUV]  # (m, 3, 2)
     n = len(F1)
@@ -127,7 +129,7 @@ def test_every_copy_gets_the_charts_and_uvs_of_its_representative():
     assert alone["unwrap"]["repeated_parts"] == 0
     assert alone["injectivity"]["flipped_faces"] == 0 and alone["injectivity"]["overlapping_face_pairs"] == 0
     a = alone["unwrap"]
-    assert sum(a["chart_methods"].values()) - a["merges"] + a["cuts_for_packing"] == a["charts"]
+    assert a["cuts_for_packing"] == 0 and sum(a["chart_methods"].values()) - a["merges"] == a["charts"]
     assert out.report["distortion"]["stretch_l2"] == pytest.approx(alone["distortion"]["stretch_l2"], abs=0.01)
 
 
