@@ -92,6 +92,40 @@ def test_packing_by_outlines_places_charts_exactly_as_packing_by_triangles():
     assert all(np.array_equal(a, b) for a, b in zip(full.uv, outline.uv, strict=True))
 
 
+def test_charts_of_no_uv_area_are_packed_inside_the_texture_apart_from_the_others():
+    """A degenerate face folded onto itself (two corners on one UV: no boundary half-edge) and a
+    point pack by their faces: inside [0,1]^2 and outside every other chart's texels (their
+    outlines were empty and they landed 2^40 texels below the texture, taking a box with one
+    collapsed edge from our charts to xatlas)."""
+    from uvtool.unwrapping.pack import pack_charts
+
+    square = (np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float), np.array([[0, 1, 2], [0, 2, 3]]), 1.0)
+    folded = (np.array([[0.0, 0.0], [0.5, 0.0]]), np.array([[0, 1, 0]]), 0.0)
+    point = (np.array([[0.3, 0.3]]), np.array([[0, 0, 0]]), 0.0)
+    packed = pack_charts([square, folded, point, square], resolution=64, padding=2, one_to_one=True)
+    for uv in packed.uv:
+        assert np.isfinite(uv).all() and (uv >= 0).all() and (uv <= 1).all()
+    a, b = packed.uv[0], packed.uv[3]
+    for small in packed.uv[1:3]:  # at least the padding (2 texels) from both squares' boxes
+        for sq in (a, b):
+            gap = np.maximum(sq.min(axis=0) - small.max(axis=0), small.min(axis=0) - sq.max(axis=0)).max() * 64
+            assert gap >= 2 - 1e-9
+
+
+def test_a_box_with_a_collapsed_edge_gets_our_charts():
+    import trimesh
+
+    from uvtool import Mesh
+    from uvtool.unwrapping import unwrap
+
+    b = trimesh.creation.box()
+    V = np.asarray(b.vertices).copy()
+    V[1] = V[0]  # two faces degenerate
+    r = unwrap(Mesh(V, np.asarray(b.faces)), "auto").report
+    assert r["unwrap"]["chosen"] == "auto-charts"
+    assert r["injectivity"]["flipped_faces"] == 0 and r["injectivity"]["overlapping_face_pairs"] == 0
+
+
 def test_many_tiny_charts_warn_that_the_gaps_take_the_texture():
     """200 unit squares at 128 texels with padding 2: a few texels each, the gaps around them
     take much of the texture: a warning naming --resolution and --padding; at 1024, none."""
@@ -129,8 +163,9 @@ def _random_fans(rng, count: int, most_faces: int):
 def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
     """pack._shapes (one numba pass over all charts) gives, chart by chart, what the numpy
     steps give: moved to the origin, turned by min_box's angle, scaled to UV area = 3D area,
-    as boundary edges (a, b, b) or as faces; on random fans, single faces, line-like and
-    point-like charts, with and without turning."""
+    as boundary edges (a, b, b) or as faces (charts of no UV area, or without a boundary, give
+    their faces either way); on random fans, single faces, line-like and point-like charts,
+    with and without turning."""
     from uvtool.geometry import double_areas
     from uvtool.unwrapping.pack import _shapes, min_box, turned
 
@@ -145,7 +180,8 @@ def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
                     Q = turned(Q, min_box(Q)[0])
                 uv_area = float(np.abs(double_areas(Q, Fk)).sum()) / 2
                 density = np.sqrt(area3d / uv_area) if uv_area > 0 and area3d > 0 else 1.0
-                want_F = boundary_edges(Fk)[:, [0, 1, 1]] if one_to_one else Fk
+                outline = boundary_edges(Fk)[:, [0, 1, 1]] if one_to_one and uv_area > 0 else Fk
+                want_F = outline if len(outline) else Fk
                 want_P = (Q - Q.min(axis=0)) * density
                 np.testing.assert_array_equal(P[p_off[k]:p_off[k + 1]], want_P)
                 np.testing.assert_array_equal(F[f_off[k]:f_off[k + 1]], want_F)

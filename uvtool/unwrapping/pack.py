@@ -195,7 +195,8 @@ def pack_charts(
         Every chart's map is one-to-one (no flipped or overlapping faces, as
         unwrap's charts are certified): then a chart's texel extent in every
         column and row is its outline's, and only its boundary edges are
-        rasterised (1.3M faces in 60 charts: 9 trial packings 1.1 s -> 0.1 s).
+        rasterised (1.3M faces in 60 charts: 9 trial packings 1.1 s -> 0.1 s). A chart of
+        no UV area (degenerate faces) is rasterised by its faces all the same.
 
     Raises
     ------
@@ -343,6 +344,16 @@ def turned_extents(UV, p_off, cos, sin):  # pragma: no cover - numba
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _room(F_out, used, more):  # pragma: no cover - numba
+    """``F_out`` with room for ``more`` rows after its first ``used`` (doubled when it has none)."""
+    if used + more <= len(F_out):
+        return F_out
+    grown = np.empty((max(2 * len(F_out), used + more), 3), np.int64)
+    grown[:used] = F_out[:used]
+    return grown
+
+
 @numba.njit(cache=True, nogil=True)
 def _shaped(UV, F, p_off, f_off, area3d, rotate, cos, sin, one_to_one):  # pragma: no cover - numba
     n = len(p_off) - 1
@@ -366,17 +377,20 @@ def _shaped(UV, F, p_off, f_off, area3d, rotate, cos, sin, one_to_one):  # pragm
             P_out[p0:p1, c] = (P[:, c] - P[:, c].min()) * density
             sizes[k, c] = P_out[p0:p1, c].max()
         j = out_off[k]
-        if one_to_one and f1 > f0:
+        # A chart of no UV area (degenerate faces, each its own chart: a segment or a point) may have no
+        # boundary half-edges at all (a face folded onto itself): it gives its faces, as a non-injective one.
+        outline = one_to_one and f1 > f0 and uv_area > 0
+        if outline:
             out, ends = boundary_half_edges(Fk, Fk.max() + 1)
-            if j + out[-1] > len(F_out):
-                grown = np.empty((max(2 * len(F_out), j + out[-1]), 3), np.int64)
-                grown[:j] = F_out[:j]
-                F_out = grown
+            outline = out[-1] > 0
+        if outline:
+            F_out = _room(F_out, j, out[-1])
             for v in range(len(out) - 1):
                 for e in range(out[v], out[v + 1]):
                     F_out[j, 0], F_out[j, 1], F_out[j, 2] = v, ends[e], ends[e]
                     j += 1
-        elif not one_to_one:
+        else:
+            F_out = _room(F_out, j, f1 - f0)
             F_out[j:j + f1 - f0] = Fk
             j += f1 - f0
         out_off[k + 1] = j
