@@ -214,6 +214,20 @@ def padded_area(sizes: np.ndarray, scale: float, p: int) -> float:
     return float(np.dot(w, h))
 
 
+BRACKET = (0.9, 1.0)  # the first trials: where the padded rectangles would take 0.9 and 1.0 of the bin
+
+
+def _filling(sizes: np.ndarray, p: int, texels: float, scale_hi: float) -> float:
+    """The scale (at most ``scale_hi``) at which :func:`padded_area` reaches ``texels``."""
+    if padded_area(sizes, scale_hi, p) <= texels:
+        return scale_hi
+    a, b = 0.0, scale_hi
+    for _ in range(40):
+        mid = (a + b) / 2
+        a, b = (mid, b) if padded_area(sizes, mid, p) < texels else (a, mid)
+    return a
+
+
 def inset(padding: int) -> int:
     """Texels the bin keeps free along each border: half the ``padding`` between charts, rounded up
     (the profiles are dilated by as much, so two charts end ``padding`` apart)."""
@@ -263,7 +277,7 @@ def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: 
                      max(1, size // COARSE_PROBES) if many else 1, many, out)
         return (out, rows / size) if rows >= 0 else None
 
-    lo, hi = scale_hi * np.sqrt(0.3), scale_hi * np.sqrt(0.85)  # most packings reach 0.3 to 0.85 utilization
+    lo, hi = (_filling(sizes, p, size * size * share, scale_hi) for share in BRACKET)
     pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
     try:
         best = largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1],
