@@ -91,6 +91,7 @@ def largest_fitting(fits, lo: float, hi: float, top: float, iterations: int, tol
 
 
 def _power(scale: float) -> float:
+    """The default model of the used height: ``scale^FILL_POWER``."""
     return scale**FILL_POWER
 
 

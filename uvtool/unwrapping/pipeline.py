@@ -82,7 +82,10 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     A face stored twice (on the same three positions) is unwrapped apart from
     its first copy (:func:`~uvtool.layers.separate_layers`): a
     double-sided sheet gets one set of charts per side, as xatlas and Blender
-    give it, rather than one chart per face. ``topo``, the topology of
+    give it, rather than one chart per face. A connected part that copies
+    another (:mod:`~uvtool.unwrapping.repeats`; unless ``options.reuse_repeats``
+    is off or existing seams are kept) takes that part's charts and UVs instead of
+    being charted again. ``topo``, the topology of
     ``V``, ``F`` if known, is reused when normalising welds no more vertices.
     """
     progress("growing charts", 0, None)

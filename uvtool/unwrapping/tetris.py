@@ -217,7 +217,7 @@ def padded_area(sizes: np.ndarray, scale: float, p: int) -> float:
 BRACKET = (0.9, 1.0)  # the first trials: where the padded rectangles would take 0.9 and 1.0 of the bin
 
 
-def _filling(sizes: np.ndarray, p: int, texels: float, scale_hi: float) -> float:
+def _scale_for_area(sizes: np.ndarray, p: int, texels: float, scale_hi: float) -> float:
     """The scale (at most ``scale_hi``) at which :func:`padded_area` reaches ``texels``."""
     if padded_area(sizes, scale_hi, p) <= texels:
         return scale_hi
@@ -277,7 +277,7 @@ def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: 
                      max(1, size // COARSE_PROBES) if many else 1, many, out)
         return (out, rows / size) if rows >= 0 else None
 
-    lo, hi = (_filling(sizes, p, size * size * share, scale_hi) for share in BRACKET)
+    lo, hi = (_scale_for_area(sizes, p, size * size * share, scale_hi) for share in BRACKET)
     pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
     try:
         best = largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1],
