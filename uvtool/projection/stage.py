@@ -11,6 +11,7 @@ from ..geometry import DEGENERATE_AREA, ZERO_UV_AREA, bbox_diagonal, double_area
 from ..mesh import Mesh
 from ..seams import seam_stats
 from ..connectivity import Topology, topology
+from ..threads import side_thread
 from . import methods
 from .assign import assign_uvs
 
@@ -93,15 +94,18 @@ def project(mesh: Mesh, method: str, *, uv_set: int = 0, fit: bool = False, tran
         raise MeshDataError(f"unknown projection {method!r} (one of: {', '.join(methods.METHODS)})")
     if method == "projective" and params.get("up") is None:
         params["up"] = "y"
-    p = fn(V, F, **params)
-    out = assign_uvs(mesh, p.uv, index=uv_set, fit=fit, transform=transform, as_extension=as_extension)
+    with side_thread() as side:  # the topology (the report's) does not depend on the UVs: beside the projection
+        topo = side.submit(topology, mesh)
+        p = fn(V, F, **params)
+        out = assign_uvs(mesh, p.uv, index=uv_set, fit=fit, transform=transform, as_extension=as_extension)
+        topo = topo.result()
     report = {
         "schema_version": PROJECT_SCHEMA_VERSION,
         "input": input_name or mesh.source or mesh.name,
         "method": method,
         "params": p.params,
         "uv_set": uv_set,
-        **uv_report(out, uv_set),
+        **uv_report(out, uv_set, topo),
         "behind_camera": p.behind_camera,
         "outside_image": p.outside_image,
         "pole_corners": p.pole_corners,
