@@ -131,13 +131,22 @@ def uv_report(mesh: Mesh, index: int = 0, topo: Topology | None = None) -> dict:
         inside_unit_square}``; tolerances as in :mod:`uvtool.geometry`.
     """
     uv = mesh.uv(index)
+    with side_thread() as side:  # the face counts beside the seams' (neither needs the other)
+        faces = side.submit(_face_counts, mesh, uv)
+        seams = seam_stats(topo or topology(mesh), uv)
+        folded, zero, (lo, hi, inside) = faces.result()
+    return {
+        **seams,
+        "folded_faces": folded,
+        "zero_area_uv_faces": zero,
+        "bounds": {"min": lo.tolist(), "max": hi.tolist(), "inside_unit_square": inside},
+    }
+
+
+def _face_counts(mesh: Mesh, uv) -> tuple[int, int, tuple]:
+    """:func:`uv_report`'s folded and zero-area faces, and the used UVs' bounds."""
     real = double_areas(mesh.V, mesh.F) > 2 * DEGENERATE_AREA * bbox_diagonal(mesh.V) ** 2
     signed = double_areas(uv.UV, uv.FUV)
     lo, hi, inside = used_uv_bounds(uv.UV, uv.FUV)
     zero = np.abs(signed) <= 2 * ZERO_UV_AREA * float(np.hypot(*(hi - lo))) ** 2
-    return {
-        **seam_stats(topo or topology(mesh), uv),
-        "folded_faces": int(np.count_nonzero(real & ~zero & (signed < 0))),
-        "zero_area_uv_faces": int(np.count_nonzero(real & zero)),
-        "bounds": {"min": lo.tolist(), "max": hi.tolist(), "inside_unit_square": inside},
-    }
+    return int(np.count_nonzero(real & ~zero & (signed < 0))), int(np.count_nonzero(real & zero)), (lo, hi, inside)
