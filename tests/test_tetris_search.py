@@ -115,3 +115,38 @@ def test_a_model_of_the_padded_area_guesses_where_a_power_of_the_scale_misses():
     assert THRESHOLD - with_model[0] < 5e-3 and THRESHOLD - guess[0] < 5e-3
     assert len(modelled) == 2 + 2  # the bracket, then one guess pair around the threshold
     assert len(plain) > len(modelled)
+
+
+def test_few_charts_also_try_the_scales_just_past_the_searchs_answer(monkeypatch):
+    """Whether a packing fits is not monotone in the scale (10 charts of a rough sphere: 0.8158
+    of the bound fails, 0.8163 fits): with few charts (cheap trials) the four scales 0.25-1%
+    above the search's answer are tried too and the largest that fits is kept."""
+    from uvtool.unwrapping import tetris
+    from uvtool.unwrapping.bin_columns import HOLES
+    from uvtool.unwrapping.pack import _shapes
+
+    rng = np.random.default_rng(0)  # 12 rectangles where a scale past the search's answer fits
+    charts = []
+    for _ in range(12):
+        w, h = rng.uniform(0.3, 1.0, 2)
+        charts.append((np.array([[0, 0], [w, 0], [w, h], [0, h]]), np.array([[0, 1, 2], [0, 2, 3]]), float(w * h)))
+    P, F, p_off, f_off, sizes = _shapes(charts, True, True)
+    found = []
+    real = tetris.largest_fitting
+
+    def spy(*args, **kwargs):
+        best = real(*args, **kwargs)
+        found.append(best[0])
+        return best
+
+    monkeypatch.setattr(tetris, "largest_fitting", spy)
+    _, scale = tetris.tetris_pack(P, F, p_off, f_off, sizes, 64, 2, scale_hi=64 / np.sqrt(sum(c[2] for c in charts)))
+    order = np.argsort(-sizes.sum(axis=1), kind="stable").astype(np.int64)
+    p = tetris.inset(2)
+
+    def fits(s):
+        return tetris._pack(P, F, p_off, f_off, sizes, order, s, p, 64 - 2 * p, 64 - 2 * p, HOLES, tetris.STRIDE_DIV,
+                            tetris.REFINE, 1, False, np.zeros((len(charts), 4), np.int64)) >= 0
+
+    beyond = [s for s in found[0] * (1 + tetris.TOL / 2 * np.arange(1, tetris.BEYOND + 1)) if fits(s)]
+    assert beyond and scale == max(beyond) > found[0]

@@ -215,6 +215,8 @@ def padded_area(sizes: np.ndarray, scale: float, p: int) -> float:
 
 
 BRACKET = (0.9, 1.0)  # the first trials: where the padded rectangles would take 0.9 and 1.0 of the bin
+TOL = 5e-3  # the density search's relative width
+BEYOND = 4  # with at most MANY_CHARTS charts, the scales 0.25% .. 1% above the search's answer are tried too
 
 
 def _scale_for_area(sizes: np.ndarray, p: int, texels: float, scale_hi: float) -> float:
@@ -236,7 +238,10 @@ def inset(padding: int) -> int:
 
 def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: np.ndarray, sizes: np.ndarray,
                 resolution: int, padding: int, scale_hi: float, iterations: int = 14):
-    """Pack shapes at the largest texel density that fits (:func:`~uvtool.unwrapping.density_search.largest_fitting`).
+    """Pack shapes at the largest texel density that fits (:func:`~uvtool.unwrapping.density_search.largest_fitting`;
+    with at most :data:`MANY_CHARTS` shapes, whose trials cost milliseconds, also the :data:`BEYOND`
+    scales 0.25% apart above its answer: whether a packing fits is not monotone in the scale, and
+    10 charts of a rough sphere fit 1% denser; the corpus's utilization +0.002 on average, never lower).
 
     Parameters
     ----------
@@ -280,8 +285,12 @@ def tetris_pack(P_all: np.ndarray, F_all: np.ndarray, p_off: np.ndarray, f_off: 
     lo, hi = (_scale_for_area(sizes, p, size * size * share, scale_hi) for share in BRACKET)
     pool = ThreadPoolExecutor(2) if thread_budget() > 1 else None  # on one core nothing is tried ahead
     try:
-        best = largest_fitting(fits, lo, hi, scale_hi, iterations, 5e-3, pool, fill=lambda placed: placed[1],
+        best = largest_fitting(fits, lo, hi, scale_hi, iterations, TOL, pool, fill=lambda placed: placed[1],
                                model=lambda scale: padded_area(sizes, scale, p))
+        if best is not None and not many:  # cheap trials: look past the search's answer (fits are not monotone)
+            above = [s for s in best[0] * (1 + TOL / 2 * np.arange(1, BEYOND + 1)) if s <= scale_hi]
+            placed = list(pool.map(fits, above)) if pool is not None else [fits(s) for s in above]
+            best = max([best] + [(s, q) for s, q in zip(above, placed) if q is not None], key=lambda t: t[0])
     finally:
         if pool is not None:  # a scale tried ahead and not needed finishes on its own
             pool.shutdown(wait=False, cancel_futures=True)
