@@ -114,9 +114,11 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
     min_area = 1e-10 * float(area[~degenerate].sum())
     methods = (*prefix, method, *fallbacks)
     # Parts that are copies of another take its charts (their existing seams, when kept, could differ).
+    # Only a mesh of several parts gathers its welded positions for that (a copy: 63 MB at 5M faces).
     repeats = None
-    if options.reuse_repeats and not (options.respect_seams and uv is not None):
-        repeats = find_repeats(topo.Fw, topo.parts, topo.V[topo.weld_first], degenerate)
+    if options.reuse_repeats and topo.parts[0] > 1 and not (options.respect_seams and uv is not None):
+        Vw = topo.V[topo.weld_first]
+        repeats = find_repeats(topo.Fw, topo.parts, Vw, degenerate)
     if repeats is None:
         done, counts = _flattened_charts(Vn, F, topo, area, degenerate, min_area, uv, method, methods, options,
                                          None, progress)
@@ -124,7 +126,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         kept, welded, sub, weight = _without_copies(topo, repeats)
         done, counts = _flattened_charts(sub.V, sub.F, sub, area[kept], degenerate[kept], min_area, None, method,
                                          methods, options, weight, progress)
-        done = _with_copies(done, repeats, kept, welded, topo.V[topo.weld_first])
+        done = _with_copies(done, repeats, kept, welded, Vw)
     done, cuts = cut_for_packing(done, area)
     release_free_memory(len(F))
     progress("packing", 0, None)

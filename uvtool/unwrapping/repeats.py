@@ -140,7 +140,9 @@ def _local_corners(Fw, faces, fstart, w):  # pragma: no cover - numba
 
 def _equal_rows(rows: np.ndarray) -> list[np.ndarray]:
     """The classes of at least two equal rows of ``rows`` (c, k) int64, as row indices: rows are
-    grouped by a random linear hash (wrapping int64) and each kept only if equal to its group's first."""
+    grouped by a random linear hash (wrapping int64) and each kept only if equal to its group's first.
+    (:func:`~uvtool.grouping.unique_rows` would lexsort 3q columns for a part of q faces: rows here
+    are as wide as a part, and a 100k-face part repeated twice would be 300k passes.)"""
     weights = np.random.default_rng(0).integers(1, 1 << 62, rows.shape[1], dtype=np.int64)
     with np.errstate(over="ignore"):
         key = (rows * weights).sum(axis=1)
