@@ -137,6 +137,19 @@ def test_checker_on_a_planar_square_equals_the_analytic_checker():
     assert np.abs(r.image / 255.0 - expected).max() <= 0.5 / 255 + 1e-9
 
 
+def test_the_png_started_beside_the_mip_chain_is_the_image_s_and_follows_it():
+    import dataclasses
+
+    from uvtool.io.images import encode_png
+
+    m = unit_square()
+    r = bake(m, "checker", size=64, samples=1, padding=0, png=True)
+    assert r.encoding is not None and r.png().data == encode_png(r.image)
+    flipped = dataclasses.replace(r, image=np.ascontiguousarray(r.image[::-1]))  # another image: encoded anew
+    assert flipped.png().data == encode_png(flipped.image) != r.png().data
+    assert bake(m, "checker", size=64, samples=1, padding=0).encoding is None  # not asked: none started
+
+
 def test_perlin_noise_properties():
     rng = np.random.default_rng(0)
     lattice = rng.integers(-50, 50, (500, 3)).astype(float)

@@ -158,7 +158,7 @@ def command(mesh, output, src, space, bump_height, resolution, samples, gutter, 
         results.append(result)
         current = result.mesh
     if output.lower().endswith(".png"):
-        atomic_write(output, encode_png(result.texture.image))
+        atomic_write(output, result.texture.png().data)  # encoded once, by the bake when it could
         written = output
     else:
         written = opt.write_output(current, output, out_format)[-1]

@@ -13,7 +13,8 @@ folded into the texture (:func:`uvtool.texture.raster.tile_copies`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from concurrent.futures import Future
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -49,9 +50,14 @@ class BakeResult:
     kind: str
     info: dict
     normals: tuple | None = None  # (N, FN) when the mesh had none and the bake computed them
+    encoding: tuple[np.ndarray, Future] | None = field(default=None, repr=False, compare=False)
+    # (image, its PNG bytes being encoded): bake_image(png=True) starts it beside the mip chain
 
     def png(self) -> Image:
-        return Image(encode_png(self.image), "image/png", f"baked_{self.info['source']}")
+        """``image`` as a PNG (the encoding bake_image started, when it was of this image)."""
+        started = self.encoding is not None and self.encoding[0] is self.image
+        data = self.encoding[1].result() if started else encode_png(self.image)
+        return Image(data, "image/png", f"baked_{self.info['source']}")
 
 
 def _source_layout(mesh: Mesh, source: Source, source_mesh: Mesh | None, from_uv: int, image: Image | None,
@@ -82,7 +88,7 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
          params: dict | None = None, source_mesh: Mesh | None = None, from_uv: int = 0,
          image: Image | None = None, space: str = "tangent", transform: np.ndarray | None = None,
          wrap=(CLAMP_TO_EDGE, CLAMP_TO_EDGE), mipmaps: bool = True, allow_shared_texels: bool = False,
-         kind: str | None = None) -> BakeResult:
+         kind: str | None = None, png: bool = False) -> BakeResult:
     """Bake ``source`` onto UV set ``uv_set`` of ``mesh``.
 
     Parameters
@@ -118,6 +124,9 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     kind : {"colour", "data"}, optional
         How the values are stored and filtered (sRGB, averaged in linear light;
         or linear, averaged as they are); default the source's kind.
+    png : bool
+        Start encoding level 0 as PNG on a side thread while the mip chain is
+        built (zlib runs without the GIL); :meth:`BakeResult.png` then waits for it.
     """
     src = parse_source(source) if isinstance(source, str) else source
     params = dict(params or {})
@@ -193,7 +202,13 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
     if kind == "normal":
         img = renormalise(img)
         img[~filled] = FLAT
-    levels = mip_chain(img, kind) if mipmaps else [img]
+    top = _to8(img)
+    encoding = None
+    if png:
+        side = side_thread()
+        encoding = (top, side.submit(encode_png, top))
+        side.shutdown(wait=False)  # its one job runs to the end
+    levels = mip_chain(img, kind) if mipmaps else [img]  # level 0 is img itself
     info = {
         "source": src.spec,
         "kind": kind,
@@ -221,8 +236,8 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         info["face_copies"] = int(len(face_of))
     if baked is not None and len(baked) != len(mesh.F):
         info["instanced_faces_skipped"] = int(len(mesh.F) - len(baked))
-    levels = [_to8(x) for x in levels]
-    return BakeResult(levels[0], levels, kind, info, computed_normals)
+    levels = [top] + [_to8(x) for x in levels[1:]]
+    return BakeResult(top, levels, kind, info, computed_normals, encoding)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -137,7 +137,7 @@ def bake(mesh: Mesh, source: str | Source, *, uv_set: int = 0, resolution: int =
     result = bake_image(mesh, src, size=resolution, uv_set=uv_set, samples=samples, padding=gutter, params=params,
                         source_mesh=source_mesh, from_uv=from_uv, image=image, space=space, transform=transform,
                         wrap=wrap, mipmaps=mipmapped, allow_shared_texels=allow_shared_texels,
-                        kind=None if slot.colour or target == "normal" else "data")
+                        kind=None if slot.colour or target == "normal" else "data", png=target not in ORM_TARGETS)
     result = _channels(result, target)
     info = dict(result.info)
     info["target"] = target
