@@ -174,7 +174,8 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
         r1 = min(n, r0 + rows)
         drawn = rasterize(UVc, FUVc, n, n, samples, rows=(r0, r1), corners=corners, reuse=drawn)
         face = drawn.face.reshape(-1)
-        sample = np.flatnonzero(face >= 0)  # covered samples, in evaluate's order
+        S = Samples(drawn.face, drawn.bary)
+        sample = S.covered  # in evaluate's order (remapping below keeps them covered)
         if not len(sample):
             continue
         if remapped:
@@ -183,7 +184,7 @@ def bake_image(mesh: Mesh, source: str | Source, size: int = 1024, uv_set: int =
             ctx["T"], ctx["FT"] = frames.result()
             frames = None
         context = Context(**{**ctx, "params": {**params, "_offset": r0}})
-        vals = evaluate(src, Samples(drawn.face, drawn.bary), context, space)
+        vals = evaluate(src, S, context, space)
         contested += contested_texels(src, drawn, face_of, UVc, FUVc, sample, vals, context, space)
         counts = _covered(drawn.face.reshape(-1, samples))
         first, block = np.cumsum(counts) - counts, img[r0:r1].reshape(-1, 3)

@@ -191,8 +191,7 @@ def tangent_colours(S, N: np.ndarray, FN: np.ndarray, T: np.ndarray, FT: np.ndar
     N, FN : (p, 3) float64 unit normals and (m, 3) int64 corner indices
     T, FT : (t, 4) float64 tangents with sign ``w`` and (m, 3) int64 corner indices
     """
-    face = S.face.ravel()
-    idx = np.flatnonzero(face >= 0)
+    face, idx = S.face.ravel(), S.covered
     out = np.empty((len(idx), 3))
     f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
@@ -255,8 +254,7 @@ def noise_bump_colours(S, Vn: np.ndarray, F: np.ndarray, frequency: float, octav
     :func:`~uvtool.texture.procedural.noise_gradient` or
     :func:`~uvtool.texture.procedural.turbulence_gradient` and then
     :func:`tangent_colours` (which wrote and read five (k, 3) arrays)."""
-    face = S.face.ravel()
-    idx = np.flatnonzero(face >= 0)
+    face, idx = S.face.ravel(), S.covered
     out = np.empty((len(idx), 3))
     f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731

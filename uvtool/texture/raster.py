@@ -14,6 +14,7 @@ other periods of a repeating or mirrored texture into [0,1]^2.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba
 import numpy as np
@@ -48,17 +49,21 @@ class Samples:
         """(h, w) float64: fraction of each texel's samples that a face covers."""
         return (self.face >= 0).mean(axis=2)
 
+    @cached_property
+    def covered(self) -> np.ndarray:
+        """(n,) int64: the flat indices of the covered samples (``face >= 0``), ascending:
+        the order of every per-sample result (found once, however many ask)."""
+        return np.flatnonzero(self.face.ravel() >= 0)
+
     @property
     def covered_faces(self) -> np.ndarray:
         """(n,) int64: the face of every covered sample, in the order of ``interpolate``."""
-        face = self.face.ravel()
-        return face[face >= 0]
+        return self.face.ravel()[self.covered]
 
     def interpolate(self, X: np.ndarray, FX: np.ndarray) -> np.ndarray:
         """(n, d) per-corner values ``X[FX]`` interpolated at the covered samples,
         in the order of ``face >= 0`` (row-major over texels, then samples)."""
-        face = self.face.ravel()
-        idx = np.flatnonzero(face >= 0)
+        face, idx = self.face.ravel(), self.covered
         X = np.ascontiguousarray(X, dtype=np.float64)
         out = np.empty((len(idx), X.shape[1]))
         bary, FX = self.bary.reshape(-1, 3), np.ascontiguousarray(FX, dtype=np.int64)
