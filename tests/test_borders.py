@@ -81,6 +81,29 @@ def test_every_chart_stays_edge_connected():
     assert _border_length(V, F, new) <= _border_length(V, F, labels)
 
 
+def test_pairs_side_by_side_give_the_sequential_labels(monkeypatch):
+    """Waves of pairs that share no chart, split between two threads, redraw every border as the
+    one-thread order does (a grid of 40 x 40 squares in 100 jagged charts: many pairs, long waves)."""
+    from uvtool.unwrapping import borders
+
+    rng = np.random.default_rng(5)
+    V, F, c = _grid(40)
+    labels = ((c[:, 0] + rng.uniform(-1.5, 1.5, len(F))) // 4 * 10
+              + (c[:, 1] + rng.uniform(-1.5, 1.5, len(F))) // 4).astype(np.int64)
+    start, nbr = face_adjacency(F)
+    labels = side_components(start, nbr, np.clip(labels, 0, None))[1]
+    monkeypatch.setattr(borders, "SPLIT_FACES", 8)  # split every wave of two or more pairs
+    waves, halves = [], borders._halves
+    monkeypatch.setattr(borders, "_halves", lambda pairs, cost: (waves.append(len(pairs)), halves(pairs, cost))[1])
+    monkeypatch.setattr(borders, "thread_budget", lambda: 2)
+    two, redrawn_two = _straighten(V, F, labels)
+    assert waves, "no wave was split"
+    monkeypatch.setattr(borders, "thread_budget", lambda: 1)
+    one, redrawn_one = _straighten(V, F, labels)
+    np.testing.assert_array_equal(two, one)
+    assert redrawn_two == redrawn_one > 0
+
+
 def test_max_flow_of_a_chain_cuts_its_weakest_link():
     # source -> 0 -5- 1 -1- 2 -5- 3 -> sink, the terminal links unbreakable
     eu, ev = np.array([0, 1, 2]), np.array([1, 2, 3])

@@ -21,6 +21,13 @@ A chart a cut leaves in pieces (a face the other cone refused, kept apart) is
 split into its parts afterwards, so every chart stays edge-connected;
 :data:`ROUNDS` passes over all borders.
 
+The pairs are redrawn in order, each on the labels the ones before left; with two
+cores, pairs that share no chart run side by side. A pair reads and writes only the
+faces of its two charts (another pair's moves change a third chart's face to a fourth
+one, never to either of them), so the pairs of a wave (:func:`_waves`: each one after
+the last earlier pair sharing a chart with it) are independent, and running the waves
+in turn gives the labels the sequential order gives, bit for bit.
+
 On the unwrap benchmark the seams get 10-70% shorter (kitten 27.6 -> 20.1,
 armadillo 53.3 -> 36.1, a noisy 82k-face icosphere 26.6 -> 9.1, as
 ``seams.length_normalized``) at L2 within 0.02 and mostly higher
@@ -34,11 +41,13 @@ import numpy as np
 
 from ..breadth_first import side_components
 from ..geometry import group_normals
+from ..threads import side_thread, thread_budget
 
 __all__ = ["straighten_borders", "RINGS", "ROUNDS"]
 
 RINGS = 4  # hops from a border its band reaches into each chart
 ROUNDS = 2  # passes over all borders (a second absorbs what the first left thin)
+SPLIT_FACES = 256  # border faces a wave needs before its pairs are split between two threads (a few ms)
 
 
 @numba.njit(cache=True)
@@ -276,8 +285,67 @@ def _round(labels, count, start, nbr, Fw, Vw, normals, areas, cos_limit, rings) 
     key, faces = key[order], faces[order].ravel()  # border faces, by pair
     first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
     pair = key[first]
-    return _pairs(start, nbr, labels, pair // count, pair % count, faces, 2 * np.append(first, len(key)), Fw, Vw,
-                  normals, chart_n, cos_limit, rings)
+    pa, pb, bounds = pair // count, pair % count, 2 * np.append(first, len(key))
+
+    def run(which: np.ndarray, scratch: tuple) -> int:
+        return _pairs(start, nbr, labels, pa, pb, which, faces, bounds, Fw, Vw, normals, chart_n, cos_limit, rings,
+                      *scratch)
+
+    mine = _scratch(len(labels))
+    if thread_budget() < 2 or len(faces) < 2 * SPLIT_FACES:
+        return run(np.arange(len(pa)), mine)
+    wave = _waves(pa, pb, count)
+    by_wave = np.argsort(wave, kind="stable")  # the waves in turn, each wave's pairs in their order
+    ends = np.flatnonzero(np.diff(wave[by_wave])) + 1
+    cost = np.diff(bounds)[by_wave]  # border faces: what a pair's band and cut grow with
+    redrawn, held = 0, 0  # held: the start of the waves not yet run (small ones run together)
+    theirs = None
+    with side_thread() as side:
+        for lo, hi in zip(np.concatenate([[0], ends]), np.append(ends, len(by_wave))):
+            if hi - lo < 2 or cost[lo:hi].sum() < SPLIT_FACES:
+                continue
+            if held < lo:
+                redrawn += run(by_wave[held:lo], mine)
+            theirs = theirs or _scratch(len(labels))
+            one, other = _halves(by_wave[lo:hi], cost[lo:hi])
+            job = side.submit(run, other, theirs)
+            redrawn += run(one, mine) + job.result()
+            held = hi
+        if held < len(by_wave):
+            redrawn += run(by_wave[held:], mine)
+    return redrawn
+
+
+def _halves(pairs: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``pairs`` (one wave's, in order) in two parts of about equal ``cost``, each in order: a few,
+    costliest first, each to the lighter part; many, cut where the running cost passes half."""
+    if len(pairs) > 64:
+        half = min(1 + int(np.searchsorted(np.cumsum(cost), cost.sum() / 2)), len(pairs) - 1)
+        return pairs[:half], pairs[half:]
+    side, load = np.zeros(len(pairs), bool), [0, 0]
+    for i in np.argsort(-cost, kind="stable"):
+        side[i] = load[1] < load[0]
+        load[int(side[i])] += int(cost[i])
+    return pairs[~side], pairs[side]
+
+
+def _scratch(m: int) -> tuple:
+    """One thread's work arrays for :func:`_pairs`: band index of every face (-1 outside), queue, hops."""
+    return np.full(m, -1, dtype=np.int64), np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+
+
+@numba.njit(cache=True, nogil=True)
+def _waves(pa, pb, count):  # pragma: no cover - numba
+    """(k,) int64: the wave of every pair ``(pa[k], pb[k])``, one more than the last earlier pair
+    sharing a chart with it (1 if none): the pairs of a wave share no chart."""
+    last = np.zeros(count, np.int64)
+    wave = np.empty(len(pa), np.int64)
+    for k in range(len(pa)):
+        w = max(last[pa[k]], last[pb[k]]) + 1
+        wave[k] = w
+        last[pa[k]] = w
+        last[pb[k]] = w
+    return wave
 
 
 @numba.njit(cache=True, nogil=True)
@@ -301,18 +369,15 @@ def _border_faces(start, nbr, labels, count):  # pragma: no cover - numba
     return key, faces
 
 
-@numba.njit(cache=True)
-def _pairs(start, nbr, labels, pa, pb, faces, bounds, Fw, Vw, normals, chart_n, cos_limit,
-           rings):  # pragma: no cover - numba
-    """Every pair's band and cut in turn (``faces[bounds[k]:bounds[k + 1]]``: the faces on either side
-    of the border of charts ``pa[k]`` and ``pb[k]``); ``labels`` updated in place. Returns the
-    borders redrawn."""
-    m = len(labels)
-    local = np.full(m, -1, dtype=np.int64)
-    queue = np.empty(m, dtype=np.int64)
-    dist = np.empty(m, dtype=np.int64)
+@numba.njit(cache=True, nogil=True)
+def _pairs(start, nbr, labels, pa, pb, which, faces, bounds, Fw, Vw, normals, chart_n, cos_limit, rings, local, queue,
+           dist):  # pragma: no cover - numba
+    """The band and cut of the pairs ``which`` in turn (pair ``k``: charts ``pa[k]`` and ``pb[k]``,
+    ``faces[bounds[k]:bounds[k + 1]]`` the faces on either side of their border); ``labels``
+    updated in place; ``local`` (-1 everywhere), ``queue`` and ``dist`` (m,) are this thread's work
+    arrays (``local`` is left as it was). Returns the borders redrawn."""
     redrawn = 0
-    for k in range(len(pa)):
+    for k in which:
         a, b = pa[k], pb[k]
         n = _band(start, nbr, labels, faces[bounds[k]:bounds[k + 1]], a, b, rings, local, queue, dist)
         band = queue[:n].copy()
