@@ -191,3 +191,46 @@ def test_a_union_in_one_call_is_the_numpy_steps():
             np.testing.assert_array_equal(normal, mean / norm)
         decided.add(want)
     assert decided == {True, False}
+
+
+def _pieces(n: int, seed: int):
+    """``n`` stretched boxes, cylinders and tori side by side (V, F): small charts, many unions."""
+    import trimesh
+
+    rng = np.random.default_rng(seed)
+    make = [lambda: trimesh.creation.box(), lambda: trimesh.creation.cylinder(0.5, 1.0, sections=12),
+            lambda: trimesh.creation.torus(0.5, 0.2, major_sections=8, minor_sections=6)]
+    Vs, Fs, offset = [], [], 0
+    for k in range(n):
+        piece = make[k % len(make)]()
+        Vs.append(np.asarray(piece.vertices) * rng.uniform(0.5, 2.0, 3) + [3.0 * k, 0.0, 0.0])
+        Fs.append(np.asarray(piece.faces, dtype=np.int64) + offset)
+        offset += len(piece.vertices)
+    return np.vstack(Vs), np.vstack(Fs)
+
+
+def test_compiled_merge_trials_give_the_python_chain_s_answers(monkeypatch):
+    """Every small union's compiled trial: merged with the UVs (bit for bit) and fill of the
+    Python chain, rejected where it rejects, undecided only where it needs more."""
+    from uvtool import Mesh
+    from uvtool.unwrapping import merging
+    from uvtool.unwrapping.chart_checks import chart_ok
+    from uvtool.unwrapping.param import Chart
+
+    compiled, answers = merging._small_trial, []
+
+    def both(V, F, normal, area_3d, min_area, slim, next_axis, steps_back):
+        code, UV, fill = compiled(V, F, normal, area_3d, min_area, slim, next_axis, steps_back)
+        c = merging._merged_map(Chart(V, F, normal, area_3d, None), "slim" if slim else "lscm")
+        kept = c is not None and chart_ok(c, min_area=min_area)
+        if code == merging._MERGED:
+            assert kept and np.array_equal(UV, c.UV) and fill == merging._fill(c.UV, c.double_areas)
+        elif code == merging._REJECTED:
+            assert not kept
+        answers.append(code)
+        return code, UV, fill
+
+    monkeypatch.setattr(merging, "_small_trial", both)
+    V, F = _pieces(24, 7)  # under the worker pool's size: every trial runs here
+    unwrap(Mesh(V, F), "auto", measure=False)
+    assert answers.count(merging._MERGED) > 10 and answers.count(merging._REJECTED) > 10

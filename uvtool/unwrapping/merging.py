@@ -11,9 +11,16 @@ from ..csr import by_key
 from ..progress import Progress
 from .charts import ChartMesh
 from .pack import concatenated, min_box, min_boxes, uv_areas
-from .chart_checks import chart_ok
-from .param import SLIM_SKIP_STRETCH_SMALL, Chart, candidates
+from ..geometry import DEGENERATE_AREA, UV_LIMIT
+from ..metrics.distortion import _chart_l2
+from ..projection.frames import NEXT_AXIS
+from . import lscm
+from .boundary import _longest_loop
+from .chart_checks import _edge_summary, chart_ok
+from .pack import _min_box, _uv_area
+from .param import SLIM_SKIP_STRETCH_SMALL, Chart, _projected, candidates
 from .roughness import smooth_start
+from .small_charts import _STEPS_BACK, SMALL_VERTICES, _finished, _ok, _overlap_free, _slim_candidate
 from .workers import ChartWorkers
 
 __all__ = ["merge_charts", "chart_borders"]
@@ -256,11 +263,85 @@ def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray
            method: str, min_area: float) -> tuple[np.ndarray, float] | None:
     """A union's UVs (p, 2) and how much of its rectangle they fill (:func:`_fill`) when its
     map (:func:`_merged_map`) passes :func:`~uvtool.unwrapping.chart_checks.chart_ok`, else None.
-    A pure function of its arguments, so it may run on a worker."""
+    A pure function of its arguments, so it may run on a worker. A union of at most
+    :data:`~uvtool.unwrapping.small_charts.SMALL_VERTICES` vertices without a smoothed start is
+    tried in one compiled call (:func:`_small_trial`) unless that leaves it undecided."""
+    if start_V is None and len(V) <= SMALL_VERTICES and len(F):
+        code, UV, fill = _small_trial(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
+                                      np.ascontiguousarray(normal, dtype=np.float64),
+                                      np.ascontiguousarray(area_3d, dtype=np.float64), float(min_area),
+                                      method == "slim" and len(F) <= MERGE_SLIM_FACES, NEXT_AXIS, _STEPS_BACK)
+        if code == _MERGED:
+            return UV, fill
+        if code == _REJECTED:
+            return None
     c = _merged_map(Chart(V, F, normal, area_3d, start_V), method)
     if c is not None and chart_ok(c, min_area=min_area):
         return c.UV, _fill(c.UV, c.double_areas)
     return None
+
+
+_UNDECIDED, _MERGED, _REJECTED = 0, 1, 2  # _small_trial's answers
+
+
+@numba.njit(cache=True, nogil=True)
+def _small_trial(V, F, normal, area_3d, min_area, slim, next_axis, steps_back):  # pragma: no cover - numba
+    """:func:`_trial` of a small union without a smoothed start, by the kernels the Python chain
+    calls, in its order (:func:`_merged_map`: the LSCM map, SLIM's from it when LSCM is beyond L2
+    1.002 and within MERGE_TRY_SLIM and SLIM is lower and valid, kept within MERGE_STRETCH; then
+    chart_ok and the fill): ``(code, UV, fill)``, code :data:`_MERGED`, :data:`_REJECTED`, or
+    :data:`_UNDECIDED` where the chain would need more (libigl's LSCM or harmonic map, the grid
+    scan of overlaps) and decides from the start (the same maps and answers: the same kernels on
+    the same arrays, as :func:`~uvtool.unwrapping.small_charts.small_maps` does for charts)."""
+    none = np.empty((0, 2))
+    manifold = _edge_summary(F)[0]
+    if not manifold:
+        return _UNDECIDED, none, 0.0
+    loop = _longest_loop(F)
+    if len(loop) < 2:
+        return _UNDECIDED, none, 0.0
+    P = _projected(V, normal, next_axis)
+    b = lscm.principal_pins(P, loop)
+    if b[0] == b[1]:
+        return _UNDECIDED, none, 0.0
+    pinned = np.empty((2, 2))
+    for i in range(2):
+        pinned[i, 0], pinned[i, 1] = P[b[i], 0], P[b[i], 1]
+    found, raw = lscm._dense_lscm_found(V, F, b, pinned)
+    if not found:
+        return _UNDECIDED, none, 0.0
+    UV, A, finite, free = _finished(raw, F)
+    if not finite:
+        return _UNDECIDED, none, 0.0
+    st = _chart_l2(V, F, UV, DEGENERATE_AREA, UV_LIMIT)
+    if st > MERGE_TRY_SLIM:
+        return _REJECTED, none, 0.0
+    over = -2  # the chosen map's overlap test: -2 not run yet
+    if slim and st > SLIM_SKIP_STRETCH_SMALL:
+        if not free:  # SLIM would start from the harmonic map
+            return _UNDECIDED, none, 0.0
+        over = _overlap_free(UV, F)
+        if over < 0:
+            return _UNDECIDED, none, 0.0
+        if over == 1:  # SLIM starts only from a map without overlaps
+            code, sUV, sA, s_over = _slim_candidate(V, F, UV, steps_back)
+            if code < 0:
+                return _UNDECIDED, none, 0.0
+            if code == 1 and s_over == 1:  # flip- and overlap-free (a -2 or 0 is neither)
+                s_st = _chart_l2(V, F, sUV, DEGENERATE_AREA, UV_LIMIT)
+                if s_st < st:
+                    UV, A, st, over = sUV, sA, s_st, 1
+    if st > MERGE_STRETCH:
+        return _REJECTED, none, 0.0
+    ok = _ok(False, A, UV, F, area_3d, min_area, over)
+    if ok < 0:
+        return _UNDECIDED, none, 0.0
+    if ok == 0:
+        return _REJECTED, none, 0.0
+    box = 0.0
+    if UV.shape[0] >= 3:
+        box = _min_box(UV)[1]  # -1: fewer than three hull points, min_box's area 0
+    return _MERGED, UV, (_uv_area(UV, F) / box if box > 0 else 1.0)
 
 
 def _trials(jobs: list[tuple]) -> list:
