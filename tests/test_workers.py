@@ -171,3 +171,14 @@ def test_a_daemonic_caller_unwraps_alone(bumpy):
 
     with multiprocessing.get_context("fork").Pool(1) as pool:
         assert pool.apply(_unwrap_in_a_pool_worker, (bumpy,)) == _digest(unwrap(bumpy, "auto", measure=False))
+
+
+def test_the_pipes_to_the_workers_hold_a_whole_chart(monkeypatch):
+    """A call of a chart of 10k faces (~1 MB pickled) fits in the pipe at once, so the worker never
+    waits for the caller's feeder thread, which waits for the GIL through the caller's libigl calls."""
+    import fcntl
+
+    _with_workers(monkeypatch, 2)
+    with workers.ChartWorkers(100) as pool:
+        ends = (pool._pool._call_queue._writer, pool._pool._result_queue._writer)
+        assert [fcntl.fcntl(c.fileno(), fcntl.F_GETPIPE_SZ) for c in ends] == [workers.PIPE_BYTES] * 2

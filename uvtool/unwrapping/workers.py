@@ -42,6 +42,26 @@ PARALLEL_FACES = 20_000  # below, a fork and the charts' transfer cost about wha
 # faces) 1.1-1.2 either way)
 
 
+PIPE_BYTES = 1 << 20  # the pipes to and from the workers: Linux's ceiling for a process without privileges
+
+
+def _widen_pipes(pool: ProcessPoolExecutor) -> None:
+    """Let a call and its answer sit whole in the pipes to and from the workers, up to
+    :data:`PIPE_BYTES` (a chart of 10k faces pickles to about 1 MB). At Linux's default 64 KB the
+    caller's feeder thread writes the rest while the worker reads, and between chunks it waits
+    for the GIL, which the caller holds through each of its own libigl calls (60-110 ms on the
+    rough 82k-face sphere's charts): the worker sat idle 20-50 ms before each chart. The
+    executor keeps its queues' connections private; where they are not as expected, the pipes
+    stay as they are."""
+    import fcntl
+
+    for queue in (getattr(pool, "_call_queue", None), getattr(pool, "_result_queue", None)):
+        try:
+            fcntl.fcntl(queue._writer.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+        except (AttributeError, OSError, ValueError):  # another executor, a lower ceiling, a closed pipe
+            pass
+
+
 class ChartWorkers:
     """Up to ``thread_budget() - 1`` forked processes that run ``work(*args)`` for the caller;
     a context manager. With none (small meshes, one core, not Linux, a daemonic caller),
@@ -58,6 +78,8 @@ class ChartWorkers:
         if multiprocessing.current_process().daemon:  # a daemonic process (a multiprocessing.Pool's
             n = 0  # worker, say) may not have children: the caller does every chart
         self._pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) if n > 0 else None
+        if self._pool is not None:
+            _widen_pipes(self._pool)
         self._slots = n
         self.pending: dict[Future, object] = {}
 
