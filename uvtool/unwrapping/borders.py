@@ -330,8 +330,10 @@ def _halves(pairs: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def _scratch(m: int) -> tuple:
-    """One thread's work arrays for :func:`_pairs`: band index of every face (-1 outside), queue, hops."""
-    return np.full(m, -1, dtype=np.int64), np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    """One thread's work arrays for :func:`_pairs`: band index of every face (-1 outside), queue, hops;
+    int32 (m faces, fewer than 2^31), so a second thread's costs what one thread's int64 arrays did
+    (60 MB at 5M faces)."""
+    return np.full(m, -1, dtype=np.int32), np.empty(m, dtype=np.int32), np.empty(m, dtype=np.int32)
 
 
 @numba.njit(cache=True, nogil=True)
