@@ -116,6 +116,11 @@ def _raster(T, faces, W, H, s, r0, r1, base, face, bary, other, strict, want_bar
     stacked many deep cost their rows, not their texels again (20,480 faces over half the
     texture each: 4e10 samples drawn before)."""
     ahead = open_links(r1 - r0, W)
+    # The samples' offsets in a texel, (a + 0.5) / s, divided once (the same values): the two
+    # divisions a sample were a fifth of the drawing.
+    off = np.empty(s)
+    for a in range(s):
+        off[a] = (a + 0.5) / s
     for q in range(len(faces) - 1, -1, -1):
         f = faces[q]
         x0, y0 = T[f, 0, 0] * W, (1.0 - T[f, 0, 1]) * H
@@ -130,6 +135,7 @@ def _raster(T, faces, W, H, s, r0, r1, base, face, bary, other, strict, want_bar
         j0 = int(max(np.floor(min(y0, y1, y2)), float(r0)))
         j1 = int(min(np.floor(max(y0, y1, y2)), r1 - 1.0))
         tol = -1e-12 * abs(area)
+        mag = abs(area)
         wide = i1 - i0 > SPAN_COLUMNS
         for j in range(j0, j1 + 1):
             r = j - base
@@ -149,13 +155,13 @@ def _raster(T, faces, W, H, s, r0, r1, base, face, bary, other, strict, want_bar
                         k = b * s + a
                         if other[r, i, k] >= 0:
                             continue
-                        px = i + (a + 0.5) / s
-                        py = j + (b + 0.5) / s
+                        px = i + off[a]
+                        py = j + off[b]
                         w0 = ((x1 - px) * (y2 - py) - (y1 - py) * (x2 - px)) / area
                         w1 = ((x2 - px) * (y0 - py) - (y2 - py) * (x0 - px)) / area
                         w2 = 1.0 - w0 - w1
                         # Signed areas with the triangle's own orientation: inside when all three agree.
-                        if w0 * abs(area) >= tol and w1 * abs(area) >= tol and w2 * abs(area) >= tol:
+                        if w0 * mag >= tol and w1 * mag >= tol and w2 * mag >= tol:
                             inside = w0 > INSIDE and w1 > INSIDE and w2 > INSIDE
                             if face[r, i, k] < 0:  # the last face drawn over the sample
                                 face[r, i, k] = f
