@@ -38,7 +38,6 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg, splu
-from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from ..csr import by_key, half_edges, occurrences, sort_long_rows, sort_row
 from ..geometry import bounds, double_areas
@@ -180,6 +179,8 @@ def _coarse_space(P: np.ndarray, loop: np.ndarray, pins: np.ndarray, samples: in
                   ) -> tuple[sp.csr_matrix, np.ndarray] | None:
     """The (p, c) blend ``B`` from coarse values to every vertex, and the pins'
     coarse indices; None when the projection cannot carry a triangulation."""
+    from scipy.spatial import ConvexHull, Delaunay, QhullError  # only charts past REDUCED_FACES: 84 ms a process
+
     p = len(P)
     try:
         hull = ConvexHull(P).vertices
