@@ -79,7 +79,7 @@ def test_a_union_beyond_the_cone_is_not_tried(monkeypatch):
     its normal) the union is not even parametrised."""
     import trimesh
 
-    import uvtool.unwrapping.merging as merging
+    import uvtool.unwrapping.merge_trials as merge_trials
 
     s = trimesh.creation.icosphere(subdivisions=4)
     V, F = np.asarray(s.vertices), np.asarray(s.faces)
@@ -87,8 +87,9 @@ def test_a_union_beyond_the_cone_is_not_tried(monkeypatch):
     topo, done = _halves(V, F)
     area = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1) / 2
     tried = []
-    real = merging._merged_map
-    monkeypatch.setattr(merging, "_merged_map", lambda chart, method: tried.append(len(chart.F)) or real(chart, method))
+    real = merge_trials.merged_map
+    monkeypatch.setattr(merge_trials, "merged_map",
+                        lambda chart, method: tried.append(len(chart.F)) or real(chart, method))
     merged, merges = merge_charts(done, topo, V, area, "slim", 10.0, 0.0, None, 65.0, null_progress)
     assert merges == 1 and tried == [len(F)]
     tried.clear()
@@ -213,24 +214,24 @@ def test_compiled_merge_trials_give_the_python_chain_s_answers(monkeypatch):
     """Every small union's compiled trial: merged with the UVs (bit for bit) and fill of the
     Python chain, rejected where it rejects, undecided only where it needs more."""
     from uvtool import Mesh
-    from uvtool.unwrapping import merging
+    from uvtool.unwrapping import merge_trials
     from uvtool.unwrapping.chart_checks import chart_ok
     from uvtool.unwrapping.param import Chart
 
-    compiled, answers = merging._small_trial, []
+    compiled, answers = merge_trials.small_trial, []
 
     def both(V, F, normal, area_3d, min_area, slim, next_axis, steps_back):
         code, UV, fill = compiled(V, F, normal, area_3d, min_area, slim, next_axis, steps_back)
-        c = merging._merged_map(Chart(V, F, normal, area_3d, None), "slim" if slim else "lscm")
+        c = merge_trials.merged_map(Chart(V, F, normal, area_3d, None), "slim" if slim else "lscm")
         kept = c is not None and chart_ok(c, min_area=min_area)
-        if code == merging._MERGED:
-            assert kept and np.array_equal(UV, c.UV) and fill == merging._fill(c.UV, c.double_areas)
-        elif code == merging._REJECTED:
+        if code == merge_trials.MERGED:
+            assert kept and np.array_equal(UV, c.UV) and fill == merge_trials.fill(c.UV, c.double_areas)
+        elif code == merge_trials.REJECTED:
             assert not kept
         answers.append(code)
         return code, UV, fill
 
-    monkeypatch.setattr(merging, "_small_trial", both)
+    monkeypatch.setattr(merge_trials, "small_trial", both)
     V, F = _pieces(24, 7)  # under the worker pool's size: every trial runs here
     unwrap(Mesh(V, F), "auto", measure=False)
-    assert answers.count(merging._MERGED) > 10 and answers.count(merging._REJECTED) > 10
+    assert answers.count(merge_trials.MERGED) > 10 and answers.count(merge_trials.REJECTED) > 10

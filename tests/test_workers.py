@@ -10,7 +10,7 @@ import pytest
 import trimesh
 
 from uvtool import Mesh
-from uvtool.unwrapping import merging, pipeline, unwrap, workers
+from uvtool.unwrapping import merge_trials, merging, pipeline, unwrap, workers
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
 
@@ -112,7 +112,7 @@ def test_merge_trials_on_workers_give_the_very_layout_of_one_process(sphere, mon
     sent = []
     submit = workers.ChartWorkers.submit
     monkeypatch.setattr(workers.ChartWorkers, "submit", lambda self, key, work, *a: (
-        sent.append(key) if work is merging._trials else None) or submit(self, key, work, *a))
+        sent.append(key) if work is merge_trials.trials else None) or submit(self, key, work, *a))
     shared = unwrap(sphere, "auto", measure=False)
     assert sent and (any(len(key) > 1 for key in sent) if batched else True), sent
     assert _digest(shared) == _digest(alone) and shared.info["merges"] == alone.info["merges"]
@@ -124,7 +124,7 @@ def _trial_dies_in_a_worker(*args):
     return _trial(*args)
 
 
-_trial = merging._trial
+_trial = merge_trials.trial
 
 
 @pytest.mark.parametrize("batched", [False, True])
@@ -132,7 +132,7 @@ def test_a_worker_that_dies_in_a_merge_trial_leaves_it_to_the_caller(sphere, mon
     alone = unwrap(sphere, "auto", measure=False)
     _with_workers(monkeypatch, 2)
     _speculate_every_trial(monkeypatch, batched)
-    monkeypatch.setattr(merging, "_trial", _trial_dies_in_a_worker)
+    monkeypatch.setattr(merge_trials, "trial", _trial_dies_in_a_worker)
     assert _digest(unwrap(sphere, "auto", measure=False)) == _digest(alone)
 
 

@@ -9,65 +9,17 @@ import numpy as np
 from ..connectivity import Topology
 from ..csr import by_key
 from ..progress import Progress
+from . import merge_trials
 from .charts import ChartMesh
-from .pack import concatenated, min_box, min_boxes, uv_areas
-from ..geometry import DEGENERATE_AREA, UV_LIMIT
-from ..metrics.distortion import _chart_l2
-from ..projection.frames import NEXT_AXIS
-from . import lscm
-from .boundary import _longest_loop
-from .chart_checks import _edge_summary, chart_ok
-from .pack import _min_box, _uv_area
-from .param import SLIM_SKIP_STRETCH_SMALL, Chart, _projected, candidates
 from .roughness import smooth_start
-from .small_charts import _STEPS_BACK, SMALL_VERTICES, _finished, _ok, _overlap_free, _slim_candidate
 from .workers import ChartWorkers
 
 __all__ = ["merge_charts", "chart_borders"]
 
-
-MERGE_STRETCH = 1.005  # a merged chart must flatten within this L2 stretch
-MERGE_SHARE = 0.15  # ... and the seam it removes be at least this share of the smaller chart's border
-MERGE_FILL = 0.9  # ... and its rectangle be filled at least this share as well as the emptier of the two
-MERGE_ROUNDS = 3
-MERGE_TRY_SLIM = 1.03
-MERGE_SLIM_FACES = 5000  # SLIM is tried on unions up to this size (beyond, its cost is most of a trial's)
-
-
-def _merged_map(chart: Chart, method: str):
-    """The union's map, or None: its LSCM map, or for SLIM and unions of at most
-    :data:`MERGE_SLIM_FACES` faces SLIM's from it when that is lower and valid (LSCM
-    beyond L2 1.002 and within :data:`MERGE_TRY_SLIM`; further off, SLIM does not come
-    back), kept when within :data:`MERGE_STRETCH`."""
-    slim = method == "slim" and len(chart.F) <= MERGE_SLIM_FACES
-    maps = candidates(chart, ("lscm", "slim") if slim else ("lscm",))
-    c = next(maps, None)
-    if c is None or c.method != "lscm" or c.stretch > MERGE_TRY_SLIM:
-        return None
-    if slim and c.stretch > SLIM_SKIP_STRETCH_SMALL:
-        s = next(maps, None)
-        if s is not None and s.stretch < c.stretch and s.flip_free and s.overlap_free:
-            c = s
-    return c if c.stretch <= MERGE_STRETCH else None
-
-
-def _fill(UV: np.ndarray, areas: np.ndarray) -> float:
-    """The share of its minimal bounding rectangle a chart's UV triangles cover
-    (``areas``: their :func:`~uvtool.geometry.double_areas`)."""
-    box = min_box(UV)[1]
-    return float(np.abs(areas).sum()) / 2 / box if box > 0 else 1.0
-
-
-def _fills(charts: list[tuple[ChartMesh, np.ndarray]]) -> np.ndarray:
-    """(n,) :func:`_fill` of every chart ``(mesh, UV)``, the same values, from one batched
-    pass (:func:`~uvtool.unwrapping.pack.min_boxes`, :func:`~uvtool.unwrapping.pack.uv_areas`)
-    instead of a call a chart (27 µs each; 9k of them on a 3,000-part mesh)."""
-    if not charts:
-        return np.zeros(0)
-    UV, F, p_off, f_off = concatenated([UV for _, UV in charts], [c.F for c, _ in charts])
-    box = min_boxes(UV, p_off)[1]
-    area = uv_areas(UV, F, p_off, f_off)
-    return np.where(box > 0, area / np.where(box > 0, box, 1.0), 1.0)
+MERGE_SHARE = 0.15  # a pair is tried when the seam it removes is at least this share of the smaller chart's border
+MERGE_FILL = 0.9  # a union whose trial passes is kept when it fills its rectangle this share as well as the
+# emptier of the two did
+MERGE_ROUNDS = 3  # rounds of trials; each chart merges at most once a round
 
 
 @numba.njit(cache=True, inline="always")
@@ -259,96 +211,6 @@ def _union(fa, fb, Fw, Vn, first, cos_cone):  # pragma: no cover - numba
     return True, faces, verts, local, mean / norm
 
 
-def _trial(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray, start_V: np.ndarray | None,
-           method: str, min_area: float) -> tuple[np.ndarray, float] | None:
-    """A union's UVs (p, 2) and how much of its rectangle they fill (:func:`_fill`) when its
-    map (:func:`_merged_map`) passes :func:`~uvtool.unwrapping.chart_checks.chart_ok`, else None.
-    A pure function of its arguments, so it may run on a worker. A union of at most
-    :data:`~uvtool.unwrapping.small_charts.SMALL_VERTICES` vertices without a smoothed start is
-    tried in one compiled call (:func:`_small_trial`) unless that leaves it undecided."""
-    if start_V is None and len(V) <= SMALL_VERTICES and len(F):
-        code, UV, fill = _small_trial(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
-                                      np.ascontiguousarray(normal, dtype=np.float64),
-                                      np.ascontiguousarray(area_3d, dtype=np.float64), float(min_area),
-                                      method == "slim" and len(F) <= MERGE_SLIM_FACES, NEXT_AXIS, _STEPS_BACK)
-        if code == _MERGED:
-            return UV, fill
-        if code == _REJECTED:
-            return None
-    c = _merged_map(Chart(V, F, normal, area_3d, start_V), method)
-    if c is not None and chart_ok(c, min_area=min_area):
-        return c.UV, _fill(c.UV, c.double_areas)
-    return None
-
-
-_UNDECIDED, _MERGED, _REJECTED = 0, 1, 2  # _small_trial's answers
-
-
-@numba.njit(cache=True, nogil=True)
-def _small_trial(V, F, normal, area_3d, min_area, slim, next_axis, steps_back):  # pragma: no cover - numba
-    """:func:`_trial` of a small union without a smoothed start, by the kernels the Python chain
-    calls, in its order (:func:`_merged_map`: the LSCM map, SLIM's from it when LSCM is beyond L2
-    1.002 and within MERGE_TRY_SLIM and SLIM is lower and valid, kept within MERGE_STRETCH; then
-    chart_ok and the fill): ``(code, UV, fill)``, code :data:`_MERGED`, :data:`_REJECTED`, or
-    :data:`_UNDECIDED` where the chain would need more (libigl's LSCM or harmonic map, the grid
-    scan of overlaps) and decides from the start (the same maps and answers: the same kernels on
-    the same arrays, as :func:`~uvtool.unwrapping.small_charts.small_maps` does for charts)."""
-    none = np.empty((0, 2))
-    manifold = _edge_summary(F)[0]
-    if not manifold:
-        return _UNDECIDED, none, 0.0
-    loop = _longest_loop(F)
-    if len(loop) < 2:
-        return _UNDECIDED, none, 0.0
-    P = _projected(V, normal, next_axis)
-    b = lscm.principal_pins(P, loop)
-    if b[0] == b[1]:
-        return _UNDECIDED, none, 0.0
-    pinned = np.empty((2, 2))
-    for i in range(2):
-        pinned[i, 0], pinned[i, 1] = P[b[i], 0], P[b[i], 1]
-    found, raw = lscm._dense_lscm_found(V, F, b, pinned)
-    if not found:
-        return _UNDECIDED, none, 0.0
-    UV, A, finite, free = _finished(raw, F)
-    if not finite:
-        return _UNDECIDED, none, 0.0
-    st = _chart_l2(V, F, UV, DEGENERATE_AREA, UV_LIMIT)
-    if st > MERGE_TRY_SLIM:
-        return _REJECTED, none, 0.0
-    over = -2  # the chosen map's overlap test: -2 not run yet
-    if slim and st > SLIM_SKIP_STRETCH_SMALL:
-        if not free:  # SLIM would start from the harmonic map
-            return _UNDECIDED, none, 0.0
-        over = _overlap_free(UV, F)
-        if over < 0:
-            return _UNDECIDED, none, 0.0
-        if over == 1:  # SLIM starts only from a map without overlaps
-            code, sUV, sA, s_over = _slim_candidate(V, F, UV, steps_back)
-            if code < 0:
-                return _UNDECIDED, none, 0.0
-            if code == 1 and s_over == 1:  # flip- and overlap-free (a -2 or 0 is neither)
-                s_st = _chart_l2(V, F, sUV, DEGENERATE_AREA, UV_LIMIT)
-                if s_st < st:
-                    UV, A, st, over = sUV, sA, s_st, 1
-    if st > MERGE_STRETCH:
-        return _REJECTED, none, 0.0
-    ok = _ok(False, A, UV, F, area_3d, min_area, over)
-    if ok < 0:
-        return _UNDECIDED, none, 0.0
-    if ok == 0:
-        return _REJECTED, none, 0.0
-    box = 0.0
-    if UV.shape[0] >= 3:
-        box = _min_box(UV)[1]  # -1: fewer than three hull points, min_box's area 0
-    return _MERGED, UV, (_uv_area(UV, F) / box if box > 0 else 1.0)
-
-
-def _trials(jobs: list[tuple]) -> list:
-    """:func:`_trial` of each of ``jobs`` (its arguments), in order: a worker's call."""
-    return [_trial(*args) for args in jobs]
-
-
 SPECULATE_FACES = 5000  # unions this large may be tried on a worker ahead of their turn, one a call
 TRIAL_BATCH_FACES = 2000  # smaller ones go in calls of about this many faces (one a call costs its transfer)
 CALLER_TRIAL_FACES = 500  # before each such call, this many faces of small unions are left to the caller, which
@@ -368,8 +230,9 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
     faces do not all lie within ``cone_degrees`` of its mean normal is not
     tried (every chart keeps a flip-free in-cone projection, and a union that
     curved would not flatten within the bound anyway); the union is
-    mapped (:func:`_merged_map`) and kept when it passes
-    :func:`~uvtool.unwrapping.chart_checks.chart_ok` within L2 :data:`MERGE_STRETCH`
+    mapped (:func:`~uvtool.unwrapping.merge_trials.trial`) and kept when it passes
+    :func:`~uvtool.unwrapping.chart_checks.chart_ok` within L2
+    :data:`~uvtool.unwrapping.merge_trials.MERGE_STRETCH`
     and fills its rectangle at least :data:`MERGE_FILL` as well as the emptier
     chart did (so packing keeps its density). Each chart merges at most once a
     round, for :data:`MERGE_ROUNDS` rounds, and the trials parametrise at most
@@ -421,7 +284,8 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         tries = pairs[np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]]
         tries = tries[~_outside_the_cone(tries, labels, len(done), Vn, first, Fw, cos_cone)]
         new = [k for k in np.unique(tries) if id(done[k][0]) not in fills]  # the charts a trial may compare with
-        fills.update((id(done[k][0]), (done[k][0], f)) for k, f in zip(new, _fills([done[k] for k in new]).tolist()))
+        shares = merge_trials.fills([done[k] for k in new]).tolist()
+        fills.update((id(done[k][0]), (done[k][0], f)) for k, f in zip(new, shares))
         taken = np.zeros(len(done), bool)
         merged: list[tuple[ChartMesh, np.ndarray]] = []
         unions: dict[int, tuple | None] = {}  # by position in ``tries``: the trial's arguments, None outside the cone
@@ -473,7 +337,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
                         break
                 if batch:
                     key = tuple(batch)
-                    workers.submit(key, _trials, [unions[j][1] for j in key])
+                    workers.submit(key, merge_trials.trials, [unions[j][1] for j in key])
                     live[key] = len(key)
                     job_of.update((j, key) for j in key)
 
@@ -497,13 +361,13 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
             it), else run here."""
             key = job_of.get(i)
             if key in live:
-                results.update(zip(key, workers.collect(key, _trials, [unions[j][1] for j in key])))
+                results.update(zip(key, workers.collect(key, merge_trials.trials, [unions[j][1] for j in key])))
                 live.pop(key)
                 for j in key:
                     if j < i:  # passed while the call was out
                         results.pop(j)
                         unions.pop(j, None)
-            return results[i] if key is not None else _trial(*u[1])
+            return results[i] if key is not None else merge_trials.trial(*u[1])
 
         for i, (a, b) in enumerate(tries):
             progress("merging charts", i, len(tries))
