@@ -134,8 +134,8 @@ def _raster(T, faces, W, H, s, r0, r1, base, face, bary, other, strict, want_bar
         i1 = int(min(np.floor(max(x0, x1, x2)), W - 1.0))
         j0 = int(max(np.floor(min(y0, y1, y2)), float(r0)))
         j1 = int(min(np.floor(max(y0, y1, y2)), r1 - 1.0))
-        tol = -1e-12 * abs(area)
         mag = abs(area)
+        tol = -1e-12 * mag
         wide = i1 - i0 > SPAN_COLUMNS
         for j in range(j0, j1 + 1):
             r = j - base
