@@ -1,7 +1,8 @@
 """The packer's placement search (uvtool.unwrapping.bin_columns._place) against a plain reference:
 the lowest free y found by trying every y, offsets searched left to right with the best few
-kept and refined around, as the packer's documentation describes it. Its bounds and its
-best-first order must only save work, never change a placement."""
+kept and refined around, as the packer's documentation describes it. Its bounds, its
+best-first order and what it keeps of earlier searches (profile_cache) must only save work,
+never change a placement."""
 
 import numpy as np
 import pytest
@@ -90,4 +91,33 @@ def test_placements_are_the_reference_searchs(seed):
         stride_div, refine = [(16, 3), (4, 1), (2, 2), (1, 1)][trial % 4]
         min_step = int(rng.integers(1, 4))
         ptr_args = (starts, ends, count, b, t, width, height, stride_div, refine, min_step)
-        assert bin_columns._place(*ptr_args, low) == place(*ptr_args), (seed, trial)
+        nothing_kept = bin_columns.profile_cache(width, 0)
+        assert bin_columns._place(*ptr_args, low, nothing_kept) == place(*ptr_args), (seed, trial)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kept_searches_place_as_the_reference_while_the_bin_fills(seed):
+    """A few profiles placed again and again into one filling bin, the cache smaller than the
+    pool (slots are given up and taken again): every placement the reference's. Fails when
+    a kept answer outlives a fill of its columns (no forget) or a kept bound is too high."""
+    rng = np.random.default_rng(100 + seed)
+    width, height = 40, 400
+    starts, ends, count, low = random_bin(rng, width, 60)
+    pool = [random_profile(rng, int(rng.integers(1, 9)), 30) for _ in range(5)]
+    cache = bin_columns.profile_cache(width, 3)
+    kept = 0
+    for trial in range(150):
+        b, t = pool[int(rng.integers(0, len(pool)))]
+        stride_div, refine = [(4, 1), (16, 3), (1, 1)][trial % 3]
+        ptr_args = (starts, ends, count, b, t, width, height, stride_div, refine, 1 + trial % 3)
+        got = bin_columns._place(*ptr_args, low, cache)
+        assert got == place(*ptr_args), (seed, trial)
+        kept += int(cache[2].any())
+        x, y, _ = got
+        if x < 0:
+            break
+        for c in range(len(b)):
+            if t[c] > -_BIG:  # not empty (random_profile rebases b, so an empty b is below _BIG)
+                bin_columns.fill(starts, ends, count, low, x + c, y + b[c], y + t[c] + 1)
+        bin_columns.forget(cache, x, x + len(b))
+    assert trial > 40 and kept > 20  # the bin filled for a while, and answers were kept through it

@@ -4,25 +4,27 @@ the space a chart leaves under an overhang stays usable; a table of each column'
 gap of every height (:func:`_gaps`) for a cheap bound on where a chart can go
 (:func:`_gap_bound`); the lowest ``y`` where a chart's column spans miss every interval at
 an offset (:func:`_lowest_y`, a fixed-point search that only moves up), and the offset
-giving the lowest top (:func:`_place`). A chart is given as its (dilated) column profile
-``b[c]``, ``t[c]``: rows ``y + b[c] .. y + t[c]`` of column ``x + c`` at offset ``x``
-(``b[c] = _BIG`` for an empty column)."""
+giving the lowest top (:func:`_place`), with what earlier searches of the same profile found
+(:func:`profile_cache`). A chart is given as its (dilated) column profile ``b[c]``, ``t[c]``:
+rows ``y + b[c] .. y + t[c]`` of column ``x + c`` at offset ``x`` (``b[c] = _BIG`` for an
+empty column)."""
 
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-__all__ = ["HOLES", "GAP_HEIGHTS", "empty_bin", "fill"]
+__all__ = ["HOLES", "GAP_HEIGHTS", "CACHE_SLOTS", "empty_bin", "fill", "profile_cache", "forget"]
 
 _BIG = 1 << 40
 HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _lowest_y(starts, ends, count, x, b, t, limit, ptr, y0):
     """Lowest y at column offset x where every column c's span [y + b[c], y + t[c]]
-    misses the occupied intervals of column x + c; -1 if none below ``limit``.
+    misses the occupied intervals of column x + c; if none below ``limit``, ``-1 - y`` for
+    the ``y >= limit`` reached (the answer is at least that).
     ``ptr`` (len(b),) is scratch: y only rises, so each column's scan resumes where it stopped.
 
     A fixed point from ``y0``, a lower bound on the answer (0, or :func:`_gap_bound`): an
@@ -45,7 +47,7 @@ def _lowest_y(starts, ends, count, x, b, t, limit, ptr, y0):
             y = ends[col, k] - b[c]
             moved = True
             if y >= limit:
-                return -1
+                return -1 - y
     if not moved:
         return y
     ptr[:] = 0
@@ -63,7 +65,7 @@ def _lowest_y(starts, ends, count, x, b, t, limit, ptr, y0):
                     y = ends[col, k] - b[c]
                     moved = True
                     if y >= limit:
-                        return -1
+                        return -1 - y
                     k += 1
                 else:
                     break
@@ -104,8 +106,85 @@ def _gaps(starts, ends, count, col, low):
             prev = ends[col, k]
 
 
+CACHE_SLOTS = 32  # profiles whose searches profile_cache keeps (least recently used given up)
+CACHE_WIDTH = 24  # columns: wider profiles (few, early, large charts) are not kept
+
+
 @numba.njit(cache=True)
-def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_step, low):
+def profile_cache(width, slots):  # pragma: no cover - numba
+    """What :func:`_place` learnt of the last ``slots`` profiles it searched in a bin ``width``
+    columns wide (``slots = 0``: nothing is kept): ``(keys, ys, exact, stamps)``.
+
+    A free ``y`` only rises as the bin fills, so the lowest ``y`` a profile found at an offset,
+    or the height it gave up at, stays a lower bound on it for the rest of the packing, and
+    stays the answer (``exact``) while none of the offset's columns is filled (:func:`forget`).
+    Charts of many-part meshes come in few profiles (17,101 charts of a kitbashed mesh in
+    3,610, most of them again within a few charts), so a search mostly reads its answers.
+
+    ``keys[s]``: slot ``s``'s width, hash, last use, then its ``b`` and ``t`` (width 0: empty);
+    ``ys[s, x]``, ``exact[s, x]``: the bound or answer at offset ``x`` (row ``slots``: scratch for a
+    profile not kept, for one search); ``stamps[0]``: a clock."""
+    return (np.zeros((slots, 3 + 2 * CACHE_WIDTH), np.int64), np.zeros((slots + 1, width), np.int64),
+            np.zeros((slots + 1, width), np.bool_), np.zeros(1, np.int64))
+
+
+@numba.njit(cache=True)
+def _slot(cache, b, t):
+    """The slot holding profile ``(b, t)`` (taken over from the least recently used, emptied,
+    if none does), or the emptied scratch row when the profile is not kept."""
+    keys, ys, exact, stamps = cache
+    w = len(b)
+    if keys.shape[0] == 0 or w > CACHE_WIDTH:
+        ys[-1] = 0
+        exact[-1] = False
+        return ys.shape[0] - 1
+    h = np.int64(w)
+    for c in range(w):
+        h = h * 1000003 + b[c]
+        h = h * 1000003 + t[c]
+    stamps[0] += 1
+    oldest = 0
+    for s in range(keys.shape[0]):
+        if keys[s, 0] == w and keys[s, 1] == h:
+            same = True
+            for c in range(w):
+                if keys[s, 3 + c] != b[c] or keys[s, 3 + CACHE_WIDTH + c] != t[c]:
+                    same = False
+                    break
+            if same:
+                keys[s, 2] = stamps[0]
+                return s
+        if keys[s, 2] < keys[oldest, 2]:
+            oldest = s
+    keys[oldest, 0], keys[oldest, 1], keys[oldest, 2] = w, h, stamps[0]
+    keys[oldest, 3 : 3 + w] = b
+    keys[oldest, 3 + CACHE_WIDTH : 3 + CACHE_WIDTH + w] = t
+    ys[oldest] = 0
+    exact[oldest] = False
+    return oldest
+
+
+@numba.njit(cache=True)
+def forget(cache, lo, hi):  # pragma: no cover - numba
+    """Columns ``lo .. hi - 1`` were filled: no kept answer at an offset touching them holds."""
+    keys, ys, exact, stamps = cache
+    for s in range(keys.shape[0]):
+        w = keys[s, 0]
+        if w > 0:
+            exact[s, max(lo - w + 1, 0) : hi] = False
+
+
+@numba.njit(cache=True, inline="always")
+def _keep(ys, exact, slot, x, y):
+    """Keep what :func:`_lowest_y` returned at offset ``x``: the answer, or the height it gave up at."""
+    if y >= 0:
+        ys[slot, x], exact[slot, x] = y, True
+    elif -1 - y > ys[slot, x]:
+        ys[slot, x] = -1 - y
+
+
+@numba.njit(cache=True)
+def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_step, low, cache):
     """Column offset with the lowest resulting top (then leftmost); (x, y, top). Offsets
     are tried every ``max(w // stride_div, min_step)`` columns first, then one by one
     around the ``refine`` best.
@@ -115,14 +194,19 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
     above the worst candidate's is passed over unsearched. The coarse pass searches the offset of
     the lowest bound first, so the others meet a good candidate early; ties between candidates
     go to the leftmost, as when offsets were searched left to right, so the choice is the same
-    (a trial pack of 17,857 charts 0.98 -> 0.69 s)."""
+    (a trial pack of 17,857 charts 0.98 -> 0.69 s). ``cache`` (:func:`profile_cache`) holds what
+    earlier searches of the same profile found: answers still true are read, not searched, and
+    the bounds it keeps only start searches higher, so the choice is again the same (a trial
+    pack of 17,718 charts of a kitbashed mesh 0.82 -> 0.34 s; of 1,500 distinct polygons, none
+    repeated, 10-20% slower)."""
     w = len(b)
     tmax = -_BIG
     for c in range(w):
         if t[c] > tmax:
             tmax = t[c]
     ptr = np.zeros(w, dtype=np.int64)
-    best_x, best_y, best_top = -1, 0, _BIG
+    slot = _slot(cache, b, t)
+    ys, exact = cache[1], cache[2]
     step = max(1, w // stride_div, min_step)
     # Coarse pass: the refine best offsets (lowest tops) among every step-th one.
     cand_x = np.full(refine, -1, dtype=np.int64)
@@ -132,9 +216,14 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
         hcl[c] = min(t[c] - b[c] + 1, GAP_HEIGHTS - 1) if b[c] < _BIG else 0
     nx = (width - w) // step + 1 if width >= w else 0
     lbs = np.empty(max(nx, 1), np.int64)
+    knows = np.zeros(max(nx, 1), np.bool_)
     seed = -1
     for i in range(nx):
-        lbs[i] = _gap_bound(low, i * step, b, hcl)
+        x = i * step
+        if exact[slot, x]:
+            lbs[i], knows[i] = ys[slot, x], True
+        else:
+            lbs[i] = max(_gap_bound(low, x, b, hcl), ys[slot, x])
         if seed < 0 or lbs[i] < lbs[seed]:
             seed = i
     for j in range(nx + 1):
@@ -149,7 +238,11 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
         limit = min(height, bound) - tmax
         if lb + tmax >= bound or (lb > 0 and lb >= limit):
             continue
-        y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
+        if knows[i]:
+            y = lb if lb < limit or lb == 0 else -1
+        else:
+            y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
+            _keep(ys, exact, slot, x, y)
         if y < 0 or y + tmax >= bound:
             continue
         top = y + tmax
@@ -170,10 +263,15 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
             continue
         for x in range(max(cand_x[j] - step + 1, 0), min(cand_x[j] + step, width - w + 1)):
             limit = min(height, best_top) - tmax
-            lb = _gap_bound(low, x, b, hcl)
+            known = exact[slot, x]
+            lb = ys[slot, x] if known else max(_gap_bound(low, x, b, hcl), ys[slot, x])
             if lb > 0 and lb >= limit:
                 continue
-            y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
+            if known:
+                y = lb if lb < limit or lb == 0 else -1
+            else:
+                y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
+                _keep(ys, exact, slot, x, y)
             if y >= 0 and (y + tmax < best_top or (y + tmax == best_top and x < best_x)):
                 best_x, best_y, best_top = x, y, y + tmax
     return best_x, best_y, best_top

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..strips import strip_extent
 from ..threads import thread_budget
-from .bin_columns import _BIG, HOLES, _place, empty_bin, fill
+from .bin_columns import _BIG, CACHE_SLOTS, HOLES, _place, empty_bin, fill, forget, profile_cache
 from .density_search import largest_fitting
 
 __all__ = ["tetris_pack", "inset"]
@@ -119,15 +119,18 @@ def _area(lo, hi):
 
 @numba.njit(cache=True, nogil=True)
 def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, bound,
-          out):
+          out, slots=CACHE_SLOTS):
     """Place every chart; out[k] = (x0, y0, rotation, base). Returns the rows of the bin
     the placement uses, or -1 if a chart does not fit.
 
     Placed charts occupy disjoint texels of the bin, so once the charts still to place
     need more texels (each at least the area of its smaller dilated profile) than the
     bin has free, one of them will not fit: the pack gives up there (with many charts,
-    where a failing pack used to fail only at its last, tiny charts). The same answer."""
+    where a failing pack used to fail only at its last, tiny charts). The same answer.
+    ``slots``: profiles whose searches are kept (:func:`.bin_columns.profile_cache`; 0 keeps
+    none: the same placements, slower)."""
     starts, ends, count, low = empty_bin(width, cap)
+    cache = profile_cache(width, slots)
     need = np.zeros(len(order) + 1, dtype=np.int64)  # need[i]: least texels the charts order[i:] take
     if bound:
         for i in range(len(order) - 1, -1, -1):
@@ -162,7 +165,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
             b, t = _oriented(rot, cb, ct, rl, rr)
             base = b.min()
             x, y, top = _place(starts, ends, count, b - base, np.where(t > -_BIG, t - base, t), width, height,
-                               stride_div, refine, min_step, low)
+                               stride_div, refine, min_step, low, cache)
             res[rot, 0], res[rot, 1], res[rot, 2], res[rot, 3] = x, y, top, base
         best_top, best = _BIG, (-1, 0, 0, 0)
         for rot in range(nrot):
@@ -177,6 +180,7 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
         for c in range(len(t)):
             if t[c] > -_BIG:
                 free -= fill(starts, ends, count, low, x + c, y + b[c] - base, y + t[c] - base + 1)
+        forget(cache, x, x + len(t))
     return rows
 
 
