@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["HOLES", "GAP_HEIGHTS", "CACHE_SLOTS", "empty_bin", "fill", "profile_cache", "forget"]
+__all__ = ["HOLES", "GAP_HEIGHTS", "CACHE_SLOTS", "UNKNOWN", "BOUNDED", "EXACT", "empty_bin", "fill", "profile_cache", "forget"]
 
 _BIG = 1 << 40
 HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up
@@ -108,35 +108,39 @@ def _gaps(starts, ends, count, col, low):
 
 CACHE_SLOTS = 32  # profiles whose searches profile_cache keeps (least recently used given up)
 CACHE_WIDTH = 24  # columns: wider profiles (few, early, large charts) are not kept
+UNKNOWN, BOUNDED, EXACT = 0, 1, 2  # what profile_cache knows of an offset
 
 
 @numba.njit(cache=True)
 def profile_cache(width, slots):  # pragma: no cover - numba
     """What :func:`_place` learnt of the last ``slots`` profiles it searched in a bin ``width``
-    columns wide (``slots = 0``: nothing is kept): ``(keys, ys, exact, stamps)``.
+    columns wide (``slots = 0``: nothing is kept): ``(keys, ys, known, stamps)``.
 
-    A free ``y`` only rises as the bin fills, so the lowest ``y`` a profile found at an offset,
-    or the height it gave up at, stays a lower bound on it for the rest of the packing, and
-    stays the answer (``exact``) while none of the offset's columns is filled (:func:`forget`).
+    A free ``y`` only rises as the bin fills, so every lower bound on it a search finds (the
+    gap table's, the height a search gave up at, the answer) stays one for the rest of the
+    packing. While none of an offset's columns is filled (:func:`forget`) the gap table's bound
+    there stays the same and an answer stays the answer. So ``known[s, x]`` is
+    :data:`EXACT` (``ys[s, x]`` is the answer), :data:`BOUNDED` (``ys[s, x]`` is a lower bound
+    at least the gap table's) or :data:`UNKNOWN` (a lower bound, maybe below the gap table's).
     Charts of many-part meshes come in few profiles (17,101 charts of a kitbashed mesh in
-    3,610, most of them again within a few charts), so a search mostly reads its answers.
+    3,610, most of them again within a few charts), and a search mostly reads its bounds.
 
     ``keys[s]``: slot ``s``'s width, hash, last use, then its ``b`` and ``t`` (width 0: empty);
-    ``ys[s, x]``, ``exact[s, x]``: the bound or answer at offset ``x`` (row ``slots``: scratch for a
-    profile not kept, for one search); ``stamps[0]``: a clock."""
+    ``ys``, ``known`` (slots + 1, width): row ``slots`` is scratch for a profile not kept, for
+    one search; ``stamps[0]``: a clock."""
     return (np.zeros((slots, 3 + 2 * CACHE_WIDTH), np.int64), np.zeros((slots + 1, width), np.int64),
-            np.zeros((slots + 1, width), np.bool_), np.zeros(1, np.int64))
+            np.zeros((slots + 1, width), np.int8), np.zeros(1, np.int64))
 
 
 @numba.njit(cache=True)
 def _slot(cache, b, t):
     """The slot holding profile ``(b, t)`` (taken over from the least recently used, emptied,
     if none does), or the emptied scratch row when the profile is not kept."""
-    keys, ys, exact, stamps = cache
+    keys, ys, known, stamps = cache
     w = len(b)
     if keys.shape[0] == 0 or w > CACHE_WIDTH:
         ys[-1] = 0
-        exact[-1] = False
+        known[-1] = UNKNOWN
         return ys.shape[0] - 1
     h = np.int64(w)
     for c in range(w):
@@ -160,27 +164,19 @@ def _slot(cache, b, t):
     keys[oldest, 3 : 3 + w] = b
     keys[oldest, 3 + CACHE_WIDTH : 3 + CACHE_WIDTH + w] = t
     ys[oldest] = 0
-    exact[oldest] = False
+    known[oldest] = UNKNOWN
     return oldest
 
 
 @numba.njit(cache=True)
 def forget(cache, lo, hi):  # pragma: no cover - numba
-    """Columns ``lo .. hi - 1`` were filled: no kept answer at an offset touching them holds."""
-    keys, ys, exact, stamps = cache
+    """Columns ``lo .. hi - 1`` were filled: at an offset touching them, a kept answer or gap
+    bound may be out of date (the bounds kept stay bounds)."""
+    keys, ys, known, stamps = cache
     for s in range(keys.shape[0]):
         w = keys[s, 0]
         if w > 0:
-            exact[s, max(lo - w + 1, 0) : hi] = False
-
-
-@numba.njit(cache=True, inline="always")
-def _keep(ys, exact, slot, x, y):
-    """Keep what :func:`_lowest_y` returned at offset ``x``: the answer, or the height it gave up at."""
-    if y >= 0:
-        ys[slot, x], exact[slot, x] = y, True
-    elif -1 - y > ys[slot, x]:
-        ys[slot, x] = -1 - y
+            known[s, max(lo - w + 1, 0) : hi] = UNKNOWN
 
 
 @numba.njit(cache=True)
@@ -195,10 +191,10 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
     the lowest bound first, so the others meet a good candidate early; ties between candidates
     go to the leftmost, as when offsets were searched left to right, so the choice is the same
     (a trial pack of 17,857 charts 0.98 -> 0.69 s). ``cache`` (:func:`profile_cache`) holds what
-    earlier searches of the same profile found: answers still true are read, not searched, and
-    the bounds it keeps only start searches higher, so the choice is again the same (a trial
-    pack of 17,718 charts of a kitbashed mesh 0.82 -> 0.34 s; of 1,500 distinct polygons, none
-    repeated, 10-20% slower)."""
+    earlier searches of the same profile found: answers and gap bounds still true are read, not
+    computed, and the bounds it keeps only start searches higher, so the choice is again the same
+    (a trial pack of 17,718 charts of a kitbashed mesh 0.82 -> 0.24 s; of 1,500 distinct
+    polygons, none repeated, 0.28 -> 0.32 s)."""
     w = len(b)
     tmax = -_BIG
     for c in range(w):
@@ -206,7 +202,7 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
             tmax = t[c]
     ptr = np.zeros(w, dtype=np.int64)
     slot = _slot(cache, b, t)
-    ys, exact = cache[1], cache[2]
+    ys, known = cache[1], cache[2]
     step = max(1, w // stride_div, min_step)
     # Coarse pass: the refine best offsets (lowest tops) among every step-th one.
     cand_x = np.full(refine, -1, dtype=np.int64)
@@ -216,14 +212,13 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
         hcl[c] = min(t[c] - b[c] + 1, GAP_HEIGHTS - 1) if b[c] < _BIG else 0
     nx = (width - w) // step + 1 if width >= w else 0
     lbs = np.empty(max(nx, 1), np.int64)
-    knows = np.zeros(max(nx, 1), np.bool_)
     seed = -1
     for i in range(nx):
         x = i * step
-        if exact[slot, x]:
-            lbs[i], knows[i] = ys[slot, x], True
-        else:
-            lbs[i] = max(_gap_bound(low, x, b, hcl), ys[slot, x])
+        if known[slot, x] == UNKNOWN:  # the gap table's bound, kept while the columns stay as they are
+            ys[slot, x] = max(_gap_bound(low, x, b, hcl), ys[slot, x])
+            known[slot, x] = BOUNDED
+        lbs[i] = ys[slot, x]
         if seed < 0 or lbs[i] < lbs[seed]:
             seed = i
     for j in range(nx + 1):
@@ -238,11 +233,14 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
         limit = min(height, bound) - tmax
         if lb + tmax >= bound or (lb > 0 and lb >= limit):
             continue
-        if knows[i]:
+        if known[slot, x] == EXACT:
             y = lb if lb < limit or lb == 0 else -1
         else:
             y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
-            _keep(ys, exact, slot, x, y)
+            if y >= 0:  # the answer, or the height the search gave up at
+                ys[slot, x], known[slot, x] = y, EXACT
+            else:
+                ys[slot, x] = max(ys[slot, x], -1 - y)
         if y < 0 or y + tmax >= bound:
             continue
         top = y + tmax
@@ -263,15 +261,20 @@ def _place(starts, ends, count, b, t, width, height, stride_div, refine, min_ste
             continue
         for x in range(max(cand_x[j] - step + 1, 0), min(cand_x[j] + step, width - w + 1)):
             limit = min(height, best_top) - tmax
-            known = exact[slot, x]
-            lb = ys[slot, x] if known else max(_gap_bound(low, x, b, hcl), ys[slot, x])
+            if known[slot, x] == UNKNOWN:
+                ys[slot, x] = max(_gap_bound(low, x, b, hcl), ys[slot, x])
+                known[slot, x] = BOUNDED
+            lb = ys[slot, x]
             if lb > 0 and lb >= limit:
                 continue
-            if known:
+            if known[slot, x] == EXACT:
                 y = lb if lb < limit or lb == 0 else -1
             else:
                 y = _lowest_y(starts, ends, count, x, b, t, limit, ptr, lb)
-                _keep(ys, exact, slot, x, y)
+                if y >= 0:
+                    ys[slot, x], known[slot, x] = y, EXACT
+                else:
+                    ys[slot, x] = max(ys[slot, x], -1 - y)
             if y >= 0 and (y + tmax < best_top or (y + tmax == best_top and x < best_x)):
                 best_x, best_y, best_top = x, y, y + tmax
     return best_x, best_y, best_top
