@@ -259,3 +259,27 @@ def test_respected_seams_of_a_mesh_beyond_46341_vertices_bound_its_charts():
         cs = charts.segment(V, F, 66.0, uv=uv, respect_seams=respect)
         crossing = np.intersect1d(cs.labels[right], cs.labels[~right])
         assert (len(crossing) == 0) if respect else (cs.count == 1)
+
+
+def test_chart_areas_are_each_charts_numpy_sum_bit_for_bit():
+    """Charts of 0 to 600 faces (numpy's pairwise sum splits past 128 and unrolls by 8), faces
+    in any order: every sum the very float ``area[faces].sum()`` gives."""
+    rng = np.random.default_rng(7)
+    area = rng.random(5000) * 10.0 ** rng.integers(-6, 3, 5000)
+    meshes = []
+    for n in [0, 1, 7, 8, 9, 127, 128, 129, 300, 600] + list(rng.integers(1, 40, 30)):
+        faces = rng.choice(len(area), int(n), replace=False)
+        meshes.append(charts.ChartMesh(np.zeros((0, 3)), np.zeros((int(n), 3), np.int64), faces, np.zeros(0, np.int64)))
+    got = charts.chart_areas(meshes, area)
+    assert [float(g) for g in got] == [float(area[m.faces].sum()) for m in meshes]
+    assert len(charts.chart_areas([], area)) == 0
+
+
+def test_distinct_rows_by_identity():
+    from uvtool.unwrapping.pack import distinct
+
+    a, b, c = np.zeros(3), np.zeros(3), np.ones(3)  # a and b are equal but not the same object
+    first, inverse = distinct([a, b, a, c, b, a])
+    assert first == [0, 1, 3] and inverse.tolist() == [0, 1, 0, 2, 1, 0]
+    first, inverse = distinct([a, a, a], [b, c, b])  # rows compared on every column
+    assert first == [0, 1] and inverse.tolist() == [0, 1, 0]

@@ -48,11 +48,13 @@ from ..seams import uv_charts
 from ..connectivity import EdgeTopology, Topology, edge_topology, topology
 from ..geometry import cross_normals, group_normals
 from ..grouping import compact_labels
+from ..metrics.distortion import pairwise_sum
 from ..radix import stable_argsort
 from .borders import straighten_borders
 from .roughness import growth_normals
 
-__all__ = ["ChartSet", "ChartMesh", "segment", "relaxed_limit", "chart_meshes", "mean_normal", "face_adjacency", "merge_fragments"]
+__all__ = ["ChartSet", "ChartMesh", "segment", "relaxed_limit", "chart_meshes", "chart_areas", "mean_normal",
+           "face_adjacency", "merge_fragments"]
 
 
 @dataclass(frozen=True)
@@ -367,6 +369,26 @@ class ChartMesh:
     F: np.ndarray
     faces: np.ndarray
     vertices: np.ndarray
+
+
+def chart_areas(charts: list[ChartMesh], area: np.ndarray) -> np.ndarray:
+    """(n,) every chart's ``area[chart.faces].sum()``, the same bits (numpy's pairwise sum), in one
+    numba pass: a kitbashed mesh's 17,718 charts took 0.05 s of numpy calls for each of three sums."""
+    if not charts:
+        return np.zeros(0)
+    faces = np.concatenate([c.faces for c in charts]).astype(np.int64, copy=False)
+    offsets = np.zeros(len(charts) + 1, np.int64)
+    np.cumsum([len(c.faces) for c in charts], out=offsets[1:])
+    return _sums(np.ascontiguousarray(area, dtype=np.float64), faces, offsets)
+
+
+@numba.njit(cache=True, nogil=True)
+def _sums(values, items, offsets):  # pragma: no cover - numba
+    out = np.empty(len(offsets) - 1)
+    for k in range(len(out)):
+        gathered = values[items[offsets[k] : offsets[k + 1]]]
+        out[k] = pairwise_sum(gathered, 0, len(gathered))
+    return out
 
 
 def chart_meshes(V: np.ndarray, F: np.ndarray, labels: np.ndarray, count: int,

@@ -9,8 +9,8 @@ import numpy as np
 
 from ..breadth_first import hops, side_components
 from ..grouping import compact_labels
-from .charts import ChartMesh, face_adjacency
-from .pack import concatenated, min_box, min_boxes, turned, turned_extents, uv_areas
+from .charts import ChartMesh, chart_areas, face_adjacency
+from .pack import concatenated, distinct, min_box, min_boxes, turned, turned_extents, uv_areas
 
 __all__ = ["split", "far_apart", "chart_pieces", "cut_for_packing"]
 
@@ -115,15 +115,18 @@ def _measures(charts: list[tuple[ChartMesh, np.ndarray]]) -> dict:
     """By id of a chart's ChartMesh, for those of at least :data:`CUT_MIN_FACES` faces: its UV
     area, :func:`~uvtool.unwrapping.pack.min_box` (angle, area) and the extent of its UVs turned
     by that angle, computed for all charts in a few numba passes (a chart at a time they cost
-    60 µs, and a kitbashed mesh has thousands) with the same arithmetic."""
+    60 µs, and a kitbashed mesh has thousands) with the same arithmetic, once for the copies of
+    a part's chart (they hold its arrays)."""
     charts = [(c, UV) for c, UV in charts if len(c.F) >= CUT_MIN_FACES]
     if not charts:
         return {}
-    UV, F, p_off, f_off = concatenated([UV for _, UV in charts], [c.F for c, _ in charts])
+    first, inverse = distinct([UV for _, UV in charts], [c.F for c, _ in charts])  # copies: once
+    UV, F, p_off, f_off = concatenated([charts[k][1] for k in first], [charts[k][0].F for k in first])
     angles, boxes = min_boxes(UV, p_off)
     extents = turned_extents(UV, p_off, np.cos(angles), np.sin(angles))
     areas = uv_areas(UV, F, p_off, f_off)
-    return {id(c): (float(areas[k]), float(angles[k]), float(boxes[k]), extents[k]) for k, (c, _) in enumerate(charts)}
+    return {id(c): (float(areas[d]), float(angles[d]), float(boxes[d]), extents[d])
+            for (c, _), d in zip(charts, inverse.tolist())}
 
 
 def cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
@@ -152,17 +155,23 @@ def cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
     Returns
     -------
     charts : the charts, cut
+    areas : list of float, each one's 3D area (``area[chart.faces].sum()``)
     cuts : int
     """
-    total = float(sum(area[c.faces].sum() for c, _ in done))
+    sums = chart_areas([c for c, _ in done], area)
+    total = float(sum(sums))  # numpy scalars added in turn, as the charts' own sums were
     side = np.sqrt(total / 0.7)  # the atlas's side at a typical utilization
     known = _measures(done)
-    out, stack, cuts = [], list(done), 0
+    areas3d = {id(c): float(a) for (c, _), a in zip(done, sums)}
+    out, out_areas, stack, cuts = [], [], list(done), 0
     while stack:
         chart, UV = stack.pop()
+        a3 = areas3d.pop(id(chart), None)
+        if a3 is None:  # a piece
+            a3 = float(area[chart.faces].sum())
         if len(chart.F) >= CUT_MIN_FACES:
             a2, angle, box, extent = known.pop(id(chart), None) or _measures([(chart, UV)])[id(chart)]
-            scale = np.sqrt(float(area[chart.faces].sum()) / a2) if a2 > 0 else 0.0
+            scale = np.sqrt(a3 / a2) if a2 > 0 else 0.0
             extent = extent * scale  # (length, width) at the common density
             pieces = None
             if extent[0] > LONG * side and extent[0] > ASPECT * extent[1]:
@@ -174,4 +183,5 @@ def cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
                 cuts += 1
                 continue
         out.append((chart, UV))
-    return out, cuts
+        out_areas.append(a3)
+    return out, out_areas, cuts

@@ -27,7 +27,8 @@ from ..metrics.distortion import pairwise_sum
 from .boundary import boundary_half_edges
 from .tetris import inset, tetris_pack
 
-__all__ = ["PackResult", "pack_charts", "concatenated", "min_box", "min_boxes", "turned", "turned_extents", "uv_areas"]
+__all__ = ["PackResult", "pack_charts", "concatenated", "distinct", "min_box", "min_boxes", "turned", "turned_extents",
+           "uv_areas"]
 
 
 @dataclass(frozen=True)
@@ -254,7 +255,11 @@ def _shapes(charts: list, rotate: bool, one_to_one: bool):
     """
     UV, F, p_off, f_off = concatenated([UV for UV, _, _ in charts], [F for _, F, _ in charts])
     area3d = np.array([float(a) for _, _, a in charts], dtype=np.float64)
-    angles = min_boxes(UV, p_off, to_origin=True)[0] if rotate else np.zeros(len(charts))
+    angles = np.zeros(len(charts))
+    if rotate:  # once per distinct UV array: a part's copies share their representative's
+        first, inverse = distinct([UV for UV, _, _ in charts])
+        UVd, _, pd_off, _ = concatenated([charts[k][0] for k in first], [charts[k][1] for k in first])
+        angles = min_boxes(UVd, pd_off, to_origin=True)[0][inverse]
     return _shaped(UV, F, p_off, f_off, area3d, rotate, np.cos(angles), np.sin(angles), one_to_one)
 
 
@@ -267,6 +272,18 @@ def concatenated(UVs: list, Fs: list) -> tuple[np.ndarray, np.ndarray, np.ndarra
     p_off = np.concatenate([[0], np.cumsum([len(x) for x in UVs])]).astype(np.int64)
     f_off = np.concatenate([[0], np.cumsum([len(x) for x in Fs])]).astype(np.int64)
     return UV, F, p_off, f_off
+
+
+def distinct(*columns: list) -> tuple[list[int], np.ndarray]:
+    """The first of each distinct row of ``columns`` (lists of arrays, compared by identity: a
+    repeated part's charts hold their representative's arrays) and which of those firsts every
+    row is: ``(first, inverse)``, row ``k`` holding the same objects as row ``first[inverse[k]]``."""
+    where: dict = {}
+    keys = zip(*([id(a) for a in col] for col in columns))
+    inverse = np.fromiter((where.setdefault(key, len(where)) for key in keys), np.int64, len(columns[0]))
+    first = np.full(len(where), -1, np.int64)
+    first[inverse[::-1]] = np.arange(len(inverse) - 1, -1, -1)
+    return first.tolist(), inverse
 
 
 def min_boxes(UV: np.ndarray, p_off: np.ndarray, to_origin: bool = False) -> tuple[np.ndarray, np.ndarray]:

@@ -127,11 +127,11 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         done, counts = _flattened_charts(sub.V, sub.F, sub, area[kept], degenerate[kept], min_area, None, method,
                                          methods, options, weight, progress)
         done = _with_copies(done, repeats, kept, welded, Vw)
-    done, cuts = cut_for_packing(done, area)
+    done, areas3d, cuts = cut_for_packing(done, area)
     release_free_memory(len(F))
     progress("packing", 0, None)
     packed = pack_charts(
-        [(UV, c.F, float(area[c.faces].sum())) for c, UV in done],
+        [(UV, c.F, a3) for (c, UV), a3 in zip(done, areas3d)],
         resolution=options.resolution,
         padding=options.padding,
         rotate=options.rotate,
