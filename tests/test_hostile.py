@@ -193,3 +193,19 @@ def test_max_memory_turns_a_runaway_allocation_into_a_clear_error(tmp_path):
                 "--resolution", "64")
     assert r.exit_code == 0, r.output
     assert run_cli("--max-memory", "lots", "info", DATA / "spot.obj").exit_code == 2
+
+
+@pytest.mark.parametrize("call", ["unwrap-auto", "unwrap-lscm", "project-planar", "project-spherical"])
+def test_a_library_mesh_without_faces_is_refused_clearly(call):
+    """The CLI's readers refuse a file without faces; a Mesh built in code reaches the stages
+    directly, and is met with a MeshDataError, not numpy's (eigenvalues of an empty plane fit)."""
+    import numpy as np
+
+    import uvtool
+    from uvtool.errors import MeshDataError
+    from uvtool.mesh import Mesh
+
+    mesh = Mesh(np.random.default_rng(0).random((3, 3)), np.zeros((0, 3), np.int64))
+    stage, method = call.split("-")
+    with pytest.raises(MeshDataError, match="no faces"):
+        getattr(uvtool, stage)(mesh, method)

@@ -94,6 +94,8 @@ def project(mesh: Mesh, method: str, *, uv_set: int = 0, fit: bool = False, tran
         raise MeshDataError(f"unknown projection {method!r} (one of: {', '.join(methods.METHODS)})")
     if method == "projective" and params.get("up") is None:
         params["up"] = "y"
+    if not len(F):
+        raise MeshDataError("the mesh has no faces: there is nothing to project")
     with side_thread() as side:  # the topology (the report's) does not depend on the UVs: beside the projection
         topo = side.submit(topology, mesh)
         p = fn(V, F, **params)

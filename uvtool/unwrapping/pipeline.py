@@ -138,12 +138,11 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         mip_safe=options.mip_safe,
         one_to_one=True,  # every chart passed chart_ok (flip- and overlap-free) or is a single face
     )
-    UVs, FUV = [], np.zeros_like(F)
-    offset = 0
-    for (chart, _), UV in zip(done, packed.uv, strict=True):
-        UVs.append(UV)
-        FUV[chart.faces] = chart.F + offset
-        offset += len(UV)
+    FUV = np.zeros_like(F)
+    starts = np.cumsum([0] + [len(UV) for UV in packed.uv[:-1]])  # each chart's first row in the stacked UVs
+    sizes = [len(chart.F) for chart, _ in done]
+    FUV[np.concatenate([chart.faces for chart, _ in done])] = (
+        np.concatenate([chart.F for chart, _ in done]) + np.repeat(starts, sizes)[:, None])
     FUV[reverse] = FUV[reverse][:, ::-1]  # corners back in the input's order (such a face's UVs run clockwise)
     info = {
         "charts": len(done),
@@ -159,7 +158,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "rough_faces": counts["rough_faces"],
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
-    return UnwrapResult(UVSet(np.vstack(UVs), FUV), info)
+    return UnwrapResult(UVSet(np.vstack(packed.uv), FUV), info)
 
 
 def _flattened_charts(Vn: np.ndarray, F: np.ndarray, topo: Topology, area: np.ndarray, degenerate: np.ndarray,
@@ -294,10 +293,11 @@ def _with_copies(done: list[tuple[ChartMesh, np.ndarray]], repeats: Repeats, kep
         cls[faces[0]] = i
         col[faces[0]] = np.arange(faces.shape[1])
     sorters = [np.argsort(V[0], kind="stable") for V in repeats.vertices]
-    out = []
+    out, firsts = [], []  # the charts and their first faces (the order)
     for chart, UV in done:
         faces, vertices = kept[chart.faces], welded[chart.vertices]
         out.append((ChartMesh(chart.V, chart.F, faces, vertices), UV))
+        firsts.append(faces.min(keepdims=True))
         c = cls[faces[0]]
         if c < 0:
             continue
@@ -307,8 +307,9 @@ def _with_copies(done: list[tuple[ChartMesh, np.ndarray]], repeats: Repeats, kep
         positions = Vw[copy_vertices]
         out.extend((ChartMesh(positions[r], chart.F, copy_faces[r], copy_vertices[r]), UV)
                    for r in range(len(copy_faces)))
-    out.sort(key=lambda d: int(d[0].faces.min()))
-    return out
+        firsts.append(copy_faces.min(axis=1))
+    order = np.argsort(np.concatenate(firsts), kind="stable")  # faces are in one chart each: no ties
+    return [out[k] for k in order]
 
 
 def parametrise_chart(V: np.ndarray, F: np.ndarray, normal: np.ndarray, area_3d: np.ndarray,

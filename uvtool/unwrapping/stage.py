@@ -108,6 +108,8 @@ def unwrap(mesh: Mesh, method: str = "auto", options: UnwrapOptions = UnwrapOpti
     """
     if not 0 <= uv_set <= len(mesh.uv_sets):
         raise MeshDataError(f"cannot write UV set {uv_set}: the mesh has {len(mesh.uv_sets)} UV set(s)")
+    if not len(mesh.F):
+        raise MeshDataError("the mesh has no faces: there is nothing to unwrap")
     from ..metrics.report import analyze
     from .auto import run_method
 
