@@ -37,13 +37,31 @@ class PackResult:
 
     Attributes
     ----------
-    uv : list of (p_i, 2) float64, one per chart
+    UV : (p, 2) float64
+        Every chart's UVs, chart after chart (the rows of the charts given, in their order).
+    offsets : (n + 1,) int64
+        Where each chart's rows begin in ``UV``.
     texels_per_unit : float
         Texels per unit of surface length.
     """
 
-    uv: list
+    UV: np.ndarray
+    offsets: np.ndarray
     texels_per_unit: float
+
+    @property
+    def uv(self) -> list:
+        """(p_i, 2) views of ``UV``, one per chart."""
+        return np.split(self.UV, self.offsets[1:-1])
+
+    def fuv(self, faces: list, Fs: list, m: int) -> np.ndarray:
+        """(m, 3) int64 corners of a mesh of ``m`` faces into ``UV``: chart ``k``'s local faces
+        ``Fs[k]`` (q_k, 3) at its face ids ``faces[k]`` (q_k,), in one scatter (a face not in any
+        chart keeps 0 0 0)."""
+        FUV = np.zeros((m, 3), np.int64)
+        if len(Fs):
+            FUV[np.concatenate(faces)] = np.concatenate(Fs) + np.repeat(self.offsets[:-1], [len(f) for f in Fs])[:, None]
+        return FUV
 
 
 @numba.njit(cache=True, nogil=True)
@@ -233,7 +251,7 @@ def pack_charts(
         )
     uv, scale = packed
     _warn_if_gaps_dominate([float(a) for _, _, a in charts], scale, grid, gap, resolution, padding)
-    return PackResult(np.split(uv, shapes[2][1:-1]), float(scale * block))
+    return PackResult(uv, shapes[2], float(scale * block))
 
 
 def _shapes(charts: list, rotate: bool, one_to_one: bool):

@@ -138,11 +138,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         mip_safe=options.mip_safe,
         one_to_one=True,  # every chart passed chart_ok (flip- and overlap-free) or is a single face
     )
-    FUV = np.zeros_like(F)
-    starts = np.cumsum([0] + [len(UV) for UV in packed.uv[:-1]])  # each chart's first row in the stacked UVs
-    sizes = [len(chart.F) for chart, _ in done]
-    FUV[np.concatenate([chart.faces for chart, _ in done])] = (
-        np.concatenate([chart.F for chart, _ in done]) + np.repeat(starts, sizes)[:, None])
+    FUV = packed.fuv([chart.faces for chart, _ in done], [chart.F for chart, _ in done], len(F))
     FUV[reverse] = FUV[reverse][:, ::-1]  # corners back in the input's order (such a face's UVs run clockwise)
     info = {
         "charts": len(done),
@@ -158,7 +154,7 @@ def unwrap_charts(V: np.ndarray, F: np.ndarray, method: str, options: UnwrapOpti
         "rough_faces": counts["rough_faces"],
         "texels_per_unit": packed.texels_per_unit,  # per unit of normalised length (bounding-box diagonal = 1)
     }
-    return UnwrapResult(UVSet(np.vstack(packed.uv), FUV), info)
+    return UnwrapResult(UVSet(packed.UV, FUV), info)
 
 
 def _flattened_charts(Vn: np.ndarray, F: np.ndarray, topo: Topology, area: np.ndarray, degenerate: np.ndarray,

@@ -160,12 +160,8 @@ def repack(mesh: Mesh, uv_set: int = 0, options: UnwrapOptions = UnwrapOptions()
         slices.append(faces)
     packed = pack_charts(charts, resolution=options.resolution, padding=options.padding, rotate=options.rotate,
                          mip_safe=options.mip_safe)
-    UVs, FUV, offset = [], np.zeros_like(mesh.F), 0
-    for (_, Fc, _), faces, P in zip(charts, slices, packed.uv, strict=True):
-        UVs.append(P)
-        FUV[faces] = Fc + offset
-        offset += len(P)
-    out = mesh.with_uv_set(UVSet(np.vstack(UVs), FUV), uv_set)
+    FUV = packed.fuv(slices, [Fc for _, Fc, _ in charts], len(mesh.F))
+    out = mesh.with_uv_set(UVSet(packed.UV, FUV), uv_set)
     info = {"charts": c.count, "texels_per_unit": packed.texels_per_unit}
     analysis = analyze(out, uv_set, options.resolution, input_name=input_name, topo=topo) if measure else None
     return Unwrapped(out, uv_set, info, analysis, "pack")
