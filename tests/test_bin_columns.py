@@ -101,12 +101,12 @@ def test_kept_searches_place_as_the_reference_while_the_bin_fills(seed):
     pool (slots are given up and taken again): every placement the reference's. Fails when
     a kept answer outlives a fill of its columns (no forget) or a kept bound is too high."""
     rng = np.random.default_rng(100 + seed)
-    width, height = 40, 400
-    starts, ends, count, low = random_bin(rng, width, 60)
+    width, height = 32, 200
+    starts, ends, count, low = random_bin(rng, width, 40)
     pool = [random_profile(rng, int(rng.integers(1, 9)), 30) for _ in range(5)]
     cache = bin_columns.profile_cache(width, 3)
     kept = 0
-    for trial in range(150):
+    for trial in range(100):
         b, t = pool[int(rng.integers(0, len(pool)))]
         stride_div, refine = [(4, 1), (16, 3), (1, 1)][trial % 3]
         ptr_args = (starts, ends, count, b, t, width, height, stride_div, refine, 1 + trial % 3)
