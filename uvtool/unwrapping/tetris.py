@@ -118,6 +118,28 @@ def _area(lo, hi):
 
 
 @numba.njit(cache=True, nogil=True)
+def _all_profiles(P_all, F_all, p_off, f_off, sizes, scale, p):  # pragma: no cover - numba
+    """Every chart's dilated column and row profiles at ``scale`` (:func:`_profiles`, :func:`_dilate`),
+    once for the pack's bound and its placements: ``columns[:, c_off[k]:c_off[k + 1]]`` (bottom,
+    top) and ``rows[:, r_off[k]:r_off[k + 1]]`` (left, right) of chart ``k``."""
+    n = len(p_off) - 1
+    c_off = np.zeros(n + 1, np.int64)
+    r_off = np.zeros(n + 1, np.int64)
+    for k in range(n):
+        c_off[k + 1] = c_off[k] + int(np.floor(sizes[k, 0] * scale)) + 1 + 2 * p
+        r_off[k + 1] = r_off[k] + int(np.floor(sizes[k, 1] * scale)) + 1 + 2 * p
+    columns = np.empty((2, c_off[n]), np.int64)
+    rows = np.empty((2, r_off[n]), np.int64)
+    for k in range(n):
+        P = P_all[p_off[k] : p_off[k + 1]] * scale
+        F = F_all[f_off[k] : f_off[k + 1]]
+        cb, ct, rl, rr = _profiles(P, F, c_off[k + 1] - c_off[k] - 2 * p, r_off[k + 1] - r_off[k] - 2 * p)
+        columns[0, c_off[k] : c_off[k + 1]], columns[1, c_off[k] : c_off[k + 1]] = _dilate(cb, ct, p)
+        rows[0, r_off[k] : r_off[k + 1]], rows[1, r_off[k] : r_off[k + 1]] = _dilate(rl, rr, p)
+    return columns, rows, c_off, r_off
+
+
+@numba.njit(cache=True, nogil=True)
 def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap, stride_div, refine, min_step, bound,
           out, slots=CACHE_SLOTS):
     """Place every chart; out[k] = (x0, y0, rotation, base). Returns the rows of the bin
@@ -131,30 +153,21 @@ def _pack(P_all, F_all, p_off, f_off, sizes, order, scale, p, width, height, cap
     none: the same placements, slower)."""
     starts, ends, count, low = empty_bin(width, cap)
     cache = profile_cache(width, slots)
+    col_spans, row_spans, c_off, r_off = _all_profiles(P_all, F_all, p_off, f_off, sizes, scale, p)
     need = np.zeros(len(order) + 1, dtype=np.int64)  # need[i]: least texels the charts order[i:] take
     if bound:
         for i in range(len(order) - 1, -1, -1):
             k = order[i]
-            P = P_all[p_off[k] : p_off[k + 1]] * scale
-            F = F_all[f_off[k] : f_off[k + 1]]
-            cb, ct, rl, rr = _profiles(P, F, int(np.floor(sizes[k, 0] * scale)) + 1,
-                                       int(np.floor(sizes[k, 1] * scale)) + 1)
-            cb, ct = _dilate(cb, ct, p)
-            rl, rr = _dilate(rl, rr, p)
-            need[i] = need[i + 1] + min(_area(cb, ct), _area(rl, rr))
+            cs, rs = col_spans[:, c_off[k] : c_off[k + 1]], row_spans[:, r_off[k] : r_off[k + 1]]
+            need[i] = need[i + 1] + min(_area(cs[0], cs[1]), _area(rs[0], rs[1]))
     free = width * height
     rows = 0
     for i in range(len(order)):
         if need[i] > free:
             return -1
         k = order[i]
-        P = P_all[p_off[k] : p_off[k + 1]] * scale
-        F = F_all[f_off[k] : f_off[k + 1]]
-        ncols = int(np.floor(sizes[k, 0] * scale)) + 1
-        nrows = int(np.floor(sizes[k, 1] * scale)) + 1
-        cb, ct, rl, rr = _profiles(P, F, ncols, nrows)
-        cb, ct = _dilate(cb, ct, p)
-        rl, rr = _dilate(rl, rr, p)
+        cb, ct = col_spans[0, c_off[k] : c_off[k + 1]], col_spans[1, c_off[k] : c_off[k + 1]]
+        rl, rr = row_spans[0, r_off[k] : r_off[k + 1]], row_spans[1, r_off[k] : r_off[k + 1]]
         # Small charts try two orientations (their half turns change little), large ones four.
         nrot = 2 if max(len(cb), len(rl)) <= SMALL else 4
         res = np.full((4, 4), -1, dtype=np.int64)  # per rotation: x, y, top, base
