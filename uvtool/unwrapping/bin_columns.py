@@ -14,7 +14,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["HOLES", "GAP_HEIGHTS", "CACHE_SLOTS", "UNKNOWN", "BOUNDED", "EXACT", "empty_bin", "fill", "profile_cache", "forget"]
+__all__ = ["HOLES", "GAP_HEIGHTS", "CACHE_SLOTS", "UNKNOWN", "BOUNDED", "EXACT", "empty_bin", "fill", "profile_cache",
+           "forget"]
 
 _BIG = 1 << 40
 HOLES = 8  # occupied intervals kept per column; beyond, the smallest gap is given up

@@ -60,7 +60,8 @@ class PackResult:
         chart keeps 0 0 0)."""
         FUV = np.zeros((m, 3), np.int64)
         if len(Fs):
-            FUV[np.concatenate(faces)] = np.concatenate(Fs) + np.repeat(self.offsets[:-1], [len(f) for f in Fs])[:, None]
+            first_rows = np.repeat(self.offsets[:-1], [len(f) for f in Fs])  # each corner's chart's first UV row
+            FUV[np.concatenate(faces)] = np.concatenate(Fs) + first_rows[:, None]
         return FUV
 
 
