@@ -162,26 +162,28 @@ def cut_for_packing(done: list[tuple[ChartMesh, np.ndarray]],
     total = float(sum(sums))  # numpy scalars added in turn, as the charts' own sums were
     side = np.sqrt(total / 0.7)  # the atlas's side at a typical utilization
     known = _measures(done)
-    areas3d = {id(c): float(a) for (c, _), a in zip(done, sums)}
-    out, out_areas, stack, cuts = [], [], list(done), 0
-    while stack:
-        chart, UV = stack.pop()
-        a3 = areas3d.pop(id(chart), None)
-        if a3 is None:  # a piece
-            a3 = float(area[chart.faces].sum())
-        if len(chart.F) >= CUT_MIN_FACES:
-            a2, angle, box, extent = known.pop(id(chart), None) or _measures([(chart, UV)])[id(chart)]
-            scale = np.sqrt(a3 / a2) if a2 > 0 else 0.0
-            extent = extent * scale  # (length, width) at the common density
-            pieces = None
-            if extent[0] > LONG * side and extent[0] > ASPECT * extent[1]:
-                pieces = _cut_across(chart, UV, angle, int(np.ceil(extent[0] / (LONG * side))))
-            elif a2 < FILL * box:
-                pieces = _cut_along(chart, UV, box)
-            if pieces is not None and len(pieces) > 1:
-                stack.extend((piece, UV[used]) for piece, used in pieces)
-                cuts += 1
-                continue
-        out.append((chart, UV))
-        out_areas.append(a3)
+    out, out_areas, cuts = [], [], 0
+    for (chart, UV), a3 in zip(reversed(done), sums[::-1].tolist()):  # last first, each piece as it is cut
+        if len(chart.F) < CUT_MIN_FACES:
+            out.append((chart, UV))
+            out_areas.append(a3)
+            continue
+        stack = [(chart, UV, a3)]
+        while stack:
+            chart, UV, a3 = stack.pop()
+            if len(chart.F) >= CUT_MIN_FACES:
+                a2, angle, box, extent = known.pop(id(chart), None) or _measures([(chart, UV)])[id(chart)]
+                scale = np.sqrt(a3 / a2) if a2 > 0 else 0.0
+                extent = extent * scale  # (length, width) at the common density
+                pieces = None
+                if extent[0] > LONG * side and extent[0] > ASPECT * extent[1]:
+                    pieces = _cut_across(chart, UV, angle, int(np.ceil(extent[0] / (LONG * side))))
+                elif a2 < FILL * box:
+                    pieces = _cut_along(chart, UV, box)
+                if pieces is not None and len(pieces) > 1:
+                    stack.extend((piece, UV[used], float(area[piece.faces].sum())) for piece, used in pieces)
+                    cuts += 1
+                    continue
+            out.append((chart, UV))
+            out_areas.append(a3)
     return out, out_areas, cuts
