@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import MeshDataError, UVToolWarning
 from ..metrics.distortion import pairwise_sum
+from ..threads import over_rows
 from .boundary import boundary_half_edges
 from .tetris import inset, tetris_pack
 
@@ -307,9 +308,12 @@ def distinct(*columns: list) -> tuple[list[int], np.ndarray]:
 
 def min_boxes(UV: np.ndarray, p_off: np.ndarray, to_origin: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """:func:`min_box` of every chart ``UV[p_off[k]:p_off[k + 1]]`` (moved to the origin first
-    with ``to_origin``): (n,) angles and (n,) areas, the same values, in one numba pass but
-    for the rare chart of fewer than three points or all on a line."""
-    angles, areas, found = _boxes(UV, p_off, to_origin)
+    with ``to_origin``): (n,) angles and (n,) areas, the same values, in one numba pass (the
+    charts split between the threads: 17,101 charts 0.15 -> 0.08 s) but for the rare chart of
+    fewer than three points or all on a line."""
+    n = len(p_off) - 1
+    angles, areas, found = np.zeros(n), np.zeros(n), np.zeros(n, np.bool_)
+    over_rows(n, lambda lo, hi: _boxes(UV, p_off, to_origin, angles, areas, found, lo, hi), least=1000)
     for k in np.flatnonzero(~found):
         part = UV[p_off[k]:p_off[k + 1]]
         angles[k], areas[k] = min_box(part - part.min(axis=0) if to_origin else part)
@@ -317,13 +321,10 @@ def min_boxes(UV: np.ndarray, p_off: np.ndarray, to_origin: bool = False) -> tup
 
 
 @numba.njit(cache=True, nogil=True)
-def _boxes(UV, p_off, to_origin):  # pragma: no cover - numba
-    """Each chart's :func:`_min_box`, and whether it found one (three or more points, not all on a line)."""
-    n = len(p_off) - 1
-    angles = np.zeros(n)
-    areas = np.zeros(n)
-    found = np.zeros(n, np.bool_)
-    for k in range(n):
+def _boxes(UV, p_off, to_origin, angles, areas, found, lo, hi):  # pragma: no cover - numba
+    """Charts ``lo..hi``'s :func:`_min_box` into ``angles``, ``areas``, and whether it found one
+    (``found``: three or more points, not all on a line)."""
+    for k in range(lo, hi):
         P = UV[p_off[k]:p_off[k + 1]]
         if len(P) < 3:
             continue
@@ -333,7 +334,6 @@ def _boxes(UV, p_off, to_origin):  # pragma: no cover - numba
         angle, area = _min_box(Q)
         if area >= 0:
             angles[k], areas[k], found[k] = angle, area, True
-    return angles, areas, found
 
 
 @numba.njit(cache=True, nogil=True)
