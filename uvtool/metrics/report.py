@@ -16,7 +16,7 @@ from ..geometry import DEGENERATE_AREA, bbox_diagonal, used_uv_bounds
 from ..mesh import Mesh
 from ..seams import chart_winding, seam_stats, uv_charts
 from ..connectivity import Topology, topology
-from ..threads import side_thread
+from ..threads import side_thread, thread_pool
 from .distortion import distortion_summary, face_distortion
 from .injectivity import flipped_per_chart
 from .overlap import map_overlaps
@@ -65,6 +65,9 @@ class Injectivity:
     overlaps: object
 
 
+SIDE_BY_SIDE_FACES = 2_000_000  # injectivity's steps on two threads up to this many faces
+
+
 def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=None) -> Injectivity:
     """Flipped (against their chart's majority orientation), collapsed,
     non-finite and overlapping faces of a UV set, and its bounds: what a
@@ -82,15 +85,24 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=No
     uv = mesh.uv(uv_set)
     V, F = mesh.V, mesh.F
     topo = _topology_of(mesh, topo)
-    fd = fd if fd is not None else face_distortion(V, F, uv.UV, uv.FUV)
-    finite, degenerate, zero_uv = _face_flags(V, uv, fd)
-    charts = uv_charts(topo, uv)
-    against = chart_winding(topo, uv)  # faces wound against their chart: their UVs must run clockwise
-    flipped = flipped_per_chart(np.where(against, -fd.area_uv, fd.area_uv), charts.labels, fd.measured)
-    welded = np.empty((int(charts.uv_weld.max(initial=-1)) + 1, 2))  # the UVs by welded index: equal UVs are one
-    welded[charts.uv_weld] = uv.UV
-    overlaps = map_overlaps(welded, charts.uv_weld[uv.FUV], finite & (np.abs(fd.area_uv) > 0) & ~zero_uv)
-    total_uv = float(np.abs(fd.area_uv[finite]).sum())
+    # Two threads (their kernels drop the GIL): the distortion beside the charts, then the overlap
+    # certificate beside the flips and bounds (3,000 parts, 415k faces: 0.265 -> 0.19 s; 1.3M faces 0.61
+    # -> 0.40 s); one after another past SIDE_BY_SIDE_FACES, where the temporaries held at once would
+    # set the unwrap's peak (5.2M faces: 1.88 -> 1.98 GiB).
+    with side_thread() if len(F) <= SIDE_BY_SIDE_FACES else thread_pool(1) as side:
+        measured = side.submit(face_distortion, V, F, uv.UV, uv.FUV) if fd is None else None
+        charts = uv_charts(topo, uv)
+        fd = fd if measured is None else measured.result()
+        finite, degenerate, zero_uv = _face_flags(V, uv, fd)
+        welded = np.empty((int(charts.uv_weld.max(initial=-1)) + 1, 2))  # the UVs by welded index: equal UVs are one
+        welded[charts.uv_weld] = uv.UV
+        overlapping = side.submit(map_overlaps, welded, charts.uv_weld[uv.FUV],
+                                  finite & (np.abs(fd.area_uv) > 0) & ~zero_uv)
+        against = chart_winding(topo, uv)  # faces wound against their chart: their UVs must run clockwise
+        flipped = flipped_per_chart(np.where(against, -fd.area_uv, fd.area_uv), charts.labels, fd.measured)
+        total_uv = float(np.abs(fd.area_uv[finite]).sum())
+        lo, hi, inside = used_uv_bounds(uv.UV, uv.FUV)
+        overlaps = overlapping.result()
     summary = {
         "flipped_faces": int(flipped.sum()),
         "zero_area_uv_faces": int(zero_uv.sum()),
@@ -107,7 +119,6 @@ def injectivity(mesh: Mesh, uv_set: int = 0, topo: Topology | None = None, fd=No
         and summary["nonfinite_uv_faces"] == 0
         and overlaps.pairs == 0
     )
-    lo, hi, inside = used_uv_bounds(uv.UV, uv.FUV)
     return Injectivity(summary, inside, (lo, hi), fd, charts, finite, degenerate, zero_uv, flipped, overlaps)
 
 
