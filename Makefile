@@ -5,6 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 NODE_TOOLS := tests/js/node_modules/.package-lock.json
 NUMBA_STAMP := $(VENV)/.numba-cache
+BYTECODE_STAMP := $(VENV)/.bytecode
 
 .PHONY: demo test test-fast fuzz install node-tools bench clean
 
@@ -20,13 +21,21 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 	@touch $(NUMBA_STAMP)  # a fresh install has no stale kernels: what CI warms up before the tests stays
 
-install: $(STAMP)
+install: $(STAMP) $(BYTECODE_STAMP)
 
 # numba's disk cache checks only each kernel's own file: a kernel that inlines or calls one from another file
 # keeps the old machine code when only that file changes. So when any uvtool source is newer than the last
 # clearing (or the install), every cached kernel goes (they recompile on first use).
 $(NUMBA_STAMP): $(shell find uvtool -name '*.py')
 	@find uvtool \( -name '*.nbi' -o -name '*.nbc' \) -delete
+	@touch $@
+
+# Bytecode for every module, written once here: where PYTHONDONTWRITEBYTECODE is set (this project's
+# machines, many container images) Python would compile each module from source in every process
+# (`uvtool info` 0.18 -> 0.15 s, an unwrap's imports ~70 ms); it still reads the .pyc files, and
+# recompiles in memory only a module edited since. A (non-editable) pip install compiles them too.
+$(BYTECODE_STAMP): $(STAMP) $(shell find uvtool -name '*.py')
+	@$(BIN)/python -m compileall -q uvtool
 	@touch $@
 
 # The Khronos glTF-Validator and the MikkTSpace reference (npm). Skipped, with a note, where npm is missing:
@@ -37,7 +46,7 @@ node-tools:
 	else echo "note: npm not found; glTF validation tests will be skipped" >&2; fi
 
 # The demo runs the whole pipeline that exists, with the commands a user would type.
-demo: $(STAMP) $(NUMBA_STAMP)
+demo: $(STAMP) $(NUMBA_STAMP) $(BYTECODE_STAMP)
 	@mkdir -p out
 	$(BIN)/uvtool info data/spot.obj --json > out/spot.info.json
 	$(BIN)/uvtool convert data/spot.obj out/spot.glb --texture data/spot_texture.png
@@ -64,20 +73,20 @@ demo: $(STAMP) $(NUMBA_STAMP)
 	    --quiet > out/batch.summary.json || test $$? -eq 1
 	@echo "demo: results in out/"; ls out
 
-test: $(STAMP) $(NUMBA_STAMP) node-tools
+test: $(STAMP) $(NUMBA_STAMP) $(BYTECODE_STAMP) node-tools
 	$(BIN)/python -m pytest -q
 
 # Everything but the tests marked slow: under a minute, for the edit-test loop.
-test-fast: $(STAMP) $(NUMBA_STAMP) node-tools
+test-fast: $(STAMP) $(NUMBA_STAMP) $(BYTECODE_STAMP) node-tools
 	$(BIN)/python -m pytest -q -m "not slow"
 
 # The reader fuzzer with 5,000 mutated files per format and 500 random meshes per stage property
 # (the test suite runs 60 and 25).
-fuzz: $(STAMP) $(NUMBA_STAMP)
+fuzz: $(STAMP) $(NUMBA_STAMP) $(BYTECODE_STAMP)
 	UVTOOL_FUZZ_CASES=5000 UVTOOL_PROPERTY_EXAMPLES=500 $(BIN)/python -m pytest -q tests/test_fuzz.py \
 	    tests/test_properties.py -p no:cacheprovider
 
-bench: $(STAMP) $(NUMBA_STAMP)
+bench: $(STAMP) $(NUMBA_STAMP) $(BYTECODE_STAMP)
 	@for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
 clean:
