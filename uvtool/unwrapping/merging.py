@@ -284,6 +284,7 @@ def merge_charts(done: list[tuple[ChartMesh, np.ndarray]], topo: Topology, Vn: n
         tries = pairs[np.flatnonzero(worth)[np.argsort(-gain[worth], kind="stable")]]
         tries = tries[~_outside_the_cone(tries, labels, len(done), Vn, first, Fw, cos_cone)]
         new = [k for k in np.unique(tries) if id(done[k][0]) not in fills]  # the charts a trial may compare with
+        tries = tries.tolist()  # (a, b) pairs of Python ints: cheaper to index by and to hash than numpy's
         shares = merge_trials.fills([done[k] for k in new]).tolist()
         fills.update((id(done[k][0]), (done[k][0], f)) for k, f in zip(new, shares))
         taken = np.zeros(len(done), bool)
