@@ -309,8 +309,8 @@ def distinct(*columns: list) -> tuple[list[int], np.ndarray]:
 def min_boxes(UV: np.ndarray, p_off: np.ndarray, to_origin: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """:func:`min_box` of every chart ``UV[p_off[k]:p_off[k + 1]]`` (moved to the origin first
     with ``to_origin``): (n,) angles and (n,) areas, the same values, in one numba pass (the
-    charts split between the threads: a stretched kitbash's calls 0.15 -> 0.10-0.12 s) but for the rare chart of
-    fewer than three points or all on a line."""
+    charts split between the threads: a stretched kitbash's calls 0.15 -> 0.10-0.12 s) but for
+    the rare chart of fewer than three points or all on a line."""
     n = len(p_off) - 1
     angles, areas, found = np.zeros(n), np.zeros(n), np.zeros(n, np.bool_)
     over_rows(n, lambda lo, hi: _boxes(UV, p_off, to_origin, angles, areas, found, lo, hi), least=1000)
