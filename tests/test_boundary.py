@@ -167,7 +167,8 @@ def test_the_charts_prepared_in_one_pass_are_the_per_chart_numpy_steps():
     their faces either way); on random fans, single faces, line-like and point-like charts,
     with and without turning."""
     from uvtool.geometry import double_areas
-    from uvtool.unwrapping.pack import _shapes, min_box, turned
+    from uvtool.unwrapping.chart_shapes import min_box, turned
+    from uvtool.unwrapping.pack import _shapes
 
     rng = np.random.default_rng(6)
     charts = [(UV, F, float(rng.choice([0.0, rng.random() * 5]))) for UV, F in _random_fans(rng, 300, 30)]
@@ -196,7 +197,7 @@ def test_the_cut_measures_in_one_pass_are_the_per_chart_numpy_steps():
 
     from uvtool.geometry import double_areas
     from uvtool.unwrapping.cuts import CUT_MIN_FACES, _measures
-    from uvtool.unwrapping.pack import min_box, turned
+    from uvtool.unwrapping.chart_shapes import min_box, turned
 
     charts = [(SimpleNamespace(F=F), UV) for UV, F in _random_fans(np.random.default_rng(10), 200, 60)]
     got = _measures(charts)

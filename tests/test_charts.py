@@ -276,7 +276,7 @@ def test_chart_areas_are_each_charts_numpy_sum_bit_for_bit():
 
 
 def test_distinct_rows_by_identity():
-    from uvtool.unwrapping.pack import distinct
+    from uvtool.unwrapping.chart_shapes import distinct
 
     a, b, c = np.zeros(3), np.zeros(3), np.ones(3)  # a and b are equal but not the same object
     first, inverse = distinct([a, b, a, c, b, a])

@@ -167,7 +167,7 @@ def test_min_box_hull_matches_qhull_and_boxes_are_exact():
     points (many collinear and repeated); the minimal box of a turned 2 x 1 rectangle is 2."""
     from scipy.spatial import ConvexHull, QhullError
 
-    from uvtool.unwrapping.pack import _hull, min_box
+    from uvtool.unwrapping.chart_shapes import _hull, min_box
 
     rng = np.random.default_rng(5)
     for t in range(300):

@@ -10,7 +10,7 @@ import numpy as np
 from ..breadth_first import hops, side_components
 from ..grouping import compact_labels
 from .charts import ChartMesh, chart_areas, face_adjacency
-from .pack import concatenated, distinct, min_box, min_boxes, turned, turned_extents, uv_areas
+from .chart_shapes import concatenated, distinct, min_box, min_boxes, turned, turned_extents, uv_areas
 
 __all__ = ["split", "far_apart", "chart_pieces", "cut_for_packing"]
 
@@ -113,7 +113,7 @@ CUT_MIN_FACES = 16
 
 def _measures(charts: list[tuple[ChartMesh, np.ndarray]]) -> dict:
     """By id of a chart's ChartMesh, for those of at least :data:`CUT_MIN_FACES` faces: its UV
-    area, :func:`~uvtool.unwrapping.pack.min_box` (angle, area) and the extent of its UVs turned
+    area, :func:`~uvtool.unwrapping.chart_shapes.min_box` (angle, area) and the extent of its UVs turned
     by that angle, computed for all charts in a few numba passes (a chart at a time they cost
     60 µs, and a kitbashed mesh has thousands) with the same arithmetic, once for the copies of
     a part's chart (they hold its arrays)."""

@@ -21,7 +21,7 @@ from . import lscm
 from .boundary import _longest_loop
 from .chart_checks import _edge_summary, chart_ok
 from .charts import ChartMesh
-from .pack import _min_box, _uv_area, concatenated, min_box, min_boxes, uv_areas
+from .chart_shapes import _min_box, _uv_area, concatenated, min_box, min_boxes, uv_areas
 from .param import SLIM_SKIP_STRETCH_SMALL, Chart, _projected, candidates
 from .small_charts import _STEPS_BACK, SMALL_VERTICES, _finished, _ok, _overlap_free, _slim_candidate
 
@@ -58,7 +58,7 @@ def fill(UV: np.ndarray, areas: np.ndarray) -> float:
 
 def fills(charts: list[tuple[ChartMesh, np.ndarray]]) -> np.ndarray:
     """(n,) :func:`fill` of every chart ``(mesh, UV)``, the same values, from one batched
-    pass (:func:`~uvtool.unwrapping.pack.min_boxes`, :func:`~uvtool.unwrapping.pack.uv_areas`)
+    pass (:func:`~uvtool.unwrapping.chart_shapes.min_boxes`, :func:`~uvtool.unwrapping.chart_shapes.uv_areas`)
     instead of a call a chart (27 µs each; 9k of them on a 3,000-part mesh)."""
     if not charts:
         return np.zeros(0)

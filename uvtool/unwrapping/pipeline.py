@@ -29,7 +29,8 @@ from .charts import ChartMesh, chart_meshes, mean_normal, relaxed_limit, segment
 from .cuts import cut_for_packing, split
 from .merging import merge_charts
 from .options import UnwrapOptions
-from .pack import concatenated, pack_charts
+from .chart_shapes import concatenated
+from .pack import pack_charts
 from .repeats import Repeats, find_repeats
 from .chart_checks import chart_ok
 from .param import Chart, candidates, parametrize
